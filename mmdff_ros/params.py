@@ -1,0 +1,150 @@
+"""Parameters: the defaults live in ``config/tracker.yaml`` and nowhere else.
+
+The node, the evaluator, the benchmarks and the library all call :func:`load_params`, so a
+default changed in the YAML changes everywhere. Overrides are flat dotted names
+(``ccot.learning_rate``), exactly the ROS parameter names the node declares.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any, Iterator, Mapping
+
+import yaml
+
+PACKAGE = 'mmdff_ros'
+
+
+class ParamError(ValueError):
+    """An unknown parameter name or a value of the wrong type."""
+
+
+def default_config_path() -> Path:
+    """Locate tracker.yaml: source tree / editable install, then an installed share/ folder."""
+    here = Path(__file__).resolve().parent
+    candidates = [here.parent / 'config' / 'tracker.yaml',
+                  Path(sys.prefix) / 'share' / PACKAGE / 'config' / 'tracker.yaml']
+    try:  # colcon install: <prefix>/share/mmdff_ros/config
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(Path(get_package_share_directory(PACKAGE)) / 'config' / 'tracker.yaml')
+    except Exception:  # ament index absent or package not registered: other candidates remain
+        pass
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise FileNotFoundError('config/tracker.yaml not found; looked in: '
+                            + ', '.join(str(c) for c in candidates))
+
+
+def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, Mapping):
+            flat.update(_flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def read_params_file(path: str | Path) -> dict[str, Any]:
+    """Flat dotted parameters from a YAML file.
+
+    Accepts the ROS form (``<node or /**>: ros__parameters: {...}``; all sections are merged in
+    file order) or a plain nested mapping of the same keys.
+    """
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ParamError(f'cannot read parameters file {path}: {exc}') from exc
+    if doc is None:
+        return {}
+    if not isinstance(doc, Mapping):
+        raise ParamError(f'{path}: expected a mapping at the top level')
+    sections = [v['ros__parameters'] for v in doc.values()
+                if isinstance(v, Mapping) and 'ros__parameters' in v]
+    if not sections:
+        sections = [doc]
+    flat: dict[str, Any] = {}
+    for section in sections:
+        flat.update(_flatten(section or {}))
+    return flat
+
+
+def _coerce(name: str, default: Any, value: Any) -> Any:
+    """Check an override against the default's type (ints are accepted for floats)."""
+    if isinstance(default, bool):
+        if isinstance(value, bool):
+            return value
+    elif isinstance(default, int):
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif isinstance(default, float):
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+    elif isinstance(default, str):
+        if isinstance(value, str):
+            return value
+    elif isinstance(default, list):
+        if isinstance(value, (list, tuple)):
+            value = list(value)
+            if default:
+                return [_coerce(f'{name}[{i}]', default[0], v) for i, v in enumerate(value)]
+            return value
+    raise ParamError(f'parameter {name}: expected {type(default).__name__} like {default!r}, '
+                     f'got {value!r}')
+
+
+class Params:
+    """Read-only nested view: ``params.ccot.learning_rate``; ``params['ccot.learning_rate']``."""
+
+    def __init__(self, flat: Mapping[str, Any], prefix: str = ''):
+        self._flat = dict(flat)
+        self._prefix = prefix
+
+    def __getattr__(self, key: str) -> Any:
+        if key.startswith('_'):
+            raise AttributeError(key)
+        name = self._prefix + key
+        if name in self._flat:
+            return self._flat[name]
+        sub = name + '.'
+        if any(k.startswith(sub) for k in self._flat):
+            return Params(self._flat, sub)
+        raise AttributeError(f'no parameter {name!r}')
+
+    def __getitem__(self, name: str) -> Any:
+        try:
+            return self._flat[self._prefix + name]
+        except KeyError:
+            raise ParamError(f'no parameter {self._prefix + name!r}') from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.flat())
+
+    def flat(self) -> dict[str, Any]:
+        """The parameters below this view as ``{dotted name: value}`` (relative names)."""
+        n = len(self._prefix)
+        return {k[n:]: v for k, v in self._flat.items() if k.startswith(self._prefix)}
+
+    def with_overrides(self, overrides: Mapping[str, Any] | None) -> 'Params':
+        """A copy with ``overrides`` applied; unknown names and wrong types raise ParamError."""
+        if self._prefix:
+            raise ParamError('overrides apply to the root parameters only')
+        flat = dict(self._flat)
+        for name, value in (overrides or {}).items():
+            if name not in flat:
+                raise ParamError(f'unknown parameter {name!r}')
+            flat[name] = _coerce(name, flat[name], value)
+        return Params(flat)
+
+    def __repr__(self) -> str:
+        return f'Params({self.flat()!r})'
+
+
+def load_params(overrides: Mapping[str, Any] | None = None,
+                path: str | Path | None = None) -> Params:
+    """Defaults from tracker.yaml, then ``overrides`` (flat dotted names)."""
+    defaults = read_params_file(path or default_config_path())
+    return Params(defaults).with_overrides(overrides)

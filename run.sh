@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# One entry point for a fresh machine. Creates (or reuses) ./.venv, installs the pinned
+# dependencies and this package, fetches the pretrained weights, then:
+#   ./run.sh demo   - the tracker node tracks a generated RGB-D sequence over real ROS topics
+#   ./run.sh test   - the whole test suite
+#   ./run.sh setup  - only the set-up
+set -euo pipefail
+cd "$(dirname "$0")"
+VENV="${MMDFF_VENV:-.venv}"
+
+setup() {
+  if [ ! -x "$VENV/bin/python" ]; then
+    PY=$(command -v python3.11 || command -v python3)
+    "$PY" -c 'import sys; assert sys.version_info[:2] == (3, 11), "Python 3.11 is needed (ROS 2 Jazzy wheels)"'
+    "$PY" -m venv "$VENV"
+  fi
+  # Reinstall only when the requirements or the package metadata changed.
+  local stamp="$VENV/.mmdff-installed"
+  local want
+  want=$(cat requirements.txt setup.py setup.cfg package.xml | sha256sum | cut -d' ' -f1)
+  if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+    "$VENV/bin/python" -m pip install -q -r requirements.txt
+    "$VENV/bin/python" -m pip install -q --no-deps --no-build-isolation -e .
+    echo "$want" > "$stamp"
+  fi
+  "$VENV/bin/fetch_weights"
+}
+
+case "${1:-}" in
+  setup) setup ;;
+  demo) setup; shift; exec "$VENV/bin/demo" "$@" ;;
+  test)
+    setup
+    # Real RealSense frames for the HHA tests (Debian package; installed when we are root).
+    if [ ! -d /usr/share/visp-images-data ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+      (apt-get update -qq && apt-get install -y -qq visp-images-data) >/dev/null 2>&1 \
+        || echo "note: could not install visp-images-data; real-depth tests will be skipped"
+    fi
+    shift; exec "$VENV/bin/python" -m pytest test "$@" ;;
+  *) echo "usage: $0 demo|test|setup [args]" >&2; exit 2 ;;
+esac

@@ -1,0 +1,36 @@
+import pytest
+
+from mmdff_ros.params import ParamError, default_config_path, load_params, read_params_file
+
+
+def test_defaults_load_from_the_one_yaml():
+    p = load_params()
+    assert default_config_path().name == 'tracker.yaml'
+    assert p.features.backbone in ('mobilenet_v2', 'vgg16')
+    assert p['features.modalities'] == ['rgb', 'depth', 'correlated', 'motion']
+    assert isinstance(p.slop, float)
+
+
+def test_overrides_are_type_checked_and_names_must_exist():
+    p = load_params({'slop': 1, 'features.modalities': ['rgb']})
+    assert p.slop == 1.0 and isinstance(p.slop, float)
+    assert p.features.modalities == ['rgb']
+    with pytest.raises(ParamError, match='unknown parameter'):
+        load_params({'ccot.no_such_thing': 1})
+    with pytest.raises(ParamError, match='expected'):
+        load_params({'queue_size': 'ten'})
+    with pytest.raises(ParamError, match='expected'):
+        load_params({'reliable_qos': 1})
+
+
+def test_ros_style_and_plain_files(tmp_path):
+    ros = tmp_path / 'ros.yaml'
+    ros.write_text('tracker:\n  ros__parameters:\n    slop: 0.5\n    ccot:\n      search_area_scale: 3.0\n')
+    assert read_params_file(ros) == {'slop': 0.5, 'ccot.search_area_scale': 3.0}
+    plain = tmp_path / 'plain.yaml'
+    plain.write_text('features:\n  backbone: vgg16\n')
+    assert load_params(read_params_file(plain)).features.backbone == 'vgg16'
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('a: [1,\n')
+    with pytest.raises(ParamError, match='cannot read'):
+        read_params_file(bad)
