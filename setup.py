@@ -23,7 +23,6 @@ setup(
     maintainer_email='maintainers@mmdff-ros.dev',
     description='MMDFF RGB-D tracker (multimodal deep feature fusion + C-COT) as a ROS 2 node',
     license='MIT',
-    tests_require=['pytest'],
     entry_points={
         'console_scripts': [
             'tracker = mmdff_ros.ros.node:main',

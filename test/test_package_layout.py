@@ -1,0 +1,59 @@
+"""`colcon build` of a copy of the package gives the layout `ros2 run` needs (ros2-facts §6)."""
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+EXECUTABLES = ('tracker', 'replay', 'seq2bag', 'demo', 'evaluate', 'fetch_weights')
+
+
+@pytest.fixture(scope='module')
+def colcon_install(tmp_path_factory):
+    colcon = Path(sys.executable).with_name('colcon')
+    if not colcon.exists():
+        pytest.fail(f'colcon not found beside {sys.executable}; run ./run.sh setup')
+    ws = tmp_path_factory.mktemp('ws')
+    shutil.copytree(ROOT, ws / 'src' / 'mmdff_ros', ignore=shutil.ignore_patterns(
+        '.venv*', 'build', 'install', 'log', 'out', '.git', '__pycache__', '*.egg-info'))
+    env = dict(os.environ, PATH=f'{colcon.parent}{os.pathsep}{os.environ["PATH"]}')
+    proc = subprocess.run([str(colcon), 'build', '--base-paths', 'src'], cwd=ws, env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return ws / 'install'
+
+
+def test_ament_index_marker_and_share(colcon_install):
+    prefix = colcon_install / 'mmdff_ros'
+    assert (prefix / 'share/ament_index/resource_index/packages/mmdff_ros').is_file()
+    assert (prefix / 'share/mmdff_ros/package.xml').is_file()
+    assert (prefix / 'share/mmdff_ros/config/tracker.yaml').is_file()
+    # colcon only adds ament hooks for a package it recognised as ament_python.
+    assert (prefix / 'share/mmdff_ros/package.dsv').is_file()
+
+
+def test_executables_where_ros2_run_looks(colcon_install):
+    """ros2 run resolves <prefix from AMENT_PREFIX_PATH>/lib/<pkg>/<exe>."""
+    script = ('source "$1/setup.bash" && for p in ${AMENT_PREFIX_PATH//:/ }; do '
+              '[ -f "$p/share/ament_index/resource_index/packages/mmdff_ros" ] && echo "$p"; done')
+    out = subprocess.run(['bash', '-c', script, '_', str(colcon_install)],
+                         capture_output=True, text=True, check=True).stdout.split()
+    assert out == [str(colcon_install / 'mmdff_ros')]
+    lib = Path(out[0]) / 'lib' / 'mmdff_ros'
+    for name in EXECUTABLES:
+        exe = lib / name
+        assert exe.is_file() and os.access(exe, os.X_OK), name
+
+
+def test_installed_package_finds_its_config(colcon_install):
+    """The installed library (not the source tree) loads the installed tracker.yaml."""
+    script = ('source "$1/setup.bash" && cd / && python -c "import mmdff_ros.params as p; '
+              'print(p.__file__); print(p.default_config_path())"')
+    env = dict(os.environ, PATH=f'{Path(sys.executable).parent}{os.pathsep}{os.environ["PATH"]}')
+    out = subprocess.run(['bash', '-c', script, '_', str(colcon_install)], env=env,
+                         capture_output=True, text=True, check=True).stdout.split()
+    assert out[0].startswith(str(colcon_install))
+    assert out[1] == str(colcon_install / 'mmdff_ros/share/mmdff_ros/config/tracker.yaml')
