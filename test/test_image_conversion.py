@@ -118,16 +118,18 @@ def test_bad_messages_raise_clear_errors(rgb):
         image_to_numpy(Image(height=0, width=4, step=12, encoding='rgb8'))
     short = _msg(rgb, 'rgb8')
     short.step = 20  # < 7 * 3
-    with pytest.raises(ImageConversionError, match='step 20 is smaller'):
+    with pytest.raises(ImageConversionError, match='step 20 is smaller') as err:
         image_to_numpy(short)
+    assert err.value.problem == 'step'
     truncated = _msg(rgb, 'rgb8')
     truncated.data = bytes(truncated.data)[:-5]
     with pytest.raises(ImageConversionError, match='truncated'):
         image_to_numpy(truncated)
     long_ = _msg(rgb, 'rgb8')
     long_.height = 4  # data holds 5 rows
-    with pytest.raises(ImageConversionError, match='longer'):
+    with pytest.raises(ImageConversionError, match='longer') as err:
         image_to_numpy(long_)
+    assert err.value.problem == 'data_size'  # the /diagnostics counter name
 
 
 def test_camera_info_round_trip_and_rejects_zero_k():

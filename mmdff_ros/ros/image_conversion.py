@@ -45,30 +45,38 @@ _HOST_BIG_ENDIAN = sys.byteorder == 'big'
 
 
 class ImageConversionError(ValueError):
-    """A message that cannot be converted; the text says what is wrong with it."""
+    """A message that cannot be converted; the text says what is wrong with it.
+
+    ``problem`` is a short machine-readable kind (a /diagnostics counter name): encoding,
+    zero_size, step, data_size, camera_info.
+    """
+
+    def __init__(self, message: str, problem: str):
+        super().__init__(message)
+        self.problem = problem
 
 
 def image_to_numpy(msg: Image) -> np.ndarray:
-    """Decode an Image to (H, W) or (H, W, C) in host byte order (a view of msg.data if possible)."""
+    """Decode an Image to (H, W) or (H, W, C), host byte order; a view of msg.data if possible."""
     encoding = msg.encoding
     if encoding not in ENCODINGS:
         raise ImageConversionError(f'unsupported encoding {encoding!r} '
-                                   f'(supported: {", ".join(ENCODINGS)})')
+                                   f'(supported: {", ".join(ENCODINGS)})', 'encoding')
     height, width, step = int(msg.height), int(msg.width), int(msg.step)
     if height == 0 or width == 0:
-        raise ImageConversionError(f'zero-size image ({width}x{height})')
+        raise ImageConversionError(f'zero-size image ({width}x{height})', 'zero_size')
     dtype, channels = ENCODINGS[encoding]
     itemsize = np.dtype(dtype).itemsize
     row_bytes = width * channels * itemsize
     if step < row_bytes:
         raise ImageConversionError(f'step {step} is smaller than width {width} x '
-                                   f'{channels * itemsize} bytes per pixel = {row_bytes}')
+                                   f'{channels * itemsize} bytes per pixel = {row_bytes}', 'step')
     data = msg.data
     size = len(data)
     if size != step * height:
         what = 'truncated data' if size < step * height else 'data longer than step x height'
         raise ImageConversionError(f'{what}: {size} bytes, expected step {step} x height '
-                                   f'{height} = {step * height}')
+                                   f'{height} = {step * height}', 'data_size')
     raw = np.frombuffer(data, dtype=np.uint8).reshape(height, step)
     if step != row_bytes:
         raw = raw[:, :row_bytes]  # drop the row padding (still a view)
@@ -84,7 +92,7 @@ def color_to_rgb(msg: Image) -> np.ndarray:
     """A colour Image (rgb8, bgr8, rgba8, bgra8, mono8) as H x W x 3 uint8 RGB."""
     if msg.encoding not in COLOR_ENCODINGS:
         raise ImageConversionError(f'colour image has encoding {msg.encoding!r}; expected one of '
-                                   f'{", ".join(COLOR_ENCODINGS)}')
+                                   f'{", ".join(COLOR_ENCODINGS)}', 'encoding')
     pixels = image_to_numpy(msg)
     code = _TO_RGB[msg.encoding]
     return pixels if code is None else cv2.cvtColor(pixels, code)
@@ -98,7 +106,7 @@ def depth_to_metres(msg: Image) -> np.ndarray:
     """
     if msg.encoding not in DEPTH_ENCODINGS:
         raise ImageConversionError(f'depth image has encoding {msg.encoding!r}; expected 16UC1 '
-                                   '(mm, 0 = invalid) or 32FC1 (m, NaN = invalid)')
+                                   '(mm, 0 = invalid) or 32FC1 (m, NaN = invalid)', 'encoding')
     raw = image_to_numpy(msg)
     if raw.dtype == np.uint16:
         depth = raw.astype(np.float32) * np.float32(0.001)
@@ -114,7 +122,7 @@ def numpy_to_image(array_: np.ndarray, encoding: str, header=None) -> Image:
     """Encode an array as an Image (host byte order, no padding; step = len(data) / height)."""
     if encoding not in ENCODINGS:
         raise ImageConversionError(f'unsupported encoding {encoding!r} '
-                                   f'(supported: {", ".join(ENCODINGS)})')
+                                   f'(supported: {", ".join(ENCODINGS)})', 'encoding')
     dtype, channels = ENCODINGS[encoding]
     pixels = np.asarray(array_)
     expected_ndim = 2 if channels == 1 else 3
@@ -122,12 +130,12 @@ def numpy_to_image(array_: np.ndarray, encoding: str, header=None) -> Image:
         pixels = pixels[:, :, 0]
     if pixels.ndim != expected_ndim or (channels > 1 and pixels.shape[2] != channels):
         raise ImageConversionError(f'array of shape {pixels.shape} does not fit {encoding} '
-                                   f'({channels} channel(s))')
+                                   f'({channels} channel(s))', 'shape')
     if pixels.dtype != np.dtype(dtype):
         raise ImageConversionError(f'array dtype {pixels.dtype} does not fit {encoding} '
-                                   f'(needs {np.dtype(dtype)})')
+                                   f'(needs {np.dtype(dtype)})', 'dtype')
     if pixels.shape[0] == 0 or pixels.shape[1] == 0:
-        raise ImageConversionError(f'zero-size array {pixels.shape}')
+        raise ImageConversionError(f'zero-size array {pixels.shape}', 'zero_size')
     pixels = np.ascontiguousarray(pixels)
     msg = Image()
     if header is not None:
@@ -147,11 +155,11 @@ def camera_info_to_intrinsics(msg: CameraInfo) -> Intrinsics:
     k = [float(v) for v in msg.k]
     if not any(k):
         raise ImageConversionError('camera_info K is all zero (uncalibrated camera or an '
-                                   'empty message)')
+                                   'empty message)', 'camera_info')
     try:
         return Intrinsics(fx=k[0], fy=k[4], cx=k[2], cy=k[5])
     except InputError as exc:
-        raise ImageConversionError(f'camera_info K unusable: {exc}') from None
+        raise ImageConversionError(f'camera_info K unusable: {exc}', 'camera_info') from None
 
 
 def intrinsics_to_camera_info(intrinsics: Intrinsics, width: int, height: int,
