@@ -35,9 +35,50 @@
       search_area_scale: 4.5     # square search region side = sqrt(prod(target_sz * this))
 
     # RGB-D occlusion handling (DS-KCF style, beyond the paper)
+    # (mcamplan/DSKCF_BMVC2015; "ref" = DS-KCF value). Score thresholds are RATIOS of the median
+    # of the last score_window C-COT scores of trained (confident) frames: C-COT's absolute peak
+    # level depends on the features, DS-KCF's absolute KCF thresholds (0.4/0.2/0.15) do not transfer.
     occlusion:
-      enabled: true              # report absent / freeze updates while the target is occluded
+      enabled: true              # report absent / freeze updates while the target is occluded (false: plain C-COT)
+      # target depth model (histogram + peaks + 1-D k-means; target = nearest significant cluster)
+      box_enlarge: 0.05          # box grown by this fraction before the depth histogram (ref 0.05)
+      depth_min: 0.2             # m: depth below this is invalid (sensor minimum range; 0 = no data)
+      depth_max: 10.0            # m: depth above this is invalid
+      max_samples: 4096          # depth samples per box at most (integer stride), bounds the cost on big boxes
+      init_bin_width: 0.05       # m: histogram bin on the first frame (ref 50 mm)
+      noise_model: [2.3, 0.00055, 0.00000235]  # sigma(z) = a + b z + c z^2, mm with z in mm (Kinect, ref)
+      noise_bin_factor: 2.5      # bin width = max(this * sigma(z), target std); also the target-std floor (ref 2.5)
+      min_peak_height: 0.02      # histogram peaks must reach this fraction of the highest bin (ref 0.02 init, 0.005 per frame)
+      min_peak_distance: 3       # bins between histogram peaks at least (ref 5 init, 3 per frame)
+      min_region_fraction: 0.09  # clusters smaller than this fraction of the box are not significant (ref 0.09)
+      min_valid_fraction: 0.1    # below this fraction of valid depth in the box: no depth evidence
+      update_std: 3.0            # nearest cluster within this many target std of the stored depth: model updates (ref 3)
+      match_std: 2.5             # else the cluster within this many std is the (partly occluded) target (ref 2.5)
+      occluder_std: 1.5          # occluder = nearer than target depth - this * std, outside the target cluster (ref 1.5)
+      min_tolerance: 0.1         # m: floor of the depth tolerances above (not in ref: frame drops at 2 CPU cores, RealSense noise)
+      # state machine TRACKING -> OCCLUDED -> LOST -> TRACKING
+      occluder_threshold: 0.35   # occluder fraction p above which the target counts as occluded (ref 0.35)
+      holes_as_occluder: true    # valid depth lost since the last model update adds to p (occluder nearer than the minimum range; not in ref)
+      score_window: 50           # frames: confident scores in the running median (the reference score)
+      occlusion_score_ratio: 0.5 # enter OCCLUDED if p > occluder_threshold and score < this * reference (ref 0.4 absolute)
+      visible_score_ratio: 0.25  # while OCCLUDED the box is still reported if score >= this * ref and the target cluster is seen (ref 0.15 absolute)
+      resume_score_ratio: 0.5    # leave OCCLUDED/LOST: score >= this * ref AND target depth found AND p <= threshold (ref 0.2 absolute)
+      resume_score_ratio_no_depth: 0.7  # the same when the box has no depth evidence: appearance alone, stricter
+      update_score_ratio: 0.3    # C-COT trains only if score >= this * ref (not in ref: guards against occluders depth cannot see)
+      lost_score_ratio: 0.3      # TRACKING -> LOST after lost_low_score_frames consecutive scores below this * ref (not in ref)
+      lost_low_score_frames: 10  # frames
+      lost_after_frames: 30      # frames OCCLUDED before the state becomes LOST (~1 s at 30 Hz)
+      min_inside_fraction: 0.3   # candidate box less than this inside the image and a low score: LOST (left the view)
+      depth_reseed_frames: 10    # frames of confident score at a depth that disagrees before the depth model re-seeds (0 = never)
+      reacquire_frames: 15       # LOST: frames of score >= resume_score_ratio_no_depth * ref at a steady depth to accept a new target depth (0 = never)
+      occluded_search_factor: 2.0  # search area multiplier while OCCLUDED (re-detection)
+      lost_search_factor: 3.0    # search area multiplier while LOST
 
-    # Depth-aided scale (s proportional to 1/z, beyond the paper)
+    # Depth-aided scale (s proportional to 1/z, beyond the paper; DS-KCF getScaleFactorStruct, continuous variant)
     depth_scale:
-      enabled: true              # predict scale change from the target depth change
+      mode: combine              # off | replace (scale = depth prediction) | combine (C-COT searches combine_scales around it)
+      smoothing: 0.5             # weight of the new z_ref/z in the log-domain running average (1 = no smoothing)
+      min_factor: 0.4            # scale factor relative to the reference frame clamped to [min_factor, max_factor] (ref levels 0.4:0.1:2.2)
+      max_factor: 2.2
+      combine_step: 1.02         # combine: ratio between neighbouring search scales
+      combine_scales: 3          # combine: number of search scales centred on the depth prediction

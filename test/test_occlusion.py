@@ -1,0 +1,330 @@
+"""Target depth model, occlusion state machine and depth-aided scale (mmdff_ros.occlusion)."""
+import math
+
+import numpy as np
+import pytest
+
+from mmdff_ros.frame import LOST, OCCLUDED, TRACKING, InputError
+from mmdff_ros.occlusion import (DepthAssessment, DepthScale, OcclusionHandler,
+                                 OcclusionStateMachine, TargetDepthModel, depth_noise_std,
+                                 depth_scale_factor, scale_search_factors, segment_depth)
+from mmdff_ros.params import load_params
+
+H, W = 240, 320
+BOX = (100, 60, 100, 120)          # x, y, w, h
+
+
+@pytest.fixture(scope='module')
+def params():
+    return load_params()
+
+
+def scene(target=2.0, background=4.0, bg_fraction=0.4, noise=0.005, seed=0):
+    """Background everywhere; the target fills the left (1 - bg_fraction) of BOX (+ margin)."""
+    rng = np.random.default_rng(seed)
+    d = np.full((H, W), background, np.float32)
+    x, y, w, h = BOX
+    xt = x + int(round(w * (1 - bg_fraction)))
+    d[y - 10:y + h + 10, x - 10:xt] = target
+    return d + rng.normal(0, noise, d.shape).astype(np.float32)
+
+
+def occlude(d, depth=1.0, fraction=0.6, from_left=True):
+    """A near panel covering ``fraction`` of BOX's width (full height, beyond the box margin)."""
+    d = d.copy()
+    x, y, w, h = BOX
+    cut = int(round(w * fraction))
+    cols = slice(0, x + cut) if from_left else slice(x + w - cut, W)
+    d[y - 20:y + h + 20, cols] = depth
+    return d
+
+
+def test_noise_model_matches_ds_kcf_formula():
+    # sigma(2000 mm) = 2.3 + 1.1 + 9.4 mm
+    assert depth_noise_std(2.0, [2.3, 0.00055, 2.35e-6]) == pytest.approx(0.0128)
+
+
+def test_segmentation_separates_two_surfaces():
+    rng = np.random.default_rng(1)
+    z = np.concatenate([rng.normal(2.0, 0.01, 600), rng.normal(4.0, 0.02, 400)])
+    c = segment_depth(z, 0.05, 0.02, 3)
+    order = np.argsort(c.centres)
+    assert c.centres[order] == pytest.approx([2.0, 4.0], abs=0.01)
+    assert c.masses[order] == pytest.approx([600, 400], abs=5)
+    assert c.stds[order] == pytest.approx([0.01, 0.02], rel=0.2)
+
+
+def test_target_is_the_nearest_cluster_despite_background(params):
+    m = TargetDepthModel(params)
+    a = m.initialize(scene(bg_fraction=0.4), BOX)
+    assert a.evidence and a.target_found and m.has_depth
+    assert m.depth == pytest.approx(2.0, abs=0.02)
+    assert a.occluder_fraction == pytest.approx(0.0, abs=0.01)
+    assert a.target_fraction == pytest.approx(0.6, abs=0.06)
+
+
+@pytest.mark.parametrize('fraction', [0.6, 0.2])
+def test_occluder_fraction(params, fraction):
+    m = TargetDepthModel(params)
+    m.initialize(scene(), BOX)
+    a = m.assess(occlude(scene(seed=1), 1.0, fraction, from_left=False), BOX)
+    assert a.occluder_fraction == pytest.approx(fraction, abs=0.05)
+    # the target (2 m) is still partly visible behind the occluder: found, but not the nearest
+    assert a.target_found and not a.consistent
+    assert a.target_depth == pytest.approx(2.0, abs=0.02)
+    assert m.update(a) is False and m.depth == pytest.approx(2.0, abs=0.02)
+
+
+def test_full_occlusion_p_near_one_and_target_not_found(params):
+    m = TargetDepthModel(params)
+    m.initialize(scene(), BOX)
+    a = m.assess(occlude(scene(), 1.0, 1.0), BOX)
+    assert a.occluder_fraction > 0.95 and not a.target_found
+    assert a.target_depth == pytest.approx(m.depth)       # stored depth kept
+
+
+def test_model_follows_a_slowly_moving_target_only(params):
+    m = TargetDepthModel(params)
+    m.initialize(scene(target=2.0), BOX)
+    a = m.assess(scene(target=2.05, seed=2), BOX)           # within 3 std: a movement
+    assert a.consistent and m.update(a) and m.depth == pytest.approx(2.05, abs=0.02)
+    jump = m.assess(scene(target=3.0, background=4.0, seed=3), BOX)
+    assert not jump.consistent and not jump.target_found
+    assert not m.update(jump) and m.depth == pytest.approx(2.05, abs=0.02)
+
+
+def test_nan_holes_and_zero_depth_are_ignored(params):
+    d = scene()
+    rng = np.random.default_rng(4)
+    d[rng.random(d.shape) < 0.3] = np.nan          # 30% holes
+    d[BOX[1]:BOX[1] + 10, :] = 0.0                  # zeros = no data
+    m = TargetDepthModel(params)
+    a = m.initialize(d, BOX)
+    assert a.evidence and m.depth == pytest.approx(2.0, abs=0.02)
+    assert 0.5 < a.valid_fraction < 0.75
+    assert a.occluder_fraction < 0.02
+
+
+def test_all_nan_box_is_no_evidence(params):
+    m = TargetDepthModel(params)
+    nan = np.full((H, W), np.nan, np.float32)
+    a = m.initialize(nan, BOX)
+    assert not a.evidence and not m.has_depth and math.isnan(a.target_depth)
+    m.initialize(scene(), BOX)
+    a = m.assess(nan, BOX)
+    assert not a.evidence and a.occluder_fraction == 0.0 and not a.target_found
+    assert a.hole_fraction == pytest.approx(1.0)    # all the depth seen at the update vanished
+
+
+def test_box_outside_image_and_bad_input(params):
+    m = TargetDepthModel(params)
+    m.initialize(scene(), BOX)
+    a = m.assess(scene(), (W - 20, 50, 80, 80))
+    assert a.inside_fraction == pytest.approx(0.25)
+    assert not m.assess(scene(), (W + 10, 50, 80, 80)).evidence
+    with pytest.raises(InputError):
+        m.assess(scene()[None], BOX)
+    with pytest.raises(InputError):
+        m.assess(scene().astype(np.uint16), BOX)
+    with pytest.raises(InputError):
+        m.assess(scene(), (0, 0, 0, 10))
+    with pytest.raises(InputError):
+        m.assess(scene(), (0, 0, float('nan'), 10))
+
+
+# ----------------------------------------------------------------------- state machine
+
+def A(p=0.0, found=True, evidence=True, depth=2.0, nearest=None, hole=0.0, inside=1.0):
+    """A scripted assessment of the candidate box."""
+    nearest = depth if nearest is None else nearest
+    return DepthAssessment(evidence, depth, 0.05, found and evidence, found and evidence,
+                           0.6 if found else 0.0, p, 1.0 if evidence else 0.0, hole, inside,
+                           nearest if evidence else float('nan'), 0.05)
+
+
+def run(machine, script):
+    return [machine.step(s, a) for s, a in script]
+
+
+def test_occlusion_cycle(params):
+    m = OcclusionStateMachine(params)
+    n_lost = params.occlusion.lost_after_frames
+    track = run(m, [(0.6, A())] * 20)
+    assert all(d.state == TRACKING and d.report_box and d.update_model and not d.redetect
+               for d in track)
+    assert track[-1].reference_score == pytest.approx(0.6)
+    # partial occlusion (20%) with a dip in score: still tracking, box reported
+    d = m.step(0.35, A(p=0.2))
+    assert d.state == TRACKING and d.report_box
+    # full occlusion: absent, frozen, enlarged search
+    occ = run(m, [(0.1, A(p=0.97, found=False))] * n_lost)
+    assert all(d.state == OCCLUDED and not d.report_box and not d.update_model
+               and not d.commit and d.redetect and d.search_factor > 1 for d in occ)
+    d = m.step(0.1, A(p=0.97, found=False))
+    assert d.state == LOST and not d.report_box and not d.update_model and d.redetect
+    # good appearance but the candidate is not at the target depth: stay lost
+    assert m.step(0.6, A(found=False, depth=2.0, nearest=3.5)).state == LOST
+    # depth agrees but appearance poor: stay lost
+    assert m.step(0.2, A()).state == LOST
+    # both agree: tracking again, committed, but no training on the first frame back
+    d = m.step(0.55, A())
+    assert d.state == TRACKING and d.report_box and d.commit and not d.update_model
+    d = m.step(0.6, A())
+    assert d.state == TRACKING and d.update_model
+    # the score reference did not absorb occlusion-time scores
+    assert d.reference_score == pytest.approx(0.6)
+
+
+def test_partially_visible_target_is_reported_while_occluded(params):
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    d = m.step(0.2, A(p=0.6, found=True))       # 60% covered, the rest still seen
+    assert d.state == OCCLUDED and d.report_box and not d.update_model
+    d = m.step(0.05, A(p=1.0, found=False))
+    assert d.state == OCCLUDED and not d.report_box
+    d = m.step(0.5, A(p=0.1))                   # uncovered
+    assert d.state == TRACKING and not d.update_model
+
+
+def test_occluder_with_good_score_does_not_occlude_but_freezes(params):
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    d = m.step(0.5, A(p=0.5))
+    assert d.state == TRACKING and d.report_box and not d.update_model
+
+
+def test_distractor_at_other_depth_is_rejected_during_reacquisition(params):
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    m.step(0.1, A(p=1.0, found=False))
+    for _ in range(params.occlusion.reacquire_frames - 1):   # fewer than the appearance-only limit
+        d = m.step(0.9, A(found=False, nearest=3.0))
+        assert d.state == OCCLUDED and not d.report_box and not d.commit
+
+
+def test_lost_target_reacquired_on_appearance_at_a_steady_new_depth(params):
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    run(m, [(0.05, A(p=1.0, found=False))] * (params.occlusion.lost_after_frames + 1))
+    assert m.state == LOST
+    n = params.occlusion.reacquire_frames
+    ds = run(m, [(0.6, A(found=False, nearest=3.0))] * n)
+    assert all(d.state == LOST for d in ds[:-1])
+    assert ds[-1].state == TRACKING and ds[-1].reseed_depth
+
+
+def test_no_depth_evidence(params):
+    m = OcclusionStateMachine(params.with_overrides({'occlusion.holes_as_occluder': False}))
+    run(m, [(0.6, A())] * 10)
+    # all-NaN box: no occlusion from depth; a good score keeps tracking
+    d = m.step(0.55, A(evidence=False))
+    assert d.state == TRACKING and d.report_box
+    # a low score without depth evidence is not an occlusion (it becomes LOST only if it lasts)
+    d = m.step(0.15, A(evidence=False))
+    assert d.state == TRACKING and not d.update_model
+    ds = run(m, [(0.1, A(evidence=False))] * params.occlusion.lost_low_score_frames)
+    assert ds[-1].state == LOST
+    # re-detection on appearance alone needs the stricter ratio
+    assert m.step(0.35, A(evidence=False)).state == LOST
+    assert m.step(0.45, A(evidence=False)).state == TRACKING
+
+
+def test_vanished_depth_counts_as_near_occluder(params):
+    m = OcclusionStateMachine(params)       # holes_as_occluder: true
+    run(m, [(0.6, A())] * 10)
+    assert m.step(0.6, A(evidence=False, hole=0.9)).state == TRACKING   # good score: not occluded
+    assert m.step(0.1, A(evidence=False, hole=0.9)).state == OCCLUDED
+
+
+def test_target_leaving_the_image_is_lost(params):
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    assert m.step(0.5, A(inside=0.5)).state == TRACKING
+    d = m.step(0.1, A(inside=0.1))
+    assert d.state == LOST and not d.report_box
+
+
+def test_depth_conflict_freezes_then_reseeds(params):
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    n = params.occlusion.depth_reseed_frames
+    ds = run(m, [(0.6, A(found=False, nearest=3.0))] * n)
+    assert all(d.state == TRACKING and not d.update_model for d in ds)
+    assert not any(d.reseed_depth for d in ds[:-1]) and ds[-1].reseed_depth
+
+
+def test_non_finite_score_is_treated_as_zero(params):
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    d = m.step(float('nan'), A(p=1.0, found=False))
+    assert d.state == OCCLUDED
+
+
+# ----------------------------------------------------------------------- depth-aided scale
+
+def test_depth_scale_factor_is_inverse_depth():
+    for z in (1.0, 1.5, 3.0, 4.0):
+        assert depth_scale_factor(2.0, z) == pytest.approx(2.0 / z)
+    assert depth_scale_factor(2.0, 20.0, min_factor=0.4) == 0.4
+    assert depth_scale_factor(2.0, 0.5, max_factor=2.2) == 2.2
+    assert depth_scale_factor(2.0, float('nan')) is None
+    assert depth_scale_factor(2.0, 0.0) is None
+
+
+def test_depth_scale_smoothing_converges_and_damps_noise():
+    # geometric convergence in log space: after n steps log-error is (1 - a)^n of the start
+    s = 1.0
+    for _ in range(10):
+        s = depth_scale_factor(2.0, 1.0, s, smoothing=0.5)
+    assert s == pytest.approx(2.0, rel=1e-3)
+    rng = np.random.default_rng(0)
+    zs = 2.0 * np.exp(rng.normal(0, 0.05, 400))
+    raw = [depth_scale_factor(2.0, z) for z in zs]
+    s, smooth = 1.0, []
+    for z in zs:
+        s = depth_scale_factor(2.0, z, s, smoothing=0.3)
+        smooth.append(s)
+    assert np.std(np.log(smooth)) < 0.6 * np.std(np.log(raw))
+
+
+def test_scale_search_factors():
+    assert scale_search_factors(None, 1.0, 'combine', 1.02, 3) is None
+    assert scale_search_factors(1.2, 1.0, 'off', 1.02, 3) is None
+    assert scale_search_factors(1.2, 0.8, 'replace', 1.02, 3) == [pytest.approx(1.5)]
+    f = scale_search_factors(1.2, 1.0, 'combine', 1.02, 3)
+    assert f == pytest.approx([1.2 / 1.02, 1.2, 1.2 * 1.02])
+
+
+def test_depth_scale_mode_is_checked(params):
+    with pytest.raises(ValueError, match='mode'):
+        DepthScale(params.with_overrides({'depth_scale.mode': 'sometimes'}))
+
+
+# ----------------------------------------------------------------------- handler
+
+def test_handler_tracks_depth_scale_and_freezes_on_occlusion(params):
+    h = OcclusionHandler(params.with_overrides({'depth_scale.smoothing': 1.0}))
+    h.initialize(scene(target=2.0), BOX, scale=1.0)
+    for i, z in enumerate(np.linspace(2.0, 1.6, 9)):        # approaching: 50 mm per frame
+        d = h.step(scene(target=float(z), seed=i), BOX, 0.6, scale=1.0)
+        assert d.state == TRACKING and d.update_model
+    assert d.depth_scale == pytest.approx(2.0 / 1.6, rel=0.02)
+    assert d.target_depth == pytest.approx(1.6, abs=0.02)
+    assert h.scale_factors(1.0) == pytest.approx([1.25 / 1.02, 1.25, 1.25 * 1.02], rel=0.02)
+    d = h.step(occlude(scene(target=1.6), 0.8, 1.0), BOX, 0.1)
+    assert d.state == OCCLUDED and not d.report_box and d.target_depth is None
+    assert h.depth_model.depth == pytest.approx(1.6, abs=0.02)   # not learned from the occluder
+
+
+def test_handler_seeds_depth_late_and_disabled_mode(params):
+    h = OcclusionHandler(params)
+    h.initialize(np.full((H, W), np.nan, np.float32), BOX, scale=1.0)
+    assert not h.depth_model.has_depth
+    d = h.step(scene(), BOX, 0.6, scale=1.3)
+    assert h.depth_model.depth == pytest.approx(2.0, abs=0.02)
+    assert d.depth_scale == pytest.approx(1.3)          # reference taken at the seeding frame
+    off = OcclusionHandler(params.with_overrides({'occlusion.enabled': False,
+                                                  'depth_scale.mode': 'off'}))
+    off.initialize(scene(), BOX)
+    d = off.step(occlude(scene(), 1.0, 1.0), BOX, 0.01)
+    assert d.state == TRACKING and d.report_box and d.update_model and d.assessment is None
