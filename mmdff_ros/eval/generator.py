@@ -1,0 +1,521 @@
+"""Rendered RGB-D sequences with exact ground truth (ROS-free).
+
+A pinhole camera (1.3 m above the floor, pitched 12 degrees down, f = 550 px at 640 x 480) looks into
+a closed room (floor, ceiling, three walls: gravity and height are meaningful for HHA) with static
+clutter boxes. The target is a textured cuboid moving in 3-D; every surface is ray-cast per pixel,
+so colour and depth agree exactly. Each attribute is one named scenario (``ATTRIBUTES``).
+
+Depth is made Kinect-like: Gaussian noise with the DS-KCF noise model
+sigma(z) = 2.3 + 0.00055 z + 2.35e-6 z^2 (mm, z in mm; tracker-facts section 7), holes at depth
+discontinuities and in the projector shadow left of near objects, random dropouts, NaN outside the
+valid range [0.5, 4.5] m, and quantisation to millimetres.
+
+Ground truth (the definition every test and metric here relies on): the box is the bounding box of
+the target's full projected silhouette (convex hull of its 8 projected corners, which is exact for a
+cuboid), clipped to the image, in the (x, y, w, h) top-left convention where pixel (i, j) spans
+[i, i+1) x [j, j+1). It is ``None`` while less than ``MIN_VISIBLE_FRACTION`` of the silhouette area
+is visible in the image (fully occluded or out of view).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Sequence
+
+import cv2
+import numpy as np
+
+from ..frame import Frame, Intrinsics
+
+ATTRIBUTES = ('translation', 'full_occlusion', 'partial_occlusion', 'fast_motion',
+              'scale_change', 'illumination', 'camera_motion', 'small_target')
+
+FPS = 30.0                    # frame rate of the generated stream (stamps are i / FPS)
+FOCAL_640 = 550.0             # focal length (px) at 640 px width; scales with the image width
+CAMERA_HEIGHT = 1.3           # m above the floor
+CAMERA_PITCH = math.radians(12.0)  # downward tilt
+ROOM = dict(x_min=-2.6, x_max=2.6, ceiling=2.7, back=4.2)  # floor at y = 0, world y up
+DOOR = dict(x_min=0.9, x_max=1.8, top=2.0, corridor=6.5)  # open door in the back wall: beyond range
+DEPTH_RANGE = (0.5, 4.5)      # m; outside -> NaN (Kinect-like working range)
+MIN_VISIBLE_FRACTION = 0.1    # GT absent below this visible fraction of the silhouette
+LIGHT_DIR = np.array([-0.35, 0.85, -0.4])  # towards the light (world), normalised below
+TEXTURE_SIZE = 128            # object texture side (px)
+
+Box = tuple[float, float, float, float]
+
+
+class GeneratorError(ValueError):
+    """Unknown attribute or unusable generator arguments."""
+
+
+@dataclass
+class GeneratedSequence:
+    """A rendered sequence: ``boxes[i]`` is the exact ground truth of ``frames[i]`` (None: absent)."""
+    name: str
+    frames: list[Frame]
+    boxes: list[Optional[Box]]
+    attributes: tuple[str, ...]
+    visible_fraction: list[float] = field(default_factory=list)  # per frame, of the silhouette
+    masks: Optional[list[np.ndarray]] = None  # visible target pixels (H x W bool), on request
+
+
+@dataclass
+class Cuboid:
+    """A textured box: centre (world, m), half extents (m), yaw about world y (rad)."""
+    center: np.ndarray
+    half: np.ndarray
+    yaw: float
+    texture: np.ndarray
+
+    def rotation(self) -> np.ndarray:
+        return _rot_y(self.yaw)
+
+    def corners(self) -> np.ndarray:
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+        return self.center + (signs * self.half) @ self.rotation().T
+
+
+@dataclass
+class Scene:
+    """What one frame shows: camera pose, lighting, moving objects (index 0 is the target) and
+    static clutter (rendered once with the room while the camera stands still)."""
+    cam_pos: np.ndarray
+    cam_rot: np.ndarray        # R_wc: camera (x right, y down, z forward) -> world (y up)
+    objects: list[Cuboid]
+    static: list[Cuboid] = field(default_factory=list)
+    light_gain: float = 1.0
+    light_tint: np.ndarray = field(default_factory=lambda: np.ones(3))
+    light_dir: np.ndarray = field(default_factory=lambda: LIGHT_DIR / np.linalg.norm(LIGHT_DIR))
+
+
+def _rot_x(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _rot_y(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def _rot_z(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def camera_rotation(yaw: float = 0.0, pitch: float = CAMERA_PITCH, roll: float = 0.0) -> np.ndarray:
+    """R_wc for a camera yawed left/right, pitched down by ``pitch`` and rolled about its axis."""
+    flip = np.diag([1.0, -1.0, 1.0])  # camera y is down, world y is up
+    return _rot_y(yaw) @ _rot_x(pitch) @ flip @ _rot_z(roll)
+
+
+# ----------------------------------------------------------------------------- textures
+
+def _palette(rng: np.random.Generator, n: int = 5) -> np.ndarray:
+    """A few related colours (one hue family plus contrast), float RGB in [0, 255]."""
+    hue = rng.uniform(0, 180)
+    hsv = np.stack([np.clip(hue + rng.normal(0, 12, n), 0, 179) % 180,
+                    rng.uniform(90, 230, n), rng.uniform(60, 245, n)], axis=1)
+    hsv[0, 2] = rng.uniform(30, 70)  # one dark colour for contrast
+    rgb = cv2.cvtColor(hsv.astype(np.uint8)[None], cv2.COLOR_HSV2RGB)[0]
+    return rgb.astype(np.float64)
+
+
+def make_texture(rng: np.random.Generator, palette: np.ndarray, size: int = TEXTURE_SIZE) -> np.ndarray:
+    """Blobby low-frequency colour field + random shapes from ``palette`` + fine grain (uint8 RGB).
+
+    Textures drawn from the same palette look alike (that is what makes a distractor similar)."""
+    low = rng.random((6, 6, 1)).astype(np.float32)
+    low = cv2.resize(low, (size, size), interpolation=cv2.INTER_CUBIC)[..., None]
+    img = palette[1] * (0.6 + 0.4 * low) + palette[2] * (0.4 - 0.4 * low)
+    img = np.ascontiguousarray(np.clip(img, 0, 255).astype(np.uint8))
+    for _ in range(14):
+        color = tuple(float(c) for c in palette[rng.integers(0, len(palette))])
+        kind = rng.integers(0, 3)
+        p = rng.integers(0, size, 2)
+        r = int(rng.integers(size // 16, size // 4))
+        if kind == 0:
+            cv2.circle(img, (int(p[0]), int(p[1])), r, color, -1, cv2.LINE_AA)
+        elif kind == 1:
+            cv2.rectangle(img, (int(p[0]), int(p[1])), (int(p[0] + r), int(p[1] + r // 2 + 2)),
+                          color, -1, cv2.LINE_AA)
+        else:
+            q = rng.integers(0, size, 2)
+            cv2.line(img, (int(p[0]), int(p[1])), (int(q[0]), int(q[1])), color,
+                     int(rng.integers(2, 6)), cv2.LINE_AA)
+    grain = rng.normal(0, 6, img.shape)
+    return np.clip(img + grain, 0, 255).astype(np.uint8)
+
+
+def _room_textures(rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Tiled floor, plastered walls with posters (clutter), plain ceiling; 1 texel = 1 cm."""
+    tiles = np.zeros((200, 200, 3), np.float64)
+    tiles[:] = (150, 120, 90)
+    tiles[:100, :100] = tiles[100:, 100:] = (120, 95, 70)
+    tiles[[0, 99, 100, 199], :] = tiles[:, [0, 99, 100, 199]] = (60, 50, 40)
+    tiles += rng.normal(0, 8, tiles.shape)
+    wall_low = cv2.resize(rng.random((8, 8)).astype(np.float32), (400, 400),
+                          interpolation=cv2.INTER_CUBIC)
+    wall = np.stack([200 + 25 * wall_low, 195 + 20 * wall_low, 180 + 10 * wall_low], axis=2)
+    wall = np.ascontiguousarray(np.clip(wall + rng.normal(0, 5, wall.shape), 0, 255).astype(np.uint8))
+    for _ in range(3):  # posters: textured rectangles on the wall
+        poster = make_texture(rng, _palette(rng), 96)
+        x, y = (int(v) for v in rng.integers(10, 290, 2))
+        wall[y:y + 96, x:x + 96] = poster
+    ceiling = np.full((100, 100, 3), 225, np.float64) + rng.normal(0, 3, (100, 100, 3))
+    return {'floor': np.clip(tiles, 0, 255).astype(np.uint8), 'wall': wall,
+            'ceiling': np.clip(ceiling, 0, 255).astype(np.uint8)}
+
+
+# ----------------------------------------------------------------------------- rendering
+
+class Renderer:
+    """Ray-casts scenes into (colour, camera-z depth, object id) images; id -1 = room."""
+
+    def __init__(self, width: int, height: int, intrinsics: Intrinsics, room_textures):
+        self.width, self.height, self.K = width, height, intrinsics
+        u, v = np.meshgrid(np.arange(width, dtype=np.float64), np.arange(height, dtype=np.float64))
+        # Rays through pixel centres, scaled so that the ray parameter t is the camera z.
+        self.rays = np.stack([(u - intrinsics.cx) / intrinsics.fx,
+                              (v - intrinsics.cy) / intrinsics.fy, np.ones_like(u)], axis=2)
+        self.tex = room_textures
+        self._room_cache = None
+
+    def project(self, scene: Scene, points: np.ndarray) -> Optional[np.ndarray]:
+        """(N, 2) pixel-centre coordinates of world points, None if any is behind the camera."""
+        pc = (points - scene.cam_pos) @ scene.cam_rot
+        if np.any(pc[:, 2] < 0.05):
+            return None
+        return np.stack([self.K.fx * pc[:, 0] / pc[:, 2] + self.K.cx,
+                         self.K.fy * pc[:, 1] / pc[:, 2] + self.K.cy], axis=1)
+
+    def _background(self, scene: Scene):
+        """Albedo, depth and normals of the room and the static objects; cached while the camera
+        does not move."""
+        key = (scene.cam_pos.tobytes(), scene.cam_rot.tobytes(), id(scene.static))
+        if self._room_cache is not None and self._room_cache[0] == key:
+            return self._room_cache[1]
+        d = self.rays @ scene.cam_rot.T  # world directions
+        o = scene.cam_pos
+        planes = [  # (axis, value, normal sign, texture, texel per m, the two in-plane axes)
+            (1, 0.0, 1, 'floor', 100.0, (0, 2)), (1, ROOM['ceiling'], -1, 'ceiling', 100.0, (0, 2)),
+            (2, ROOM['back'], -1, 'wall', 100.0, (0, 1)), (0, ROOM['x_min'], 1, 'wall', 100.0, (2, 1)),
+            (0, ROOM['x_max'], -1, 'wall', 100.0, (2, 1))]
+        depth = np.full(d.shape[:2], np.inf)
+        albedo = np.zeros(d.shape, np.float32)
+        normal = np.zeros(d.shape, np.float64)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            for axis, value, sign, tex_name, texel, (a, b) in planes:
+                t = (value - o[axis]) / d[..., axis]
+                hit = (t > 0) & (t < depth)
+                if not hit.any():
+                    continue
+                p_a = o[a] + t * d[..., a]
+                p_b = o[b] + t * d[..., b]
+                tex = self.tex[tex_name]
+                colour = cv2.remap(tex, (p_a * texel).astype(np.float32),
+                                   (p_b * texel).astype(np.float32), cv2.INTER_LINEAR,
+                                   borderMode=cv2.BORDER_WRAP)
+                depth[hit] = t[hit]
+                albedo[hit] = colour[hit]
+                n = np.zeros(3)
+                n[axis] = sign
+                normal[hit] = n
+                if axis == 2:  # the open door shows a corridor beyond the depth range
+                    px, py = o[0] + t * d[..., 0], o[1] + t * d[..., 1]
+                    door = hit & (px > DOOR['x_min']) & (px < DOOR['x_max']) & (py < DOOR['top'])
+                    depth[door] = ((DOOR['corridor'] - o[2]) / d[..., 2])[door]
+                    albedo[door] = 70.0
+        self._draw(scene, scene.static, albedo, depth, normal, None)
+        result = (albedo, depth, normal)
+        self._room_cache = (key, result)
+        return result
+
+    def _cuboid(self, scene: Scene, obj: Cuboid, window):
+        """Ray/box slab intersection in the window (u0, v0, u1, v1): t, albedo, world normals."""
+        u0, v0, u1, v1 = window
+        rays = self.rays[v0:v1, u0:u1] @ scene.cam_rot.T   # world
+        rot = obj.rotation()
+        d = rays @ rot                                   # object frame
+        o = (scene.cam_pos - obj.center) @ rot
+        with np.errstate(divide='ignore', invalid='ignore'):
+            inv = 1.0 / np.where(np.abs(d) < 1e-12, 1e-12, d)
+            t1 = (-obj.half - o) * inv
+            t2 = (obj.half - o) * inv
+        t_near = np.minimum(t1, t2)
+        t_enter = t_near.max(axis=2)
+        t_exit = np.maximum(t1, t2).min(axis=2)
+        hit = (t_exit >= t_enter) & (t_enter > 0)
+        face = t_near.argmax(axis=2)                      # axis of the entry face
+        p = o + t_enter[..., None] * d
+        # Texture coordinates: the two in-face axes, normalised to [0, 1].
+        uv = (p / obj.half + 1.0) / 2.0
+        a_idx = np.where(face == 0, 2, 0)
+        b_idx = np.where(face == 1, 2, 1)
+        ta = np.take_along_axis(uv, a_idx[..., None], axis=2)[..., 0]
+        tb = np.take_along_axis(uv, b_idx[..., None], axis=2)[..., 0]
+        n_tex = obj.texture.shape[0] - 1
+        albedo = cv2.remap(obj.texture, (np.clip(ta, 0, 1) * n_tex).astype(np.float32),
+                           (np.clip(tb, 0, 1) * n_tex).astype(np.float32), cv2.INTER_LINEAR,
+                           borderMode=cv2.BORDER_REPLICATE)
+        sign = np.sign(np.take_along_axis(p, face[..., None], axis=2)[..., 0])
+        n_local = np.zeros(p.shape)
+        np.put_along_axis(n_local, face[..., None], sign[..., None], axis=2)
+        return np.where(hit, t_enter, np.inf), albedo, n_local @ rot.T
+
+    def render(self, scene: Scene):
+        """Noise-free (colour float RGB, camera-z depth, moving-object id (-1: none), projected
+        corners of each moving object or None)."""
+        albedo, depth, normal = self._background(scene)
+        albedo, depth, normal = albedo.copy(), depth.copy(), normal.copy()
+        ids = np.full(depth.shape, -1, np.int32)
+        silhouettes = self._draw(scene, scene.objects, albedo, depth, normal, ids)
+        shade = 0.45 + 0.55 * np.clip(normal @ scene.light_dir, 0, None)
+        colour = albedo * (shade * scene.light_gain)[..., None] * scene.light_tint
+        return colour, depth, ids, silhouettes
+
+    def _draw(self, scene, objects, albedo, depth, normal, ids):
+        """Z-buffer ``objects`` into the images in place; returns their projected corners."""
+        silhouettes = []
+        for k, obj in enumerate(objects):
+            uv = self.project(scene, obj.corners())
+            if uv is None:
+                silhouettes.append(None)
+                continue
+            silhouettes.append(uv)
+            u0 = max(int(math.floor(uv[:, 0].min())), 0)
+            v0 = max(int(math.floor(uv[:, 1].min())), 0)
+            u1 = min(int(math.ceil(uv[:, 0].max())) + 1, self.width)
+            v1 = min(int(math.ceil(uv[:, 1].max())) + 1, self.height)
+            if u1 <= u0 or v1 <= v0:
+                continue
+            t, alb, nrm = self._cuboid(scene, obj, (u0, v0, u1, v1))
+            win = (slice(v0, v1), slice(u0, u1))
+            nearer = t < depth[win]
+            depth[win][nearer] = t[nearer]
+            albedo[win][nearer] = alb[nearer]
+            normal[win][nearer] = nrm[nearer]
+            if ids is not None:
+                ids[win][nearer] = k
+        return silhouettes
+
+
+def kinect_noise_sigma_m(z_m: np.ndarray) -> np.ndarray:
+    """DS-KCF depth noise model sigma(z) (tracker-facts section 7), metres in and out."""
+    z_mm = z_m * 1000.0
+    return (2.3 + 0.00055 * z_mm + 2.35e-6 * z_mm ** 2) / 1000.0
+
+
+def sensor_depth(z: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Kinect-like measured depth (float32 m, NaN invalid) from the exact camera-z image."""
+    z = z.astype(np.float32)
+    measured = z + rng.standard_normal(z.shape).astype(np.float32) * kinect_noise_sigma_m(z)
+    kernel = np.ones((3, 3), np.uint8)
+    spread = cv2.dilate(z, kernel) - cv2.erode(z, kernel)
+    holes = (spread > 0.04 * z) & (rng.random(z.shape) < 0.7)   # flying pixels at edges
+    # Projector shadow: background pixels with a much nearer surface a few pixels to the right.
+    right_min = cv2.erode(z, np.ones((1, 7), np.uint8), anchor=(0, 0))
+    holes |= (z - right_min) > 0.15 * z
+    holes |= rng.random(z.shape) < 0.001                         # random dropouts
+    holes = cv2.dilate(holes.astype(np.uint8), np.ones((2, 2), np.uint8)).astype(bool)
+    measured[holes] = np.nan
+    with np.errstate(invalid='ignore'):
+        measured[(measured < DEPTH_RANGE[0]) | (measured > DEPTH_RANGE[1])] = np.nan
+    return (np.round(measured * 1000.0) / 1000.0).astype(np.float32)  # millimetre quantisation
+
+
+def sensor_colour(colour: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Slight optical blur and sensor noise, uint8 RGB."""
+    blurred = cv2.GaussianBlur(colour.astype(np.float32), (0, 0), 0.6)
+    noisy = blurred + rng.normal(0, 2.0, colour.shape).astype(np.float32)
+    return np.clip(np.round(noisy), 0, 255).astype(np.uint8)
+
+
+def ground_truth(silhouette: Optional[np.ndarray], visible_px: int, width: int,
+                 height: int) -> tuple[Optional[Box], float]:
+    """GT box (see module doc) and the visible fraction of the silhouette."""
+    if silhouette is None:
+        return None, 0.0
+    hull = cv2.convexHull(silhouette.astype(np.float32))
+    area = float(cv2.contourArea(hull))
+    fraction = min(visible_px / area, 1.0) if area > 0 else 0.0
+    if fraction < MIN_VISIBLE_FRACTION:
+        return None, fraction
+    # Pixel-centre coordinates -> top-left box convention (+0.5), clipped to the image.
+    x0 = max(silhouette[:, 0].min() + 0.5, 0.0)
+    y0 = max(silhouette[:, 1].min() + 0.5, 0.0)
+    x1 = min(silhouette[:, 0].max() + 0.5, float(width))
+    y1 = min(silhouette[:, 1].max() + 0.5, float(height))
+    if x1 - x0 < 1 or y1 - y0 < 1:
+        return None, fraction
+    return (float(x0), float(y0), float(x1 - x0), float(y1 - y0)), fraction
+
+
+# ----------------------------------------------------------------------------- scenarios
+
+def _height_for_row(z: float, row_angle: float = 0.0) -> float:
+    """World height that appears at the image row ``row_angle`` rad below the optical axis at depth z."""
+    return CAMERA_HEIGHT - z * math.tan(CAMERA_PITCH + row_angle)
+
+
+def _clutter(rng: np.random.Generator) -> list[Cuboid]:
+    """Static boxes on the floor and a shelf; textures from random (not the target's) palettes."""
+    specs = [((-1.5, 3.4), (0.35, 0.30, 0.30)), ((1.5, 3.0), (0.40, 0.40, 0.30)),
+             ((0.9, 3.8), (0.30, 0.55, 0.25)), ((-0.8, 3.9), (0.45, 0.20, 0.30)),
+             ((-2.1, 2.2), (0.25, 0.45, 0.25))]
+    boxes = []
+    for (x, z), half in specs:
+        half = np.array(half) * rng.uniform(0.85, 1.15)
+        boxes.append(Cuboid(np.array([x, half[1], z]), half, float(rng.uniform(-0.6, 0.6)),
+                            make_texture(rng, _palette(rng))))
+    return boxes
+
+
+def _scenario(attribute: str, rng: np.random.Generator, n: int):
+    """A function frame index -> Scene, plus the static parts it uses."""
+    target_palette = _palette(rng)
+    target_tex = make_texture(rng, target_palette)
+    clutter = _clutter(rng)
+    size = 0.08 if attribute == 'small_target' else 0.30
+    half = np.array([size / 2, size / 2, size / 2]) * np.array([1.0, 1.1, 0.8])
+    phase = rng.uniform(0, 2 * math.pi, 4)
+    # Similar-looking distractor: same palette, different layout (partial occlusion).
+    distractor_tex = make_texture(rng, target_palette)
+    occluder_tex = make_texture(rng, _palette(rng))
+
+    def at(i: int) -> Scene:
+        s = i / FPS                      # seconds
+        u = i / max(n - 1, 1)            # sequence fraction for scheduled events
+        yaw_cam, roll_cam, cam_pos = 0.0, 0.0, np.array([0.0, CAMERA_HEIGHT, 0.0])
+        x = 0.45 * math.sin(2 * math.pi * s / 4.0 + phase[0])
+        z = 2.2 + 0.25 * math.sin(2 * math.pi * s / 5.0 + phase[1])
+        row = 0.08 * math.sin(2 * math.pi * s / 3.0 + phase[2])
+        yaw = 0.5 * math.sin(2 * math.pi * s / 6.0 + phase[3])
+        extra: list[Cuboid] = []
+        gain, tint = 1.0, np.ones(3)
+        light = LIGHT_DIR.copy()
+        if attribute == 'fast_motion':   # ~40 px/frame peak at 30 Hz
+            x = 0.8 * math.sin(2 * math.pi * s / 1.0 + phase[0])
+            row = 0.14 * math.sin(2 * math.pi * s / 0.8 + phase[2])
+        elif attribute == 'scale_change':  # 1.3 m <-> 3.8 m
+            z = 2.55 - 1.25 * math.cos(2 * math.pi * u)
+            x = 0.15 * math.sin(2 * math.pi * s / 4.0 + phase[0])
+        elif attribute == 'full_occlusion':  # a panel nearer than the target sweeps across it
+            x = -0.3 + 0.6 * u
+            z, row = 2.2, 0.0
+            panel_half = np.array([0.35, 0.8, 0.03])
+            extra.append(Cuboid(np.array([1.2 - 2.4 * u, 0.8, 1.4]), panel_half, 0.0, occluder_tex))
+        elif attribute == 'partial_occlusion':  # similar box passes in front, covering ~half
+            x = 0.1 * math.sin(2 * math.pi * s / 4.0 + phase[0])
+            z, row = 2.2, 0.0
+            zd = 1.7
+            offset = -(half[1] / z + half[1] / zd) * 0.5   # rows: half the target covered
+            extra.append(Cuboid(np.array([-1.0 + 2.0 * u, _height_for_row(zd, offset), zd]),
+                                half.copy(), 0.3, distractor_tex))
+        elif attribute == 'illumination':  # dim to 30 %, warm tint, moving light, then bright
+            gain = float(np.interp(u, [0, 0.3, 0.5, 0.7, 1.0], [1.0, 0.3, 0.3, 1.3, 1.0]))
+            tint = np.array([1.0, 0.9 + 0.1 * gain / 1.3, 0.75 + 0.25 * gain / 1.3])
+            light = np.array([math.sin(2 * math.pi * u) * 0.8, 0.8, -0.4])
+        elif attribute == 'camera_motion':  # pan +-14 degrees with hand-held shake
+            yaw_cam = 0.25 * math.sin(2 * math.pi * s / 3.0)
+            yaw_cam += 0.012 * math.sin(2 * math.pi * s * 4.7) + 0.008 * math.sin(2 * math.pi * s * 7.3)
+            roll_cam = 0.01 * math.sin(2 * math.pi * s * 3.1)
+            cam_pos = cam_pos + np.array([0.03 * math.sin(2 * math.pi * s * 2.3),
+                                          0.02 * math.sin(2 * math.pi * s * 5.1), 0.0])
+            x = 0.5 * math.sin(2 * math.pi * s / 3.0 + 0.3)   # the camera follows, loosely
+        elif attribute == 'small_target':
+            z = 2.8 + 0.2 * math.sin(2 * math.pi * s / 5.0 + phase[1])
+        target = Cuboid(np.array([x, _height_for_row(z, row), z]), half, yaw, target_tex)
+        return Scene(cam_pos, camera_rotation(yaw_cam, roll=roll_cam), [target] + extra, clutter,
+                     gain, tint, light / np.linalg.norm(light))
+
+    return at
+
+
+def default_intrinsics(width: int, height: int) -> Intrinsics:
+    """The generator's camera: 550 px focal at 640 px width, principal point at the centre."""
+    f = FOCAL_640 * width / 640.0
+    return Intrinsics(f, f, (width - 1) / 2.0, (height - 1) / 2.0)
+
+
+def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
+                      size: tuple[int, int] = (640, 480),
+                      return_masks: bool = False) -> GeneratedSequence:
+    """Render one scenario; deterministic for (attribute, n_frames, seed, size).
+
+    Motion is defined in seconds (30 Hz stamps); scheduled events (occluder passes, dimming, the
+    depth sweep) in fractions of the sequence, so short sequences still contain them."""
+    if attribute not in ATTRIBUTES:
+        raise GeneratorError(f'unknown attribute {attribute!r}; choose from {", ".join(ATTRIBUTES)}')
+    if n_frames < 1:
+        raise GeneratorError(f'n_frames must be >= 1, got {n_frames}')
+    width, height = (int(v) for v in size)
+    if width < 64 or height < 48:
+        raise GeneratorError(f'image size {width}x{height} is too small (min 64x48)')
+    rng = np.random.default_rng([seed, ATTRIBUTES.index(attribute)])
+    K = default_intrinsics(width, height)
+    renderer = Renderer(width, height, K, _room_textures(rng))
+    scene_at = _scenario(attribute, rng, n_frames)
+    frames, boxes, fractions, masks = [], [], [], []
+    for i in range(n_frames):
+        noise = np.random.default_rng([seed, ATTRIBUTES.index(attribute), i])
+        colour, depth, ids, silhouettes = renderer.render(scene_at(i))
+        box, fraction = ground_truth(silhouettes[0], int(np.count_nonzero(ids == 0)), width, height)
+        frames.append(Frame(sensor_colour(colour, noise), sensor_depth(depth, noise), K, i / FPS))
+        boxes.append(box)
+        fractions.append(fraction)
+        if return_masks:
+            masks.append(ids == 0)
+    name = attribute if seed == 0 else f'{attribute}_seed{seed}'
+    return GeneratedSequence(name, frames, boxes, (attribute,), fractions,
+                             masks if return_masks else None)
+
+
+def write_vot_rgbd(seq: GeneratedSequence, folder: str | Path) -> Path:
+    """Write ``seq`` in the VOT-RGBD layout (lossless PNG colour, uint16 mm depth with 0 invalid,
+    groundtruth.txt with nan rows, intrinsics.txt 'fx fy cx cy'); returns the folder."""
+    folder = Path(folder)
+    (folder / 'color').mkdir(parents=True, exist_ok=True)
+    (folder / 'depth').mkdir(parents=True, exist_ok=True)
+    for i, frame in enumerate(seq.frames, start=1):
+        cv2.imwrite(str(folder / 'color' / f'{i:08d}.png'), cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR))
+        mm = np.nan_to_num(np.round(frame.depth * 1000.0), nan=0.0)
+        cv2.imwrite(str(folder / 'depth' / f'{i:08d}.png'), np.clip(mm, 0, 65535).astype(np.uint16))
+    lines = ['nan,nan,nan,nan' if b is None else ','.join(f'{v:.4f}' for v in b) for b in seq.boxes]
+    (folder / 'groundtruth.txt').write_text('\n'.join(lines) + '\n')
+    K = seq.frames[0].intrinsics
+    (folder / 'intrinsics.txt').write_text(f'{K.fx} {K.fy} {K.cx} {K.cy}\n')
+    for attribute in seq.attributes:  # VOT-style per-frame tag: 1 where the attribute applies
+        (folder / f'{attribute}.tag').write_text('1\n' * len(seq.frames))
+    return folder
+
+
+def main(argv: Optional[Sequence[str]] = None) -> None:
+    """``generate_sequences``: write the generated set in the VOT-RGBD layout."""
+    ap = argparse.ArgumentParser(description='Render RGB-D sequences with exact ground truth '
+                                             '(VOT-RGBD layout, one folder per attribute).')
+    ap.add_argument('--output', '-o', required=True, help='folder to write the sequences into')
+    ap.add_argument('--attributes', default=','.join(ATTRIBUTES),
+                    help='comma-separated subset of: ' + ', '.join(ATTRIBUTES))
+    ap.add_argument('--frames', type=int, default=100, help='frames per sequence')
+    ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--size', default='640x480', help='WIDTHxHEIGHT')
+    args = ap.parse_args(argv)
+    try:
+        width, height = (int(v) for v in args.size.lower().split('x'))
+    except ValueError:
+        ap.error(f'--size must look like 640x480, got {args.size!r}')
+    for attribute in [a.strip() for a in args.attributes.split(',') if a.strip()]:
+        try:
+            seq = generate_sequence(attribute, args.frames, args.seed, (width, height))
+        except GeneratorError as exc:
+            ap.error(str(exc))
+        path = write_vot_rgbd(seq, Path(args.output) / seq.name)
+        absent = sum(b is None for b in seq.boxes)
+        print(f'{path}: {len(seq.frames)} frames, {absent} with the target absent')
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,142 @@
+import cv2
+import numpy as np
+import pytest
+
+from mmdff_ros.eval import generator
+from mmdff_ros.eval.generator import (ATTRIBUTES, GeneratorError, generate_sequence,
+                                      kinect_noise_sigma_m, sensor_depth, write_vot_rgbd)
+from mmdff_ros.frame import Frame
+
+SIZE = (320, 240)
+
+
+@pytest.fixture(scope='module')
+def sequences():
+    return {a: generate_sequence(a, n_frames=24, size=SIZE, return_masks=True) for a in ATTRIBUTES}
+
+
+def centres(seq):
+    return np.array([(b[0] + b[2] / 2, b[1] + b[3] / 2) for b in seq.boxes if b is not None])
+
+
+def test_every_attribute_renders_valid_frames_and_boxes(sequences):
+    for attribute, seq in sequences.items():
+        assert seq.name == attribute and seq.attributes == (attribute,)
+        assert len(seq.frames) == len(seq.boxes) == 24
+        for frame, box in zip(seq.frames, seq.boxes):
+            assert isinstance(frame, Frame) and frame.color.shape == (240, 320, 3)
+            if box is not None:
+                x, y, w, h = box
+                assert 0 <= x and 0 <= y and x + w <= 320 and y + h <= 240 and w > 2 and h > 2
+        assert seq.boxes[0] is not None, attribute  # initialisable
+        stamps = [f.stamp for f in seq.frames]
+        assert np.allclose(np.diff(stamps), 1 / 30)
+
+
+def test_deterministic_with_the_seed():
+    a = generate_sequence('translation', n_frames=3, size=SIZE)
+    b = generate_sequence('translation', n_frames=3, size=SIZE)
+    c = generate_sequence('translation', n_frames=3, size=SIZE, seed=1)
+    assert all(np.array_equal(f.color, g.color) for f, g in zip(a.frames, b.frames))
+    assert all(np.array_equal(f.depth, g.depth, equal_nan=True) for f, g in zip(a.frames, b.frames))
+    assert a.boxes == b.boxes
+    assert c.name == 'translation_seed1' and not np.array_equal(a.frames[0].color, c.frames[0].color)
+
+
+def test_box_is_the_tight_extent_of_the_visible_target(sequences):
+    seq = sequences['translation']
+    for box, mask, frac in zip(seq.boxes, seq.masks, seq.visible_fraction):
+        ys, xs = np.nonzero(mask)
+        assert frac > 0.95
+        # Pixel i spans [i, i+1): the mask's extent, within one pixel of the exact silhouette.
+        assert abs(xs.min() - box[0]) <= 1 and abs(xs.max() + 1 - (box[0] + box[2])) <= 1
+        assert abs(ys.min() - box[1]) <= 1 and abs(ys.max() + 1 - (box[1] + box[3])) <= 1
+
+
+def test_full_occlusion_has_a_contiguous_absent_run_and_a_nearer_occluder(sequences):
+    seq = sequences['full_occlusion']
+    absent = np.array([b is None for b in seq.boxes])
+    idx = np.nonzero(absent)[0]
+    assert 2 <= len(idx) <= 12 and np.all(np.diff(idx) == 1)
+    assert not absent[:idx[0]].any() and not absent[idx[-1] + 1:].any()
+    assert all(f < generator.MIN_VISIBLE_FRACTION for f in np.array(seq.visible_fraction)[idx])
+    # Just before the target vanishes the occluder covers it partly, and it is nearer.
+    k = idx[0] - 1
+    x, y, w, h = (int(round(v)) for v in seq.boxes[k])
+    region = seq.frames[k].depth[y:y + h, x:x + w]
+    target_z = np.nanmedian(seq.frames[0].depth[seq.masks[0]])
+    assert np.nanmin(region) < target_z - 0.5
+
+
+def test_partial_occlusion_by_a_similar_distractor(sequences):
+    seq = sequences['partial_occlusion']
+    assert all(b is not None for b in seq.boxes)
+    assert 0.2 < min(seq.visible_fraction) < 0.8
+    # The distractor has the target's palette: hue histograms of the two agree.
+    k = int(np.argmin(seq.visible_fraction))
+    x, y, w, h = (int(round(v)) for v in seq.boxes[k])
+    hsv = cv2.cvtColor(seq.frames[k].color, cv2.COLOR_RGB2HSV)
+    occluded = np.zeros(seq.masks[k].shape, bool)
+    occluded[y:y + h, x:x + w] = ~seq.masks[k][y:y + h, x:x + w]
+    occluded &= seq.frames[k].depth < np.nanmedian(seq.frames[k].depth[seq.masks[k]]) - 0.2
+    h_t = np.histogram(hsv[..., 0][seq.masks[0]], 18, (0, 180))[0] / seq.masks[0].sum()
+    h_d = np.histogram(hsv[..., 0][occluded], 18, (0, 180))[0] / max(occluded.sum(), 1)
+    assert occluded.sum() > 100 and np.minimum(h_t, h_d).sum() > 0.5
+
+
+def test_motion_scale_illumination_camera_and_size_attributes(sequences):
+    step = np.linalg.norm(np.diff(centres(sequences['fast_motion']), axis=0), axis=1)
+    slow = np.linalg.norm(np.diff(centres(sequences['translation']), axis=0), axis=1)
+    assert step.max() > 15 and step.max() > 4 * slow.max()  # 320 px wide: ~20 px/frame peak
+    widths = [b[2] for b in sequences['scale_change'].boxes]
+    assert max(widths) / min(widths) > 2.0
+    brightness = [f.color.mean() for f in sequences['illumination'].frames]
+    assert max(brightness) / min(brightness) > 2.5
+    assert max(b[2] for b in sequences['small_target'].boxes) < 15
+    # The camera pans: the static room moves in the image, unlike the static-camera sequence.
+    def background_change(seq):
+        return np.abs(seq.frames[8].color.astype(int) - seq.frames[0].color.astype(int))[:60].mean()
+    assert background_change(sequences['camera_motion']) > 5 * background_change(sequences['translation'])
+
+
+def test_kinect_like_depth():
+    z = np.full((200, 200), 1.0, np.float32)
+    z[:, 100:] = 3.0
+    d = sensor_depth(z, np.random.default_rng(0))
+    assert np.allclose(d[np.isfinite(d)] * 1000, np.round(d[np.isfinite(d)] * 1000), atol=1e-3)
+    near, far = d[:, 10:90], d[:, 115:190]
+    assert np.nanstd(far) / np.nanstd(near) == pytest.approx(
+        kinect_noise_sigma_m(3.0) / kinect_noise_sigma_m(1.0), rel=0.15)
+    assert kinect_noise_sigma_m(3.0) == pytest.approx((2.3 + 0.00055 * 3000 + 2.35e-6 * 3000 ** 2) / 1000)
+    assert np.isnan(d[:, 98:102]).mean() > 0.5          # hole at the depth edge
+    shadowed = sensor_depth(z[:, ::-1].copy(), np.random.default_rng(0))  # near surface right
+    assert np.isnan(shadowed[:, 94:100]).mean() > 0.9     # projector shadow left of it
+    assert np.isnan(near).mean() < 0.02
+    out = sensor_depth(np.array([[0.2, 2.0, 9.0]] * 3, np.float32), np.random.default_rng(0))
+    assert np.isnan(out[1, 0]) and np.isnan(out[1, 2])  # too near / too far
+
+
+def test_bad_arguments():
+    with pytest.raises(GeneratorError, match='unknown attribute'):
+        generate_sequence('teleport')
+    with pytest.raises(GeneratorError, match='n_frames'):
+        generate_sequence('translation', n_frames=0)
+
+
+def test_write_vot_rgbd_and_cli(tmp_path):
+    seq = generate_sequence('full_occlusion', n_frames=24, size=SIZE)
+    folder = write_vot_rgbd(seq, tmp_path / 'seq')
+    depth = cv2.imread(str(folder / 'depth' / '00000001.png'), cv2.IMREAD_UNCHANGED)
+    assert depth.dtype == np.uint16
+    expected = np.nan_to_num(seq.frames[0].depth * 1000, nan=0).round()
+    assert np.array_equal(depth, expected.astype(np.uint16))
+    colour = cv2.imread(str(folder / 'color' / '00000024.png'))[..., ::-1]
+    assert np.array_equal(colour, seq.frames[-1].color)
+    lines = (folder / 'groundtruth.txt').read_text().split()
+    assert len(lines) == 24 and sum(line == 'nan,nan,nan,nan' for line in lines) == \
+        sum(b is None for b in seq.boxes)
+    fx, fy, cx, cy = map(float, (folder / 'intrinsics.txt').read_text().split())
+    assert fx == seq.frames[0].intrinsics.fx and cy == seq.frames[0].intrinsics.cy
+    generator.main(['--output', str(tmp_path / 'set'), '--attributes', 'small_target',
+                    '--frames', '2', '--size', '160x120'])
+    assert len(list((tmp_path / 'set' / 'small_target' / 'color').glob('*.png'))) == 2
