@@ -1,0 +1,428 @@
+"""The tracker node through real rclpy, in one process, launch-free.
+
+A test node (``Driver``) publishes colour + depth + camera_info and listens to the outputs; both
+spin on one executor (``ros_executor`` in conftest.py). Plumbing tests use ``IdentityTracker``
+(a got-10k style stand-in, injected with ``tracker_factory``); the tracking tests use the real
+tracker on generated sequences with exact ground truth.
+"""
+import math
+import time
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped, PolygonStamped
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
+from std_msgs.msg import Header
+from std_srvs.srv import Trigger
+
+from mmdff_ros.frame import IDLE, TRACKING, Frame, Intrinsics, TrackResult
+from mmdff_ros.params import load_params
+from mmdff_ros.ros.image_conversion import (image_to_numpy, intrinsics_to_camera_info,
+                                            numpy_to_image)
+from mmdff_ros.ros.node import TrackerNode
+
+W, H = 64, 48
+INTRINSICS = Intrinsics(60.0, 60.0, 31.5, 23.5)
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+BEST_EFFORT = qos_profile_sensor_data
+
+
+class IdentityTracker:
+    """Stand-in: reports the initial box on every frame (got-10k IdentityTracker)."""
+
+    def __init__(self, params=None):
+        self.params = params
+        self.box = None
+        self.debug = False
+        self.debug_calls = []
+        self.tracked = 0
+
+    def _result(self, score):
+        self.debug_calls.append(self.debug)
+        debug = None
+        if self.debug:
+            debug = {'features': np.full((8, 8, 3), 100, np.uint8),
+                     'response': np.linspace(0, 1, 64, dtype=np.float32).reshape(8, 8)}
+        return TrackResult(self.box, score, TRACKING, timings={'total': 0.5}, debug=debug)
+
+    def initialize(self, frame, box):
+        self.box = tuple(box)
+        return self._result(1.0)
+
+    def track(self, frame):
+        self.tracked += 1
+        return self._result(0.9)
+
+    def reset(self):
+        self.box = None
+
+
+def synthetic_frame(depth_m=2.0, width=W, height=H, seed=0):
+    rng = np.random.default_rng(seed)
+    color = rng.integers(0, 256, (height, width, 3), dtype=np.uint8)
+    depth = np.full((height, width), depth_m, np.float32)
+    return Frame(color, depth, INTRINSICS)
+
+
+def make_header(stamp_ns, frame_id='camera_color_optical_frame'):
+    header = Header(frame_id=frame_id)
+    header.stamp.sec, header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    return header
+
+
+def header_ns(header):
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+
+
+def color_msg(frame, stamp_ns, encoding='rgb8'):
+    rgb = frame.color
+    pixels = {'rgb8': rgb, 'bgr8': rgb[..., ::-1],
+              'mono8': rgb.mean(axis=2).astype(np.uint8)}[encoding]
+    return numpy_to_image(pixels, encoding, make_header(stamp_ns))
+
+
+def depth_msg(frame, stamp_ns, encoding='16UC1'):
+    d = frame.depth
+    if encoding == '16UC1':
+        pixels = np.where(np.isfinite(d), np.round(d * 1000), 0).astype(np.uint16)
+    else:
+        pixels = d.astype(np.float32)
+    return numpy_to_image(pixels, encoding, make_header(stamp_ns))
+
+
+class Driver(Node):
+    """Publishes the camera topics and records everything the tracker node outputs."""
+
+    def __init__(self, context, qos=BEST_EFFORT, tracker='/tracker'):
+        super().__init__('test_driver', context=context)
+        self.pub_color = self.create_publisher(Image, 'color/image_raw', qos)
+        self.pub_depth = self.create_publisher(Image, 'depth/image_raw', qos)
+        self.pub_info = self.create_publisher(CameraInfo, 'color/camera_info', qos)
+        self.pub_roi = self.create_publisher(RegionOfInterest, f'{tracker}/init_roi', RELIABLE)
+        self.reset_client = self.create_client(Trigger, f'{tracker}/reset')
+        self.bbox, self.target, self.status, self.diagnostics, self.debug = [], [], [], [], []
+        self.create_subscription(PolygonStamped, f'{tracker}/bbox', self.bbox.append, RELIABLE)
+        self.create_subscription(PointStamped, f'{tracker}/target', self.target.append, RELIABLE)
+        self.create_subscription(DiagnosticArray, f'{tracker}/status', self.status.append,
+                                 RELIABLE)
+        self.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append,
+                                 RELIABLE)
+        self._debug_sub = None
+
+    def subscribe_debug(self):
+        self._debug_sub = self.create_subscription(Image, '/tracker/debug_image',
+                                                   self.debug.append, QoSProfile(depth=1))
+
+    def publish_camera_info(self, stamp_ns=0, intrinsics=INTRINSICS, width=W, height=H):
+        self.pub_info.publish(intrinsics_to_camera_info(intrinsics, width, height,
+                                                        make_header(stamp_ns)))
+
+    def publish_frame(self, frame, stamp_ns, color_encoding='rgb8', depth_encoding='16UC1',
+                      info=True):
+        if info:
+            self.publish_camera_info(stamp_ns, frame.intrinsics, frame.width, frame.height)
+        self.pub_depth.publish(depth_msg(frame, stamp_ns, depth_encoding))
+        self.pub_color.publish(color_msg(frame, stamp_ns, color_encoding))
+
+    def send_roi(self, box):
+        x, y, w, h = (int(v) for v in box)
+        self.pub_roi.publish(RegionOfInterest(x_offset=x, y_offset=y, width=w, height=h))
+
+    def status_for(self, stamp_ns):
+        return [s for s in self.status if header_ns(s.header) == stamp_ns]
+
+
+def status_values(array):
+    return {kv.key: kv.value for kv in array.status[0].values}
+
+
+def polygon_box(poly):
+    pts = poly.polygon.points
+    if not pts:
+        return None
+    xs, ys = [p.x for p in pts], [p.y for p in pts]
+    return (min(xs), min(ys), max(xs) - min(xs), max(ys) - min(ys))
+
+
+def iou(a, b):
+    ax, ay, aw, ah = a
+    bx, by, bw, bh = b
+    iw = max(0.0, min(ax + aw, bx + bw) - max(ax, bx))
+    ih = max(0.0, min(ay + ah, by + bh) - max(ay, by))
+    inter = iw * ih
+    return inter / (aw * ah + bw * bh - inter)
+
+
+class Harness:
+    """The tracker node + a driver on one executor, ready to exchange messages."""
+
+    def __init__(self, ros_context, ros_executor, spin_until, tracker_factory=IdentityTracker,
+                 driver_qos=BEST_EFFORT, **params):
+        params.setdefault('diagnostics_period', 0.2)
+        params.setdefault('log_throttle', 0.0)
+        self.node = TrackerNode(
+            tracker_factory=tracker_factory, context=ros_context,
+            parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+        self.tracker = self.node.tracker
+        self.logs = []
+        original = self.node.problems.log
+
+        def record(line):
+            self.logs.append(line)
+            original(line)
+        self.node.problems.log = record
+        self.driver = Driver(ros_context, qos=driver_qos)
+        ros_executor.add_node(self.node)
+        ros_executor.add_node(self.driver)
+        self.spin_until = spin_until
+        self.stamp = time.time_ns()
+
+    def connected(self, inputs=True):
+        d, n = self.driver, self.node
+        pubs = [d.pub_color, d.pub_depth, d.pub_info] if inputs else []
+        outs = [n.pub_bbox, n.pub_status, n.pub_target, n.pub_diagnostics]
+        return (all(p.get_subscription_count() > 0 for p in pubs)
+                and all(p.get_subscription_count() > 0 for p in outs)
+                and d.pub_roi.get_subscription_count() > 0)
+
+    def wait_connected(self, inputs=True):
+        assert self.spin_until(lambda: self.connected(inputs), 5.0), 'discovery failed'
+
+    def next_stamp(self):
+        self.stamp = max(self.stamp + 1_000_000, time.time_ns())  # increasing, ~wall time
+        return self.stamp
+
+    def send(self, frame=None, timeout=5.0, expect=True, **kwargs):
+        """Publish one frame with a fresh stamp and wait for its status; returns the stamp."""
+        stamp = self.next_stamp()
+        self.driver.publish_frame(frame or synthetic_frame(), stamp, **kwargs)
+        got = self.spin_until(lambda: self.driver.status_for(stamp), timeout if expect else 0.5)
+        assert got == expect, f'status for the frame: expected {expect}, got {got}'
+        return stamp
+
+    def bbox_for(self, stamp):
+        self.spin_until(lambda: any(header_ns(b.header) == stamp for b in self.driver.bbox), 2.0)
+        return [b for b in self.driver.bbox if header_ns(b.header) == stamp][-1]
+
+    def diagnostics(self, predicate=lambda v: True, timeout=3.0):
+        """Values of the next /diagnostics message that satisfies ``predicate``."""
+        start = len(self.driver.diagnostics)
+
+        def found():
+            return any(predicate(status_values(m)) for m in self.driver.diagnostics[start:])
+        assert self.spin_until(found, timeout), 'no matching /diagnostics message'
+        return [status_values(m) for m in self.driver.diagnostics[start:]
+                if predicate(status_values(m))][-1]
+
+    def reset(self):
+        client = self.driver.reset_client
+        assert self.spin_until(client.service_is_ready, 5.0)
+        future = client.call_async(Trigger.Request())
+        assert self.spin_until(future.done, 5.0)
+        return future.result()
+
+
+@pytest.fixture
+def harness(ros_context, ros_executor, spin_until):
+    def make(**kwargs):
+        h = Harness(ros_context, ros_executor, spin_until, **kwargs)
+        h.wait_connected()
+        return h
+    return make
+
+
+# ---------------------------------------------------------------------- parameters
+
+
+def test_every_yaml_parameter_is_declared_and_overrides_reach_the_tracker(harness):
+    h = harness(slop=0.05, **{'ccot.search_area_scale': 3.5})
+    declared = {name: h.node.get_parameter(name).value for name in load_params().flat()}
+    assert set(declared) == set(load_params().flat())
+    assert h.tracker.params.slop == 0.05 and h.tracker.params.ccot.search_area_scale == 3.5
+    assert h.tracker.params.features.modalities == load_params().features.modalities
+    assert h.node.sync.slop_ns == 50_000_000
+
+
+# ---------------------------------------------------------------------- outputs and control
+
+
+def test_initial_bbox_outputs_carry_the_colour_header(harness):
+    h = harness(initial_bbox=[10, 12, 20, 16])
+    frame = synthetic_frame(depth_m=2.0)
+    stamps = [h.send(frame) for _ in range(3)]
+    for stamp in stamps:
+        poly = h.bbox_for(stamp)
+        assert poly.header.frame_id == 'camera_color_optical_frame'
+        assert [(p.x, p.y) for p in poly.polygon.points] == [(10, 12), (30, 12), (30, 28),
+                                                             (10, 28)]
+        values = status_values(h.driver.status_for(stamp)[0])
+        assert values['state'] == TRACKING
+        assert float(values['target_depth_m']) == pytest.approx(2.0)
+        assert 0 <= float(values['end_to_end_latency_ms']) < 5000
+        assert {'latency_total_ms', 'latency_tracker_ms', 'latency_queue_wait_ms'} <= set(values)
+    assert h.spin_until(lambda: len(h.driver.target) >= 3)
+    target = h.driver.target[-1]
+    assert header_ns(target.header) == stamps[-1]
+    # centre pixel (19.5, 19.5) back-projected at 2 m with fx = fy = 60, cx = 31.5, cy = 23.5
+    assert (target.point.x, target.point.y, target.point.z) == pytest.approx(
+        ((19.5 - 31.5) * 2 / 60, (19.5 - 23.5) * 2 / 60, 2.0))
+
+
+def test_waits_for_init_roi_then_reset_then_reinitialises(harness):
+    h = harness()
+    stamp = h.send()
+    assert polygon_box(h.bbox_for(stamp)) is None
+    assert status_values(h.driver.status_for(stamp)[0])['state'] == IDLE
+    h.driver.send_roi((4, 5, 10, 12))
+    h.spin_until(lambda: False, 0.2)  # let the ROI arrive before the next frame
+    stamp = h.send()
+    assert polygon_box(h.bbox_for(stamp)) == (4, 5, 10, 12)
+    response = h.reset()
+    assert response.success and 'init_roi' in response.message
+    stamp = h.send()
+    assert polygon_box(h.bbox_for(stamp)) is None
+    assert status_values(h.driver.status_for(stamp)[0])['state'] == IDLE
+    assert not h.driver.target or header_ns(h.driver.target[-1].header) != stamp
+    h.driver.send_roi((20, 6, 8, 8))  # re-init while idle ...
+    h.spin_until(lambda: False, 0.2)
+    assert polygon_box(h.bbox_for(h.send())) == (20, 6, 8, 8)
+    h.driver.send_roi((30, 20, 12, 10))  # ... and while tracking
+    h.spin_until(lambda: False, 0.2)
+    assert polygon_box(h.bbox_for(h.send())) == (30, 20, 12, 10)
+
+
+def test_colour_encodings_and_32fc1_depth_are_accepted(harness):
+    h = harness(initial_bbox=[10, 10, 20, 20])
+    for color, depth in (('bgr8', '32FC1'), ('mono8', '16UC1')):
+        stamp = h.send(color_encoding=color, depth_encoding=depth)
+        assert polygon_box(h.bbox_for(stamp)) == (10, 10, 20, 20)
+    assert not h.logs
+
+
+def test_debug_image_only_while_subscribed(harness):
+    h = harness(initial_bbox=[10, 10, 20, 20])
+    h.send()
+    assert not any(h.tracker.debug_calls) and not h.driver.debug
+    h.driver.subscribe_debug()
+    assert h.spin_until(lambda: h.node.pub_debug.get_subscription_count() > 0)
+    stamp = h.send()
+    assert h.spin_until(lambda: h.driver.debug)
+    image = h.driver.debug[-1]
+    assert image.encoding == 'bgr8' and header_ns(image.header) == stamp
+    assert (image.width, image.height) == (W + H // 2, H)  # frame + a column of two panels
+    pixels = image_to_numpy(image)
+    assert pixels[:, W:].any()  # the panels are drawn
+    assert h.tracker.debug_calls[-1] is True
+
+
+@pytest.mark.parametrize('driver_qos,reliable_qos,expect', [
+    (BEST_EFFORT, False, True),   # sensor-data driver, default node
+    (RELIABLE, False, True),      # reliable driver -> best-effort subscription works
+    (RELIABLE, True, True),
+    (BEST_EFFORT, True, False),   # the documented pitfall: reliable subscription gets nothing
+])
+def test_qos_pairing(ros_context, ros_executor, spin_until, driver_qos, reliable_qos, expect):
+    h = Harness(ros_context, ros_executor, spin_until, driver_qos=driver_qos,
+                reliable_qos=reliable_qos, initial_bbox=[10, 10, 20, 20])
+    h.wait_connected(inputs=expect)
+    if not expect:  # the subscription exists, yet the incompatible publisher never matches
+        spin_until(lambda: False, 0.3)
+        assert h.driver.pub_color.get_subscription_count() == 0
+    h.send(expect=expect)
+
+
+# ---------------------------------------------------------------------- real-time behaviour
+
+
+class SlowTracker(IdentityTracker):
+    def track(self, frame):
+        time.sleep(0.15)
+        return super().track(frame)
+
+
+def test_slow_tracker_processes_the_newest_pair_and_counts_drops(harness):
+    h = harness(tracker_factory=SlowTracker, initial_bbox=[10, 10, 20, 20])
+    h.send()
+    stamps = []
+    for _ in range(12):  # ~100 Hz, far faster than the tracker
+        stamps.append(h.next_stamp())
+        h.driver.publish_frame(synthetic_frame(), stamps[-1])
+        h.spin_until(lambda: False, 0.01)
+    started = time.monotonic()
+    response = h.reset()  # the executor answers while the worker is busy
+    assert response.success and time.monotonic() - started < 1.0
+    assert h.spin_until(lambda: h.driver.status_for(stamps[-1]), 5.0)  # newest pair processed
+    processed = [s for s in stamps if h.driver.status_for(s)]
+    assert len(processed) < len(stamps)
+    values = h.diagnostics(lambda v: int(v['dropped_pairs']) > 0)
+    assert int(values['dropped_pairs']) + len(processed) <= len(stamps) + 1
+    assert int(values['processed']) >= len(processed)
+
+
+def test_diagnostics_report_rates_device_and_model(harness):
+    h = harness(initial_bbox=[10, 10, 20, 20])
+    for _ in range(3):
+        h.send()
+    values = h.diagnostics(lambda v: v['processed'] == '3')
+    assert values['device'] == load_params().device
+    assert values['model'].startswith(load_params().features.backbone)
+    for key in ('color_rate_hz', 'depth_rate_hz', 'synced_rate_hz', 'processed_rate_hz',
+                'dropped_pairs', 'sync_unmatched_color', 'errors_total', 'latency_mean_ms'):
+        assert key in values
+    assert values['errors_total'] == '0'
+
+
+def test_destroy_stops_the_worker(ros_context):
+    node = TrackerNode(tracker_factory=IdentityTracker, context=ros_context)
+    assert node._worker.is_alive()
+    node.destroy_node()
+    assert not node._worker.is_alive()
+
+
+# ---------------------------------------------------------------------- the real tracker
+
+
+@pytest.fixture(scope='module')
+def real_tracker_available():
+    pytest.importorskip('mmdff_ros.tracker', reason='mmdff_ros.tracker not written yet')
+    return pytest.importorskip('mmdff_ros.eval.generator', reason='generator not written yet')
+
+
+def _track_sequence(h, seq, first_box_stamp=None):
+    """Publish each frame, waiting for its result (lock-step: no drops); returns boxes."""
+    out = []
+    for frame in seq.frames:
+        stamp = h.send(frame, timeout=30.0)
+        out.append((stamp, polygon_box(h.bbox_for(stamp)),
+                    status_values(h.driver.status_for(stamp)[0])))
+    return out
+
+
+def test_real_tracker_follows_a_generated_sequence(harness, real_tracker_available):
+    gen = real_tracker_available
+    seq = gen.generate_sequence('translation', n_frames=12, size=(160, 120))
+    first = seq.boxes[0]
+    h = harness(tracker_factory=None, initial_bbox=[int(round(v)) for v in first])
+    results = _track_sequence(h, seq)
+    ious = [iou(box, gt) if box and gt else 0.0 for (_, box, _), gt in zip(results, seq.boxes)]
+    assert sum(i > 0.5 for i in ious) >= 0.8 * len(ious), ious
+    latencies = [float(v['end_to_end_latency_ms']) for _, _, v in results]
+    print(f'\nnode end-to-end latency on {seq.name} 160x120: median {np.median(latencies):.1f} '
+          f'ms, max {max(latencies):.1f} ms')
+
+
+def test_real_tracker_reports_absent_target_while_occluded(harness, real_tracker_available):
+    gen = real_tracker_available
+    seq = gen.generate_sequence('full_occlusion', n_frames=40, size=(160, 120))
+    first = seq.boxes[0]
+    h = harness(tracker_factory=None, initial_bbox=[int(round(v)) for v in first])
+    results = _track_sequence(h, seq)
+    hidden = [i for i, gt in enumerate(seq.boxes) if gt is None]
+    assert hidden, 'the sequence should hide the target'
+    empty = [results[i][1] is None for i in hidden]
+    assert sum(empty) >= 0.5 * len(hidden), empty
+    assert not math.isnan(float(results[0][2]['score']))
