@@ -64,8 +64,8 @@ def _find_peaks(hist: np.ndarray, min_height: float, min_distance: int) -> np.nd
 class DepthClusters:
     """1-D segmentation of the valid depth samples of a box."""
     labels: np.ndarray    # per valid sample, cluster index
-    centres: np.ndarray   # (k,) mean depth of each cluster (m)
-    stds: np.ndarray      # (k,) depth standard deviation of each cluster (m)
+    centres: np.ndarray   # (k,) median depth of each cluster (m)
+    stds: np.ndarray      # (k,) robust depth standard deviation (1.4826 MAD) of each cluster (m)
     masses: np.ndarray    # (k,) number of samples in each cluster
 
 
@@ -95,11 +95,15 @@ def segment_depth(z: np.ndarray, bin_width: float, min_peak_height: float,
     assign = np.argmin(np.abs(bin_centres[:, None] - centres[None, :]), axis=1)
     labels = assign[bin_of]
     masses = np.bincount(labels, minlength=k).astype(np.float64)
-    safe = np.maximum(masses, 1.0)
-    means = np.bincount(labels, weights=z, minlength=k) / safe
-    var = np.bincount(labels, weights=z * z, minlength=k) / safe - means ** 2
-    means = np.where(masses > 0, means, centres)
-    return DepthClusters(labels, means, np.sqrt(np.maximum(var, 0.0)), masses)
+    # Median and MAD instead of DS-KCF's mean and std: a few flying pixels or far-wall samples
+    # below the peak threshold join the cluster and would otherwise inflate its std, hence the
+    # next frame's bin width, until target and occluder merge into one cluster.
+    stds = np.zeros(k)
+    for j in np.flatnonzero(masses):
+        zj = z[labels == j]
+        centres[j] = np.median(zj)
+        stds[j] = 1.4826 * np.median(np.abs(zj - centres[j]))   # MAD -> std (Gaussian)
+    return DepthClusters(labels, centres, stds, masses)
 
 
 @dataclass(frozen=True)
@@ -183,6 +187,7 @@ class TargetDepthModel:
     def reset(self) -> None:
         self.depth: Optional[float] = None   # m; None until a frame with valid depth
         self.std: Optional[float] = None     # m
+        self.velocity = 0.0                  # m per update, running average of depth changes
         self.reference_valid_fraction = 0.0
 
     @property
@@ -221,6 +226,13 @@ class TargetDepthModel:
     def _tolerance(self, k: float) -> float:
         return max(k * self.std, self.min_tolerance)
 
+    def _distance(self, centres):
+        """Distance to the stored depth or to its constant-velocity prediction, whichever is
+        nearer: fast approach/retreat (hand-held camera, dropped frames) stays consistent."""
+        centres = np.asarray(centres)
+        return np.minimum(np.abs(centres - self.depth),
+                          np.abs(centres - (self.depth + self.velocity)))
+
     def assess(self, depth_m, box) -> DepthAssessment:
         """Read-only: where is the target's depth in this box, how much of the box occludes it."""
         z, n_samples, inside = self._samples(depth_m, box)
@@ -246,12 +258,12 @@ class TargetDepthModel:
         if not self.has_depth:
             target, consistent = nearest, True
         else:
-            consistent = abs(nearest_depth - self.depth) < self._tolerance(self.update_std)
+            consistent = float(self._distance(nearest_depth)) < self._tolerance(self.update_std)
             if consistent:
                 target = nearest
             else:  # occluder in front, or the target moved: the cluster closest to the old depth
-                closest = int(sig[np.argmin(np.abs(clusters.centres[sig] - self.depth))])
-                near_old = abs(clusters.centres[closest] - self.depth) < self._tolerance(self.match_std)
+                closest = int(sig[np.argmin(self._distance(clusters.centres[sig]))])
+                near_old = float(self._distance(clusters.centres[closest])) < self._tolerance(self.match_std)
                 target = closest if near_old else None
         if target is None:
             t_depth, t_std, t_frac = self.depth, self.std, 0.0
@@ -277,6 +289,9 @@ class TargetDepthModel:
         """Adopt the assessed target depth if the nearest cluster is the target; True if adopted."""
         if not (assessment.evidence and assessment.consistent):
             return False
+        if self.has_depth:
+            change = assessment.nearest_depth - self.depth
+            self.velocity = 0.5 * (self.velocity + change)
         self.depth, self.std = assessment.nearest_depth, assessment.nearest_std
         self.reference_valid_fraction = assessment.valid_fraction
         return True

@@ -93,6 +93,33 @@ def test_model_follows_a_slowly_moving_target_only(params):
     assert not m.update(jump) and m.depth == pytest.approx(2.05, abs=0.02)
 
 
+def test_sparse_far_samples_do_not_inflate_the_target_std(params):
+    # 2% far-wall pixels sit below the peak threshold and join the target cluster: a mean/std
+    # cluster would get std ~0.3 m, widen the next bins and merge target and occluder
+    d = scene(bg_fraction=0.0)
+    rng = np.random.default_rng(5)
+    x, y, w, h = BOX
+    far = rng.random((h, w)) < 0.015
+    d[y:y + h, x:x + w][far] = 4.2
+    m = TargetDepthModel(params)
+    m.initialize(d, BOX)
+    assert m.depth == pytest.approx(2.0, abs=0.01) and m.std < 0.05
+    a = m.assess(occlude(d, 1.5, 0.3, from_left=False), BOX)
+    assert a.target_found and a.occluder_fraction == pytest.approx(0.3, abs=0.05)
+
+
+def test_fast_depth_change_is_followed_by_constant_velocity_prediction(params):
+    m = TargetDepthModel(params)
+    m.initialize(scene(target=1.5), BOX)
+    steps = [0.03, 0.06, 0.09, 0.12] + [0.15] * 6                # 0.15 m per frame > tolerance
+    for i, z in enumerate(1.5 + np.cumsum(steps)):
+        a = m.assess(scene(target=float(z), seed=i), BOX)
+        assert a.consistent, z
+        m.update(a)
+    assert m.depth == pytest.approx(1.5 + sum(steps), abs=0.03)
+    assert not m.assess(scene(target=m.depth - 0.3), BOX).consistent   # a jump is still a jump
+
+
 def test_nan_holes_and_zero_depth_are_ignored(params):
     d = scene()
     rng = np.random.default_rng(4)
@@ -328,3 +355,33 @@ def test_handler_seeds_depth_late_and_disabled_mode(params):
     off.initialize(scene(), BOX)
     d = off.step(occlude(scene(), 1.0, 1.0), BOX, 0.01)
     assert d.state == TRACKING and d.report_box and d.update_model and d.assessment is None
+
+
+def test_generated_full_occlusion_is_flagged(params):
+    """Depth model + state machine on the generator's exact boxes and Kinect-like depth.
+
+    The candidate box is the ground truth while visible and the last visible box while the
+    target is hidden (the tracker holds its position); the score proxy is proportional to the
+    visible part of the target.
+    """
+    from mmdff_ros.eval.generator import generate_sequence
+    seq = generate_sequence('full_occlusion', n_frames=40, seed=0, size=(320, 240))
+    h = OcclusionHandler(params)
+    box = seq.boxes[0]
+    h.initialize(seq.frames[0].depth, box)
+    decisions = []
+    for frame, gt, vis in zip(seq.frames[1:], seq.boxes[1:], seq.visible_fraction[1:]):
+        box = gt if gt is not None else box
+        decisions.append(h.step(frame.depth, box, 0.6 * vis))
+    gts = seq.boxes[1:]
+    absent = [gt is None for gt in gts]
+    assert sum(absent) >= 6
+    # every fully occluded frame: no box, no training, state OCCLUDED (or LOST)
+    assert all(not d.report_box and not d.update_model and d.state != TRACKING
+               for d, a in zip(decisions, absent) if a)
+    # visible frames are reported, apart from at most 2 frames with the target barely visible
+    missed = [i for i, (d, a) in enumerate(zip(decisions, absent)) if not a and not d.report_box]
+    assert len(missed) <= 2
+    assert decisions[-1].state == TRACKING and decisions[-1].update_model
+    # the stored depth never followed the occluder (panel at 1.4 m, target at ~2.2 m)
+    assert all(d.assessment.target_depth > 1.9 for d in decisions)
