@@ -29,6 +29,8 @@
       dis_preset: ultrafast      # DIS preset: ultrafast | fast | medium
       hha_gravity_interval: 30   # frames between gravity-direction re-estimates (camera tilt changes slowly)
       hha_normal_radius: 3       # R of the (2R+1)^2 least-squares normal window for the angle channel (reference: 3)
+      hha_gravity_width: 160     # px: full frame subsampled (nearest, integer step) to about this width for the gravity estimate
+      hha_floor_percentile: 1.0  # %: floor = this percentile of the height axis (reference: 0 = raw minimum; 1 ignores flying pixels)
 
     # C-COT (Danelljan et al. 2016; paper eq. 3-7)
     ccot:
