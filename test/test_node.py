@@ -196,9 +196,9 @@ class Harness:
         self.stamp = max(self.stamp + 1_000_000, time.time_ns())  # increasing, ~wall time
         return self.stamp
 
-    def send(self, frame=None, timeout=5.0, expect=True, **kwargs):
-        """Publish one frame with a fresh stamp and wait for its status; returns the stamp."""
-        stamp = self.next_stamp()
+    def send(self, frame=None, timeout=5.0, expect=True, stamp=None, **kwargs):
+        """Publish one frame (a fresh stamp by default), wait for its status; returns the stamp."""
+        stamp = self.next_stamp() if stamp is None else stamp
         self.driver.publish_frame(frame or synthetic_frame(), stamp, **kwargs)
         got = self.spin_until(lambda: self.driver.status_for(stamp), timeout if expect else 0.5)
         assert got == expect, f'status for the frame: expected {expect}, got {got}'
@@ -352,10 +352,8 @@ def test_slow_tracker_processes_the_newest_pair_and_counts_drops(harness):
         stamps.append(h.next_stamp())
         h.driver.publish_frame(synthetic_frame(), stamps[-1])
         h.spin_until(lambda: False, 0.01)
-    started = time.monotonic()
-    response = h.reset()  # the executor answers while the worker is busy
-    assert response.success and time.monotonic() - started < 1.0
     assert h.spin_until(lambda: h.driver.status_for(stamps[-1]), 5.0)  # newest pair processed
+    assert h.node.rates['color'].total == 1 + len(stamps)  # callbacks never waited on the worker
     processed = [s for s in stamps if h.driver.status_for(s)]
     assert len(processed) < len(stamps)
     values = h.diagnostics(lambda v: int(v['dropped_pairs']) > 0)

@@ -48,7 +48,7 @@ class ImageConversionError(ValueError):
     """A message that cannot be converted; the text says what is wrong with it.
 
     ``problem`` is a short machine-readable kind (a /diagnostics counter name): encoding,
-    zero_size, step, data_size, camera_info.
+    zero_size, step, data_size, shape, dtype (arrays), all_zero, invalid_k (camera_info).
     """
 
     def __init__(self, message: str, problem: str):
@@ -155,11 +155,11 @@ def camera_info_to_intrinsics(msg: CameraInfo) -> Intrinsics:
     k = [float(v) for v in msg.k]
     if not any(k):
         raise ImageConversionError('camera_info K is all zero (uncalibrated camera or an '
-                                   'empty message)', 'camera_info')
+                                   'empty message)', 'all_zero')
     try:
         return Intrinsics(fx=k[0], fy=k[4], cx=k[2], cy=k[5])
     except InputError as exc:
-        raise ImageConversionError(f'camera_info K unusable: {exc}', 'camera_info') from None
+        raise ImageConversionError(f'camera_info K unusable: {exc}', 'invalid_k') from None
 
 
 def intrinsics_to_camera_info(intrinsics: Intrinsics, width: int, height: int,

@@ -1,0 +1,244 @@
+"""Bad input (issue 2 item 9): one clear log line naming the topic and the problem, the frame
+dropped or the request rejected, a counter in /diagnostics, and tracking on at the next good frame.
+"""
+import numpy as np
+import pytest
+from sensor_msgs.msg import CameraInfo
+
+from mmdff_ros.frame import IDLE, TRACKING
+from mmdff_ros.ros.diagnostics import ProblemLog
+from test_node import (INTRINSICS, H, IdentityTracker, W, color_msg, depth_msg,  # noqa: I100
+                       harness, intrinsics_to_camera_info, make_header, polygon_box,
+                       status_values, synthetic_frame)
+
+BOX = [10, 10, 20, 20]
+__all__ = ['harness']  # the fixture, re-used from test_node
+
+
+def _expect_problem(h, topic, kind, action, stamp=None):
+    """Exactly one log line for this topic and kind, its counter in /diagnostics, and no output
+    for the bad frame; then the next good frame is tracked."""
+    key = f'{topic}: {kind}'
+    assert h.spin_until(lambda: any(line.startswith(f'{topic}: ') and action in line
+                                    for line in h.logs), 3.0), h.logs
+    lines = [line for line in h.logs if line.startswith(f'{topic}: ')]
+    assert len(lines) == 1, lines
+    h.diagnostics(lambda v: int(v.get(f'error {key}', 0)) == 1)
+    good = h.send()
+    assert polygon_box(h.bbox_for(good)) is not None
+    if stamp is not None:
+        assert not h.driver.status_for(stamp)
+    return lines[0]
+
+
+def _publish(h, color=None, depth=None, info=True, frame=None):
+    stamp = h.next_stamp()
+    frame = frame or synthetic_frame()
+    c = color_msg(frame, stamp) if color is None else color
+    d = depth_msg(frame, stamp) if depth is None else depth
+    c.header, d.header = make_header(stamp), make_header(stamp)
+    if info:
+        h.driver.publish_camera_info(stamp)
+    h.driver.pub_depth.publish(d)
+    h.driver.pub_color.publish(c)
+    return stamp
+
+
+def _bad_encoding(msg):
+    msg.encoding = 'yuv422'
+
+
+def _bad_step(msg):
+    msg.step = msg.width  # fewer bytes per row than width x pixel size
+
+
+def _zero_size(msg):
+    msg.height, msg.width, msg.step, msg.data = 0, 0, 0, b''
+
+
+def _truncated(msg):
+    msg.data = bytes(msg.data)[: len(msg.data) // 2]
+
+
+@pytest.mark.parametrize('which,mutate,kind', [
+    ('color', _bad_encoding, 'encoding'),
+    ('depth', _bad_encoding, 'encoding'),
+    ('color', _bad_step, 'step'),
+    ('depth', _bad_step, 'step'),
+    ('color', _zero_size, 'zero_size'),
+    ('depth', _zero_size, 'zero_size'),
+    ('color', _truncated, 'data_size'),
+    ('depth', _truncated, 'data_size'),
+])
+def test_malformed_images_are_dropped(harness, which, mutate, kind):
+    h = harness(initial_bbox=BOX)
+    h.send()
+    frame = synthetic_frame()
+    msg = color_msg(frame, 0) if which == 'color' else depth_msg(frame, 0)
+    mutate(msg)
+    stamp = _publish(h, **{which: msg})
+    topic = 'color/image_raw' if which == 'color' else 'depth/image_raw'
+    line = _expect_problem(h, topic, kind, 'frame dropped', stamp)
+    assert {'encoding': 'yuv422', 'step': 'step', 'zero_size': 'zero-size',
+            'data_size': 'truncated'}[kind] in line
+
+
+@pytest.mark.parametrize('encoding,value', [('16UC1', 0), ('32FC1', np.nan), ('32FC1', np.inf)])
+def test_all_invalid_depth_is_dropped(harness, encoding, value):
+    h = harness(initial_bbox=BOX)
+    h.send()
+    frame = synthetic_frame()
+    frame.depth[:] = value
+    if encoding == '32FC1':
+        frame.depth[0, 0] = -np.inf
+    stamp = _publish(h, depth=depth_msg(frame, 0, encoding), frame=frame)
+    line = _expect_problem(h, 'depth/image_raw', 'all_invalid', 'frame dropped', stamp)
+    assert 'every depth pixel is invalid' in line
+
+
+def test_partly_invalid_depth_is_fine(harness):
+    h = harness(initial_bbox=BOX)
+    frame = synthetic_frame(depth_m=1.5)
+    frame.depth[:, : W // 2] = np.nan
+    stamp = h.send(frame, depth_encoding='32FC1')
+    assert status_values(h.driver.status_for(stamp)[0])['state'] == TRACKING
+    assert not h.logs
+
+
+def test_colour_depth_size_mismatch_is_dropped(harness):
+    h = harness(initial_bbox=BOX)
+    h.send()
+    small = synthetic_frame(width=W // 2, height=H // 2)
+    stamp = _publish(h, depth=depth_msg(small, 0))
+    line = _expect_problem(h, 'color/image_raw + depth/image_raw', 'size_mismatch',
+                           'frame dropped', stamp)
+    assert f'{W}x{H}' in line and f'{W // 2}x{H // 2}' in line and 'registered' in line
+
+
+def test_missing_camera_info_drops_frames_until_one_arrives(harness):
+    h = harness(initial_bbox=BOX)
+    stamp = _publish(h, info=False)
+    assert h.spin_until(lambda: h.logs, 3.0)
+    assert h.logs[0].startswith('color/camera_info: no valid camera_info')
+    h.diagnostics(lambda v: int(v.get('error color/camera_info: missing', 0)) >= 1)
+    assert not h.driver.status_for(stamp)
+    good = h.send()  # publishes camera_info first; the initial box applies now
+    assert polygon_box(h.bbox_for(good)) == tuple(BOX)
+
+
+@pytest.mark.parametrize('kind', ['all_zero', 'invalid_k', 'size_mismatch'])
+def test_bad_camera_info_is_rejected(harness, kind):
+    h = harness(initial_bbox=BOX)
+    h.send()
+    if kind == 'all_zero':
+        info = CameraInfo(width=W, height=H)
+        action = 'message ignored'
+    elif kind == 'invalid_k':
+        info = intrinsics_to_camera_info(INTRINSICS, W, H)
+        info.k[4] = float('nan')
+        action = 'message ignored'
+    else:
+        info = intrinsics_to_camera_info(INTRINSICS, 2 * W, 2 * H)
+        action = 'frame dropped'
+    stamp = h.next_stamp()
+    info.header = make_header(stamp)
+    h.driver.pub_info.publish(info)
+    h.spin_until(lambda: False, 0.1)
+    frame = synthetic_frame()
+    h.driver.pub_depth.publish(depth_msg(frame, stamp))
+    h.driver.pub_color.publish(color_msg(frame, stamp))
+    if kind == 'size_mismatch':
+        _expect_problem(h, 'color/camera_info', kind, action, stamp)
+    else:  # the previous valid camera_info stays in use: the frame is tracked
+        assert h.spin_until(lambda: h.driver.status_for(stamp), 3.0)
+        _expect_problem(h, 'color/camera_info', kind, action)
+
+
+@pytest.mark.parametrize('box,why', [([50, 40, 30, 30], 'not inside'), ([5, 5, 1, 20],
+                                                                        'degenerate')])
+def test_bad_init_roi_is_rejected_and_tracking_continues(harness, box, why):
+    h = harness(initial_bbox=BOX)
+    h.send()
+    h.driver.send_roi(box)
+    line = _expect_problem(h, '~/init_roi', 'bad_box', 'request rejected')
+    assert why in line
+    assert polygon_box(h.bbox_for(h.send())) == tuple(BOX)  # still the old target
+
+
+def test_bad_initial_bbox_parameter_is_rejected(harness):
+    h = harness(initial_bbox=[60, 40, 30, 30])
+    stamp = h.send()
+    assert status_values(h.driver.status_for(stamp)[0])['state'] == IDLE
+    assert any(line.startswith('initial_bbox: ') and 'not inside' in line for line in h.logs)
+    h.diagnostics(lambda v: int(v.get('error initial_bbox: bad_box', 0)) == 1)
+    h.driver.send_roi(BOX)
+    h.spin_until(lambda: False, 0.2)
+    assert polygon_box(h.bbox_for(h.send())) == tuple(BOX)
+
+
+def test_stamps_jumping_back_reset_the_tracker_and_the_sync(harness):
+    h = harness(initial_bbox=BOX)
+    h.send()
+    h.driver.send_roi([30, 20, 10, 10])
+    h.spin_until(lambda: False, 0.2)
+    assert polygon_box(h.bbox_for(h.send())) == (30, 20, 10, 10)
+    stamp = h.send(stamp=h.stamp - 10_000_000_000)  # the bag loops: 10 s back
+    assert any(line.startswith('color/image_raw: stamp jumped back by 10.0') for line in h.logs)
+    # reset, then the start-up box again (the first frame of the loop)
+    assert polygon_box(h.bbox_for(stamp)) == tuple(BOX)
+    h.diagnostics(lambda v: int(v.get('error color/image_raw: stamp_backwards', 0)) == 1)
+    assert polygon_box(h.bbox_for(h.send())) == tuple(BOX)
+
+
+def test_zero_stamp_and_frame_id_mismatch_are_warned_about(harness):
+    h = harness(initial_bbox=BOX)
+    h.send()
+    frame = synthetic_frame()
+    stamp = h.next_stamp()
+    h.driver.publish_camera_info(stamp)
+    d = depth_msg(frame, stamp)
+    d.header.frame_id = 'camera_depth_optical_frame'
+    h.driver.pub_depth.publish(d)
+    h.driver.pub_color.publish(color_msg(frame, stamp))
+    assert h.spin_until(lambda: h.driver.status_for(stamp), 3.0)  # kept: only a warning
+    assert any(line.startswith('color/image_raw + depth/image_raw: colour frame_id')
+               and "'camera_depth_optical_frame'" in line for line in h.logs)
+    h.driver.pub_color.publish(color_msg(frame, 0))
+    assert h.spin_until(lambda: any(line.startswith('color/image_raw: header stamp is zero')
+                                    for line in h.logs), 3.0)
+
+
+class RaisingTracker(IdentityTracker):
+    def track(self, frame):
+        if self.tracked == 0:
+            self.tracked += 1
+            raise RuntimeError('boom inside the tracker')
+        return super().track(frame)
+
+
+def test_tracker_exception_is_logged_and_the_node_goes_on(harness):
+    h = harness(tracker_factory=RaisingTracker, initial_bbox=BOX)
+    h.send()
+    stamp = _publish(h)
+    assert h.spin_until(lambda: any(line.startswith('tracker: RuntimeError: boom')
+                                    for line in h.logs), 3.0)
+    values = h.diagnostics(lambda v: int(v.get('error tracker: exception', 0)) == 1)
+    assert values['errors_total'] == '1'
+    assert polygon_box(h.bbox_for(h.send())) == tuple(BOX)
+    assert not h.driver.status_for(stamp)
+
+
+def test_problem_log_throttles_per_topic_and_kind():
+    now = [0.0]
+    lines = []
+    log = ProblemLog(lines.append, throttle_s=5.0, clock=lambda: now[0])
+    for _ in range(3):
+        log.report('color/image_raw', 'encoding', 'unsupported encoding', 'frame dropped')
+    log.report('depth/image_raw', 'encoding', 'unsupported encoding', 'frame dropped')
+    assert lines == ['color/image_raw: unsupported encoding; frame dropped',
+                     'depth/image_raw: unsupported encoding; frame dropped']
+    now[0] = 6.0
+    log.report('color/image_raw', 'encoding', 'unsupported encoding', 'frame dropped')
+    assert lines[-1] == ('color/image_raw: unsupported encoding; frame dropped '
+                         '(2 more since the last report)')
+    assert log.snapshot() == {'color/image_raw: encoding': 4, 'depth/image_raw: encoding': 1}
