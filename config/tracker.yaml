@@ -44,7 +44,7 @@
       enabled: true              # report absent / freeze updates while the target is occluded (false: plain C-COT)
       # target depth model (histogram + peaks + 1-D k-means; target = nearest significant cluster)
       box_enlarge: 0.05          # box grown by this fraction before the depth histogram (ref 0.05)
-      depth_min: 0.2             # m: depth below this is invalid (sensor minimum range; 0 = no data)
+      depth_min: 0.1             # m: depth below this is invalid (0 = no data; SR300/D4xx see from ~0.1-0.2 m)
       depth_max: 10.0            # m: depth above this is invalid
       max_samples: 4096          # depth samples per box at most (integer stride), bounds the cost on big boxes
       init_bin_width: 0.05       # m: histogram bin on the first frame (ref 50 mm)

@@ -385,3 +385,55 @@ def test_generated_full_occlusion_is_flagged(params):
     assert decisions[-1].state == TRACKING and decisions[-1].update_model
     # the stored depth never followed the occluder (panel at 1.4 m, target at ~2.2 m)
     assert all(d.assessment.target_depth > 1.9 for d in decisions)
+
+
+def test_generated_partial_occlusion_keeps_reporting_the_target(params):
+    """A similar box crossing in front covers up to ~64% of the target: never reported absent."""
+    from mmdff_ros.eval.generator import generate_sequence
+    seq = generate_sequence('partial_occlusion', n_frames=40, seed=0, size=(160, 120))
+    assert all(b is not None for b in seq.boxes) and min(seq.visible_fraction) < 0.5
+    h = OcclusionHandler(params)
+    h.initialize(seq.frames[0].depth, seq.boxes[0])
+    decisions = [h.step(f.depth, b, 0.6 * v) for f, b, v
+                 in zip(seq.frames[1:], seq.boxes[1:], seq.visible_fraction[1:])]
+    assert all(d.report_box for d in decisions)
+    # training is frozen while the crossing box covers much of the target
+    covered = [d for d, v in zip(decisions, seq.visible_fraction[1:]) if v < 0.5]
+    assert covered and not any(d.update_model for d in covered)
+    assert decisions[-1].state == TRACKING and decisions[-1].update_model
+
+
+VISP = '/usr/share/visp-images-data/ViSP-images/mbt-depth/castel/castel'
+SR300_DEPTH_SCALE = 0.000124986647  # m per unit (ViSP testGenericTrackerDepth.cpp, "SR300")
+
+
+def _visp_depth(path):
+    """ViSP .bin: uint32 LE height, width, then height*width uint16 LE raw depth (0 = missing)."""
+    raw = path.read_bytes()
+    h, w = np.frombuffer(raw[:8], '<u4')
+    d = np.frombuffer(raw[8:8 + 2 * h * w], '<u2').reshape(h, w).astype(np.float32)
+    d *= SR300_DEPTH_SCALE
+    d[d == 0] = np.nan
+    return d
+
+
+def test_real_sr300_depth_stable_then_synthetic_occluder(params):
+    """Real RealSense SR300 frames (holes, edge noise, a moving gantry camera), fixed box on the
+    castle tower: no false occlusion; a pasted near occluder over 60% of it is detected."""
+    from pathlib import Path
+    files = sorted(Path(VISP).glob('depth_image_*.bin')) if Path(VISP).is_dir() else []
+    if not files:
+        pytest.skip(f'{VISP} (Debian visp-images-data) not installed')
+    box = (250, 100, 120, 140)
+    h = OcclusionHandler(params)
+    h.initialize(_visp_depth(files[0]), box)
+    assert h.depth_model.depth == pytest.approx(0.25, abs=0.02)
+    for f in files[1:]:
+        d = h.step(_visp_depth(f), box, 0.6)
+        assert d.state == TRACKING and d.update_model and d.assessment.occluder_fraction < 0.1
+    depth = _visp_depth(files[-1])
+    x, y, w, hh = box
+    depth[:, :x + int(0.6 * w)] = 0.15 + np.random.default_rng(0).normal(0, 0.002, (480, x + int(0.6 * w)))
+    d = h.step(depth, box, 0.1)
+    assert d.assessment.occluder_fraction == pytest.approx(0.6, abs=0.08)
+    assert d.state == OCCLUDED and not d.update_model
