@@ -1,0 +1,158 @@
+"""seq2bag: write an RGB-D sequence (PTB or VOT-RGBD folder) as a rosbag2 recording.
+
+The bag looks like a registered RGB-D driver recording (REP 118, ros2-facts section 1): colour
+``rgb8``, depth registered to colour as ``16UC1`` millimetres with 0 = invalid (or ``32FC1``
+metres with NaN), a ``camera_info`` per frame with the same stamp, all in one optical frame.
+Topics are the tracker node's default subscriptions under ``--namespace``, so
+``replay BAG`` (or ``ros2 bag play BAG``) feeds the node without remapping.
+
+Messages are serialised with rclpy (byte-identical to rosbags' CDR, ros2-facts section 10) and
+written by ``rosbags`` as MCAP (the rosbag2 Jazzy default, metadata version 9) or sqlite3.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+from rclpy.serialization import serialize_message
+from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+                                QosReliability, QosTime)
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import get_typestore, Stores
+from std_msgs.msg import Header
+
+from mmdff_ros.frame import Frame
+from mmdff_ros.ros.image_conversion import intrinsics_to_camera_info, numpy_to_image
+
+DEFAULT_FRAME_ID = 'camera_color_optical_frame'
+# The tracker node's relative subscriptions (ros2-facts section 1 convention).
+COLOR_TOPIC = 'color/image_raw'
+DEPTH_TOPIC = 'depth/image_raw'
+INFO_TOPIC = 'color/camera_info'
+IMAGE_TYPE = 'sensor_msgs/msg/Image'
+INFO_TYPE = 'sensor_msgs/msg/CameraInfo'
+STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+DEPTH_ENCODINGS = ('16UC1', '32FC1')
+MAX_16UC1_M = 65.535  # largest distance a 16UC1 millimetre pixel can hold
+
+_ZERO = QosTime(0, 0)
+# What a sensor-data publisher offers (rclpy qos_profile_sensor_data), recorded per topic so
+# `ros2 bag play` re-offers it (ros2-facts section 10).
+SENSOR_DATA_QOS = Qos(QosHistory.KEEP_LAST, 5, QosReliability.BEST_EFFORT,
+                      QosDurability.VOLATILE, _ZERO, _ZERO, QosLiveliness.AUTOMATIC, _ZERO,
+                      False)
+
+
+class Seq2BagError(ValueError):
+    """A sequence or option that cannot be written as a bag; the text says why."""
+
+
+@dataclass(frozen=True)
+class BagSummary:
+    """What `write_bag` wrote: the bag folder, frame count, topic names, first/last stamp (ns)."""
+    path: Path
+    frames: int
+    topics: dict[str, str]
+    start_ns: int
+    end_ns: int
+
+
+def topic_names(namespace: str = '') -> dict[str, str]:
+    """Absolute topic names {'color', 'depth', 'info'} under ``namespace`` ('' or '/camera')."""
+    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
+    return {'color': f'{ns}/{COLOR_TOPIC}', 'depth': f'{ns}/{DEPTH_TOPIC}',
+            'info': f'{ns}/{INFO_TOPIC}'}
+
+
+def frame_stamps_ns(stamps: Sequence[float], mode: str = 'auto', rate: float = 30.0,
+                    start: float = 1.0) -> list[int]:
+    """Header stamps (ns) for frames whose sequence timestamps (s) are ``stamps``.
+
+    mode 'sequence' keeps them (they must increase strictly), 'synthetic' uses
+    ``start + i / rate``, 'auto' keeps them when they increase strictly and are all > 0 (a zero
+    stamp means "not set" in ROS), else synthesises.
+    """
+    ns = [int(round(s * 1e9)) for s in stamps]
+    increasing = all(b > a for a, b in zip(ns, ns[1:]))
+    if mode == 'auto':
+        mode = 'sequence' if increasing and ns and ns[0] > 0 else 'synthetic'
+    if mode == 'sequence':
+        if not increasing:
+            raise Seq2BagError('the sequence timestamps do not increase strictly; '
+                               'use synthetic stamps (--stamps synthetic)')
+        return ns
+    if mode != 'synthetic':
+        raise Seq2BagError(f'unknown stamp mode {mode!r} (auto, sequence, synthetic)')
+    if not (rate > 0 and math.isfinite(rate)):
+        raise Seq2BagError(f'rate must be a positive number of frames per second, got {rate}')
+    return [int(round(start * 1e9)) + int(round(i * 1e9 / rate)) for i in range(len(stamps))]
+
+
+def encode_depth(depth_m: np.ndarray, encoding: str = '16UC1') -> np.ndarray:
+    """Depth in metres (NaN invalid) as REP 118 pixels: uint16 mm with 0 invalid, or float32 m.
+
+    16UC1 rounds to the nearest millimetre (halves up); distances a uint16 cannot hold
+    (> 65.535 m) become invalid (0) rather than saturating to a wrong value.
+    """
+    if encoding == '32FC1':
+        out = np.array(depth_m, dtype=np.float32)
+        with np.errstate(invalid='ignore'):
+            out[~(np.isfinite(out) & (out > 0))] = np.nan
+        return out
+    if encoding != '16UC1':
+        raise Seq2BagError(f'depth encoding must be one of {DEPTH_ENCODINGS}, got {encoding!r}')
+    with np.errstate(invalid='ignore'):
+        valid = np.isfinite(depth_m) & (depth_m > 0) & (depth_m <= MAX_16UC1_M)
+    mm = np.zeros(depth_m.shape, dtype=np.uint16)
+    mm[valid] = np.floor(depth_m[valid].astype(np.float64) * 1000.0 + 0.5).astype(np.uint16)
+    return mm
+
+
+def frame_messages(frame: Frame, stamp_ns: int, frame_id: str = DEFAULT_FRAME_ID,
+                   depth_encoding: str = '16UC1'):
+    """(colour Image, depth Image, CameraInfo) of one frame, all with one header."""
+    header = Header(frame_id=frame_id)
+    header.stamp.sec, header.stamp.nanosec = divmod(int(stamp_ns), 10**9)
+    color = numpy_to_image(frame.color, 'rgb8', header)
+    depth = numpy_to_image(encode_depth(frame.depth, depth_encoding), depth_encoding, header)
+    info = intrinsics_to_camera_info(frame.intrinsics, frame.width, frame.height, header)
+    return color, depth, info
+
+
+def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap',
+              namespace: str = '', frame_id: str = DEFAULT_FRAME_ID,
+              depth_encoding: str = '16UC1', stamps: str = 'auto', rate: float = 30.0,
+              start: float = 1.0) -> BagSummary:
+    """Write ``frames`` as a rosbag2 folder at ``path`` (which must not exist).
+
+    Bag receive times equal the header stamps (see `frame_stamps_ns` for ``stamps``, ``rate``,
+    ``start``). Raises Seq2BagError on bad options or an empty sequence.
+    """
+    if storage not in STORAGES:
+        raise Seq2BagError(f'storage must be one of {", ".join(STORAGES)}, got {storage!r}')
+    if depth_encoding not in DEPTH_ENCODINGS:
+        raise Seq2BagError(f'depth encoding must be one of {DEPTH_ENCODINGS}, '
+                           f'got {depth_encoding!r}')
+    path = Path(path)
+    if path.exists():
+        raise Seq2BagError(f'{path} exists; rosbag2 writes a new folder')
+    frames = list(frames)
+    if not frames:
+        raise Seq2BagError('the sequence has no frames')
+    stamp_ns = frame_stamps_ns([f.stamp for f in frames], stamps, rate, start)
+    topics = topic_names(namespace)
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    with Writer(path, version=9, storage_plugin=STORAGES[storage]) as writer:
+        conns = {key: writer.add_connection(topics[key], msgtype, typestore=typestore,
+                                            offered_qos_profiles=[SENSOR_DATA_QOS])
+                 for key, msgtype in (('info', INFO_TYPE), ('color', IMAGE_TYPE),
+                                      ('depth', IMAGE_TYPE))}
+        for frame, t_ns in zip(frames, stamp_ns):
+            color, depth, info = frame_messages(frame, t_ns, frame_id, depth_encoding)
+            # camera_info first: a node pairing colour + depth then has it for the first frame.
+            for key, msg in (('info', info), ('color', color), ('depth', depth)):
+                writer.write(conns[key], t_ns, serialize_message(msg))
+    return BagSummary(path, len(frames), topics, stamp_ns[0], stamp_ns[-1])

@@ -1,0 +1,168 @@
+"""replay: a small bag played through real rclpy topics in one process (timing, remap, /clock)."""
+import threading
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image
+
+from mmdff_ros.frame import Frame, Intrinsics
+from mmdff_ros.ros.replay import (BagPlayer, message_class, parse_remaps,
+                                  ReplayError)
+from mmdff_ros.ros.seq2bag import write_bag
+
+N = 6
+RATE = 30.0
+
+
+def _frames(n=N):
+    rng = np.random.default_rng(1)
+    return [Frame(rng.integers(0, 256, (24, 32, 3), dtype=np.uint8),
+                  rng.uniform(0.5, 4.0, (24, 32)).astype(np.float32),
+                  Intrinsics(40.0, 41.0, 16.0, 12.0), 0.0) for _ in range(n)]
+
+
+@pytest.fixture(params=['mcap', 'sqlite3'])
+def bag(request, tmp_path):
+    path = tmp_path / 'bag'
+    summary = write_bag(_frames(), path, storage=request.param, namespace='/camera',
+                        stamps='synthetic', rate=RATE, start=5.0)
+    return path, summary
+
+
+class Listener(Node):
+    """Records the stamps of colour images, camera_info stamps, /clock."""
+
+    def __init__(self, context, color_topic, info_topic, qos=qos_profile_sensor_data):
+        super().__init__('listener', context=context)
+        self.color, self.info, self.clock = [], [], []
+        self.create_subscription(Image, color_topic, self._on_color, qos)
+        self.create_subscription(CameraInfo, info_topic, self._on_info, qos_profile_sensor_data)
+        # A deep history: the test checks every /clock tick, not what a use_sim_time node needs.
+        self.create_subscription(Clock, '/clock', self._on_clock,
+                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
+
+    @staticmethod
+    def _ns(stamp):
+        return stamp.sec * 10**9 + stamp.nanosec
+
+    def _on_color(self, msg):
+        self.color.append(self._ns(msg.header.stamp))
+
+    def _on_info(self, msg):
+        self.info.append(self._ns(msg.header.stamp))
+
+    def _on_clock(self, msg):
+        self.clock.append(self._ns(msg.clock))
+
+
+def _play(executor, player, listener, topic, stop_when=None, extra_wait=0.3):
+    """Run ``player.play`` in a thread while spinning the listener; returns the stats.
+
+    ``stop_when()`` true stops a looping player.
+    """
+    executor.add_node(player.node)
+    executor.add_node(listener)
+    topics = [topic, '/clock'] if '/clock' in player.publishers else [topic]
+    assert player.wait_for_subscribers(5.0, topics,
+                                       spin=lambda: executor.spin_once(timeout_sec=0.01))
+    settle = time.monotonic() + 0.2  # matched on the writer side; let the reader side match too
+    while time.monotonic() < settle:
+        executor.spin_once(timeout_sec=0.01)
+    result, stop = {}, threading.Event()
+    thread = threading.Thread(target=lambda: result.update(stats=player.play(stop)))
+    thread.start()
+    while thread.is_alive():
+        executor.spin_once(timeout_sec=0.01)
+        if stop_when is not None and stop_when():
+            stop.set()
+    deadline = time.monotonic() + extra_wait
+    while time.monotonic() < deadline:  # drain what is still in flight
+        executor.spin_once(timeout_sec=0.01)
+    thread.join()
+    return result['stats']
+
+
+def test_replay_with_remap_clock_and_recorded_stamps(ros_context, ros_executor, bag):
+    path, summary = bag
+    node = Node('replay', context=ros_context)
+    player = BagPlayer(node, path, rate=2.0,
+                       remap=parse_remaps(['/camera/color/image_raw:=/cam2/rgb']))
+    assert set(player.publishers) == {'/cam2/rgb', '/camera/depth/image_raw',
+                                      '/camera/color/camera_info', '/clock'}
+    listener = Listener(ros_context, '/cam2/rgb', '/camera/color/camera_info')
+    t0 = time.monotonic()
+    stats = _play(ros_executor, player, listener, '/cam2/rgb')
+    elapsed = time.monotonic() - t0
+    want = [5 * 10**9 + round(i * 1e9 / RATE) for i in range(N)]
+    assert stats.published == {'/cam2/rgb': N, '/camera/depth/image_raw': N,
+                               '/camera/color/camera_info': N}
+    assert listener.color == want  # recorded stamps, in order, none lost
+    assert listener.info == want
+    # Recorded timing at --rate 2: the last frame cannot go out before (N-1)/30/2 s.
+    assert elapsed >= (N - 1) / RATE / 2.0
+    # /clock: bag time, never backwards within one pass, reaching the last stamp.
+    assert listener.clock and listener.clock == sorted(listener.clock)
+    assert listener.clock[0] == want[0] and listener.clock[-1] == want[-1]
+
+
+def test_start_offset_and_topic_selection(ros_context, ros_executor, bag):
+    path, _ = bag
+    node = Node('replay', context=ros_context)
+    player = BagPlayer(node, path, rate=4.0, start_offset=2.5 / RATE,
+                       topics=['/camera/color/image_raw', '/camera/color/camera_info'],
+                       clock=False)
+    assert '/camera/depth/image_raw' not in player.publishers
+    listener = Listener(ros_context, '/camera/color/image_raw', '/camera/color/camera_info')
+    stats = _play(ros_executor, player, listener, '/camera/color/image_raw')
+    want = [5 * 10**9 + round(i * 1e9 / RATE) for i in range(3, N)]
+    assert listener.color == want
+    assert stats.total == 2 * len(want) and listener.clock == []
+
+
+def test_loop_repeats_until_stopped(ros_context, ros_executor, bag):
+    path, _ = bag
+    node = Node('replay', context=ros_context)
+    # Reliable on both sides: a best-effort reader may lose the burst at the loop boundary.
+    player = BagPlayer(node, path, rate=4.0, loop=True, topics=['/camera/color/image_raw'],
+                       qos='reliable')
+    listener = Listener(ros_context, '/camera/color/image_raw', '/camera/color/camera_info',
+                        qos=QoSProfile(depth=10))
+    stats = _play(ros_executor, player, listener, '/camera/color/image_raw',
+                  stop_when=lambda: len(listener.color) > 2 * N)
+    stamps = listener.color
+    assert stats.loops >= 2 and len(stamps) > 2 * N
+    assert stamps[:2 * N] == 2 * stamps[:N]  # the second pass repeats the recorded stamps
+
+
+def test_qos_choices(ros_context, ros_executor, bag):
+    path, _ = bag
+    node = Node('replay', context=ros_context)
+    for mode, reliable in (('sensor', False), ('reliable', True), ('recorded', False)):
+        pubs = BagPlayer(node, path, qos=mode, clock=False).publishers
+        profile = pubs['/camera/color/image_raw'].qos_profile
+        assert (profile.reliability == rclpy.qos.ReliabilityPolicy.RELIABLE) == reliable, mode
+
+
+def test_bad_input(ros_context, tmp_path, bag):
+    path, _ = bag
+    node = Node('replay', context=ros_context)
+    with pytest.raises(ReplayError, match='not a rosbag2'):
+        BagPlayer(node, tmp_path / 'nothing')
+    with pytest.raises(ReplayError, match='not in the bag'):
+        BagPlayer(node, path, topics=['/nope'])
+    with pytest.raises(ReplayError, match='remapped topics not in the bag'):
+        BagPlayer(node, path, remap={'/nope': '/x'})
+    with pytest.raises(ReplayError, match='rate'):
+        BagPlayer(node, path, rate=0.0)
+    with pytest.raises(ReplayError, match='old_topic:=new_topic'):
+        parse_remaps(['/a=/b'])
+    with pytest.raises(ReplayError, match='not installed'):
+        message_class('nonexistent_msgs/msg/Thing')
+    with pytest.raises(ReplayError, match='no messages after'):
+        BagPlayer(node, path, start_offset=100.0, clock=False).play()
+    assert message_class('sensor_msgs/msg/Image') is Image
