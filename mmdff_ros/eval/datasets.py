@@ -1,0 +1,440 @@
+"""RGB-D sequence loaders (ROS-free): PTB folders, VOT-RGBD folders, rosbag2 recordings + GT.
+
+Every loader returns an :class:`RGBDSequence`; iterating it yields ``(Frame, gt_box or None)``
+with frames read lazily (one at a time), so long sequences do not fill the memory.
+
+Bags are read with ``rosbags`` (pure Python, typestore ``Stores.ROS2_JAZZY``), never rclpy. The
+sensor_msgs/Image decoding of this ROS-free path is :func:`decode_image`; it works on the plain
+fields (encoding, height, width, step, is_bigendian, data) of any Image-like message.
+"""
+from __future__ import annotations
+
+import json
+import re
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterator, Optional
+
+import cv2
+import numpy as np
+
+from ..frame import Frame, InputError, Intrinsics
+
+Box = tuple[float, float, float, float]
+
+VOT_FPS = 30.0  # VOT-RGBD folders carry no timestamps: stamps are i / VOT_FPS
+# encoding -> (dtype, channels): the colour encodings depth_image_proc accepts, REP 118 depth.
+IMAGE_ENCODINGS = {'rgb8': (np.uint8, 3), 'bgr8': (np.uint8, 3), 'rgba8': (np.uint8, 4),
+                   'bgra8': (np.uint8, 4), 'mono8': (np.uint8, 1),
+                   '16UC1': (np.uint16, 1), '32FC1': (np.float32, 1)}
+_TO_RGB = {'rgb8': None, 'bgr8': cv2.COLOR_BGR2RGB, 'rgba8': cv2.COLOR_RGBA2RGB,
+           'bgra8': cv2.COLOR_BGRA2RGB, 'mono8': cv2.COLOR_GRAY2RGB}
+DEPTH_ENCODINGS = ('16UC1', '32FC1')
+IMAGE_TYPE = 'sensor_msgs/msg/Image'
+INFO_TYPE = 'sensor_msgs/msg/CameraInfo'
+
+
+class DatasetError(ValueError):
+    """A sequence folder, bag or ground-truth file that cannot be read; the text says why."""
+
+
+@dataclass
+class RGBDSequence:
+    """A sequence with ground truth. ``len()`` frames; iterate for ``(Frame, box or None)``."""
+    name: str
+    path: Path
+    layout: str                          # 'ptb' | 'vot' | 'bag'
+    groundtruth: list[Optional[Box]]
+    init_box: Box                        # the box to initialise the tracker with (frame 0)
+    _frames: Callable[[], Iterator[Frame]]
+
+    def __len__(self) -> int:
+        return len(self.groundtruth)
+
+    def frames(self) -> Iterator[Frame]:
+        return self._frames()
+
+    def __iter__(self) -> Iterator[tuple[Frame, Optional[Box]]]:
+        return zip(self._frames(), self.groundtruth)
+
+
+# ----------------------------------------------------------------------------- decoding
+
+def decode_image(encoding: str, height: int, width: int, step: int, is_bigendian: bool,
+                 data) -> np.ndarray:
+    """sensor_msgs/Image pixels as (H, W) or (H, W, C) in host byte order; rows read via step."""
+    if encoding not in IMAGE_ENCODINGS:
+        raise DatasetError(f'unsupported image encoding {encoding!r} '
+                           f'(supported: {", ".join(IMAGE_ENCODINGS)})')
+    height, width, step = int(height), int(width), int(step)
+    if height <= 0 or width <= 0:
+        raise DatasetError(f'zero-size image ({width}x{height})')
+    dtype, channels = IMAGE_ENCODINGS[encoding]
+    itemsize = np.dtype(dtype).itemsize
+    row = width * channels * itemsize
+    buf = np.frombuffer(bytes(data) if not isinstance(data, np.ndarray) else data, np.uint8)
+    if step < row or buf.size != step * height:
+        raise DatasetError(f'{encoding} image {width}x{height}: step {step} and {buf.size} data '
+                           f'bytes do not fit (need step >= {row} and data = step x height)')
+    rows = buf.reshape(height, step)[:, :row]
+    pixels = rows.copy().view(np.dtype(dtype).newbyteorder('>' if is_bigendian else '<'))
+    pixels = pixels.astype(np.dtype(dtype).newbyteorder('='), copy=False)
+    return pixels.reshape((height, width) if channels == 1 else (height, width, channels))
+
+
+def decode_color(msg) -> np.ndarray:
+    """A colour Image-like message as H x W x 3 uint8 RGB."""
+    if msg.encoding not in _TO_RGB:
+        raise DatasetError(f'colour image has encoding {msg.encoding!r}; expected one of '
+                           f'{", ".join(_TO_RGB)}')
+    px = decode_image(msg.encoding, msg.height, msg.width, msg.step, msg.is_bigendian, msg.data)
+    code = _TO_RGB[msg.encoding]
+    return np.ascontiguousarray(px if code is None else cv2.cvtColor(px, code))
+
+
+def decode_depth(msg) -> np.ndarray:
+    """A REP 118 depth Image-like message as float32 metres, NaN invalid (16UC1 mm with 0
+    invalid; 32FC1 m with non-finite or <= 0 invalid)."""
+    if msg.encoding not in DEPTH_ENCODINGS:
+        raise DatasetError(f'depth image has encoding {msg.encoding!r}; expected 16UC1 or 32FC1')
+    px = decode_image(msg.encoding, msg.height, msg.width, msg.step, msg.is_bigendian, msg.data)
+    return millimetres_to_metres(px) if px.dtype == np.uint16 else _clean_metres(px)
+
+
+def millimetres_to_metres(mm: np.ndarray) -> np.ndarray:
+    """uint16 millimetres (0 = invalid) as float32 metres with NaN."""
+    depth = mm.astype(np.float32) * np.float32(0.001)
+    depth[mm == 0] = np.nan
+    return depth
+
+
+def _clean_metres(m: np.ndarray) -> np.ndarray:
+    depth = np.array(m, dtype=np.float32)
+    with np.errstate(invalid='ignore'):
+        depth[~(np.isfinite(depth) & (depth > 0))] = np.nan
+    return depth
+
+
+def ptb_depth_to_metres(raw: np.ndarray) -> np.ndarray:
+    """PTB depth PNG -> metres: undo the 3-bit circular shift, d = (d >> 3) | (d << 13)
+    (16-bit rotation, tracker-facts section 7), giving millimetres with 0 invalid."""
+    raw = raw.astype(np.uint16)
+    return millimetres_to_metres((raw >> 3) | (raw << 13))
+
+
+# ----------------------------------------------------------------------------- files
+
+def read_groundtruth(path: Path) -> list[Optional[Box]]:
+    """x,y,w,h per line (comma, tab or space separated; extra columns ignored); a line with
+    NaN (or w/h <= 0) is absent. 8 numbers (VOT polygon) become its axis-aligned bounding box."""
+    if not path.is_file():
+        raise DatasetError(f'ground-truth file {path} not found')
+    boxes: list[Optional[Box]] = []
+    for n, line in enumerate(path.read_text().splitlines(), start=1):
+        line = line.strip()
+        if not line:
+            continue
+        if line.startswith('m'):
+            raise DatasetError(f'{path}:{n}: VOT mask ground truth is not supported (boxes only)')
+        try:
+            vals = [float(v) for v in re.split(r'[,\s]+', line)]
+        except ValueError:
+            raise DatasetError(f'{path}:{n}: expected numbers x,y,w,h, got {line!r}') from None
+        if len(vals) == 8 and not any(np.isnan(vals)):
+            xs, ys = vals[0::2], vals[1::2]
+            vals = [min(xs), min(ys), max(xs) - min(xs), max(ys) - min(ys)]
+        if len(vals) < 4:
+            raise DatasetError(f'{path}:{n}: expected 4 values x,y,w,h, got {line!r}')
+        x, y, w, h = vals[:4]
+        ok = all(np.isfinite(v) for v in (x, y, w, h)) and w > 0 and h > 0
+        boxes.append((x, y, w, h) if ok else None)
+    if not boxes:
+        raise DatasetError(f'ground-truth file {path} is empty')
+    return boxes
+
+
+def _imread(path: Path, flags: int) -> np.ndarray:
+    img = cv2.imread(str(path), flags)
+    if img is None:
+        raise DatasetError(f'cannot read image {path}')
+    return img
+
+
+def _read_color(path: Path) -> np.ndarray:
+    return np.ascontiguousarray(_imread(path, cv2.IMREAD_COLOR)[..., ::-1])
+
+
+def _read_depth_png(path: Path) -> np.ndarray:
+    raw = _imread(path, cv2.IMREAD_UNCHANGED)
+    if raw.dtype != np.uint16 or raw.ndim != 2:
+        raise DatasetError(f'{path}: depth must be a single-channel 16-bit PNG, got '
+                           f'{raw.dtype} with shape {raw.shape}')
+    return raw
+
+
+def _make_frame(color, depth, K, stamp, where) -> Frame:
+    try:
+        return Frame(color, depth, K, stamp)
+    except InputError as exc:
+        raise DatasetError(f'{where}: {exc}') from None
+
+
+def _first_box(name: str, gt: list[Optional[Box]]) -> Box:
+    if gt[0] is None:
+        raise DatasetError(f'{name}: the first frame has no ground-truth box to initialise from')
+    return gt[0]
+
+
+def _numbered(folder: Path, exts: tuple[str, ...]) -> list[Path]:
+    files = [p for p in folder.iterdir() if p.suffix.lower() in exts] if folder.is_dir() else []
+    def number(p: Path) -> int:
+        found = re.findall(r'\d+', p.stem)
+        return int(found[-1]) if found else -1
+    return sorted(files, key=lambda p: (number(p), p.name))
+
+
+def load_vot(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSequence:
+    """VOT-RGBD: color/00000001.jpg|png, depth/00000001.png (uint16 mm, 0 invalid),
+    groundtruth.txt, optional intrinsics.txt 'fx fy cx cy' (else Kinect-v1 defaults)."""
+    path = Path(path)
+    colors = _numbered(path / 'color', ('.jpg', '.jpeg', '.png'))
+    depths = _numbered(path / 'depth', ('.png',))
+    if not colors or not depths:
+        raise DatasetError(f'{path}: not a VOT-RGBD sequence (needs color/*.jpg|png and '
+                           'depth/*.png)')
+    if len(colors) != len(depths):
+        raise DatasetError(f'{path}: {len(colors)} colour images but {len(depths)} depth images')
+    gt = read_groundtruth(Path(groundtruth) if groundtruth else path / 'groundtruth.txt')
+    if len(gt) != len(colors):
+        raise DatasetError(f'{path}: {len(gt)} ground-truth rows for {len(colors)} frames')
+    first = _read_color(colors[0])
+    K_file = path / 'intrinsics.txt'
+    if K_file.is_file():
+        try:
+            fx, fy, cx, cy = (float(v) for v in K_file.read_text().split()[:4])
+            K = Intrinsics(fx, fy, cx, cy)
+        except (ValueError, InputError) as exc:
+            raise DatasetError(f'{K_file}: expected "fx fy cx cy": {exc}') from None
+    else:
+        K = Intrinsics.default_for(first.shape[1], first.shape[0])
+        warnings.warn(f'{path}: no intrinsics.txt; using Kinect-v1 defaults fx=fy={K.fx} '
+                      f'cx={K.cx} cy={K.cy}', stacklevel=2)
+
+    def frames() -> Iterator[Frame]:
+        for i, (c, d) in enumerate(zip(colors, depths)):
+            yield _make_frame(_read_color(c), millimetres_to_metres(_read_depth_png(d)), K,
+                              i / VOT_FPS, c)
+    return RGBDSequence(path.name, path, 'vot', gt, _first_box(path.name, gt), frames)
+
+
+def load_ptb(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSequence:
+    """PTB: rgb/r-<ts>-<n>.png, depth/d-<ts>-<n>.png (3-bit circular shift), frames.json
+    (K, imageTimestamp/imageFrameID, depthTimestamp/depthFrameID), <name>.txt GT, init.txt."""
+    path = Path(path)
+    meta_file = path / 'frames.json'
+    try:
+        meta = json.loads(meta_file.read_text())
+    except (OSError, ValueError) as exc:
+        raise DatasetError(f'{path}: not a PTB sequence (cannot read frames.json: {exc})') from None
+    try:
+        k = np.asarray(meta['K'], dtype=np.float64).reshape(-1)
+        K = Intrinsics(k[0], k[4], k[2], k[5])
+    except (KeyError, ValueError, IndexError, InputError) as exc:
+        raise DatasetError(f'{meta_file}: K must be a 3x3 camera matrix ({exc})') from None
+    keys = ('imageTimestamp', 'imageFrameID', 'depthTimestamp', 'depthFrameID')
+    if all(key in meta for key in keys):
+        its, ids, dts, dids = (list(meta[key]) for key in keys)
+        if not len(its) == len(ids) == len(dts) == len(dids):
+            raise DatasetError(f'{meta_file}: timestamp and frame-id lists differ in length')
+        colors = [path / 'rgb' / f'r-{t}-{n}.png' for t, n in zip(its, ids)]
+        depths = [path / 'depth' / f'd-{t}-{n}.png' for t, n in zip(dts, dids)]
+        # Timestamps are taken as microseconds (Kinect/OpenNI clock) -- an assumption.
+        stamps = [(t - its[0]) * 1e-6 for t in its]
+    else:
+        colors = _numbered(path / 'rgb', ('.png',))
+        depths = _numbered(path / 'depth', ('.png',))
+        stamps = [i / VOT_FPS for i in range(len(colors))]
+    missing = [p for p in colors + depths if not p.is_file()]
+    if missing or not colors:
+        raise DatasetError(f'{path}: {len(missing)} of the PTB images listed in frames.json are '
+                           f'missing (first: {missing[0] if missing else "rgb/ is empty"})')
+    if len(colors) != len(depths):
+        raise DatasetError(f'{path}: {len(colors)} colour images but {len(depths)} depth images')
+    gt_file = Path(groundtruth) if groundtruth else path / f'{path.name}.txt'
+    gt = read_groundtruth(gt_file)
+    if len(gt) != len(colors):
+        raise DatasetError(f'{path}: {len(gt)} ground-truth rows for {len(colors)} frames')
+    init_file = path / 'init.txt'
+    init = read_groundtruth(init_file)[0] if init_file.is_file() else _first_box(path.name, gt)
+    if init is None:
+        raise DatasetError(f'{init_file}: the initial box is not a valid x,y,w,h')
+
+    def frames() -> Iterator[Frame]:
+        for c, d, t in zip(colors, depths, stamps):
+            yield _make_frame(_read_color(c), ptb_depth_to_metres(_read_depth_png(d)), K, t, c)
+    return RGBDSequence(path.name, path, 'ptb', gt, init, frames)
+
+
+# ----------------------------------------------------------------------------- rosbag2
+
+def _stamp(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def _bag_root(path: Path) -> Path:
+    return path.parent if path.is_file() else path
+
+
+def is_bag(path: str | Path) -> bool:
+    path = Path(path)
+    root = _bag_root(path)
+    return (root / 'metadata.yaml').is_file() or path.suffix in ('.mcap', '.db3')
+
+
+def _pick_topic(topics: dict[str, str], wanted: Optional[str], kind: str, words: tuple[str, ...],
+                msgtype: str, root: Path) -> str:
+    if wanted:
+        if topics.get(wanted) != msgtype:
+            raise DatasetError(f'{root}: no {msgtype} topic {wanted!r} (topics: {sorted(topics)})')
+        return wanted
+    found = [t for t, ty in topics.items() if ty == msgtype and any(w in t for w in words)]
+    if kind == 'colour':  # exclude depth topics from the colour candidates
+        found = [t for t in found if 'depth' not in t]
+    if len(found) != 1:
+        raise DatasetError(f'{root}: cannot tell which {msgtype} topic is the {kind} stream '
+                           f'(candidates: {found or sorted(topics)}); name it explicitly')
+    return found[0]
+
+
+def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional[str] = None,
+             depth_topic: Optional[str] = None, info_topic: Optional[str] = None,
+             slop: Optional[float] = None) -> RGBDSequence:
+    """A rosbag2 recording (MCAP or sqlite3) + a GT file with one x,y,w,h row per paired frame.
+
+    Colour and depth are paired by header stamp (each colour image with the nearest unused depth
+    image within ``slop`` s, default the node's ``slop`` parameter); unpaired colour images are
+    dropped with a warning. Intrinsics come from the first camera_info (else Kinect-v1 defaults).
+    """
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+    if slop is None:
+        from ..params import load_params
+        slop = float(load_params().slop)
+    root = _bag_root(Path(path))
+    store = get_typestore(Stores.ROS2_JAZZY)
+
+    def open_reader():
+        try:
+            return Reader(root)
+        except Exception as exc:  # rosbags raises its own ReaderError and OSError variants
+            raise DatasetError(f'{root}: cannot open rosbag2: {exc}') from None
+
+    with open_reader() as reader:
+        topics = {c.topic: c.msgtype for c in reader.connections}
+        ct = _pick_topic(topics, color_topic, 'colour', ('color', 'rgb', 'image'), IMAGE_TYPE, root)
+        dt = _pick_topic(topics, depth_topic, 'depth', ('depth',), IMAGE_TYPE, root)
+        infos = [t for t, ty in topics.items() if ty == INFO_TYPE]
+        it = info_topic or next((t for t in infos if t.rsplit('/', 2)[0] == ct.rsplit('/', 2)[0]),
+                                infos[0] if infos else None)
+        # Pass 1: stamps only, to pair colour with depth.
+        stamps: dict[str, list[float]] = {ct: [], dt: []}
+        K = None
+        for conn, _, raw in reader.messages([c for c in reader.connections
+                                             if c.topic in (ct, dt, it)]):
+            msg = store.deserialize_cdr(raw, conn.msgtype)
+            if conn.topic == it:
+                if K is None and any(msg.k):
+                    K = Intrinsics(float(msg.k[0]), float(msg.k[4]), float(msg.k[2]), float(msg.k[5]))
+            else:
+                stamps[conn.topic].append(_stamp(msg))
+    pairs = _pair_by_stamp(stamps[ct], stamps[dt], slop)
+    if not pairs:
+        raise DatasetError(f'{root}: no colour/depth pair within {slop} s on {ct} and {dt}')
+    if len(pairs) < len(stamps[ct]):
+        warnings.warn(f'{root}: {len(stamps[ct]) - len(pairs)} colour images have no depth '
+                      f'image within {slop} s and are skipped', stacklevel=2)
+    gt = read_groundtruth(Path(groundtruth))
+    if len(gt) != len(pairs):
+        raise DatasetError(f'{groundtruth}: {len(gt)} ground-truth rows for {len(pairs)} '
+                           f'colour/depth pairs in {root}')
+    depth_for = dict(pairs)
+
+    def frames() -> Iterator[Frame]:
+        nonlocal K
+        colours: dict[int, tuple] = {}
+        depths: dict[int, np.ndarray] = {}
+        wanted_depth = set(depth_for.values())
+        order = iter(c for c, _ in pairs)
+        nxt = next(order, None)
+        counts = {ct: 0, dt: 0}
+        with open_reader() as reader:
+            conns = [c for c in reader.connections if c.topic in (ct, dt)]
+            for conn, _, raw in reader.messages(conns):
+                i = counts[conn.topic]
+                counts[conn.topic] += 1
+                if conn.topic == ct and i in depth_for:
+                    msg = store.deserialize_cdr(raw, conn.msgtype)
+                    colours[i] = (decode_color(msg), _stamp(msg))
+                elif conn.topic == dt and i in wanted_depth:
+                    depths[i] = decode_depth(store.deserialize_cdr(raw, conn.msgtype))
+                while nxt is not None and nxt in colours and depth_for[nxt] in depths:
+                    color, stamp = colours.pop(nxt)
+                    depth = depths.pop(depth_for[nxt])
+                    if K is None:
+                        K = Intrinsics.default_for(color.shape[1], color.shape[0])
+                        warnings.warn(f'{root}: no camera_info; using Kinect-v1 defaults',
+                                      stacklevel=2)
+                    yield _make_frame(color, depth, K, stamp, f'{root} frame {nxt}')
+                    nxt = next(order, None)
+    return RGBDSequence(root.name, root, 'bag', gt, _first_box(root.name, gt), frames)
+
+
+def _pair_by_stamp(color: list[float], depth: list[float], slop: float) -> list[tuple[int, int]]:
+    """(colour index, depth index): each colour with the nearest not-yet-used depth within slop."""
+    if not depth:
+        return []
+    d = np.asarray(depth)
+    used = np.zeros(len(d), bool)
+    pairs = []
+    for i, t in enumerate(color):
+        gap = np.abs(d - t)
+        gap[used] = np.inf
+        j = int(np.argmin(gap))
+        if gap[j] <= slop:
+            used[j] = True
+            pairs.append((i, j))
+    return pairs
+
+
+# ----------------------------------------------------------------------------- dispatch
+
+def load_sequence(path: str | Path, groundtruth: str | Path | None = None,
+                  **bag_options) -> RGBDSequence:
+    """Detect the layout of ``path`` (PTB folder, VOT-RGBD folder, rosbag2) and load it."""
+    path = Path(path)
+    if not path.exists():
+        raise DatasetError(f'{path} does not exist')
+    if is_bag(path):
+        if groundtruth is None:
+            raise DatasetError(f'{path} is a rosbag2 recording: pass its ground-truth file '
+                               '(--groundtruth)')
+        return load_bag(path, groundtruth, **bag_options)
+    if (path / 'frames.json').is_file():
+        return load_ptb(path, groundtruth)
+    if (path / 'color').is_dir():
+        return load_vot(path, groundtruth)
+    raise DatasetError(f'{path}: not a sequence: expected a PTB folder (frames.json, rgb/, '
+                       'depth/), a VOT-RGBD folder (color/, depth/, groundtruth.txt) or a rosbag2 '
+                       'recording (metadata.yaml)')
+
+
+def find_sequences(root: str | Path) -> list[Path]:
+    """Sequence folders directly under ``root`` (or ``root`` itself if it is one), sorted."""
+    root = Path(root)
+    def is_seq(p: Path) -> bool:
+        return (p / 'frames.json').is_file() or (p / 'color').is_dir() or is_bag(p)
+    if is_seq(root):
+        return [root]
+    return sorted(p for p in root.iterdir() if p.is_dir() and is_seq(p)) if root.is_dir() else []
+
