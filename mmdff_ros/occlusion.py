@@ -12,8 +12,17 @@ Three pieces, each usable alone, and :class:`OcclusionHandler`, which wires them
 - :func:`depth_scale_factor`: scale proportional to 1/z relative to a reference frame, smoothed
   in the log domain (a continuous variant of DS-KCF ``getScaleFactorStruct.m``).
 
-Per frame the tracker calls ``decision = handler.step(frame.depth, candidate_box, score, scale)``
-after ``ccot.detect`` and then commits / trains C-COT only as the decision says.
+Wiring in the tracker (per frame, after ``handler.initialize(frame.depth, box, ccot.scale)``)::
+
+    det = ccot.detect(frame, prev, scale_factors=handler.scale_factors(ccot.scale),
+                      centers=<spread over last.search_factor x the search area> if last.redetect)
+    d = handler.step(frame.depth, det_box, det.score, det.scale)
+    if d.commit: ccot.commit(det)
+    if d.update_model: ccot.update(frame, prev, det)
+    TrackResult(box=det_box if d.report_box else None, score=det.score, state=d.state,
+                target_depth=d.target_depth)
+
+Frame counts (lost_after_frames, ...) are processed frames, not camera frames.
 """
 from __future__ import annotations
 
@@ -29,6 +38,7 @@ from mmdff_ros.frame import LOST, OCCLUDED, TRACKING, InputError
 _KMEANS_MAX_ITER = 50
 _KMEANS_TOL_M = 1e-4        # k-means stops when no centre moves more than 0.1 mm
 _MIN_VALID_PIXELS = 10      # fewer valid depth samples than this is no evidence at all
+_MIN_BIN_M = 0.001          # histogram bins never narrower than 1 mm (depth is mm-quantised)
 
 
 def _params_or_default(params):
@@ -182,6 +192,7 @@ class TargetDepthModel:
         self.match_std = float(p.match_std)
         self.occluder_std = float(p.occluder_std)
         self.min_tolerance = float(p.min_tolerance)
+        self.init_centre_fraction = float(p.init_centre_fraction)
         self.reset()
 
     def reset(self) -> None:
@@ -195,7 +206,9 @@ class TargetDepthModel:
         return self.depth is not None
 
     def _samples(self, depth_m, box):
-        """Depth samples of the enlarged box clipped to the image (strided to max_samples)."""
+        """Valid depth samples of the enlarged box clipped to the image (strided to max_samples),
+        the number of samples (valid or not), the part of the box inside the image, and which
+        valid samples lie in the central init_centre_fraction of the box."""
         depth_m = _check_depth(depth_m)
         x, y, w, h = _check_box(box)
         ex, ey = 0.5 * self.box_enlarge * w, 0.5 * self.box_enlarge * h
@@ -205,13 +218,17 @@ class TargetDepthModel:
         ix0, iy0 = max(0.0, x), max(0.0, y)
         inside = max(0.0, min(W, x + w) - ix0) * max(0.0, min(H, y + h) - iy0) / (w * h)
         if x1 <= x0 or y1 <= y0:
-            return np.empty(0, np.float64), 0, inside
+            return np.empty(0, np.float64), 0, inside, np.empty(0, bool)
         area = (x1 - x0) * (y1 - y0)
         stride = max(1, int(math.ceil(math.sqrt(area / self.max_samples))))
         roi = np.asarray(depth_m[y0:y1:stride, x0:x1:stride], dtype=np.float64)
         with np.errstate(invalid='ignore'):
             valid = np.isfinite(roi) & (roi >= self.depth_min) & (roi <= self.depth_max)
-        return roi[valid], roi.size, inside
+        cols = np.arange(x0, x1, stride) + 0.5 - (x + 0.5 * w)
+        rows = np.arange(y0, y1, stride) + 0.5 - (y + 0.5 * h)
+        half = 0.5 * self.init_centre_fraction
+        central = (np.abs(rows)[:, None] <= half * h) & (np.abs(cols)[None, :] <= half * w)
+        return roi[valid], roi.size, inside, central[valid]
 
     def _significant(self, clusters: DepthClusters, n_samples: int) -> np.ndarray:
         """Indices of clusters of at least min_region_fraction of the box (all if none is)."""
@@ -235,7 +252,7 @@ class TargetDepthModel:
 
     def assess(self, depth_m, box) -> DepthAssessment:
         """Read-only: where is the target's depth in this box, how much of the box occludes it."""
-        z, n_samples, inside = self._samples(depth_m, box)
+        z, n_samples, inside, central = self._samples(depth_m, box)
         valid_fraction = len(z) / n_samples if n_samples else 0.0
         hole = max(0.0, self.reference_valid_fraction - valid_fraction) if self.has_depth else 0.0
         nan = float('nan')
@@ -249,8 +266,15 @@ class TargetDepthModel:
                             * float(depth_noise_std(self.depth, self.noise_model)), self.std)
         else:
             bin_width = self.init_bin_width
-        clusters = segment_depth(z, bin_width, self.min_peak_height, self.min_peak_distance)
+        clusters = segment_depth(z, max(bin_width, _MIN_BIN_M), self.min_peak_height,
+                                 self.min_peak_distance)
         sig = self._significant(clusters, n_samples)
+        if not self.has_depth and central.any():
+            # first frame: only clusters present in the box centre (a table or floor strip
+            # nearer than the object at the box edge is not the target)
+            in_centre = np.bincount(clusters.labels[central], minlength=len(clusters.masses))
+            at_centre = sig[in_centre[sig] >= self.min_region_fraction * central.sum()]
+            sig = at_centre if len(at_centre) else sig
         nearest = int(sig[np.argmin(clusters.centres[sig])])
         nearest_depth = float(clusters.centres[nearest])
         nearest_std = self._cluster_std(clusters, nearest)

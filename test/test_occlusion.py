@@ -63,6 +63,16 @@ def test_target_is_the_nearest_cluster_despite_background(params):
     assert a.target_fraction == pytest.approx(0.6, abs=0.06)
 
 
+def test_initial_target_must_be_in_the_box_centre(params):
+    # a nearer table edge fills the bottom 20% of the box: DS-KCF's nearest cluster would take it
+    d = scene(bg_fraction=0.0)
+    x, y, w, h = BOX
+    d[y + int(0.8 * h):, :] = 1.5
+    assert TargetDepthModel(params).initialize(d, BOX).target_depth == pytest.approx(2.0, abs=0.02)
+    ds_kcf = TargetDepthModel(params.with_overrides({'occlusion.init_centre_fraction': 0.0}))
+    assert ds_kcf.initialize(d, BOX).target_depth == pytest.approx(1.5, abs=0.02)
+
+
 @pytest.mark.parametrize('fraction', [0.6, 0.2])
 def test_occluder_fraction(params, fraction):
     m = TargetDepthModel(params)
