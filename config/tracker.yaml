@@ -31,6 +31,7 @@
       hha_normal_radius: 3       # R of the (2R+1)^2 least-squares normal window for the angle channel (reference: 3)
       hha_gravity_width: 160     # px: full frame subsampled (nearest, integer step) to about this width for the gravity estimate
       hha_floor_percentile: 1.0  # %: floor = this percentile of the height axis (reference: 0 = raw minimum; 1 ignores flying pixels)
+      hha_gravity_prior_pitch: 0.0  # deg: camera pitch (down > 0) the gravity iteration starts from (reference 0 = image-down; it only converges within ~45 deg, so set it for steeply tilted cameras)
 
     # C-COT (Danelljan et al. 2016; paper eq. 3-7)
     ccot:

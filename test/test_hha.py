@@ -9,7 +9,7 @@ import pytest
 
 from mmdff_ros.features import hha
 from mmdff_ros.features.hha import (GravityEstimate, HHAEncoder, compute_normals, encode_hha,
-                                    estimate_gravity)
+                                    estimate_gravity, gravity_prior)
 from mmdff_ros.frame import Frame, InputError, Intrinsics
 from mmdff_ros.params import load_params
 
@@ -196,6 +196,20 @@ def test_gravity_floor_and_channels_on_rendered_room(pitch, roll):
     # Disparity: 31000 / Z_cm, clamped.
     expect = np.clip(np.rint(31000 / np.maximum(100 * depth, 100)), 0, 255)
     assert np.array_equal(out[..., 0][valid], expect[valid])
+
+
+@pytest.mark.parametrize('pitch, roll', [(55.0, 10.0), (70.0, 0.0), (25.0, 0.0)])
+def test_steep_camera_needs_and_gets_a_pitch_prior(pitch, roll):
+    """getYDir.m captures gravity within ~45 deg of its start: a table-top camera looking down
+    steeply sets features.hha_gravity_prior_pitch (here 50 deg; still fine for a 25 deg camera)."""
+    depth, k, g_true, _, _ = render_room(pitch, roll, cam_height=0.8, wall=1.5)
+    params = PARAMS.with_overrides({'features.hha_gravity_prior_pitch': 50.0})
+    enc = HHAEncoder(params)
+    enc.encode(make_frame(depth, k), depth[:64, :64].copy(), k)
+    assert angle_deg(enc.gravity.direction, g_true) < 3.0
+    # The table is 0.8 m below: less than 0.9 m, so the reference's rule assumes 1.3 m instead.
+    assert enc.gravity.floor == hha.FLOOR_DEFAULT_M
+    np.testing.assert_allclose(gravity_prior(50.0), enc.gravity_prior)
 
 
 def test_holes_do_not_spread():

@@ -25,6 +25,9 @@ Differences from the reference, all deliberate:
   point cloud gives the same value).
 * getYDir.m takes an arbitrary eigenvector when the smallest eigenvalue is repeated (e.g. a
   single fronto-parallel wall); we take the previous y projected onto that eigenspace.
+* The iteration may start from a configured camera pitch instead of image-down
+  (``features.hha_gravity_prior_pitch``, default 0 = the reference): getYDir.m only converges
+  for a camera tilted less than ~45 deg from that start (measured: 43 deg fine, 45 deg 90 deg off).
 * The floor (the reference's y_min = min h) may be a low percentile of h instead of the raw
   minimum, so one flying pixel cannot move the floor; 0 reproduces the reference.
 """
@@ -162,9 +165,9 @@ def _ray_dot(shape, intrinsics: Intrinsics, v) -> np.ndarray:
     return (float(v[0]) * x + float(v[1]) * y + float(v[2])).astype(np.float32)
 
 
-def _gravity_from_normals(normals: np.ndarray) -> np.ndarray:
+def _gravity_from_normals(normals: np.ndarray, initial: np.ndarray) -> np.ndarray:
     """getYDir.m: y <- smallest-eigenvalue eigenvector of sum_W nn^T - sum_F nn^T, sign-aligned."""
-    y = np.array(GRAVITY_Y0)
+    y = initial
     if len(normals) == 0:
         return y
     for thresh_deg, iterations in GRAVITY_STAGES:
@@ -187,14 +190,23 @@ def _gravity_from_normals(normals: np.ndarray) -> np.ndarray:
     return y
 
 
+def gravity_prior(pitch_deg: float) -> np.ndarray:
+    """Initial gravity of a camera pitched down by ``pitch_deg`` (0: image-down, the reference)."""
+    p = math.radians(pitch_deg)
+    return np.array([0.0, math.cos(p), math.sin(p)])
+
+
 def estimate_gravity(depth_m: np.ndarray, intrinsics: Intrinsics, *, work_width: Optional[int] = None,
-                     floor_percentile: float = 0.0) -> GravityEstimate:
+                     floor_percentile: float = 0.0, initial=GRAVITY_Y0) -> GravityEstimate:
     """Gravity direction and floor height of a full frame (getYDir.m, processDepthImage.m).
 
     work_width: subsample the frame (nearest neighbour, integer step) to at most about this many
     columns first; None uses it as given. floor_percentile: percentile of h = -P . g taken as the
-    floor (0 = the reference's minimum). The defaults are the reference's behaviour; the tracker
-    passes ``features.hha_gravity_width`` and ``features.hha_floor_percentile``.
+    floor (0 = the reference's minimum). initial: starting direction of the iteration (reference:
+    image-down); the first stage only captures a gravity within ~45 deg of it, so a camera tilted
+    more than that needs a prior (:func:`gravity_prior`). The defaults are the reference's
+    behaviour; HHAEncoder passes ``features.hha_gravity_width``, ``hha_floor_percentile`` and
+    ``hha_gravity_prior_pitch``.
     """
     depth = _check_depth(depth_m)
     intrinsics = _check_intrinsics(intrinsics)
@@ -202,6 +214,10 @@ def estimate_gravity(depth_m: np.ndarray, intrinsics: Intrinsics, *, work_width:
         raise InputError(f'floor_percentile must be in [0, 100], got {floor_percentile!r}')
     if work_width is not None and work_width < 1:
         raise InputError(f'work_width must be >= 1, got {work_width!r}')
+    initial = np.asarray(initial, dtype=np.float64)
+    if initial.shape != (3,) or not np.isfinite(initial).all() or np.linalg.norm(initial) == 0:
+        raise InputError(f'initial gravity must be a non-zero 3-vector, got {initial!r}')
+    initial = initial / np.linalg.norm(initial)
     step = 1 if work_width is None else max(1, math.ceil(depth.shape[1] / work_width))
     if step > 1:
         depth = depth[::step, ::step]
@@ -209,7 +225,7 @@ def estimate_gravity(depth_m: np.ndarray, intrinsics: Intrinsics, *, work_width:
     radius = max(1, math.ceil(GRAVITY_RADIUS_AT_640 * depth.shape[1] / 640))
     normals = np.stack(_normal_planes(depth, intrinsics, radius), axis=-1).reshape(-1, 3)
     normals = normals.astype(np.float64)
-    direction = _gravity_from_normals(normals[np.isfinite(normals[:, 0])])
+    direction = _gravity_from_normals(normals[np.isfinite(normals[:, 0])], initial)
     valid = _valid(depth)
     heights = -(depth * _ray_dot(depth.shape, intrinsics, direction))[valid]  # h = -P . g
     floor = float(np.percentile(heights, floor_percentile)) if heights.size else FLOOR_DEFAULT_M
@@ -257,6 +273,7 @@ class HHAEncoder:
         self.gravity_interval = int(f.hha_gravity_interval)
         self.gravity_width = int(f.hha_gravity_width)
         self.floor_percentile = float(f.hha_floor_percentile)
+        self.gravity_prior = gravity_prior(float(f.hha_gravity_prior_pitch))
         if self.radius < 1 or self.gravity_interval < 0 or self.gravity_width < 1:
             raise InputError(f'features.hha_*: need hha_normal_radius >= 1, hha_gravity_interval '
                              f'>= 0, hha_gravity_width >= 1; got {self.radius}, '
@@ -279,7 +296,8 @@ class HHAEncoder:
             t0 = time.perf_counter()
             self.gravity = estimate_gravity(frame.depth, frame.intrinsics,
                                             work_width=self.gravity_width,
-                                            floor_percentile=self.floor_percentile)
+                                            floor_percentile=self.floor_percentile,
+                                            initial=self.gravity_prior)
             self.gravity_ms = 1e3 * (time.perf_counter() - t0)
             self._frames_since_gravity = 0
         self._frames_since_gravity += 1
