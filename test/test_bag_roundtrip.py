@@ -9,11 +9,12 @@ from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
 from sensor_msgs.msg import CameraInfo, Image
 
-from mmdff_ros.eval.generator import generate_sequence
+from mmdff_ros.eval.datasets import load_sequence
+from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd
 from mmdff_ros.frame import Frame
 from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
                                             depth_to_metres)
-from mmdff_ros.ros.seq2bag import (encode_depth, frame_stamps_ns, Seq2BagError, write_bag)
+from mmdff_ros.ros.seq2bag import encode_depth, main, Seq2BagError, write_bag
 
 N = 4
 
@@ -115,19 +116,52 @@ def test_encode_depth_edges():
     assert np.isnan(f[0, :4]).all() and f[0, 4] == 70.0 and f[1, 2] == np.float32(1.2346)
 
 
-def test_stamps_and_bad_options(tmp_path, seq):
-    assert frame_stamps_ns([0.0, 0.1], 'auto', rate=10.0, start=2.0) == [2 * 10**9, 2_100_000_000]
-    assert frame_stamps_ns([3.0, 3.5], 'auto') == [3 * 10**9, 3_500_000_000]
-    with pytest.raises(Seq2BagError, match='increase strictly'):
-        frame_stamps_ns([3.0, 3.0], 'sequence')
+def test_stamp_modes_and_bad_options(tmp_path, seq):
+    def stamps(frames, **kw):
+        path = tmp_path / f'bag{len(list(tmp_path.iterdir()))}'
+        write_bag(frames, path, **kw)
+        return [t for t, _ in _read(path)['/color/image_raw']]
+
+    frames = seq.frames[:2]
+    at = [Frame(f.color, f.depth, f.intrinsics, s) for f, s in zip(frames, (3.0, 3.5))]
+    assert stamps(frames, rate=10.0, start=2.0) == [2 * 10**9, 2_100_000_000]
+    assert stamps(at) == [3 * 10**9, 3_500_000_000]
+    assert stamps(at, stamps='synthetic') == [10**9, 10**9 + round(1e9 / 30)]
+    same = [Frame(f.color, f.depth, f.intrinsics, 3.0) for f in frames]
+    with pytest.raises(Seq2BagError, match='frame 1: timestamp 3.0 s is not after'):
+        write_bag(same, tmp_path / 'e')
+    assert not (tmp_path / 'e').exists()  # no half-written bag left behind
     with pytest.raises(Seq2BagError, match='rate'):
-        frame_stamps_ns([0.0], 'synthetic', rate=0.0)
+        write_bag(frames, tmp_path / 'f', stamps='synthetic', rate=0.0)
     with pytest.raises(Seq2BagError, match='no frames'):
         write_bag([], tmp_path / 'a')
+    assert not (tmp_path / 'a').exists()
     with pytest.raises(Seq2BagError, match='storage'):
-        write_bag(seq.frames, tmp_path / 'b', storage='rosbag1')
+        write_bag(frames, tmp_path / 'b', storage='rosbag1')
     with pytest.raises(Seq2BagError, match='depth encoding'):
-        write_bag(seq.frames, tmp_path / 'c', depth_encoding='16UC3')
+        write_bag(frames, tmp_path / 'c', depth_encoding='16UC3')
     (tmp_path / 'd').mkdir()
     with pytest.raises(Seq2BagError, match='exists'):
-        write_bag(seq.frames, tmp_path / 'd')
+        write_bag(frames, tmp_path / 'd')
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_cli_vot_folder_to_bag_read_by_the_eval_loader(tmp_path, seq, storage):
+    """seq2bag on a VOT-RGBD folder; EVAL's bag loader gives back the folder's frames and GT."""
+    write_vot_rgbd(seq, tmp_path / 'vot')
+    bag = tmp_path / 'bag'
+    assert main([str(tmp_path / 'vot'), str(bag), '--storage', storage,
+                 '--namespace', '/camera']) == 0
+    vot = load_sequence(tmp_path / 'vot')
+    back = load_sequence(bag, bag / 'groundtruth.txt')
+    assert len(back) == len(vot) == N
+    for i, ((fv, gv), (fb, gb)) in enumerate(zip(vot, back)):
+        np.testing.assert_array_equal(fb.color, fv.color)
+        np.testing.assert_array_equal(fb.depth, fv.depth)  # mm in both: exact, NaN where 0
+        assert fb.intrinsics == fv.intrinsics
+        assert fb.stamp == pytest.approx(1.0 + i / 30.0, abs=1e-9)
+        assert (gb is None) == (gv is None)
+        if gv is not None:
+            np.testing.assert_allclose(gb, gv, atol=1e-4)
+    assert main([str(tmp_path / 'vot'), str(bag)]) == 2  # exists: refused, bag untouched
+    assert main([str(tmp_path / 'missing'), str(tmp_path / 'bag2')]) == 2

@@ -11,10 +11,13 @@ written by ``rosbags`` as MCAP (the rosbag2 Jazzy default, metadata version 9) o
 """
 from __future__ import annotations
 
+import argparse
 import math
+import shutil
+import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Iterable, Optional, Sequence
 
 import numpy as np
 from rclpy.serialization import serialize_message
@@ -24,7 +27,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 from std_msgs.msg import Header
 
-from mmdff_ros.frame import Frame
+from mmdff_ros.frame import Frame, InputError
 from mmdff_ros.ros.image_conversion import intrinsics_to_camera_info, numpy_to_image
 
 DEFAULT_FRAME_ID = 'camera_color_optical_frame'
@@ -36,6 +39,7 @@ IMAGE_TYPE = 'sensor_msgs/msg/Image'
 INFO_TYPE = 'sensor_msgs/msg/CameraInfo'
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 DEPTH_ENCODINGS = ('16UC1', '32FC1')
+STAMP_MODES = ('auto', 'sequence', 'synthetic')
 MAX_16UC1_M = 65.535  # largest distance a 16UC1 millimetre pixel can hold
 
 _ZERO = QosTime(0, 0)
@@ -65,30 +69,6 @@ def topic_names(namespace: str = '') -> dict[str, str]:
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
     return {'color': f'{ns}/{COLOR_TOPIC}', 'depth': f'{ns}/{DEPTH_TOPIC}',
             'info': f'{ns}/{INFO_TOPIC}'}
-
-
-def frame_stamps_ns(stamps: Sequence[float], mode: str = 'auto', rate: float = 30.0,
-                    start: float = 1.0) -> list[int]:
-    """Header stamps (ns) for frames whose sequence timestamps (s) are ``stamps``.
-
-    mode 'sequence' keeps them (they must increase strictly), 'synthetic' uses
-    ``start + i / rate``, 'auto' keeps them when they increase strictly and are all > 0 (a zero
-    stamp means "not set" in ROS), else synthesises.
-    """
-    ns = [int(round(s * 1e9)) for s in stamps]
-    increasing = all(b > a for a, b in zip(ns, ns[1:]))
-    if mode == 'auto':
-        mode = 'sequence' if increasing and ns and ns[0] > 0 else 'synthetic'
-    if mode == 'sequence':
-        if not increasing:
-            raise Seq2BagError('the sequence timestamps do not increase strictly; '
-                               'use synthetic stamps (--stamps synthetic)')
-        return ns
-    if mode != 'synthetic':
-        raise Seq2BagError(f'unknown stamp mode {mode!r} (auto, sequence, synthetic)')
-    if not (rate > 0 and math.isfinite(rate)):
-        raise Seq2BagError(f'rate must be a positive number of frames per second, got {rate}')
-    return [int(round(start * 1e9)) + int(round(i * 1e9 / rate)) for i in range(len(stamps))]
 
 
 def encode_depth(depth_m: np.ndarray, encoding: str = '16UC1') -> np.ndarray:
@@ -126,33 +106,110 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
               namespace: str = '', frame_id: str = DEFAULT_FRAME_ID,
               depth_encoding: str = '16UC1', stamps: str = 'auto', rate: float = 30.0,
               start: float = 1.0) -> BagSummary:
-    """Write ``frames`` as a rosbag2 folder at ``path`` (which must not exist).
+    """Write ``frames`` (streamed: any iterable) as a rosbag2 folder at ``path`` (must not exist).
 
-    Bag receive times equal the header stamps (see `frame_stamps_ns` for ``stamps``, ``rate``,
-    ``start``). Raises Seq2BagError on bad options or an empty sequence.
+    Header stamps: ``stamps='sequence'`` keeps the frames' timestamps (they must increase
+    strictly), 'synthetic' uses ``start + i / rate`` seconds, 'auto' keeps them when the first
+    is > 0 (a zero stamp means "not set" in ROS; VOT-RGBD and generated sequences start at 0)
+    and synthesises otherwise. Bag receive times equal the header stamps. Raises Seq2BagError
+    on bad options, an empty sequence or stamps going backwards (nothing is left at ``path``).
     """
     if storage not in STORAGES:
         raise Seq2BagError(f'storage must be one of {", ".join(STORAGES)}, got {storage!r}')
     if depth_encoding not in DEPTH_ENCODINGS:
         raise Seq2BagError(f'depth encoding must be one of {DEPTH_ENCODINGS}, '
                            f'got {depth_encoding!r}')
+    if stamps not in STAMP_MODES:
+        raise Seq2BagError(f'stamps must be one of {", ".join(STAMP_MODES)}, got {stamps!r}')
+    if not (rate > 0 and math.isfinite(rate)):
+        raise Seq2BagError(f'rate must be a positive number of frames per second, got {rate}')
     path = Path(path)
     if path.exists():
         raise Seq2BagError(f'{path} exists; rosbag2 writes a new folder')
-    frames = list(frames)
-    if not frames:
-        raise Seq2BagError('the sequence has no frames')
-    stamp_ns = frame_stamps_ns([f.stamp for f in frames], stamps, rate, start)
     topics = topic_names(namespace)
     typestore = get_typestore(Stores.ROS2_JAZZY)
-    with Writer(path, version=9, storage_plugin=STORAGES[storage]) as writer:
-        conns = {key: writer.add_connection(topics[key], msgtype, typestore=typestore,
-                                            offered_qos_profiles=[SENSOR_DATA_QOS])
-                 for key, msgtype in (('info', INFO_TYPE), ('color', IMAGE_TYPE),
-                                      ('depth', IMAGE_TYPE))}
-        for frame, t_ns in zip(frames, stamp_ns):
-            color, depth, info = frame_messages(frame, t_ns, frame_id, depth_encoding)
-            # camera_info first: a node pairing colour + depth then has it for the first frame.
-            for key, msg in (('info', info), ('color', color), ('depth', depth)):
-                writer.write(conns[key], t_ns, serialize_message(msg))
-    return BagSummary(path, len(frames), topics, stamp_ns[0], stamp_ns[-1])
+    written: list[int] = []
+    try:
+        with Writer(path, version=9, storage_plugin=STORAGES[storage]) as writer:
+            conns = {key: writer.add_connection(topics[key], msgtype, typestore=typestore,
+                                                offered_qos_profiles=[SENSOR_DATA_QOS])
+                     for key, msgtype in (('info', INFO_TYPE), ('color', IMAGE_TYPE),
+                                          ('depth', IMAGE_TYPE))}
+            for i, frame in enumerate(frames):
+                if i == 0 and stamps == 'auto':
+                    stamps = 'sequence' if frame.stamp > 0 else 'synthetic'
+                if stamps == 'sequence':
+                    t_ns = int(round(frame.stamp * 1e9))
+                    if written and t_ns <= written[-1]:
+                        raise Seq2BagError(f'frame {i}: timestamp {frame.stamp} s is not after '
+                                           f'the previous one; use --stamps synthetic')
+                else:
+                    t_ns = int(round(start * 1e9)) + int(round(i * 1e9 / rate))
+                color, depth, info = frame_messages(frame, t_ns, frame_id, depth_encoding)
+                # camera_info first: a node pairing colour + depth has it for the first frame.
+                for key, msg in (('info', info), ('color', color), ('depth', depth)):
+                    writer.write(conns[key], t_ns, serialize_message(msg))
+                written.append(t_ns)
+            if not written:
+                raise Seq2BagError('the sequence has no frames')
+    except BaseException:
+        shutil.rmtree(path, ignore_errors=True)  # the writer aborted: no usable bag
+        raise
+    return BagSummary(path, len(written), topics, written[0], written[-1])
+
+
+def _box_line(box) -> str:
+    return 'nan,nan,nan,nan' if box is None else ','.join(f'{v:.4f}' for v in box)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog='seq2bag', description=__doc__.split('\n\n')[0],
+        epilog='Example: seq2bag data/vot/box_room box_room_bag --namespace /camera; '
+               'the ground truth is copied to OUTPUT/groundtruth.txt (one row per frame).')
+    p.add_argument('input', help='sequence folder: PTB (frames.json, rgb/, depth/) or '
+                                 'VOT-RGBD (color/, depth/, groundtruth.txt)')
+    p.add_argument('output', help='rosbag2 folder to create (must not exist)')
+    p.add_argument('--groundtruth', help='ground-truth file, if not in the sequence folder')
+    p.add_argument('--storage', choices=tuple(STORAGES), default='mcap',
+                   help='rosbag2 storage plugin (default mcap, the Jazzy default)')
+    p.add_argument('--namespace', default='', help="topic namespace, e.g. /camera (default '')")
+    p.add_argument('--frame-id', default=DEFAULT_FRAME_ID,
+                   help=f'header frame_id of all messages (default {DEFAULT_FRAME_ID})')
+    p.add_argument('--depth-encoding', choices=DEPTH_ENCODINGS, default='16UC1',
+                   help='16UC1 mm with 0 invalid (default, what drivers publish) or 32FC1 m')
+    p.add_argument('--stamps', choices=STAMP_MODES, default='auto',
+                   help='header stamps: the sequence timestamps, synthetic start + i/rate, or '
+                        'auto (sequence timestamps unless they start at 0)')
+    p.add_argument('--rate', type=float, default=30.0, help='synthetic frame rate (Hz)')
+    p.add_argument('--start-time', type=float, default=1.0, metavar='S',
+                   help='first synthetic stamp (s)')
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = build_parser().parse_args(argv)
+    from tqdm import tqdm
+
+    from mmdff_ros.eval.datasets import DatasetError, load_sequence
+    try:
+        seq = load_sequence(args.input, args.groundtruth)
+        frames = tqdm(seq.frames(), total=len(seq), unit='frame', desc=seq.name)
+        summary = write_bag(frames, args.output, storage=args.storage,
+                            namespace=args.namespace, frame_id=args.frame_id,
+                            depth_encoding=args.depth_encoding, stamps=args.stamps,
+                            rate=args.rate, start=args.start_time)
+    except (DatasetError, InputError, Seq2BagError) as exc:
+        print(f'seq2bag: error: {exc}', file=sys.stderr)
+        return 2
+    gt_path = summary.path / 'groundtruth.txt'
+    gt_path.write_text(''.join(_box_line(b) + '\n' for b in seq.groundtruth[:summary.frames]))
+    span = (summary.end_ns - summary.start_ns) / 1e9
+    print(f'{summary.path}: {summary.frames} frames ({args.storage}, {span:.2f} s, '
+          f'depth {args.depth_encoding}) on {", ".join(summary.topics.values())}; '
+          f'ground truth {gt_path}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
