@@ -5,9 +5,10 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from mmdff_ros.frame import Intrinsics
-from mmdff_ros.ros.image_conversion import (ImageConversionError, camera_info_to_intrinsics,
-                                            color_to_rgb, depth_to_metres, image_to_numpy,
-                                            intrinsics_to_camera_info, numpy_to_image)
+from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
+                                            depth_to_metres, image_to_numpy,
+                                            ImageConversionError, intrinsics_to_camera_info,
+                                            numpy_to_image)
 
 RNG = np.random.default_rng(0)
 

@@ -8,18 +8,18 @@ tracker on generated sequences with exact ground truth.
 import math
 import time
 
-import numpy as np
-import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PolygonStamped
+import numpy as np
+import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-from mmdff_ros.frame import IDLE, TRACKING, Frame, Intrinsics, TrackResult
+from mmdff_ros.frame import Frame, IDLE, Intrinsics, TRACKING, TrackResult
 from mmdff_ros.params import load_params
 from mmdff_ros.ros.image_conversion import (image_to_numpy, intrinsics_to_camera_info,
                                             numpy_to_image)
@@ -245,6 +245,8 @@ def test_every_yaml_parameter_is_declared_and_overrides_reach_the_tracker(harnes
     assert h.tracker.params.slop == 0.05 and h.tracker.params.ccot.search_area_scale == 3.5
     assert h.tracker.params.features.modalities == load_params().features.modalities
     assert h.node.sync.slop_ns == 50_000_000
+    slop = h.node.describe_parameter('slop')
+    assert slop.read_only and 'ApproximateTime' in slop.description  # the yaml comment
 
 
 # ---------------------------------------------------------------------- outputs and control

@@ -7,9 +7,10 @@ from sensor_msgs.msg import CameraInfo
 
 from mmdff_ros.frame import IDLE, TRACKING
 from mmdff_ros.ros.diagnostics import ProblemLog
-from test_node import (INTRINSICS, H, IdentityTracker, W, color_msg, depth_msg,  # noqa: I100
-                       harness, intrinsics_to_camera_info, make_header, polygon_box,
-                       status_values, synthetic_frame)
+from mmdff_ros.ros.image_conversion import intrinsics_to_camera_info
+
+from test_node import (color_msg, depth_msg, H, harness, IdentityTracker,  # noqa: I100
+                       INTRINSICS, make_header, polygon_box, status_values, synthetic_frame, W)
 
 BOX = [10, 10, 20, 20]
 __all__ = ['harness']  # the fixture, re-used from test_node

@@ -1,4 +1,4 @@
-"""A small stand-in for diagnostic_updater (not a wheel): status messages, rates, problem counts."""
+"""A small stand-in for diagnostic_updater (not a wheel): status messages, rates, problems."""
 from __future__ import annotations
 
 import threading
@@ -23,9 +23,10 @@ def _text(value: Any) -> str:
 
 def make_status(name: str, level: bytes, message: str, values: Mapping[str, Any],
                 hardware_id: str = '') -> DiagnosticStatus:
-    """A DiagnosticStatus with ``values`` as key/value strings (floats with 4 significant digits)."""
+    """A DiagnosticStatus with ``values`` as key/value strings (floats: 4 significant digits)."""
     return DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id,
-                            values=[KeyValue(key=str(k), value=_text(v)) for k, v in values.items()])
+                            values=[KeyValue(key=str(k), value=_text(v))
+                                    for k, v in values.items()])
 
 
 def make_array(header, statuses) -> DiagnosticArray:
@@ -74,7 +75,7 @@ class ProblemLog:
         self._unlogged: dict[str, int] = {}
 
     def report(self, topic: str, kind: str, detail: str, action: str) -> None:
-        """Count one problem; log ``topic: detail; action`` unless this kind was logged recently."""
+        """Count one problem; log ``topic: detail; action`` unless this kind was logged lately."""
         key = f'{topic}: {kind}'
         with self._lock:
             self.counts[key] = self.counts.get(key, 0) + 1

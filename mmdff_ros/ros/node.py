@@ -16,11 +16,13 @@ Every parameter of config/tracker.yaml is declared here; the tracker gets them t
 from __future__ import annotations
 
 import array
+from dataclasses import dataclass
 import math
+from pathlib import Path
+import re
 import sys
 import threading
 import time
-from dataclasses import dataclass
 from typing import Any, Callable, Optional
 
 import cv2
@@ -31,18 +33,19 @@ from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-from mmdff_ros.frame import (IDLE, LOST, OCCLUDED, TRACKING, Frame, InputError, TrackResult,
+from mmdff_ros.frame import (Frame, IDLE, InputError, LOST, OCCLUDED, TRACKING, TrackResult,
                              validate_box)
-from mmdff_ros.params import Params, load_params
-from mmdff_ros.ros.diagnostics import (ERROR, OK, WARN, ProblemLog, RateMeter, make_array,
-                                       make_status)
-from mmdff_ros.ros.image_conversion import (ImageConversionError, camera_info_to_intrinsics,
-                                            color_to_rgb, depth_to_metres, numpy_to_image)
+from mmdff_ros.params import default_config_path, load_params, Params
+from mmdff_ros.ros.diagnostics import (ERROR, make_array, make_status, OK, ProblemLog, RateMeter,
+                                       WARN)
+from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
+                                            depth_to_metres, ImageConversionError,
+                                            numpy_to_image)
 from mmdff_ros.ros.sync import ApproximateTimeSync
 
 COLOR_TOPIC = 'color/image_raw'
@@ -66,13 +69,35 @@ def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, (array.array, tuple, list)) else value
 
 
+_YAML_ENTRY = re.compile(r'^(\s*)([A-Za-z_]\w*):\s*([^#]*?)\s*(?:#\s*(.*))?$')
+
+
+def yaml_comments(path) -> dict[str, str]:
+    """``{dotted name: trailing comment}`` of tracker.yaml, for ``ros2 param describe``."""
+    comments, sections = {}, []  # sections: (indent, key) of the enclosing mappings
+    for line in Path(path).read_text().splitlines():
+        m = _YAML_ENTRY.match(line)
+        if not m:
+            continue
+        indent, key, value, comment = len(m.group(1)), m.group(2), m.group(3), m.group(4)
+        while sections and sections[-1][0] >= indent:
+            sections.pop()
+        if not value:
+            sections.append((indent, key))
+        elif comment:
+            names = [k for _, k in sections if k != 'ros__parameters'] + [key]
+            comments['.'.join(names)] = comment
+    return comments
+
+
 def declare_all_parameters(node: Node) -> Params:
     """Declare every entry of tracker.yaml (defaults from the yaml only) and read them back."""
     defaults = load_params().flat()
+    comments = yaml_comments(default_config_path())
     for name, value in defaults.items():
         descriptor = ParameterDescriptor(
-            description='see config/tracker.yaml; read once at start-up', read_only=True,
-            dynamic_typing=isinstance(value, list) and not value)
+            description=comments.get(name, '') + ' (tracker.yaml; read once at start-up)',
+            read_only=True, dynamic_typing=isinstance(value, list) and not value)
         node.declare_parameter(name, value, descriptor)
     return load_params({name: _plain(node.get_parameter(name).value) for name in defaults})
 
@@ -353,7 +378,7 @@ class TrackerNode(Node):
                                  'frame kept')
         if camera_info is None:
             self.problems.report(INFO_TOPIC, 'missing', 'no valid camera_info received yet '
-                                 '(is the driver\'s camera_info remapped to color/camera_info?)',
+                                 "(is the driver's camera_info remapped to color/camera_info?)",
                                  'frame dropped')
             return None
         intrinsics, info_w, info_h = camera_info
