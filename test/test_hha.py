@@ -275,10 +275,16 @@ def test_encoder_reestimates_gravity_every_interval(monkeypatch):
         assert len(calls) == 1 + i // 3
     assert angle_deg(enc.gravity.direction, g_true) < 3.0
     np.testing.assert_array_equal(out, encode_hha(crop, crop_k, enc.gravity, R))
+    # A depth dropout at a re-estimate keeps the previous gravity.
+    before = enc.gravity
+    for _ in range(3):  # frames 7, 8, 9: the estimate is due at frame 9
+        enc.encode(make_frame(np.full_like(depth, np.nan), k), crop, crop_k)
+    assert len(calls) == 4 and enc.gravity is before
     enc.reset()
     assert enc.gravity is None
     enc.encode(frames[0], crop, crop_k)
-    assert len(calls) == 4
+    assert len(calls) == 5
+    assert enc.gravity.normals > 1000
     # Interval 0: once per sequence.
     enc = HHAEncoder(PARAMS.with_overrides({'features.hha_gravity_interval': 0}))
     calls.clear()

@@ -59,21 +59,25 @@ HOLE_VALUE = 128               # neutral encoding of an undefined channel (our c
 MIN_VALID_FRACTION = 0.25      # a normal needs this fraction of its (2R+1)^2 window valid
 _MIN_RELATIVE_DET = 1e-6       # below: window points (nearly) collinear, no plane
 _EIGEN_TIE = 1e-3              # eigenvalues this close (relative) count as one eigenspace
+MIN_GRAVITY_NORMALS = 200      # HHAEncoder keeps its previous gravity if a frame gives fewer
 
 
 @dataclass(frozen=True)
 class GravityEstimate:
     """direction: unit gravity vector (pointing down) in the camera frame. floor: the height
-    (metres, on the axis h = -P . direction) of the floor: the reference's y_min."""
+    (metres, on the axis h = -P . direction) of the floor: the reference's y_min. normals: how
+    many surface normals the direction was estimated from (0: the initial direction)."""
     direction: np.ndarray
     floor: float
+    normals: int = 0
 
 
 def _check_depth(depth_m, name: str = 'depth') -> np.ndarray:
     if (not isinstance(depth_m, np.ndarray) or depth_m.ndim != 2 or depth_m.size == 0
             or not np.issubdtype(depth_m.dtype, np.floating)):
+        kind = getattr(depth_m, 'dtype', type(depth_m))
         raise InputError(f'{name} must be a non-empty H x W float array in metres, got '
-                         f'{getattr(depth_m, "shape", None)} {getattr(depth_m, "dtype", type(depth_m))}')
+                         f'{getattr(depth_m, "shape", None)} {kind}')
     return depth_m
 
 
@@ -145,7 +149,8 @@ def _normal_planes(depth_m: np.ndarray, intrinsics: Intrinsics, radius: int):
     alpha = a00 * swi + a01 * swj + a02 * sw
     beta = a01 * swi + a11 * swj + a12 * sw
     gamma = a02 * swi + a12 * swj + a22 * sw  # det x (fitted 1/Z at the centre pixel)
-    # Back to ray coordinates (i = fx (X/Z - x_c)): a = alpha fx, b = beta fy, c = gamma - a x_c - b y_c.
+    # Back to ray coordinates (i = fx (X/Z - x_c)):
+    # a = alpha fx, b = beta fy, c = gamma - a x_c - b y_c.
     x, y = _rays(depth.shape, intrinsics)
     na = alpha * np.float32(intrinsics.fx)
     nb = beta * np.float32(intrinsics.fy)
@@ -196,8 +201,9 @@ def gravity_prior(pitch_deg: float) -> np.ndarray:
     return np.array([0.0, math.cos(p), math.sin(p)])
 
 
-def estimate_gravity(depth_m: np.ndarray, intrinsics: Intrinsics, *, work_width: Optional[int] = None,
-                     floor_percentile: float = 0.0, initial=GRAVITY_Y0) -> GravityEstimate:
+def estimate_gravity(depth_m: np.ndarray, intrinsics: Intrinsics, *,
+                     work_width: Optional[int] = None, floor_percentile: float = 0.0,
+                     initial=GRAVITY_Y0) -> GravityEstimate:
     """Gravity direction and floor height of a full frame (getYDir.m, processDepthImage.m).
 
     work_width: subsample the frame (nearest neighbour, integer step) to at most about this many
@@ -225,13 +231,14 @@ def estimate_gravity(depth_m: np.ndarray, intrinsics: Intrinsics, *, work_width:
     radius = max(1, math.ceil(GRAVITY_RADIUS_AT_640 * depth.shape[1] / 640))
     normals = np.stack(_normal_planes(depth, intrinsics, radius), axis=-1).reshape(-1, 3)
     normals = normals.astype(np.float64)
-    direction = _gravity_from_normals(normals[np.isfinite(normals[:, 0])], initial)
+    normals = normals[np.isfinite(normals[:, 0])]
+    direction = _gravity_from_normals(normals, initial)
     valid = _valid(depth)
     heights = -(depth * _ray_dot(depth.shape, intrinsics, direction))[valid]  # h = -P . g
     floor = float(np.percentile(heights, floor_percentile)) if heights.size else FLOOR_DEFAULT_M
     if floor > FLOOR_MISSING_ABOVE_M:
         floor = FLOOR_DEFAULT_M
-    return GravityEstimate(direction=direction, floor=floor)
+    return GravityEstimate(direction=direction, floor=floor, normals=len(normals))
 
 
 def _to_uint8(channels: np.ndarray) -> np.ndarray:
@@ -260,8 +267,9 @@ class HHAEncoder:
     """HHA of search-region crops, with gravity and floor from the full frame.
 
     Gravity is re-estimated on the first frame after :meth:`reset` and then every
-    ``features.hha_gravity_interval`` frames (0: first frame only). Several crops of the same frame
-    (e.g. scales) share one estimate: frames are counted by identity of the Frame object.
+    ``features.hha_gravity_interval`` frames (0: first frame only); a frame with fewer than
+    MIN_GRAVITY_NORMALS normals (depth dropout) keeps the previous estimate. Several crops of the
+    same frame (e.g. scales) share one estimate: frames are counted by identity of the Frame object.
     """
 
     def __init__(self, params=None):
@@ -294,11 +302,14 @@ class HHAEncoder:
         due = (self.gravity_interval > 0 and self._frames_since_gravity >= self.gravity_interval)
         if self.gravity is None or due:
             t0 = time.perf_counter()
-            self.gravity = estimate_gravity(frame.depth, frame.intrinsics,
-                                            work_width=self.gravity_width,
-                                            floor_percentile=self.floor_percentile,
-                                            initial=self.gravity_prior)
+            estimate = estimate_gravity(frame.depth, frame.intrinsics,
+                                        work_width=self.gravity_width,
+                                        floor_percentile=self.floor_percentile,
+                                        initial=self.gravity_prior)
             self.gravity_ms = 1e3 * (time.perf_counter() - t0)
+            # A frame with (almost) no depth keeps the previous estimate instead of a default.
+            if self.gravity is None or estimate.normals >= MIN_GRAVITY_NORMALS:
+                self.gravity = estimate
             self._frames_since_gravity = 0
         self._frames_since_gravity += 1
 

@@ -86,7 +86,8 @@ class MotionImage:
             raise InputError(f'previous crop {prev.shape[1]}x{prev.shape[0]} and current crop '
                              f'{w}x{h} differ: the motion image needs two crops of one region')
         if self._dis is not None and max(h, w) < DIS_MIN_SIDE:
-            raise InputError(f'crop {w}x{h} too small for DIS flow (needs a side >= {DIS_MIN_SIDE})')
+            raise InputError(f'crop {w}x{h} too small for DIS flow '
+                             f'(needs a side >= {DIS_MIN_SIDE})')
         t0 = time.perf_counter()
         grey0 = cv2.cvtColor(prev, cv2.COLOR_RGB2GRAY)
         grey1 = cv2.cvtColor(cur, cv2.COLOR_RGB2GRAY)
