@@ -352,6 +352,9 @@ def test_real_sr300_depth():
     out = enc.encode(frame, crop, k.crop_resize(x0, y0, n / side))
     valid = np.isfinite(crop)
     assert valid.mean() > 0.5
+    normals = compute_normals(depth, k, R)  # defined at (nearly) every valid pixel
+    assert np.mean(np.isnan(normals[..., 0])[np.isfinite(depth)]) < 0.01
+    assert np.isnan(normals[~np.isfinite(depth)]).all()
     assert (out[~valid] == hha.HOLE_VALUE).all()
     assert (out[..., 0][valid] == 255).all()  # everything is nearer than 1.216 m
     # The camera is ~0.3 m above the table: no floor within 0.9 m, so the reference's 1.3 m.
