@@ -1,0 +1,145 @@
+import importlib.util
+import json
+
+import numpy as np
+import pytest
+
+from mmdff_ros.eval import baselines, evaluate as E, metrics
+from mmdff_ros.eval.datasets import load_sequence
+from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd
+from mmdff_ros.frame import LOST, TRACKING, InputError, TrackResult
+
+STAGES = {'flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'total'}
+KEYS = {'frames', 'success_rate', 'auc', 'precision_20px', 'f_score', 'fps'}
+
+
+@pytest.fixture(scope='module')
+def seq_dir(tmp_path_factory):
+    root = tmp_path_factory.mktemp('seqs')
+    for attribute in ('translation', 'full_occlusion'):
+        write_vot_rgbd(generate_sequence(attribute, n_frames=12, size=(160, 120)), root / attribute)
+    return root
+
+
+class StandIn:
+    """Replays the ground truth shifted by `offset` px, absent when the GT is absent."""
+
+    def __init__(self, gt, offset=0.0, bad_frame=None):
+        self.gt, self.offset, self.bad_frame, self.i = gt, offset, bad_frame, 0
+
+    def initialize(self, frame, box):
+        self.i = 0
+        return TrackResult(box=tuple(box), score=1.0, state=TRACKING, timings={'total': 5.0})
+
+    def track(self, frame):
+        self.i += 1
+        if self.i == self.bad_frame:
+            raise InputError('depth all NaN')
+        g = self.gt[self.i]
+        timings = {k: 1.0 for k in STAGES - {'total'}} | {'total': 10.0 + self.i}
+        if g is None:
+            return TrackResult(box=None, score=0.1, state=LOST, timings=timings)
+        return TrackResult(box=(g[0] + self.offset, g[1], g[2], g[3]), score=0.9, state=TRACKING,
+                           timings=timings)
+
+
+def test_summary_format_files_and_metrics(seq_dir, tmp_path):
+    seqs = E.resolve_sequences([str(seq_dir)])
+    assert [s.name for s in seqs] == ['full_occlusion', 'translation']
+    gts = {s.name: s.groundtruth for s in seqs}
+    current = {}
+
+    def factory(name, params):
+        class Switch:  # a fresh stand-in per sequence, keyed by the init box
+            def initialize(self, frame, box):
+                name = next(n for n, g in gts.items() if g[0] == tuple(box))
+                current['t'] = StandIn(gts[name], offset=3.0)
+                return current['t'].initialize(frame, box)
+
+            def track(self, frame):
+                return current['t'].track(frame)
+        return Switch()
+
+    params = E.build_params(modalities='rgb,depth', device='cpu')
+    summary = E.evaluate(seqs, tmp_path / 'out', 'standin', params, tracker_factory=factory,
+                         progress=False, quiet=True)
+    on_disk = json.loads((tmp_path / 'out' / 'summary.json').read_text())
+    assert on_disk == summary
+    assert set(summary) == {'tracker', 'config', 'sequences', 'overall'}
+    assert summary['config']['features.modalities'] == ['rgb', 'depth']
+    assert summary['config']['device'] == 'cpu'
+    assert set(summary['sequences']) == {'full_occlusion', 'translation'}
+    for m in summary['sequences'].values():
+        assert set(m) == KEYS and m['frames'] == 12
+    assert set(summary['overall']) == KEYS | {'stages_ms'}
+    assert set(summary['overall']['stages_ms']) == STAGES
+    assert summary['overall']['frames'] == 24
+    assert summary['overall']['stages_ms']['total'] == pytest.approx(np.median(np.arange(11, 22)))
+    # Metrics recomputed from the written files.
+    gt = gts['full_occlusion']
+    lines = (tmp_path / 'out' / 'full_occlusion' / 'predictions.txt').read_text().split()
+    pred = [None if l.startswith('nan') else tuple(map(float, l.split(','))) for l in lines]
+    scores = list(map(float, (tmp_path / 'out' / 'full_occlusion' / 'scores.txt').read_text().split()))
+    assert len(pred) == len(scores) == 12 and pred[0] == pytest.approx(gt[0], abs=1e-3)
+    m = summary['sequences']['full_occlusion']
+    assert m['success_rate'] == pytest.approx(metrics.success_rate(pred, gt))
+    assert m['f_score'] == pytest.approx(metrics.f_score(pred, gt, scores)[2], rel=1e-3)
+    assert m['success_rate'] == 1.0  # a 3 px shift keeps IoU > 0.5; absent where GT absent
+    pooled = metrics.success_rate(pred + [None] * 12, gt + gts['translation'])
+    assert summary['overall']['success_rate'] > pooled   # the translation frames are successes
+    assert (tmp_path / 'out' / 'success_plot.png').stat().st_size > 1000
+    table = E.format_table(summary)
+    assert 'OVERALL' in table and 'ccot_detect 1.0' in table
+
+
+def test_bad_frames_max_frames_and_video(seq_dir, tmp_path):
+    seq = load_sequence(seq_dir / 'translation')
+    with pytest.warns(UserWarning, match='depth all NaN'):
+        r = E.run_sequence(StandIn(seq.groundtruth, bad_frame=2), seq, max_frames=5,
+                           video=tmp_path / 'v.mp4', progress=False)
+    assert len(r.boxes) == 5 and r.boxes[2] is None and r.bad_frames == 1
+    assert len(r.seconds) == 4   # the initialisation is not timed for fps
+    video = tmp_path / 'v.mp4'
+    assert (video.is_file() and video.stat().st_size > 0) or len(list((tmp_path / 'v').glob('*.jpg'))) == 5
+
+
+def test_cli_errors(tmp_path, capsys):
+    assert E.main([str(tmp_path / 'missing'), '--output', str(tmp_path / 'o')]) == 2
+    assert 'does not exist' in capsys.readouterr().err
+    (tmp_path / 'bad.yaml').write_text('ccot:\n  no_such_parameter: 1\n')
+    assert E.main([str(tmp_path), '--output', str(tmp_path / 'o'),
+                   '--config', str(tmp_path / 'bad.yaml')]) == 2
+    assert 'unknown parameter' in capsys.readouterr().err
+    assert E.main([str(tmp_path), str(tmp_path), '--output', str(tmp_path / 'o'),
+                   '--groundtruth', 'gt.txt']) == 2
+    assert 'exactly one sequence' in capsys.readouterr().err
+    with pytest.raises(E.EvaluationError, match='unknown tracker'):
+        E.make_tracker('siamese', E.build_params())
+
+
+def test_baselines_unavailable_or_tracking(seq_dir, tmp_path, capsys):
+    if not baselines.available('kcf'):
+        with pytest.raises(baselines.BaselineUnavailable, match='peers'):
+            baselines.create_baseline('kcf')
+        assert E.main([str(seq_dir / 'translation'), '--output', str(tmp_path), '--tracker', 'kcf',
+                       '--no-progress']) == 3
+        assert 'opencv-contrib' in capsys.readouterr().err
+        return
+    E.main([str(seq_dir / 'translation'), '--output', str(tmp_path), '--tracker', 'csrt',
+            '--no-progress'])
+    summary = json.loads((tmp_path / 'summary.json').read_text())
+    assert summary['sequences']['translation']['success_rate'] > 0.8
+
+
+@pytest.mark.skipif(importlib.util.find_spec('mmdff_ros.tracker') is None,
+                    reason='mmdff_ros.tracker (lead) not there yet')
+def test_real_tracker_on_a_short_generated_sequence(tmp_path):
+    seq_path = write_vot_rgbd(generate_sequence('translation', n_frames=10, size=(320, 240)), tmp_path / 'translation')
+    params = E.build_params(device='cpu')
+    summary = E.evaluate(E.resolve_sequences([str(seq_path)]), tmp_path / 'out', 'mmdff', params,
+                         progress=False, quiet=True)
+    m = summary['sequences']['translation']
+    assert m['frames'] == 10
+    assert m['success_rate'] > 0.9 and m['precision_20px'] > 0.9
+    stages = summary['overall']['stages_ms']
+    assert stages['total'] is not None and stages['streams'] is not None
