@@ -56,12 +56,13 @@ class Preprocess:
     mean: tuple[float, float, float]   # in the network's channel order
     std: tuple[float, float, float]
 
-    def apply(self, images: torch.Tensor, dtype: torch.dtype) -> torch.Tensor:
-        """(N, 3, H, W) uint8 RGB (any memory format) -> normalised ``dtype`` tensor."""
-        x = images.flip(1) if self.bgr else images
-        x = x.to(dtype)
-        gain = torch.tensor([self.scale / s for s in self.std], dtype=dtype, device=x.device)
-        offset = torch.tensor([-m / s for m, s in zip(self.mean, self.std)], dtype=dtype,
+    def apply(self, images: torch.Tensor, dtype: torch.dtype = torch.float32,
+              out: Optional[torch.Tensor] = None) -> torch.Tensor:
+        """(N, 3, H, W) uint8 RGB (any memory format) -> normalised tensor (``out`` if given)."""
+        src = images.flip(1) if self.bgr else images
+        x = src.to(dtype, copy=True) if out is None else out.copy_(src)
+        gain = torch.tensor([self.scale / s for s in self.std], dtype=x.dtype, device=x.device)
+        offset = torch.tensor([-m / s for m, s in zip(self.mean, self.std)], dtype=x.dtype,
                               device=x.device)
         return x.mul_(gain.view(1, 3, 1, 1)).add_(offset.view(1, 3, 1, 1))
 

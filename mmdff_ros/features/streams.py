@@ -1,0 +1,211 @@
+"""The four CNN streams of MMDFF (paper Figure 1) and their fusion: the FeatureModel for C-COT.
+
+Streams, all on the same square search region of each sample (see ``features/base.py``):
+
+- **rgb**: the colour crop (bilinear) -> backbone.
+- **depth**: the depth crop (nearest, so holes stay holes) -> HHA encoding -> backbone.
+- **motion**: optical flow between the previous and the current colour crop of the same region
+  -> motion image (Gkioxari & Malik encoding) -> backbone.
+- **correlated** (RGB-Depth): Figure 1 draws it with conv3_3..conv5_3 only, fed by the RGB and
+  depth streams; the paper does not say how. Here it starts at conv3 on the element-wise mean of
+  the RGB and depth streams' conv2-stage (stride 4) activations, so the pretrained conv3+ weights
+  apply unchanged and no training is needed. The alternative, concatenating the two conv2 maps and
+  learning a 1x1 projection back to the conv3 input width (or training the whole correlated
+  stream, as the paper presumably did in Caffe), needs RGB-D training data we do not have.
+
+All streams use the same ImageNet-derived backbone weights (``weights.py``): the paper's
+motion-specific net (UCF101 flow net) and an HHA-finetuned depth net are not available offline.
+Each tapped level (backbone ``strides``, finest first) of the enabled streams is fused per
+position and channel with eq. (1)-(2) (``fusion.fuse``).
+
+Speed: one batched forward per call — the rgb/hha/motion crops of all regions go through the
+trunk together, then the correlated inputs join that batch for conv3 onwards; BatchNorm is folded
+into the convolutions, inputs are channels-last, and disabled modalities cost nothing.
+"""
+from __future__ import annotations
+
+import os
+import time
+from typing import Optional, Sequence
+
+import numpy as np
+import torch
+
+from ..frame import Frame, InputError
+from .base import FeatureSample, Region
+from .fusion import fuse
+from .sampling import sample_patch
+from .weights import load_backbone
+
+MODALITIES = ('rgb', 'depth', 'correlated', 'motion')
+CROP_STREAMS = ('rgb', 'depth', 'motion')   # streams that start from an image crop (the trunk)
+MIN_INPUT_SIZE = 16
+
+
+class FeatureConfigError(ValueError):
+    """Invalid features.* configuration (modalities, device)."""
+
+
+def check_modalities(modalities: Sequence[str]) -> tuple[str, ...]:
+    """The enabled modalities in canonical order; rejects unknown names, duplicates and a
+    correlated stream without both of its inputs."""
+    mods = list(modalities)
+    unknown = [m for m in mods if m not in MODALITIES]
+    if unknown or not mods or len(set(mods)) != len(mods):
+        raise FeatureConfigError(f'features.modalities {mods!r}: need a non-empty list of distinct '
+                                 f'names from {list(MODALITIES)}')
+    if 'correlated' in mods and not {'rgb', 'depth'} <= set(mods):
+        raise FeatureConfigError(f'features.modalities {mods!r}: the correlated (RGB-Depth) stream '
+                                 'is fed by the rgb and depth streams; enable both')
+    return tuple(m for m in MODALITIES if m in mods)
+
+
+def resolve_device(name: str) -> torch.device:
+    """``auto`` (cuda if available, else cpu) | cpu | cuda | cuda:N."""
+    if name == 'auto':
+        return torch.device('cuda' if torch.cuda.is_available() else 'cpu')
+    try:
+        device = torch.device(name)
+    except (RuntimeError, TypeError):
+        raise FeatureConfigError(f'device {name!r}: expected auto, cpu, cuda or cuda:N') from None
+    if device.type == 'cuda' and not torch.cuda.is_available():
+        raise FeatureConfigError(f'device {name!r} requested but CUDA is not available')
+    if device.type not in ('cpu', 'cuda'):
+        raise FeatureConfigError(f'device {name!r}: expected auto, cpu, cuda or cuda:N')
+    return device
+
+
+class MMDFFFeatures:
+    """Multimodal deep features (FeatureModel protocol of ``features/base.py``).
+
+    ``hha_encoder`` / ``motion_image`` may be given (objects with the HHAEncoder.encode /
+    MotionImage.compute interface), e.g. by tests; by default they are built from ``params``.
+    """
+
+    def __init__(self, params=None, hha_encoder=None, motion_image=None):
+        if params is None:
+            from ..params import load_params
+            params = load_params()
+        f = params.features
+        self.modalities = check_modalities(f.modalities)
+        self.device = resolve_device(params.device)
+        if self.device.type == 'cpu':
+            threads = int(params.num_threads) or os.cpu_count() or 1
+            if threads != torch.get_num_threads():
+                torch.set_num_threads(threads)   # process-wide (torch has no per-module setting)
+        self.dtype = (torch.float16 if self.device.type == 'cuda' and f.half_precision
+                      else torch.float32)
+        net, self.preprocess, self.weights_origin = load_backbone(
+            f.backbone, f.weights_path, f.weights_cache)
+        self.net = net.fuse_batchnorm().to(self.device, self.dtype,
+                                           memory_format=torch.channels_last)
+        self.backbone = net.name
+        self.strides = tuple(net.strides)
+        self.channels = tuple(net.channels)
+        self.crop_streams = tuple(m for m in CROP_STREAMS if m in self.modalities)
+        if hha_encoder is None and 'depth' in self.modalities:
+            from .hha import HHAEncoder
+            hha_encoder = HHAEncoder(params)
+        if motion_image is None and 'motion' in self.modalities:
+            from .motion import MotionImage
+            motion_image = MotionImage(params)
+        self.hha, self.motion = hha_encoder, motion_image
+        self._buffers: dict[tuple[int, int], tuple[np.ndarray, torch.Tensor]] = {}
+        self.last_inputs: dict[str, np.ndarray] = {}   # first region's network inputs (debug view)
+
+    def map_sizes(self, input_size: int) -> list[tuple[int, int]]:
+        return self.net.map_sizes(input_size)
+
+    def reset(self) -> None:
+        if self.hha is not None:
+            self.hha.reset()
+        self._buffers.clear()
+        self.last_inputs = {}
+
+    def _buffer(self, batch: int, n: int) -> tuple[np.ndarray, torch.Tensor]:
+        """uint8 NHWC staging array and the network input tensor, reused while shapes repeat."""
+        key = (batch, n)
+        if key not in self._buffers:
+            images = np.empty((batch, n, n, 3), np.uint8)
+            net_in = torch.empty((batch, 3, n, n), dtype=self.dtype, device=self.device,
+                                 memory_format=torch.channels_last)
+            self._buffers = {key: (images, net_in)}   # one shape at a time: no unbounded growth
+        return self._buffers[key]
+
+    def extract(self, frame: Frame, prev_frame: Optional[Frame], regions: Sequence[Region],
+                input_size: int) -> FeatureSample:
+        if not isinstance(frame, Frame):
+            raise InputError(f'frame must be a Frame, got {type(frame).__name__}')
+        if prev_frame is not None and (not isinstance(prev_frame, Frame)
+                                       or prev_frame.color.shape != frame.color.shape):
+            raise InputError('prev_frame must be a Frame of the same size as frame (or None)')
+        if isinstance(input_size, bool) or not isinstance(input_size, (int, np.integer)) \
+                or input_size < MIN_INPUT_SIZE:
+            raise InputError(f'input_size must be an int >= {MIN_INPUT_SIZE}, got {input_size!r}')
+        regions = list(regions)
+        if not regions:
+            raise InputError('extract: no regions')
+        n, S = int(input_size), len(regions)
+        timings = dict.fromkeys(('flow', 'hha', 'streams', 'fusion'), 0.0)
+        images, net_in = self._buffer(len(self.crop_streams) * S, n)
+        slots = {m: k * S for k, m in enumerate(self.crop_streams)}   # first batch index per stream
+
+        t0 = time.perf_counter()
+        rgb = [sample_patch(frame.color, r, n, 'linear') for r in regions]
+        if 'rgb' in slots:
+            images[slots['rgb']:slots['rgb'] + S] = rgb
+        timings['streams'] += _ms(t0)
+        if 'depth' in slots:
+            t0 = time.perf_counter()
+            for i, r in enumerate(regions):
+                depth = sample_patch(frame.depth, r, n, 'nearest')
+                images[slots['depth'] + i] = self.hha.encode(frame, depth,
+                                                             _crop_intrinsics(frame, r, n))
+            timings['hha'] = _ms(t0)
+        if 'motion' in slots:
+            t0 = time.perf_counter()
+            for i, r in enumerate(regions):
+                prev = None if prev_frame is None else sample_patch(prev_frame.color, r, n, 'linear')
+                images[slots['motion'] + i] = self.motion.compute(prev, rgb[i])
+            timings['flow'] = _ms(t0)
+        self.last_inputs = {'rgb': rgb[0], **{m: images[k].copy() for m, k in slots.items()
+                                              if m != 'rgb'}}
+
+        t0 = time.perf_counter()
+        with torch.inference_mode():
+            self.preprocess.apply(torch.from_numpy(images).to(self.device).permute(0, 3, 1, 2),
+                                  out=net_in)
+            x = self.net.trunk(net_in)
+            if 'correlated' in self.modalities:   # RGB-Depth stream: mean of the two conv2 maps
+                rgb_c2 = x[slots['rgb']:slots['rgb'] + S]
+                depth_c2 = x[slots['depth']:slots['depth'] + S]
+                x = torch.cat([x, (rgb_c2 + depth_c2) * 0.5])
+            taps = self.net.rest(x)
+            if self.device.type == 'cuda':
+                torch.cuda.synchronize(self.device)
+            timings['streams'] += _ms(t0)
+
+            t0 = time.perf_counter()
+            J = len(self.modalities)
+            blocks = [fuse(tap.float().reshape(J, S, *tap.shape[1:])).contiguous() for tap in taps]
+            if self.device.type == 'cuda':
+                torch.cuda.synchronize(self.device)
+            timings['fusion'] = _ms(t0)
+        return FeatureSample(blocks=blocks, timings=timings)
+
+
+def _crop_intrinsics(frame: Frame, region: Region, n: int):
+    """Intrinsics of the n x n resampled region (output pixel u sees cx + (u - (n-1)/2) * step)."""
+    cx, cy, side = region
+    scale = n / side
+    return frame.intrinsics.crop_resize(cx - (n - 1) / (2 * scale), cy - (n - 1) / (2 * scale),
+                                        scale)
+
+
+def _ms(t0: float) -> float:
+    return 1e3 * (time.perf_counter() - t0)
+
+
+def create_feature_model(params=None) -> MMDFFFeatures:
+    """The configured MMDFF feature model (backbone, modalities, device from ``params``)."""
+    return MMDFFFeatures(params)
