@@ -1,0 +1,358 @@
+"""C-COT: continuous convolution operators (Danelljan et al. ECCV 2016) on FeatureModel blocks.
+
+A port of martin-danelljan/Continuous-ConvOp ``tracker.m`` (see shared/reference/tracker-facts.md
+section 1) to torch with native complex tensors and ``torch.fft``, CPU or CUDA:
+scale normalisation and a square sample grown until the deepest map is odd ('odd_cells'); a
+hann(N+2) cosine window; per-block power normalisation; implicit interpolation with the cubic
+kernel (eq. 3, ``interpolation.py``); the Gaussian label by Poisson summation (eq. 7,
+``label.py``); the sparse spatial-regularisation kernel (``regularization.py``); the normal
+equations of eq. (5)/(6) solved by preconditioned CG in the Fourier domain with warm start of the
+filter, the direction and rho (``cg.py``); half-spectrum storage with the matching inner product
+(``fourier.py``); a sample memory with decaying prior weights, 'lowest_prior' replacement
+(``sample_memory.py``); the grid maximum of the summed score refined by Newton iterations on the
+Fourier series (``localization.py``), over a batch of scales evaluated in one extract call.
+
+Deviations from the reference (for speed on a 2-core CPU, or by design of the API):
+- ``reuse_detection_sample`` (default on, ECO's trick): the update trains on the detection sample
+  at the chosen scale, shifted in the Fourier domain to the new position, instead of extracting
+  features again at the new position (which would cost a second CNN pass per frame). The shift is
+  circular, so a few border cells wrap around.
+- The position is kept in sub-pixel precision (no rounding of the translation, as ECO); the
+  feature model samples at sub-pixel centres anyway.
+- ``n_samples`` defaults to 50 instead of 400: the data term of every CG iteration streams the
+  whole memory, which dominates the update cost.
+- ``number_of_scales`` defaults to 3 instead of 5; the tracker passes ``scale_factors`` (e.g. a
+  depth-predicted factor) to ``detect`` instead.
+- The sample support equals the network input (``img_support_sz == img_sample_sz``): the feature
+  model's maps cover the whole square region (features/base.py), so every block spans the full
+  period T as eq. (3) assumes.
+- ``scale`` / ``Detection.scale`` / ``set_scale`` are relative to the initial box (1.0 at
+  initialisation); the reference's scale additionally contains the scale normalisation.
+- No feature_reg term (0 in every reference setting), one refinement iteration, no lt memory.
+
+Coordinates: centres are 0-based pixel coordinates where pixel i spans [i - 0.5, i + 0.5]
+(features/base.py), so a box (x, y, w, h) has its centre at (x + (w - 1) / 2, y + (h - 1) / 2).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+import numpy as np
+import torch
+
+from ..features.base import FeatureModel
+from ..frame import Frame, validate_box
+from .cg import ConjugateGradient
+from .fourier import HalfSpectrum, cosine_window, odd_size, shift_sample
+from .interpolation import interpolation_coefficients
+from .label import gaussian_label
+from .localization import optimize_scores
+from .regularization import RegularizationOperator, regularization_kernel
+from .sample_memory import SampleMemory
+
+
+class CCOTError(ValueError):
+    """C-COT cannot be used as asked (not initialised, feature model unsuitable, bad arguments)."""
+
+
+@dataclass
+class Detection:
+    """Result of :meth:`CCOT.detect` (the tracker's state is unchanged until :meth:`CCOT.commit`).
+
+    center (cx, cy) and size (w, h) in colour pixels; scale relative to the initial box; score:
+    maximum of the continuous score (~1 for a perfect match); response: the sampled score map of
+    the chosen sample, centred (zero displacement in the middle); timings in ms.
+    """
+    center: tuple[float, float]
+    size: tuple[float, float]
+    scale: float
+    score: float
+    response: np.ndarray
+    timings: dict[str, float] = field(default_factory=dict)
+    # The chosen sample (for reuse_detection_sample): half spectra per block, its region centre
+    # and its absolute scale (image pixels per sample pixel).
+    sample_xf: Optional[list[torch.Tensor]] = field(default=None, repr=False)
+    sample_center: Optional[tuple[float, float]] = None
+    sample_scale: float = 1.0
+
+
+def _ms(t0: float) -> float:
+    return (time.perf_counter() - t0) * 1e3
+
+
+class CCOT:
+    """C-COT tracker core operating on the blocks of a :class:`FeatureModel`."""
+
+    def __init__(self, params, feature_model: FeatureModel):
+        p = getattr(params, 'ccot', params)
+        self.p = p
+        self.model = feature_model
+        self.device = torch.device(getattr(feature_model, 'device', 'cpu'))
+        strides = tuple(feature_model.strides)
+        if not strides or list(strides) != sorted(strides):
+            raise CCOTError(f'feature model strides must be finest first, got {strides}')
+        self.scale_factors = self._scale_set(p.number_of_scales, p.scale_step)
+        self._initialized = False
+
+    # ------------------------------------------------------------------ public state
+    @property
+    def pos(self) -> tuple[float, float]:
+        """Target centre (cx, cy), colour pixels."""
+        self._check()
+        return self._pos
+
+    @property
+    def scale(self) -> float:
+        """Target size relative to the initial box."""
+        self._check()
+        return self._scale / self._scale0
+
+    @property
+    def target_size(self) -> tuple[float, float]:
+        """(w, h) in colour pixels."""
+        self._check()
+        h, w = self.base_target_sz * self._scale
+        return float(w), float(h)
+
+    @property
+    def box(self) -> tuple[float, float, float, float]:
+        """(x, y, w, h), top-left corner."""
+        w, h = self.target_size
+        cx, cy = self.pos
+        return cx - (w - 1) / 2.0, cy - (h - 1) / 2.0, w, h
+
+    def set_scale(self, scale: float) -> None:
+        """Set the scale (relative to the initial box), clamped to the reference's bounds."""
+        self._check()
+        if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+            raise CCOTError(f'scale must be a finite number > 0, got {scale!r}')
+        self._scale = self._clamp_scale(scale * self._scale0)
+
+    # ------------------------------------------------------------------ initialisation
+    def initialize(self, frame: Frame, box, prev_frame: Optional[Frame] = None) -> dict[str, float]:
+        """Set up all sizes and operators for this target and train on the first frame."""
+        p = self.p
+        x, y, w, h = validate_box(box, frame.width, frame.height)
+        self.model.reset()
+        self.image_size = (frame.height, frame.width)
+        self._pos = (x + (w - 1) / 2.0, y + (h - 1) / 2.0)
+        target_sz = np.array([h, w], dtype=np.float64)
+        # Scale normalisation: the search area lies within [min, max]_image_sample_size.
+        search_area = float(np.prod(target_sz * p.search_area_scale))
+        if search_area > p.max_image_sample_size:
+            scale = math.sqrt(search_area / p.max_image_sample_size)
+        elif search_area < p.min_image_sample_size:
+            scale = math.sqrt(search_area / p.min_image_sample_size)
+        else:
+            scale = 1.0
+        self.base_target_sz = target_sz / scale
+        self._scale0 = self._scale = scale
+        side = math.sqrt(float(np.prod(self.base_target_sz * p.search_area_scale)))
+        self.input_size = self._odd_cells_input(side)
+        self.support = float(self.input_size)  # img_support_sz (see the module docstring)
+
+        feature_sz = [tuple(s) for s in self.model.map_sizes(self.input_size)]
+        self.filter_sz = [odd_size(max(s)) for s in feature_sz]
+        if any(hh != ww for hh, ww in feature_sz):
+            raise CCOTError(f'feature maps of a square sample must be square, got {feature_sz}')
+        if self.filter_sz[0] != max(self.filter_sz):
+            raise CCOTError(f'block 1 must be the finest (largest map), got maps {feature_sz}')
+        self.output_sz = self.filter_sz[0]
+        dev = self.device
+        self.windows = [cosine_window(hh, ww, dev) for hh, ww in feature_sz]
+        self.spectra = [HalfSpectrum(hh, ww, dev) for hh, ww in feature_sz]
+        a = p.interpolation_bicubic_a
+        self.interp = [interpolation_coefficients(n, a, device=dev)[:, None]
+                       * interpolation_coefficients(n, a, half=True, device=dev)[None, :]
+                       for n in self.filter_sz]
+        sigma = (math.sqrt(float(np.prod(np.floor(self.base_target_sz)))) * p.output_sigma_factor
+                 * self.output_sz / self.support)
+        self.yf = gaussian_label(self.output_sz, sigma, self.filter_sz, dev)
+        kernel = regularization_kernel(self.input_size, tuple(self.base_target_sz), p.reg_window_edge,
+                                       p.reg_window_min, p.reg_window_power, p.reg_sparsity_threshold)
+        self.reg = RegularizationOperator(kernel, dev)
+        # Scale bounds (tracker.m): the sample keeps >= 5 px, the target fits in the image.
+        step = p.scale_step
+        self._min_scale = step ** math.ceil(math.log(5.0 / self.support) / math.log(step))
+        self._max_scale = step ** math.floor(math.log(float(np.min(np.array(self.image_size)
+                                                                     / self.base_target_sz)))
+                                             / math.log(step))
+        self.row_offset = [(self.output_sz - n) // 2 for n in self.filter_sz]
+        shapes = [(c, n, n // 2 + 1) for c, n in zip(self.model.channels, self.filter_sz)]
+        self.memory = SampleMemory(p.n_samples, shapes, p.learning_rate, dev)
+        self.hf = [torch.zeros(s, dtype=torch.complex64, device=dev) for s in shapes]
+        self.cg = ConjugateGradient((1.0 - p.learning_rate) ** p.cg_forgetting_rate)
+        self.sample_energy: Optional[list[torch.Tensor]] = None
+        self._initialized = True
+
+        sample = self.model.extract(frame, prev_frame, [self._region(self._pos, 1.0)], self.input_size)
+        t1 = time.perf_counter()
+        self._check_blocks(sample.blocks, 1)
+        xf = [b[0] for b in self._transform(sample.blocks)]
+        self._train(xf, p.init_cg_iter)
+        timings = dict(sample.timings)
+        timings['ccot_update'] = _ms(t1)
+        return timings
+
+    # ------------------------------------------------------------------ detection
+    def detect(self, frame: Frame, prev_frame: Optional[Frame], scale_factors: Optional[Sequence[float]] = None,
+               centers: Optional[Sequence[tuple[float, float]]] = None) -> Detection:
+        """Localise the target at each centre x scale factor (one batched extract); best one wins."""
+        self._check()
+        factors = list(self.scale_factors if scale_factors is None else scale_factors)
+        cands = [self._pos] if centers is None else [(float(c[0]), float(c[1])) for c in centers]
+        if not factors or not cands or not all(math.isfinite(f) and f > 0 for f in factors):
+            raise CCOTError(f'detect: need >= 1 finite positive scale factor and >= 1 centre, '
+                            f'got {factors!r}, {centers!r}')
+        if not all(math.isfinite(v) for c in cands for v in c):
+            raise CCOTError(f'detect: centres must be finite, got {centers!r}')
+        pairs = [(c, f) for c in cands for f in factors]
+        regions = [self._region(c, f) for c, f in pairs]
+        sample = self.model.extract(frame, prev_frame, regions, self.input_size)
+        t0 = time.perf_counter()
+        self._check_blocks(sample.blocks, len(regions))
+        xf = self._transform(sample.blocks)
+        scores_f = self._sum_blocks([torch.einsum('schw,chw->shw', x, h) for x, h in zip(xf, self.hf)])
+        score, dy, dx, grid = optimize_scores(scores_f, self.p.newton_iterations)
+        best = int(torch.argmax(score))
+        (cx, cy), factor = pairs[best]
+        sample_scale = self._scale * factor
+        cell = self.support / self.output_sz * sample_scale  # image px per output-grid cell
+        center = (min(max(cx + float(dx[best]) * cell, 0.0), frame.width - 1.0),
+                  min(max(cy + float(dy[best]) * cell, 0.0), frame.height - 1.0))
+        new_scale = self._clamp_scale(sample_scale)
+        h, w = self.base_target_sz * new_scale
+        response = torch.fft.fftshift(grid[best]).cpu().numpy()
+        timings = dict(sample.timings)
+        timings['ccot_detect'] = _ms(t0)
+        return Detection(center=center, size=(float(w), float(h)), scale=new_scale / self._scale0,
+                         score=float(score[best]), response=response, timings=timings,
+                         sample_xf=[x[best] for x in xf], sample_center=(cx, cy), sample_scale=sample_scale)
+
+    def commit(self, detection: Detection) -> None:
+        """Accept a detection: pos and scale <- detection."""
+        self._check()
+        self._pos = (float(detection.center[0]), float(detection.center[1]))
+        self._scale = self._clamp_scale(detection.scale * self._scale0)
+
+    # ------------------------------------------------------------------ update
+    def update(self, frame: Frame, prev_frame: Optional[Frame], detection: Optional[Detection] = None) -> dict[str, float]:
+        """Train on the sample at the current pos/scale (sample memory + PCG)."""
+        self._check()
+        timings: dict[str, float] = {}
+        if self.p.reuse_detection_sample and detection is not None and detection.sample_xf is not None:
+            t0 = time.perf_counter()
+            d = detection.sample_scale * self.support  # image px per period T
+            shift = ((self._pos[1] - detection.sample_center[1]) / d,
+                     (self._pos[0] - detection.sample_center[0]) / d)
+            xf = [shift_sample(x, shift) for x in detection.sample_xf]
+        else:
+            sample = self.model.extract(frame, prev_frame, [self._region(self._pos, 1.0)], self.input_size)
+            t0 = time.perf_counter()
+            self._check_blocks(sample.blocks, 1)
+            xf = [b[0] for b in self._transform(sample.blocks)]
+            timings.update(sample.timings)
+        self.cg.new_frame()
+        self._train(xf, self.p.cg_iter)
+        timings['ccot_update'] = _ms(t0)
+        return timings
+
+    # ------------------------------------------------------------------ internals
+    def _check(self) -> None:
+        if not self._initialized:
+            raise CCOTError('C-COT is not initialised: call initialize(frame, box) first')
+
+    @staticmethod
+    def _scale_set(n: int, step: float) -> list[float]:
+        if n < 1 or step <= 1.0:
+            raise CCOTError(f'ccot.number_of_scales must be >= 1 and ccot.scale_step > 1, got {n}, {step}')
+        return [step ** e for e in range(-((n - 1) // 2), (n - 1) - (n - 1) // 2 + 1)]
+
+    def _clamp_scale(self, s: float) -> float:
+        return min(max(s, self._min_scale), self._max_scale)
+
+    def _odd_cells_input(self, side: float) -> int:
+        """Smallest network input >= the odd-cell size whose deepest map is odd ('odd_cells')."""
+        cell = max(self.model.strides)
+        size = int((1 + 2 * round(side / (2 * cell))) * cell)
+        for grow in range(2 * cell + 1):
+            deepest = self.model.map_sizes(size + grow)[-1]
+            if all(n % 2 == 1 for n in deepest):
+                return size + grow
+        raise CCOTError(f'feature model gives no odd deepest map for inputs {size}..{size + 2 * cell}')
+
+    def _region(self, center: tuple[float, float], factor: float) -> tuple[float, float, float]:
+        return (center[0], center[1], self.support * self._scale * factor)
+
+    def _check_blocks(self, blocks: list[torch.Tensor], n: int) -> None:
+        want = [(n, c, w.shape[0], w.shape[1]) for c, w in zip(self.model.channels, self.windows)]
+        got = [tuple(b.shape) for b in blocks]
+        if got != want:
+            raise CCOTError(f'feature model returned blocks {got}, expected {want}')
+
+    def _transform(self, blocks: list[torch.Tensor]) -> list[torch.Tensor]:
+        """Power normalisation, cosine window, centred half DFT and interpolation (eq. 3) per block."""
+        out = []
+        for x, window, spectrum, interp in zip(blocks, self.windows, self.spectra, self.interp):
+            x = x.to(torch.float32)
+            s, c, h, w = x.shape
+            # x <- x (H W C / sum |x|^2)^(1/2): mean square 1 per block and sample (extract_features.m)
+            energy = x.square().sum(dim=(1, 2, 3), keepdim=True)
+            x = x * torch.sqrt(h * w * c / (energy + 1e-12)) * window
+            out.append(spectrum(x) * interp)
+        return out
+
+    def _sum_blocks(self, per_block: list[torch.Tensor]) -> torch.Tensor:
+        """Add each block's (..., N_b, Nh_b) into the centre rows / first columns of block 1's grid."""
+        total = per_block[0].clone()
+        for t, off in zip(per_block[1:], self.row_offset[1:]):
+            total[..., off:off + t.shape[-2], :t.shape[-1]] += t
+        return total
+
+    def _crop_block(self, full: torch.Tensor, b: int) -> torch.Tensor:
+        off, n = self.row_offset[b], self.filter_sz[b]
+        return full[..., off:off + n, :n // 2 + 1]
+
+    def _lhs(self, hf: list[torch.Tensor]) -> list[torch.Tensor]:
+        """(A^H Gamma A + W^H W) h of the normal equations of eq. (6) (``lhs_operation.m``)."""
+        m = self.memory.used()
+        alpha = self.memory.weights[:m].to(device=self.device, dtype=torch.float32)
+        samples = [s[:m] for s in self.memory.samples]
+        scores = self._sum_blocks([torch.einsum('mchw,chw->mhw', x, h) for x, h in zip(samples, hf)])
+        scores = torch.conj(scores * alpha[:, None, None])
+        out = []
+        for b, (x, h) in enumerate(zip(samples, hf)):
+            # sum_j conj(x_j) alpha_j s_j, computed as conj(sum_j x_j conj(alpha_j s_j)) (no conj copy of x)
+            data = torch.conj(torch.einsum('mchw,mhw->chw', x, self._crop_block(scores, b)))
+            out.append(data + self.reg(h))
+        return out
+
+    def _rhs(self) -> list[torch.Tensor]:
+        """Right-hand side A^H Gamma y of the normal equations of eq. (6): (sum_j alpha_j conj(x_j)) y."""
+        m = self.memory.used()
+        alpha = self.memory.weights[:m].to(device=self.device, dtype=torch.complex64)
+        return [torch.conj(torch.einsum('m,mchw->chw', alpha, s[:m])) * y
+                for s, y in zip(self.memory.samples, self.yf)]
+
+    def _preconditioner(self) -> list[torch.Tensor]:
+        """Diagonal preconditioner from the running sample energy (tracker.m diag_M)."""
+        p = self.p
+        return [(1 - p.precond_reg_param) * (p.precond_data_param * e
+                                             + (1 - p.precond_data_param) * e.mean(dim=0, keepdim=True))
+                + p.precond_reg_param * self.reg.energy for e in self.sample_energy]
+
+    def _train(self, xf: list[torch.Tensor], iterations: int) -> None:
+        self.memory.insert(xf)
+        energy = [x.real.square() + x.imag.square() for x in xf]
+        if self.sample_energy is None:
+            self.sample_energy = energy
+        else:
+            lr = self.p.learning_rate
+            self.sample_energy = [(1 - lr) * e + lr * n for e, n in zip(self.sample_energy, energy)]
+        self.hf = self.cg.solve(self._lhs, self._rhs(), self.hf, self._preconditioner(), iterations)
+        for h in self.hf:  # symmetrize_filter.m: the DC column of a real filter is Hermitian
+            dc = h[..., 0]
+            h[..., 0] = 0.5 * (dc + torch.conj(torch.flip(dc, dims=(-1,))))

@@ -1,0 +1,226 @@
+"""C-COT building blocks against slow direct formulas."""
+import math
+
+import numpy as np
+import pytest
+import torch
+import torch.nn.functional as F
+
+from mmdff_ros.ccot.cg import ConjugateGradient, blocks_ip
+from mmdff_ros.ccot.fourier import (HalfSpectrum, frequencies, inner_product, sample_fourier_series,
+                                    shift_sample)
+from mmdff_ros.ccot.interpolation import cubic_kernel_fourier, interpolation_coefficients
+from mmdff_ros.ccot.label import gaussian_label
+from mmdff_ros.ccot.localization import optimize_scores
+from mmdff_ros.ccot.regularization import RegularizationOperator, regularization_kernel
+from mmdff_ros.ccot.sample_memory import SampleMemory
+
+
+@pytest.fixture(autouse=True, scope='module')
+def one_thread():
+    """Tiny tensors: one intra-op thread avoids thread-pool contention on the shared 2-core CPU."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def keys_kernel(t, a=-0.75):
+    """The Keys cubic kernel b(t) (support [-2, 2])."""
+    t = np.abs(t)
+    return np.where(t <= 1, (a + 2) * t ** 3 - (a + 3) * t ** 2 + 1,
+                    np.where(t < 2, a * t ** 3 - 5 * a * t ** 2 + 8 * a * t - 4 * a, 0.0))
+
+
+def full_from_half(xf):
+    """Full centred spectrum (..., N, N) from the half spectrum by conjugate mirroring."""
+    neg = torch.conj(torch.flip(xf[..., 1:], dims=(-2, -1)))
+    return torch.cat([neg, xf], dim=-1)
+
+
+def test_cubic_kernel_fourier_matches_direct_integral():
+    t = np.linspace(-2, 2, 40001)
+    for f in (0.0, 0.1, 0.25, 0.5, 0.8):
+        direct = np.trapezoid(keys_kernel(t) * np.cos(2 * np.pi * f * t), t)  # b is even
+        assert float(cubic_kernel_fourier(torch.tensor([f]), -0.75)[0]) == pytest.approx(direct, abs=1e-6)
+    assert float(cubic_kernel_fourier(torch.tensor([0.5]), -0.75)[0]) == pytest.approx(48 / np.pi ** 4, rel=1e-6)
+
+
+@pytest.mark.parametrize('n', [7, 11])
+def test_interpolation_coefficients_are_fourier_coefficients_of_eq3(n):
+    """J{x}(t) = sum_n x[n] b(N t - (n + 1/2)) on the period [0, 1): its Fourier coefficients."""
+    rng = np.random.default_rng(n)
+    x = rng.standard_normal(n)
+    fine = 64 * n
+    t = np.arange(fine) / fine
+    j = sum(x[m] * keys_kernel(n * (t - (m + 0.5) / n + w)) for m in range(n) for w in (-1, 0, 1))
+    direct = np.fft.fft(j) / fine                                   # c_k = int J(t) e^{-i2pi k t} dt
+    k = np.arange(-(n - 1) // 2, (n - 1) // 2 + 1)
+    dft = np.array([np.sum(x * np.exp(-2j * np.pi * kk * np.arange(n) / n)) for kk in k])
+    coeff = interpolation_coefficients(n, -0.75).numpy()
+    np.testing.assert_allclose(dft * coeff, direct[k % fine], atol=2e-4)
+
+
+def test_half_spectrum_and_inner_product_match_full_spectrum():
+    rng = np.random.default_rng(1)
+    for h, w in [(7, 9), (8, 6), (5, 10)]:
+        a, b = (torch.from_numpy(rng.standard_normal((3, h, w)).astype(np.float32)) for _ in range(2))
+        spectrum = HalfSpectrum(h, w)
+        af, bf = spectrum(a), spectrum(b)
+        assert af.shape == (3, h + (h + 1) % 2, (w + (w + 1) % 2) // 2 + 1)
+        full_a, full_b = full_from_half(af), full_from_half(bf)
+        direct = float(torch.sum(torch.conj(full_a) * full_b).real)
+        assert float(inner_product(af, bf)) == pytest.approx(direct, rel=1e-5)
+        if h % 2 and w % 2:  # odd maps: exactly the centred DFT of the reference (cfft2)
+            cfft = torch.fft.fftshift(torch.fft.fft2(a.double()), dim=(-2, -1)).to(torch.complex64)
+            np.testing.assert_allclose(full_a.numpy(), cfft.numpy(), atol=1e-4)
+            assert float(inner_product(af, bf)) == pytest.approx(
+                float(torch.sum(torch.conj(torch.fft.fft2(a)) * torch.fft.fft2(b)).real), rel=1e-5)
+
+
+def test_shift_sample_by_one_cell_is_a_roll():
+    x = torch.from_numpy(np.random.default_rng(2).standard_normal((2, 9, 9)).astype(np.float32))
+    spectrum = HalfSpectrum(9, 9)
+    shifted = shift_sample(spectrum(x), (2 / 9, -1 / 9))            # x'(t) = x(t + d)
+    expected = spectrum(torch.roll(x, shifts=(-2, 1), dims=(-2, -1)))
+    np.testing.assert_allclose(shifted.numpy(), expected.numpy(), atol=1e-4)
+
+
+def test_label_is_the_periodic_gaussian():
+    t_sz, sigma = 31, 2.5
+    yf = gaussian_label(t_sz, sigma, [t_sz, 15])
+    grid = sample_fourier_series(yf[0][None], t_sz)[0].double().numpy()
+    t = np.arange(t_sz)
+    g = sum(np.exp(-((t - m * t_sz) ** 2) / (2 * sigma ** 2)) for m in (-1, 0, 1, 2))
+    np.testing.assert_allclose(grid, g[:, None] * g[None, :], atol=1e-5)
+    assert yf[1].shape == (15, 8)
+    np.testing.assert_allclose(yf[1].numpy(), yf[0][8:23, :8].numpy())
+
+
+def test_regularization_kernel_sizes_and_definition():
+    edge, wmin = 10e-3, 1e-4
+    assert regularization_kernel(250, (50, 50), edge, wmin, 2, 0.05).shape == (5, 5)
+    assert regularization_kernel(250, (50, 50), edge, wmin, 2, 0.12).shape == (3, 3)
+    n, target = 60, (14.0, 20.0)
+    kernel = regularization_kernel(n, target, edge, wmin, 2, 0.05)
+    g = np.arange(n) - (n - 1) / 2
+    window = (edge - wmin) * ((g[:, None] / 7.0) ** 2 + (g[None, :] / 10.0) ** 2) + wmin
+    wf = np.fft.fftshift(np.fft.fft2(window)) / window.size
+    kh, kw = kernel.shape
+    c = n // 2
+    crop = wf[c - kh // 2:c + kh // 2 + 1, c - kw // 2:c + kw // 2 + 1]
+    kept = kernel != 0
+    kept[kh // 2, kw // 2] = False  # DC is corrected
+    np.testing.assert_allclose(kernel[kept], np.real(crop[kept]), rtol=1e-9)
+    # The corrected sparse window has its minimum at reg_window_min.
+    padded = np.zeros((n, n))
+    padded[c - kh // 2:c + kh // 2 + 1, c - kw // 2:c + kw // 2 + 1] = kernel
+    sparse = np.real(np.fft.ifft2(np.fft.ifftshift(padded))) * n * n
+    assert sparse.min() == pytest.approx(wmin, abs=1e-9)
+
+
+def test_regularization_operator_is_full_then_valid_convolution():
+    kernel = regularization_kernel(60, (14.0, 20.0), 10e-3, 1e-4, 2, 0.05)
+    op = RegularizationOperator(kernel)
+    x = torch.from_numpy(np.random.default_rng(3).standard_normal((2, 11, 11)).astype(np.float32))
+    hf = HalfSpectrum(11, 11)(x)
+    full = full_from_half(hf)
+    k = torch.from_numpy(kernel).float()[None, None]
+    kh, kw = kernel.shape
+
+    def conv(z, pad):  # true convolution of a complex (C, H, W) with the real kernel
+        kf = torch.flip(k, (2, 3))
+        re = F.conv2d(z.real[:, None], kf, padding=pad)[:, 0]
+        im = F.conv2d(z.imag[:, None], kf, padding=pad)[:, 0]
+        return torch.complex(re, im)
+    direct = conv(conv(full, (kh - 1, kw - 1)), 0)          # 'full' then 'valid'
+    np.testing.assert_allclose(op(hf).numpy(), direct[..., 5:].numpy(), atol=1e-4)
+    assert op.energy == pytest.approx(float((kernel ** 2).sum()))
+
+
+def test_newton_matches_fine_grid_search():
+    n = 21
+    rng = np.random.default_rng(4)
+    ky, kx = frequencies(n)[:, None], frequencies(n, half=True)[None, :]
+    peaks = [(1.37, -2.71), (-4.2, 3.05), (0.4, 9.6)]
+    sfs = []
+    for (y0, x0) in peaks:
+        bump = torch.exp(-0.5 * (ky ** 2 + kx ** 2) * (2 * math.pi * 1.8 / n) ** 2)
+        noise = 0.02 * torch.from_numpy(rng.standard_normal((n, n // 2 + 1)) * np.exp(-0.1 * np.arange(n // 2 + 1)))
+        sfs.append(bump * torch.exp(-2j * math.pi * (ky * y0 + kx * x0) / n) + noise)
+    sf = torch.stack(sfs).to(torch.complex64)
+    score, dy, dx, grid = optimize_scores(sf, 5)
+    fine = torch.arange(-n / 2, n / 2, 0.01, dtype=torch.float64)
+    full = full_from_half(sf.to(torch.complex128))
+    kf = frequencies(n).double()
+    ey = torch.exp(2j * math.pi * kf[None, :] * fine[:, None] / n)       # (G, N)
+    for i in range(len(peaks)):
+        values = torch.einsum('gk,kl,hl->gh', ey, full[i], ey).real       # direct series on a 0.01 grid
+        g = int(torch.argmax(values))
+        fy, fx = fine[g // fine.numel()], fine[g % fine.numel()]
+        assert float(dy[i]) == pytest.approx(float(fy), abs=0.02)
+        assert float(dx[i]) == pytest.approx(float(fx), abs=0.02)
+        assert float(score[i]) >= float(values.max()) - 1e-4
+    e_int = torch.exp(2j * math.pi * kf[None, :] * torch.arange(n, dtype=torch.float64)[:, None] / n)
+    on_grid = torch.einsum('gk,skl,hl->sgh', e_int, full, e_int).real
+    np.testing.assert_allclose(grid.double().numpy(), on_grid.numpy(), atol=1e-4)
+
+
+def test_sample_memory_weights_closed_form_and_replacement():
+    lr, m = 0.1, 6
+    mem = SampleMemory(m, [(1, 3, 2)], lr)
+    for n in range(1, m + 1):
+        mem.insert([torch.full((1, 3, 2), float(n), dtype=torch.complex64)])
+        w = mem.weights.numpy()
+        expected = [(1 - lr) ** (n - 1)] + [lr * (1 - lr) ** (n - 1 - i) for i in range(1, n)]
+        np.testing.assert_allclose(w[:n], expected, rtol=1e-12)
+        assert w.sum() == pytest.approx(1.0)
+    for _ in range(20):
+        lowest, previous = int(np.argmin(mem.weights.numpy())), mem.latest
+        slot = mem.insert([torch.zeros((1, 3, 2), dtype=torch.complex64)])
+        assert slot == lowest and mem.weights.sum() == pytest.approx(1.0)
+        assert float(mem.weights[slot] / mem.weights[previous]) == pytest.approx(1 / (1 - lr))
+
+
+def test_cg_matches_dense_solve():
+    """PCG on A h = b (data term of two blocks + regularisation) vs a dense solve over real filters."""
+    rng = np.random.default_rng(5)
+    sizes = [(2, 7), (3, 5)]                                      # (channels, odd map size)
+    spectra = [HalfSpectrum(n, n) for _, n in sizes]
+    samples = [sp(torch.from_numpy(rng.standard_normal((4, c, n, n)).astype(np.float32)))
+               for sp, (c, n) in zip(spectra, sizes)]
+    alpha = torch.tensor([0.4, 0.3, 0.2, 0.1])
+    op = RegularizationOperator(regularization_kernel(40, (9.0, 9.0), 10e-3, 1e-4, 2, 0.05))
+
+    def apply_a(h):
+        s = torch.einsum('mchw,chw->mhw', samples[0], h[0])
+        s[:, 1:6, :3] += torch.einsum('mchw,chw->mhw', samples[1], h[1])
+        s = s * alpha[:, None, None]
+        return [torch.einsum('mchw,mhw->chw', samples[0].conj(), s) + op(h[0]),
+                torch.einsum('mchw,mhw->chw', samples[1].conj(), s[:, 1:6, :3]) + op(h[1])]
+    b = [sp(torch.from_numpy(rng.standard_normal((c, n, n)).astype(np.float32)))
+         for sp, (c, n) in zip(spectra, sizes)]
+    # Unknowns: real spatial filters v, h = T v (half spectra of real maps).
+    dims = [c * n * n for c, n in sizes]
+
+    def to_h(v):
+        out, o = [], 0
+        for sp, (c, n), d in zip(spectra, sizes, dims):
+            out.append(sp(v[o:o + d].reshape(c, n, n)))
+            o += d
+        return out
+    basis = [to_h(e) for e in torch.eye(sum(dims))]
+    a_basis = [apply_a(h) for h in basis]
+
+    def flat(h):  # half-spectrum inner product <u, v> = Re(flat(u)^H diag(weight) flat(v))
+        return torch.cat([x.reshape(-1) for x in h]).to(torch.complex128)
+    weight = flat([torch.where(torch.arange(x.shape[-1]) == 0, 1.0, 2.0).expand(x.shape) for x in b]).real
+    bm, am = torch.stack([flat(h) for h in basis]), torch.stack([flat(h) for h in a_basis])
+    dense = ((bm.conj() * weight) @ am.T).real
+    rhs = ((bm.conj() * weight) @ flat(b)).real
+    assert float(rhs[3]) == pytest.approx(blocks_ip(basis[3], b), rel=1e-4)
+    h_dense = to_h(torch.linalg.solve(dense, rhs).float())
+    x0 = [torch.zeros_like(x) for x in b]
+    h_cg = ConjugateGradient(1.0).solve(apply_a, b, x0, [torch.ones(x.shape) for x in b], 300)
+    for hc, hd in zip(h_cg, h_dense):
+        np.testing.assert_allclose(hc.numpy(), hd.numpy(), atol=2e-3 * float(hd.abs().max()))
