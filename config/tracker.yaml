@@ -35,7 +35,26 @@
 
     # C-COT (Danelljan et al. 2016; paper eq. 3-7)
     ccot:
-      search_area_scale: 4.5     # square search region side = sqrt(prod(target_sz * this))
+      search_area_scale: 4.5     # square search region side = sqrt(prod(target_sz * this)) (CNN_HOG: 4.5, ECCV2016: 5.0)
+      min_image_sample_size: 22500  # px^2: smaller search areas are upscaled to this area (reference 200^2)
+      max_image_sample_size: 40000  # px^2: larger search areas are downscaled to this area (reference 300^2; smaller here for speed)
+      output_sigma_factor: 0.0833333  # label sigma / sqrt(target area) (reference 1/12)
+      learning_rate: 0.012       # sample-weight learning rate (CNN_HOG 0.012, ECCV2016 0.0075)
+      n_samples: 50              # training samples kept in memory (reference 400; fewer for speed)
+      init_cg_iter: 100          # CG iterations in frame 1 (reference 100)
+      cg_iter: 5                 # CG iterations per later frame (reference 5)
+      cg_forgetting_rate: 5.0    # rho /= (1 - lr)^this before each frame (CNN_HOG 5, ECCV2016 10)
+      precond_data_param: 0.7    # preconditioner: weight of per-channel vs channel-mean energy (CNN_HOG 0.7)
+      precond_reg_param: 0.02    # preconditioner: weight of the regularisation energy (CNN_HOG 0.02)
+      reg_window_edge: 0.01      # spatial regularisation window value at the target edge (reference 10e-3)
+      reg_window_min: 0.0001     # its minimum, at the target centre (reference 1e-4)
+      reg_window_power: 2.0      # its polynomial degree (reference 2)
+      reg_sparsity_threshold: 0.05  # drop window DFT entries below this fraction of the max (reference 0.05)
+      number_of_scales: 3        # scales searched by detect() (reference 5; the tracker may pass its own factors)
+      scale_step: 1.02           # ratio between neighbouring scales (reference 1.02)
+      newton_iterations: 5       # Newton steps refining the score maximum (reference 5)
+      interpolation_bicubic_a: -0.75  # Keys cubic kernel parameter of the implicit interpolation (reference -0.75)
+      reuse_detection_sample: true  # train on the Fourier-shifted detection sample, no 2nd extraction (ECO; reference: false)
 
     # RGB-D occlusion handling (DS-KCF style, beyond the paper)
     # (mcamplan/DSKCF_BMVC2015; "ref" = DS-KCF value). Score thresholds are RATIOS of the median
