@@ -1,0 +1,499 @@
+"""demo: the tracker node tracks an RGB-D sequence delivered over real ROS topics.
+
+With no arguments it renders (once; cached under ~/.cache/mmdff_ros/demo) a generated sequence
+with exact ground truth, starts the real ``tracker`` node and a camera node in one process,
+publishes colour + depth + camera_info on the node's default topics (sensor-data QoS, stamps
+from the ROS clock at publish time, like a live driver), gives the first ground-truth box as
+``initial_bbox``, collects ``~/bbox`` and ``~/status``, and writes an annotated video, the
+predictions and a summary. It prints the pacing mode, fps, end-to-end latency (publish ->
+~/bbox received, median/p95), drops and accuracy (EVAL's metrics; PTB success rate with the
+absent rule, mean IoU).
+
+Pacing: ``--rate 0`` (default) is lock-step: each frame is published when the node has answered
+the previous one, so no frame is dropped and the accuracy is the tracker's own; the printed
+throughput says what fraction of a 30 Hz camera the node keeps up with. ``--rate 30`` paces
+like a 30 Hz camera: the node drops what it cannot process (its drop counter), and the
+accuracy then counts a dropped frame with the last box the node had published.
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Optional, Sequence
+
+import cv2
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PolygonStamped
+import numpy as np
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import qos_profile_sensor_data, QoSProfile
+from sensor_msgs.msg import CameraInfo, Image
+
+from mmdff_ros.eval import metrics
+from mmdff_ros.eval.datasets import DatasetError, load_sequence, load_vot, RGBDSequence
+from mmdff_ros.eval.generator import ATTRIBUTES, generate_sequence, GeneratorError
+from mmdff_ros.eval.generator import write_vot_rgbd
+from mmdff_ros.frame import Frame, InputError, TRACKING
+from mmdff_ros.ros.node import (COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, NodeConfigError,
+                                stamp_ns, STATE_COLOURS, TrackerNode)
+from mmdff_ros.ros.seq2bag import DEFAULT_FRAME_ID, frame_messages
+
+DEFAULT_ATTRIBUTE = 'full_occlusion'  # the target moves, is hidden, and reappears
+DEFAULT_FRAMES = 150
+DEFAULT_SIZE = (640, 480)
+DEFAULT_OUTPUT = Path('out') / 'demo'
+RESULT_QOS = QoSProfile(depth=100)  # reliable and deep: every result is counted
+
+
+class DemoError(ValueError):
+    """An option or sequence the demo cannot use; the text says why."""
+
+
+def cache_dir() -> Path:
+    base = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
+    return Path(base) / 'mmdff_ros' / 'demo'
+
+
+def generated_sequence(attribute: str = DEFAULT_ATTRIBUTE, n_frames: int = DEFAULT_FRAMES,
+                       size: tuple[int, int] = DEFAULT_SIZE, seed: int = 0,
+                       cache: Optional[Path] = None, log: Callable[[str], None] = print
+                       ) -> RGBDSequence:
+    """The generated sequence as a VOT-RGBD folder in ``cache`` (rendered on first use)."""
+    cache = cache_dir() if cache is None else Path(cache)
+    folder = cache / f'{attribute}_seed{seed}_{n_frames}f_{size[0]}x{size[1]}'
+    if not (folder / 'groundtruth.txt').is_file():
+        log(f'rendering {n_frames} frames of the generated "{attribute}" sequence '
+            f'({size[0]}x{size[1]}) into {folder} ...')
+        seq = generate_sequence(attribute, n_frames, seed, size)
+        try:
+            cache.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix='.partial-', dir=cache))
+        except OSError:  # read-only home: a temporary folder for this run
+            cache = Path(tempfile.mkdtemp(prefix='mmdff_demo_'))
+            folder, tmp = cache / folder.name, cache / '.partial'
+        write_vot_rgbd(seq, tmp)
+        shutil.rmtree(folder, ignore_errors=True)
+        tmp.rename(folder)  # atomic: an interrupted render leaves no half cache
+    return load_vot(folder)
+
+
+def polygon_box(polygon: PolygonStamped) -> Optional[tuple[float, float, float, float]]:
+    """The (x, y, w, h) of a ~/bbox polygon (its four corners); None for the empty polygon."""
+    pts = polygon.polygon.points
+    if not pts:
+        return None
+    xs, ys = [p.x for p in pts], [p.y for p in pts]
+    return min(xs), min(ys), max(xs) - min(xs), max(ys) - min(ys)
+
+
+def _value(text: str) -> Any:
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _image_box(box, width: int, height: int) -> list[int]:
+    """A float box as the integer ``initial_bbox`` [x, y, w, h] inside the image."""
+    x, y = max(0, int(round(box[0]))), max(0, int(round(box[1])))
+    return [x, y, min(int(round(box[2])), width - x), min(int(round(box[3])), height - y)]
+
+
+@dataclass
+class _Sent:
+    index: int
+    published: float  # time.monotonic() at publish
+
+
+@dataclass
+class _Result:
+    box: Optional[tuple[float, float, float, float]] = None
+    received: Optional[float] = None  # time.monotonic() when ~/bbox arrived
+    status: Optional[dict[str, Any]] = None
+
+
+class DemoCamera(Node):
+    """Publishes frames as a registered RGB-D driver would and collects the tracker's outputs."""
+
+    def __init__(self, tracker: Node, frame_id: str = DEFAULT_FRAME_ID, **node_kwargs):
+        super().__init__('demo_camera', **node_kwargs)
+        self.frame_id = frame_id
+        self.pubs = {topic: self.create_publisher(msgtype, topic, qos_profile_sensor_data)
+                     for topic, msgtype in ((INFO_TOPIC, CameraInfo), (COLOR_TOPIC, Image),
+                                            (DEPTH_TOPIC, Image))}
+        self.bbox_topic = tracker.resolve_topic_name('~/bbox')
+        self.create_subscription(PolygonStamped, self.bbox_topic, self._on_bbox, RESULT_QOS)
+        self.create_subscription(DiagnosticArray, tracker.resolve_topic_name('~/status'),
+                                 self._on_status, RESULT_QOS)
+        self.cond = threading.Condition()
+        self.sent: dict[int, _Sent] = {}  # stamp ns -> frame
+        self.results: dict[int, _Result] = {}  # frame index -> outputs
+
+    def ready(self) -> bool:
+        """The tracker subscribes to every input and we are matched with its ~/bbox."""
+        return (all(p.get_subscription_count() > 0 for p in self.pubs.values())
+                and self.count_publishers(self.bbox_topic) > 0)
+
+    def publish_frame(self, index: int, frame: Frame) -> None:
+        """Publish one frame stamped with the ROS clock now (a live driver's stamp)."""
+        now = self.get_clock().now().nanoseconds
+        color, depth, info = frame_messages(frame, now, self.frame_id)
+        with self.cond:
+            self.sent[now] = _Sent(index, time.monotonic())
+        for topic, msg in ((INFO_TOPIC, info), (COLOR_TOPIC, color), (DEPTH_TOPIC, depth)):
+            self.pubs[topic].publish(msg)  # camera_info first, as seq2bag writes it
+
+    def _result_for(self, stamp) -> Optional[_Result]:
+        sent = self.sent.get(stamp_ns(stamp))
+        return None if sent is None else self.results.setdefault(sent.index, _Result())
+
+    def _on_bbox(self, msg: PolygonStamped) -> None:
+        with self.cond:
+            result = self._result_for(msg.header.stamp)
+            if result is not None:
+                result.box, result.received = polygon_box(msg), time.monotonic()
+                self.cond.notify_all()
+
+    def _on_status(self, msg: DiagnosticArray) -> None:
+        with self.cond:
+            result = self._result_for(msg.header.stamp)
+            if result is not None and msg.status:
+                result.status = {kv.key: _value(kv.value) for kv in msg.status[0].values}
+                self.cond.notify_all()
+
+    def wait_for(self, index: int, timeout: float, stop: threading.Event) -> bool:
+        """Block until frame ``index`` has its ~/bbox and ~/status (or timeout / stop)."""
+        deadline = time.monotonic() + timeout
+        with self.cond:
+            while not stop.is_set():
+                r = self.results.get(index)
+                if r is not None and r.received is not None and r.status is not None:
+                    return True
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                self.cond.wait(min(left, 0.1))
+        return False
+
+
+@dataclass
+class DemoResult:
+    """Per-frame outputs and the figures the demo prints (also written to summary.json)."""
+    summary: dict[str, Any]
+    predictions: list  # per frame: the box the node had published for it or, if dropped, last
+    processed: list[bool]
+    states: list[str]
+    scores: list[float]
+    outputs: dict[str, Path] = field(default_factory=dict)
+
+
+def _percentiles(values: Sequence[float]) -> dict[str, Optional[float]]:
+    if not values:
+        return {'median': None, 'p95': None}
+    return {'median': float(np.median(values)), 'p95': float(np.percentile(values, 95))}
+
+
+def _accuracy(pred, gt, scores) -> dict[str, float]:
+    out = metrics.summarize(pred, gt, scores)
+    out.pop('fps')  # the demo's fps is the node's throughput, reported separately
+    out['mean_iou'] = float(np.mean(metrics.overlaps(pred, gt))) if len(gt) else float('nan')
+    return out
+
+
+def _draw(frame: Frame, index: int, n: int, gt, pred, state: str, score: float,
+          processed: bool, latency_ms: Optional[float]) -> np.ndarray:
+    """The frame (BGR) with the ground truth (thin white) and the node's box (state colour)."""
+    img = cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR)
+
+    def rect(box, colour, thickness):
+        x, y, w, h = box
+        cv2.rectangle(img, (int(round(x)), int(round(y))),
+                      (int(round(x + w)) - 1, int(round(y + h)) - 1), colour, thickness)
+    if gt is not None:
+        rect(gt, (255, 255, 255), 1)
+    colour = STATE_COLOURS.get(state, (255, 255, 255))
+    if pred is not None:
+        rect(pred, colour, 2 if processed else 1)
+    text = f'{index + 1}/{n} {state} {score:.2f}'
+    if gt is not None or pred is not None:
+        text += f' IoU {metrics.iou(pred, gt) if gt and pred else 0.0:.2f}'
+    text += f' {latency_ms:.0f} ms' if processed and latency_ms is not None else ' (dropped)'
+    scale = max(0.35, img.shape[1] / 1200.0)
+    cv2.putText(img, text, (6, int(22 * scale / 0.5)), cv2.FONT_HERSHEY_SIMPLEX, scale, colour,
+                1, cv2.LINE_AA)
+    return img
+
+
+def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: float = 0.0,
+             n_frames: Optional[int] = None, video: bool = True, save_frames: bool = False,
+             tracker_factory: Optional[Callable] = None, params_file: Optional[str] = None,
+             frame_timeout: float = 120.0, log: Callable[[str], None] = print) -> DemoResult:
+    """Track ``seq`` through the real node over ROS topics; write outputs into ``output``.
+
+    ``rate`` 0: lock-step, else publish at ``rate`` Hz. ``tracker_factory``: passed to
+    TrackerNode (default: the MMDFF tracker). ``frame_timeout``: seconds to wait for one
+    result (lock-step) and for the last one. Raises DemoError on bad options.
+    """
+    if not (rate >= 0 and math.isfinite(rate)):
+        raise DemoError(f'--rate must be >= 0 Hz (0 = lock-step), got {rate}')
+    n = len(seq) if n_frames is None else min(int(n_frames), len(seq))
+    if n < 1:
+        raise DemoError(f'--frames must be >= 1, got {n_frames}')
+    gt = list(seq.groundtruth[:n])
+    first = next(seq.frames())
+    init_box = _image_box(seq.init_box, first.width, first.height)
+    output = Path(output)
+    output.mkdir(parents=True, exist_ok=True)
+    mode = 'lock-step' if rate == 0 else f'{rate:g} Hz'
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    tracker = camera = None
+    stop = threading.Event()
+    try:
+        cli = ['--ros-args', '--params-file', str(params_file)] if params_file else None
+        tracker = TrackerNode(tracker_factory, context=context, cli_args=cli,
+                              parameter_overrides=[Parameter('initial_bbox', value=init_box)])
+        camera = DemoCamera(tracker, context=context)
+        executor.add_node(tracker)
+        executor.add_node(camera)
+        deadline = time.monotonic() + 10.0
+        while not camera.ready() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+        if not camera.ready():
+            raise DemoError('the tracker node did not connect to the camera topics in 10 s')
+        log(f'demo: {seq.name}, {n} frames {first.width}x{first.height}, pacing {mode}'
+            + (' (each frame sent when the previous result arrived)' if rate == 0 else
+               ' (camera-like; the node drops what it cannot keep up with)')
+            + f', initial box {init_box}')
+
+        def publish_all():
+            t0 = time.monotonic()
+            for i, frame in enumerate(itertools.islice(seq.frames(), n)):
+                if stop.is_set():
+                    return
+                if rate > 0:
+                    delay = t0 + i / rate - time.monotonic()
+                    if delay > 0 and stop.wait(delay):
+                        return
+                camera.publish_frame(i, frame)
+                if rate == 0 and not camera.wait_for(i, frame_timeout, stop):
+                    log(f'demo: no result for frame {i} within {frame_timeout} s')
+        publisher = threading.Thread(target=publish_all, name='demo_camera', daemon=True)
+        wall0 = time.monotonic()
+        publisher.start()
+        while publisher.is_alive():
+            executor.spin_once(timeout_sec=0.01)
+        deadline = time.monotonic() + frame_timeout  # the newest pair is always processed
+        while time.monotonic() < deadline and not _last_done(camera, n):
+            executor.spin_once(timeout_sec=0.01)
+        wall = time.monotonic() - wall0
+        counts = dict(tracker.counts)
+        device, model = tracker.device, tracker.model
+    except KeyboardInterrupt:
+        stop.set()
+        raise
+    finally:
+        stop.set()
+        executor.shutdown(timeout_sec=1.0)
+        for node in (camera, tracker):
+            if node is not None:
+                node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+    return _report(seq, camera, gt, n, output, mode, rate, wall, counts, device, model,
+                   video, save_frames, log)
+
+
+def _last_done(camera: DemoCamera, n: int) -> bool:
+    with camera.cond:
+        r = camera.results.get(n - 1)
+        return r is not None and r.received is not None and r.status is not None
+
+
+def _report(seq, camera, gt, n, output, mode, rate, wall, counts, device, model, video,
+            save_frames, log) -> DemoResult:
+    results = camera.results
+    sent = {s.index: s for s in camera.sent.values()}
+    done = sorted(i for i, r in results.items() if r.received is not None)
+    predictions, processed, states, scores, latency = [], [], [], [], {}
+    box, state, score = None, 'idle', 0.0
+    for i in range(n):
+        r = results.get(i)
+        ok = r is not None and r.received is not None
+        if ok:  # else: a dropped frame keeps the last published box (what a consumer has)
+            box = r.box
+            status = r.status or {}
+            state = str(status.get('state', TRACKING if box else 'lost'))
+            score = float(status.get('score', math.nan))
+            latency[i] = (r.received - sent[i].published) * 1e3
+        predictions.append(box)
+        processed.append(ok)
+        states.append(state)
+        scores.append(score)
+
+    after_init = [i for i in done if i > 0]
+    node_latency = [float(results[i].status['end_to_end_latency_ms']) for i in after_init
+                    if results[i].status and 'end_to_end_latency_ms' in results[i].status]
+    tracker_ms = [float(results[i].status['latency_tracker_ms']) for i in after_init
+                  if results[i].status and 'latency_tracker_ms' in results[i].status]
+    init_status = results[0].status if 0 in results and results[0].status else {}
+    span = (results[done[-1]].received - results[done[0]].received) if len(done) > 1 else 0.0
+    published = len(sent)
+    summary = {
+        'sequence': seq.name, 'frames': n, 'pacing': mode, 'rate_hz': rate,
+        'device': device, 'model': model,
+        'published': published, 'processed': len(done),
+        'dropped_by_node': int(counts.get('dropped_pairs', 0)),
+        'lost_or_unanswered': published - len(done) - int(counts.get('dropped_pairs', 0)),
+        'wall_s': wall,
+        # Results per second after initialisation (the init frame trains C-COT from scratch).
+        'fps': (len(done) - 1) / span if span > 0 else None,
+        'init_ms': init_status.get('latency_tracker_ms'),
+        'tracker_ms': _percentiles(tracker_ms),
+        'latency_ms': _percentiles([latency[i] for i in after_init]),
+        'node_latency_ms': _percentiles(node_latency),
+        'accuracy': _accuracy(predictions, gt, scores) if any(g is not None for g in gt)
+        else None,
+        'accuracy_processed_frames': _accuracy(
+            [predictions[i] for i in done], [gt[i] for i in done], [scores[i] for i in done])
+        if done else None,
+    }
+    outputs = {'summary': output / 'summary.json', 'predictions': output / 'predictions.txt'}
+    outputs['predictions'].write_text(''.join(
+        ('nan,nan,nan,nan' if b is None else ','.join(f'{v:.4f}' for v in b)) + '\n'
+        for b in predictions))
+    if video or save_frames:
+        writer = None
+        if save_frames:
+            outputs['frames'] = output / 'frames'
+            outputs['frames'].mkdir(exist_ok=True)
+        for i, frame in enumerate(itertools.islice(seq.frames(), n)):
+            img = _draw(frame, i, n, gt[i], predictions[i], states[i], scores[i],
+                        processed[i], latency.get(i))
+            if video:
+                if writer is None:
+                    outputs['video'] = output / 'demo.mp4'
+                    writer = cv2.VideoWriter(str(outputs['video']),
+                                             cv2.VideoWriter_fourcc(*'mp4v'),
+                                             rate if rate > 0 else 30.0,
+                                             (img.shape[1], img.shape[0]))
+                writer.write(img)
+            if save_frames:
+                cv2.imwrite(str(outputs['frames'] / f'{i + 1:05d}.png'), img)
+        if writer is not None:
+            writer.release()
+    summary['outputs'] = {k: str(v) for k, v in outputs.items()}
+    outputs['summary'].write_text(json.dumps(summary, indent=2) + '\n')
+    _print_summary(summary, log)
+    return DemoResult(summary, predictions, processed, states, scores, outputs)
+
+
+def _fmt(value, unit='', digits=1) -> str:
+    return 'n/a' if value is None or (isinstance(value, float) and math.isnan(value)) \
+        else f'{value:.{digits}f}{unit}'
+
+
+def _print_summary(s: dict, log) -> None:
+    lat, node_lat, trk = s['latency_ms'], s['node_latency_ms'], s['tracker_ms']
+    log(f'pacing: {s["pacing"]}; published {s["published"]} frames, processed {s["processed"]}, '
+        f'dropped by the node (busy) {s["dropped_by_node"]}, lost or unanswered '
+        f'{s["lost_or_unanswered"]}; device {s["device"]}, model {s["model"]}')
+    log(f'fps (results/s after init): {_fmt(s["fps"], "", 2)}; tracker per frame median '
+        f'{_fmt(trk["median"], " ms")}, p95 {_fmt(trk["p95"], " ms")}; initialisation '
+        f'{_fmt(s["init_ms"], " ms", 0)}')
+    log(f'end-to-end latency (publish -> ~/bbox received) median {_fmt(lat["median"], " ms")}, '
+        f'p95 {_fmt(lat["p95"], " ms")}; node stamp -> publish median '
+        f'{_fmt(node_lat["median"], " ms")}, p95 {_fmt(node_lat["p95"], " ms")}')
+    if s['fps'] and s['pacing'] == 'lock-step':
+        log(f'a 30 Hz camera would get a result for about {min(1.0, s["fps"] / 30.0):.0%} of '
+            'its frames (the node processes the newest pair and drops the rest)')
+    for key, what in (('accuracy', 'all frames'), ('accuracy_processed_frames',
+                                                   'processed frames only')):
+        a = s[key]
+        if a is None:
+            continue
+        log(f'accuracy ({what}, {a["frames"]} frames): success rate (IoU > 0.5, absent rule) '
+            f'{_fmt(a["success_rate"], "", 3)}, mean IoU {_fmt(a["mean_iou"], "", 3)}, '
+            f'AUC {_fmt(a["auc"], "", 3)}, precision@20px {_fmt(a["precision_20px"], "", 3)}, '
+            f'F-score {_fmt(a["f_score"], "", 3)}')
+    log('outputs: ' + ', '.join(s['outputs'].values()))
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split('x'))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'expected WIDTHxHEIGHT like 640x480, got {text!r}')
+    return w, h
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='demo', description=__doc__.split('\n\n')[0],
+                                epilog='Without --sequence: a generated sequence '
+                                       f'({DEFAULT_ATTRIBUTE}, {DEFAULT_FRAMES} frames, '
+                                       f'{DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}).')
+    p.add_argument('--sequence', metavar='FOLDER|BAG',
+                   help='PTB or VOT-RGBD folder, or a rosbag2 (with --groundtruth, default '
+                        'BAG/groundtruth.txt as seq2bag writes it)')
+    p.add_argument('--groundtruth', metavar='FILE', help='ground truth for --sequence')
+    p.add_argument('--frames', type=int, metavar='N',
+                   help=f'use the first N frames (generated default {DEFAULT_FRAMES})')
+    p.add_argument('--rate', type=float, default=0.0, metavar='HZ',
+                   help='publish at HZ like a camera (node drops what it cannot keep up '
+                        'with); 0 = lock-step, each frame after the previous result (default)')
+    p.add_argument('--output', default=str(DEFAULT_OUTPUT), metavar='DIR',
+                   help=f'output folder (default ./{DEFAULT_OUTPUT})')
+    p.add_argument('--attribute', default=DEFAULT_ATTRIBUTE, choices=ATTRIBUTES,
+                   help='generated scenario')
+    p.add_argument('--size', type=_size, default=DEFAULT_SIZE, metavar='WxH',
+                   help='generated image size (default 640x480)')
+    p.add_argument('--seed', type=int, default=0, help='generated sequence seed')
+    p.add_argument('--config', metavar='YAML', help='tracker parameters file (ROS format)')
+    p.add_argument('--no-video', action='store_true', help='do not write demo.mp4')
+    p.add_argument('--save-frames', action='store_true', help='also write annotated PNGs')
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if not (args.rate >= 0 and math.isfinite(args.rate)):  # before any rendering
+            raise DemoError(f'--rate must be >= 0 Hz (0 = lock-step), got {args.rate}')
+        if args.sequence:
+            gt = args.groundtruth
+            bag_gt = Path(args.sequence) / 'groundtruth.txt'
+            if gt is None and (Path(args.sequence) / 'metadata.yaml').is_file() \
+                    and bag_gt.is_file():
+                gt = bag_gt
+            seq = load_sequence(args.sequence, gt)
+        else:
+            seq = generated_sequence(args.attribute, args.frames or DEFAULT_FRAMES, args.size,
+                                     args.seed)
+        run_demo(seq, args.output, rate=args.rate, n_frames=args.frames,
+                 video=not args.no_video, save_frames=args.save_frames,
+                 params_file=args.config)
+    except (DemoError, DatasetError, GeneratorError, InputError, NodeConfigError) as exc:
+        print(f'demo: error: {exc}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

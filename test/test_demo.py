@@ -1,0 +1,119 @@
+"""demo: a generated sequence through the real tracker node over rclpy topics, in one process."""
+import json
+import time
+
+import cv2
+import numpy as np
+import pytest
+
+from mmdff_ros.eval import metrics
+from mmdff_ros.eval.datasets import read_groundtruth
+from mmdff_ros.frame import OCCLUDED, TRACKING, TrackResult
+from mmdff_ros.ros.demo import generated_sequence, main, run_demo
+
+SIZE = (128, 96)
+
+
+@pytest.fixture(scope='module')
+def seq(tmp_path_factory):
+    return generated_sequence('full_occlusion', 12, SIZE, cache=tmp_path_factory.mktemp('cache'),
+                              log=lambda _: None)
+
+
+class OracleTracker:
+    """Stand-in that reports the exact ground truth of each frame (looked up by its pixels),
+    so any loss or mix-up between publishing, the node and the collected results shows."""
+
+    def __init__(self, seq, delay=0.0):
+        self.gt = {f.color.tobytes(): b for f, b in zip(seq.frames(), seq.groundtruth)}
+        self.delay = delay
+        self.debug = False
+
+    def __call__(self, params):
+        return self
+
+    def _result(self, frame):
+        box = self.gt[frame.color.tobytes()]
+        return TrackResult(box, 1.0 if box else 0.1, TRACKING if box else OCCLUDED,
+                           timings={'total': 1.0})
+
+    def initialize(self, frame, box):
+        return self._result(frame)
+
+    def track(self, frame):
+        time.sleep(self.delay)
+        return self._result(frame)
+
+    def reset(self):
+        pass
+
+
+def test_lock_step_delivers_every_frame_and_scores_it(tmp_path, seq):
+    out = tmp_path / 'out'
+    result = run_demo(seq, out, rate=0.0, tracker_factory=OracleTracker(seq), log=lambda _: None)
+    s = result.summary
+    n = len(seq)
+    assert (s['published'], s['processed'], s['dropped_by_node'], s['lost_or_unanswered']) == \
+        (n, n, 0, 0)
+    assert any(b is None for b in seq.groundtruth)  # the absent rule is exercised
+    # The oracle's boxes come back through PolygonStamped (float32 corners): perfect scores.
+    assert s['accuracy']['success_rate'] == 1.0
+    assert s['accuracy']['mean_iou'] == pytest.approx(1.0, abs=1e-4)
+    assert s['latency_ms']['median'] > 0 and s['latency_ms']['p95'] >= s['latency_ms']['median']
+    assert s['fps'] > 0
+    # Files: predictions (one row per frame, nan rows when absent), summary, video.
+    pred = read_groundtruth(out / 'predictions.txt')
+    assert [p is None for p in pred] == [g is None for g in seq.groundtruth]
+    assert metrics.success_rate(pred, seq.groundtruth) == 1.0
+    assert json.loads((out / 'summary.json').read_text())['processed'] == n
+    video = cv2.VideoCapture(str(out / 'demo.mp4'))
+    assert int(video.get(cv2.CAP_PROP_FRAME_COUNT)) == n
+    assert (int(video.get(cv2.CAP_PROP_FRAME_WIDTH)), int(video.get(cv2.CAP_PROP_FRAME_HEIGHT))) \
+        == SIZE
+
+
+def test_camera_pacing_counts_drops_and_holds_the_last_box(tmp_path, seq):
+    # 100 ms per frame against a 30 Hz stream: the node must drop frames.
+    result = run_demo(seq, tmp_path / 'out', rate=30.0, tracker_factory=OracleTracker(seq, 0.1),
+                      video=False, save_frames=True, log=lambda _: None)
+    s = result.summary
+    assert s['pacing'] == '30 Hz' and s['published'] == len(seq)
+    assert s['dropped_by_node'] > 0 and s['processed'] < len(seq)
+    assert s['processed'] + s['dropped_by_node'] + s['lost_or_unanswered'] == len(seq)
+    assert result.processed[0] and result.processed[-1]  # first (init) and newest are processed
+    for i, done in enumerate(result.processed):
+        if done:
+            assert result.predictions[i] == pytest.approx(seq.groundtruth[i], abs=1e-3) \
+                if seq.groundtruth[i] else result.predictions[i] is None
+        else:  # a dropped frame shows the box published for the last processed frame
+            assert result.predictions[i] == result.predictions[i - 1]
+    held = metrics.success_rate(result.predictions, seq.groundtruth)
+    assert s['accuracy']['success_rate'] == pytest.approx(held)
+    assert s['accuracy_processed_frames']['success_rate'] == 1.0
+    assert len(list((tmp_path / 'out' / 'frames').glob('*.png'))) == len(seq)
+    assert not (tmp_path / 'out' / 'demo.mp4').exists()
+
+
+def test_cli_with_the_real_tracker(tmp_path, monkeypatch, capsys):
+    """`demo` as the README runs it, on a few small frames with the real MMDFF tracker."""
+    pytest.importorskip('mmdff_ros.tracker', reason='mmdff_ros.tracker not written yet')
+    monkeypatch.setenv('XDG_CACHE_HOME', str(tmp_path / 'cache'))
+    out = tmp_path / 'out'
+    assert main(['--frames', '3', '--size', '128x96', '--output', str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert 'pacing: lock-step' in printed and 'success rate' in printed
+    s = json.loads((out / 'summary.json').read_text())
+    assert s['processed'] == 3 and s['frames'] == 3
+    assert 0.0 <= s['accuracy']['success_rate'] <= 1.0
+    assert np.isfinite(s['accuracy']['mean_iou'])
+    assert (out / 'demo.mp4').stat().st_size > 0
+    assert len((out / 'predictions.txt').read_text().splitlines()) == 3
+    assert any((tmp_path / 'cache' / 'mmdff_ros' / 'demo').iterdir())  # cached for next time
+
+
+def test_cli_rejects_bad_options(tmp_path, capsys):
+    assert main(['--sequence', str(tmp_path / 'missing')]) == 2
+    assert 'does not exist' in capsys.readouterr().err
+    assert main(['--rate', '-1', '--frames', '2', '--size', '64x48',
+                 '--output', str(tmp_path / 'o')]) == 2
+    assert '--rate' in capsys.readouterr().err
