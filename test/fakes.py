@@ -1,7 +1,8 @@
 """A fast hand-made FeatureModel for C-COT and tracker tests (no CNN).
 
-Block 1 (stride 4): normalised grey, x- and y-gradient; block 2 (stride 8): the same plus the
-gradient magnitude; both average-pooled from the resampled grey patch. Regions follow the
+Block 1 (stride 4): grey, x- and y-gradient and two colour-opponent channels (r - g,
+(r + g) / 2 - b); block 2 (stride 8): the same plus the gradient magnitude; both average-pooled
+from the resampled colour patch. Regions follow the
 convention of mmdff_ros/features/base.py (sampled with features.sampling.sample_patch).
 """
 from __future__ import annotations
@@ -20,7 +21,7 @@ from mmdff_ros.frame import Frame
 
 class FakeFeatures:
     strides = (4, 8)
-    channels = (3, 4)
+    channels = (5, 6)
 
     def __init__(self, device: str = 'cpu'):
         self.device = torch.device(device)
@@ -39,17 +40,18 @@ class FakeFeatures:
         t0 = time.perf_counter()
         self.extract_calls += 1
         self.regions_seen += len(regions)
-        grey = cv2.cvtColor(frame.color, cv2.COLOR_RGB2GRAY).astype(np.float32) / 255.0 - 0.5
         blocks: list[list[np.ndarray]] = [[], []]
         for region in regions:
-            patch = sample_patch(grey, region, input_size, 'linear')
-            gx = cv2.Sobel(patch, cv2.CV_32F, 1, 0, ksize=3) / 8.0
-            gy = cv2.Sobel(patch, cv2.CV_32F, 0, 1, ksize=3) / 8.0
-            chans = [patch, gx, gy, np.sqrt(gx * gx + gy * gy)]
+            rgb = sample_patch(frame.color, region, input_size, 'linear').astype(np.float32) / 255.0
+            r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+            grey = (r + g + b) / 3.0 - 0.5
+            gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3) / 8.0
+            gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3) / 8.0
+            chans = [grey, gx, gy, r - g, (r + g) / 2.0 - b, np.sqrt(gx * gx + gy * gy)]
             for b, (stride, c) in enumerate(zip(self.strides, self.channels)):
                 n = input_size // stride
                 pooled = [cv2.resize(ch[:n * stride, :n * stride], (n, n), interpolation=cv2.INTER_AREA)
-                          for ch in chans[:c]]
+                          for ch in chans[:c]]  # block 1 drops the gradient magnitude
                 blocks[b].append(np.stack(pooled))
         tensors = [torch.from_numpy(np.stack(b)).to(self.device) for b in blocks]
         return FeatureSample(tensors, {'streams': (time.perf_counter() - t0) * 1e3})

@@ -72,8 +72,10 @@ class Detection:
     score: float
     response: np.ndarray
     timings: dict[str, float] = field(default_factory=dict)
-    # The chosen sample (for reuse_detection_sample): half spectra per block, its region centre
-    # and its absolute scale (image pixels per sample pixel).
+    # The chosen sample: its feature blocks (C, H, W) as extracted (debug panels), its half
+    # spectra per block (reuse_detection_sample), its region centre and its absolute scale
+    # (image pixels per sample pixel).
+    sample_blocks: Optional[list[torch.Tensor]] = field(default=None, repr=False)
     sample_xf: Optional[list[torch.Tensor]] = field(default=None, repr=False)
     sample_center: Optional[tuple[float, float]] = None
     sample_scale: float = 1.0
@@ -230,6 +232,7 @@ class CCOT:
         timings['ccot_detect'] = _ms(t0)
         return Detection(center=center, size=(float(w), float(h)), scale=new_scale / self._scale0,
                          score=float(score[best]), response=response, timings=timings,
+                         sample_blocks=[b[best] for b in sample.blocks],
                          sample_xf=[x[best] for x in xf], sample_center=(cx, cy), sample_scale=sample_scale)
 
     def commit(self, detection: Detection) -> None:

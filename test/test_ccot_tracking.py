@@ -1,0 +1,150 @@
+"""C-COT tracking with the fake features on sequences with exact ground truth."""
+import math
+
+import cv2
+import numpy as np
+import pytest
+import torch
+
+from fakes import FakeFeatures
+from mmdff_ros.ccot.ccot import CCOT, CCOTError
+from mmdff_ros.eval.generator import generate_sequence
+from mmdff_ros.eval.metrics import centre_errors, overlaps
+from mmdff_ros.frame import Frame, InputError, Intrinsics
+from mmdff_ros.params import load_params
+
+
+@pytest.fixture(autouse=True, scope='module')
+def one_thread():
+    """Small tensors: one intra-op thread avoids thread-pool contention on the shared 2-core CPU."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def smooth_noise(rng, shape, sigma, lo, hi):
+    x = cv2.GaussianBlur(rng.standard_normal(shape).astype(np.float32), (0, 0), sigma)
+    return cv2.normalize(x, None, lo, hi, cv2.NORM_MINMAX).astype(np.uint8)
+
+
+def render_patch_sequence(path, sizes, seed=0, image=(320, 240)):
+    """A textured patch over a textured background: centres ``path``, sizes (w, h) per frame.
+
+    Exact ground truth in the (x, y, w, h) convention with pixel i spanning [i - 0.5, i + 0.5]
+    around centre (cx, cy): x = cx - (w - 1) / 2.
+    """
+    rng = np.random.default_rng(seed)
+    width, height = image
+    background = smooth_noise(rng, (height, width, 3), 6, 40, 200)
+    texture = smooth_noise(rng, (96, 96, 3), 5, 0, 255)
+    intrinsics = Intrinsics.default_for(width, height)
+    depth = np.full((height, width), 2.0, np.float32)
+    frames, boxes = [], []
+    for (cx, cy), (w, h) in zip(path, sizes):
+        sx, sy = w / texture.shape[1], h / texture.shape[0]
+        m = np.array([[sx, 0, cx - sx * (texture.shape[1] - 1) / 2], [0, sy, cy - sy * (texture.shape[0] - 1) / 2]])
+        warped = cv2.warpAffine(texture, m, (width, height), flags=cv2.INTER_LINEAR)
+        mask = cv2.warpAffine(np.ones(texture.shape[:2], np.float32), m, (width, height), flags=cv2.INTER_LINEAR)
+        img = (background * (1 - mask[..., None]) + warped * mask[..., None]).astype(np.uint8)
+        frames.append(Frame(img, depth, intrinsics))
+        boxes.append((cx - (w - 1) / 2, cy - (h - 1) / 2, w, h))
+    return frames, boxes
+
+
+def run(frames, boxes, overrides=None, scale_factors=None):
+    params = load_params(overrides or {})
+    tracker = CCOT(params, FakeFeatures())
+    tracker.initialize(frames[0], boxes[0])
+    out = [tracker.box]
+    scores = []
+    for i in range(1, len(frames)):
+        det = tracker.detect(frames[i], frames[i - 1], scale_factors)
+        tracker.commit(det)
+        tracker.update(frames[i], frames[i - 1], det)
+        out.append(tracker.box)
+        scores.append(det.score)
+    return out, scores, tracker
+
+
+def assert_tracked(pred, gt):
+    iou = overlaps(pred, gt)
+    err = centre_errors(pred, gt)
+    assert iou.mean() > 0.6, f'mean IoU {iou.mean():.2f}'
+    assert err[-1] < 10.0, f'final centre error {err[-1]:.1f} px'
+    # A tracker that stays still fails the same thresholds.
+    still = [gt[0]] * len(gt)
+    assert overlaps(still, gt).mean() <= 0.6 or centre_errors(still, gt)[-1] >= 10.0
+
+
+def test_translation_rendered_patch():
+    n = 40
+    path = [(100 + 3.1 * i, 90 + 1.7 * i + 10 * math.sin(i / 6)) for i in range(n)]
+    frames, gt = render_patch_sequence(path, [(40, 48)] * n)
+    pred, scores, _ = run(frames, gt, scale_factors=[1.0])
+    assert_tracked(pred, gt)
+    assert min(scores) > 0.3
+
+
+@pytest.mark.parametrize('reuse', [True, False])
+def test_fast_motion_rendered_patch(reuse):
+    n = 30
+    path = [(160 + 90 * math.sin(i / 3.0), 120 + 50 * math.cos(i / 4.0)) for i in range(n)]  # up to 30 px/frame
+    frames, gt = render_patch_sequence(path, [(44, 40)] * n, seed=1)
+    pred, _, _ = run(frames, gt, {'ccot.reuse_detection_sample': reuse})
+    assert_tracked(pred, gt)
+
+
+def test_scale_change_rendered_patch():
+    n = 50
+    sizes = [(40 * 1.01 ** i, 46 * 1.01 ** i) for i in range(n)]    # 1.64x over the sequence
+    path = [(150 + i, 115 + 0.5 * i) for i in range(n)]
+    frames, gt = render_patch_sequence(path, sizes, seed=2)
+    pred, _, tracker = run(frames, gt)
+    assert_tracked(pred, gt)
+    w, h = pred[-1][2:]
+    assert abs(w / gt[-1][2] - 1) < 0.15 and abs(h / gt[-1][3] - 1) < 0.15
+    assert tracker.scale == pytest.approx(w / gt[0][2], rel=1e-6)
+
+
+@pytest.mark.parametrize('attribute', ['translation', 'fast_motion'])
+def test_generated_sequences(attribute):
+    seq = generate_sequence(attribute, n_frames=40, seed=0, size=(320, 240))
+    pred, _, _ = run(seq.frames, seq.boxes)
+    assert_tracked(pred, seq.boxes)
+
+
+def test_detect_is_pure_and_batches_regions():
+    n = 3
+    frames, gt = render_patch_sequence([(120 + 4 * i, 100) for i in range(n)], [(40, 40)] * n)
+    features = FakeFeatures()
+    tracker = CCOT(load_params(), features)
+    with pytest.raises(CCOTError):
+        tracker.detect(frames[1], frames[0])
+    with pytest.raises(InputError):
+        tracker.initialize(frames[0], (300, 10, 40, 40))
+    timings = tracker.initialize(frames[0], gt[0])
+    assert 'ccot_update' in timings and 'streams' in timings
+    box, scale = tracker.box, tracker.scale
+    np.testing.assert_allclose(box, gt[0])
+    calls = features.extract_calls
+    det = tracker.detect(frames[1], frames[0], scale_factors=[0.98, 1.0, 1.02],
+                         centers=[(200.0, 180.0), tracker.pos])
+    assert features.extract_calls == calls + 1                    # one batched extract
+    assert tracker.box == box and tracker.scale == scale          # no state change
+    assert det.center[0] == pytest.approx(124.0, abs=1.5) and det.center[1] == pytest.approx(100, abs=1.5)
+    assert det.response.ndim == 2 and det.response.shape[0] == det.response.shape[1]
+    assert np.unravel_index(np.argmax(det.response), det.response.shape)[1] > det.response.shape[1] // 2
+    assert 'ccot_detect' in det.timings and 'streams' in det.timings
+    tracker.commit(det)
+    assert tracker.pos == det.center
+    assert 'ccot_update' in tracker.update(frames[1], frames[0], det)
+    tracker.set_scale(1.1)
+    assert tracker.scale == pytest.approx(1.1)
+    w, h = tracker.target_size
+    assert w == pytest.approx(44.0) and h == pytest.approx(44.0)
+    for bad in ([], [0.0], [float('nan')]):
+        with pytest.raises(CCOTError):
+            tracker.detect(frames[2], frames[1], scale_factors=bad)
+    with pytest.raises(CCOTError):
+        tracker.set_scale(-1.0)
