@@ -5,7 +5,11 @@ spin on one executor (``ros_executor`` in conftest.py). Plumbing tests use ``Ide
 (a got-10k style stand-in, injected with ``tracker_factory``); the tracking tests use the real
 tracker on generated sequences with exact ground truth.
 """
-import math
+import os
+import selectors
+import signal
+import subprocess
+import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -376,6 +380,42 @@ def test_diagnostics_report_rates_device_and_model(harness):
     assert values['errors_total'] == '0'
 
 
+def _run_main(*ros_args, until=None, timeout=60.0):
+    """Run the ``tracker`` entry point in a subprocess; SIGINT once ``until`` was printed."""
+    env = dict(os.environ, PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0')
+    proc = subprocess.Popen([sys.executable, '-m', 'mmdff_ros.ros.node', '--ros-args',
+                             *ros_args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, env=env)
+    out = []
+    if until is not None:
+        deadline = time.monotonic() + timeout
+        with selectors.DefaultSelector() as sel:
+            sel.register(proc.stdout, selectors.EVENT_READ)
+            while time.monotonic() < deadline and not any(until in line for line in out):
+                if sel.select(timeout=1.0):
+                    line = proc.stdout.readline()
+                    if not line:
+                        break
+                    out.append(line)
+        assert any(until in line for line in out), ''.join(out)
+        proc.send_signal(signal.SIGINT)
+    try:
+        rest, _ = proc.communicate(timeout=timeout)
+    finally:
+        proc.kill()
+    return proc.returncode, ''.join(out) + rest
+
+
+def test_main_runs_until_ctrl_c_and_exits_cleanly(real_tracker_available):
+    rc, out = _run_main('-r', '__node:=tracker_main', until='tracking on')
+    assert rc == 0 and 'Traceback' not in out, out
+
+
+def test_main_rejects_a_bad_parameter_with_a_clear_message():
+    rc, out = _run_main('-p', 'queue_size:=0', '-r', '__node:=tracker_bad')
+    assert rc == 1 and 'queue_size must be >= 1, got 0' in out and 'Traceback' not in out, out
+
+
 def test_destroy_stops_the_worker(ros_context):
     node = TrackerNode(tracker_factory=IdentityTracker, context=ros_context)
     assert node._worker.is_alive()
@@ -392,37 +432,56 @@ def real_tracker_available():
     return pytest.importorskip('mmdff_ros.eval.generator', reason='generator not written yet')
 
 
-def _track_sequence(h, seq, first_box_stamp=None):
-    """Publish each frame, waiting for its result (lock-step: no drops); returns boxes."""
+def _track(h, frames):
+    """Publish each frame and wait for its result (lock-step: no drops).
+
+    Returns (stamp, box from ~/bbox, ~/status values) per frame; ``bbox_for(stamp)`` only
+    accepts outputs whose header carries that frame's stamp."""
     out = []
-    for frame in seq.frames:
-        stamp = h.send(frame, timeout=30.0)
+    for frame in frames:
+        stamp = h.send(frame, timeout=60.0)
         out.append((stamp, polygon_box(h.bbox_for(stamp)),
                     status_values(h.driver.status_for(stamp)[0])))
     return out
 
 
+def _real_harness(harness, first_box):
+    return harness(tracker_factory=None, initial_bbox=[int(round(v)) for v in first_box])
+
+
 def test_real_tracker_follows_a_generated_sequence(harness, real_tracker_available):
     gen = real_tracker_available
-    seq = gen.generate_sequence('translation', n_frames=12, size=(160, 120))
-    first = seq.boxes[0]
-    h = harness(tracker_factory=None, initial_bbox=[int(round(v)) for v in first])
-    results = _track_sequence(h, seq)
-    ious = [iou(box, gt) if box and gt else 0.0 for (_, box, _), gt in zip(results, seq.boxes)]
-    assert sum(i > 0.5 for i in ious) >= 0.8 * len(ious), ious
-    latencies = [float(v['end_to_end_latency_ms']) for _, _, v in results]
-    print(f'\nnode end-to-end latency on {seq.name} 160x120: median {np.median(latencies):.1f} '
-          f'ms, max {max(latencies):.1f} ms')
+    seq = gen.generate_sequence('translation', n_frames=40, size=(160, 120))
+    frames, truth = seq.frames[::4], seq.boxes[::4]  # ~2.5 px per frame
+    h = _real_harness(harness, truth[0])
+    results = _track(h, frames)
+    ious = [iou(box, gt) if box else 0.0 for (_, box, _), gt in zip(results, truth)]
+    static = [iou(truth[0], gt) for gt in truth]  # a tracker that never moves
+    assert sum(i > 0.5 for i in static) <= 0.3 * len(truth)
+    assert sum(i > 0.5 for i in ious) >= 0.8 * len(truth), ious
+    assert all(v['state'] == TRACKING for _, _, v in results)
+    assert h.spin_until(lambda: len(h.driver.target) >= len(frames) - 1, 2.0)
+    z = [t.point.z for t in h.driver.target]
+    assert 1.5 < np.median(z) < 3.0  # the target moves at 1.95-2.45 m
+    latencies = [float(v['end_to_end_latency_ms']) for _, _, v in results[1:]]
+    print(f'\nnode end-to-end latency, {seq.name} 160x120 lock-step: median '
+          f'{np.median(latencies):.0f} ms, max {max(latencies):.0f} ms')
 
 
 def test_real_tracker_reports_absent_target_while_occluded(harness, real_tracker_available):
     gen = real_tracker_available
-    seq = gen.generate_sequence('full_occlusion', n_frames=40, size=(160, 120))
-    first = seq.boxes[0]
-    h = harness(tracker_factory=None, initial_bbox=[int(round(v)) for v in first])
-    results = _track_sequence(h, seq)
+    seq = gen.generate_sequence('full_occlusion', n_frames=20, size=(160, 120))
+    h = _real_harness(harness, seq.boxes[0])
+    results = _track(h, seq.frames)
     hidden = [i for i, gt in enumerate(seq.boxes) if gt is None]
-    assert hidden, 'the sequence should hide the target'
+    before = range(1, hidden[0] - 1)
+    assert len(hidden) >= 3 and len(before) >= 4
+    assert sum(results[i][1] is not None and iou(results[i][1], seq.boxes[i]) > 0.5
+               for i in before) >= 0.75 * len(before)
     empty = [results[i][1] is None for i in hidden]
     assert sum(empty) >= 0.5 * len(hidden), empty
-    assert not math.isnan(float(results[0][2]['score']))
+    assert all(results[i][2]['state'] != TRACKING for i in hidden if results[i][1] is None)
+    after = range(hidden[-1] + 3, len(seq.frames))  # re-detected once visible again
+    assert sum(results[i][1] is not None and iou(results[i][1], seq.boxes[i]) > 0.5
+               for i in after) >= 0.5 * len(after)
+    print('\nstates:', ' '.join(v['state'] for _, _, v in results))

@@ -31,6 +31,7 @@ from geometry_msgs.msg import Point, Point32, PointStamped, PolygonStamped
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
@@ -40,7 +41,7 @@ from std_srvs.srv import Trigger
 
 from mmdff_ros.frame import (Frame, IDLE, InputError, LOST, OCCLUDED, TRACKING, TrackResult,
                              validate_box)
-from mmdff_ros.params import default_config_path, load_params, Params
+from mmdff_ros.params import default_config_path, load_params, ParamError, Params
 from mmdff_ros.ros.diagnostics import (ERROR, make_array, make_status, OK, ProblemLog, RateMeter,
                                        WARN)
 from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
@@ -508,8 +509,9 @@ def main(args=None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except NodeConfigError as exc:
-        print(f'tracker: {exc}', file=sys.stderr)
+    except (NodeConfigError, ParamError, InvalidParameterTypeException,
+            InvalidParameterValueException) as exc:
+        print(f'tracker: bad parameter: {exc}', file=sys.stderr)
         return 1
     finally:
         if node is not None:
