@@ -7,10 +7,14 @@ import pytest
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PolygonStamped
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
 
-from mmdff_ros.frame import Frame, Intrinsics
+from mmdff_ros.frame import Frame, Intrinsics, TRACKING, TrackResult
+from mmdff_ros.ros.node import TrackerNode
 from mmdff_ros.ros.replay import (BagPlayer, message_class, parse_remaps,
                                   ReplayError)
 from mmdff_ros.ros.seq2bag import write_bag
@@ -63,11 +67,13 @@ class Listener(Node):
 def _play(executor, player, listener, topic, stop_when=None, extra_wait=0.3):
     """Run ``player.play`` in a thread while spinning the listener; returns the stats.
 
+    Waits first for a subscriber on ``topic`` (and /clock), or on every topic when None.
     ``stop_when()`` true stops a looping player.
     """
     executor.add_node(player.node)
     executor.add_node(listener)
-    topics = [topic, '/clock'] if '/clock' in player.publishers else [topic]
+    topics = list(player.publishers) if topic is None else [topic] + (
+        ['/clock'] if '/clock' in player.publishers else [])
     assert player.wait_for_subscribers(5.0, topics,
                                        spin=lambda: executor.spin_once(timeout_sec=0.01))
     settle = time.monotonic() + 0.2  # matched on the writer side; let the reader side match too
@@ -166,3 +172,94 @@ def test_bad_input(ros_context, tmp_path, bag):
     with pytest.raises(ReplayError, match='no messages after'):
         BagPlayer(node, path, start_offset=100.0, clock=False).play()
     assert message_class('sensor_msgs/msg/Image') is Image
+
+
+# ---------------------------------------------------------------------- replay into the node
+
+class RecordingTracker:
+    """Stand-in tracker: reports the initial box, records the stamps and calls it gets."""
+
+    def __init__(self, params=None):
+        self.debug = False
+        self.box = None
+        self.stamps, self.inits = [], 0
+
+    def initialize(self, frame, box):
+        self.inits += 1
+        self.box = tuple(box)
+        self.stamps.append(frame.stamp)
+        return TrackResult(self.box, 1.0, TRACKING, timings={'total': 0.1})
+
+    def track(self, frame):
+        self.stamps.append(frame.stamp)
+        return TrackResult(self.box, 0.9, TRACKING, timings={'total': 0.1})
+
+    def reset(self):
+        self.box = None
+
+
+class Results(Node):
+    def __init__(self, context):
+        super().__init__('results', context=context)
+        self.bbox, self.latency = [], []
+        self.create_subscription(PolygonStamped, '/tracker/bbox', self._on_bbox,
+                                 QoSProfile(depth=100))
+        self.create_subscription(DiagnosticArray, '/tracker/status', self._on_status,
+                                 QoSProfile(depth=100))
+
+    def _on_bbox(self, msg):
+        self.bbox.append((Listener._ns(msg.header.stamp), len(msg.polygon.points)))
+
+    def _on_status(self, msg):
+        values = {kv.key: kv.value for kv in msg.status[0].values}
+        self.latency.append(float(values['end_to_end_latency_ms']))
+
+
+@pytest.fixture
+def tracker_node(ros_context):
+    def make(**params):
+        tracker = RecordingTracker()
+        node = TrackerNode(lambda p: tracker, context=ros_context,
+                           parameter_overrides=[Parameter(k, value=v)
+                                                for k, v in params.items()])
+        return node, tracker
+    return make
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_replay_into_the_tracker_node_with_sim_time(ros_context, ros_executor, tmp_path,
+                                                    tracker_node, storage):
+    """The node on /clock: it tracks every replayed frame with the bag's stamps, and its
+    latency (ROS clock now - stamp) is measured on the bag's clock, not the wall clock."""
+    path = tmp_path / 'bag'
+    write_bag(_frames(), path, storage=storage, stamps='synthetic', rate=RATE, start=5.0)
+    node, tracker = tracker_node(use_sim_time=True, initial_bbox=[4, 4, 10, 8])
+    results = Results(ros_context)
+    ros_executor.add_node(node)
+    ros_executor.add_node(results)
+    player = BagPlayer(Node('replay', context=ros_context), path, rate=0.5, qos='sensor')
+    _play(ros_executor, player, results, None, extra_wait=1.0)
+    want = [5 * 10**9 + round(i * 1e9 / RATE) for i in range(N)]
+    assert [s for s, _ in results.bbox] == want  # every frame, in order, with its bag stamp
+    assert all(points == 4 for _, points in results.bbox)
+    assert tracker.stamps == pytest.approx([t / 1e9 for t in want], abs=1e-9)
+    assert node.get_clock().ros_time_is_active
+    span_ms = (want[-1] - want[0]) / 1e6
+    assert results.latency and all(0.0 <= v <= span_ms + 1.0 for v in results.latency), \
+        results.latency  # wall-clock now would give ~1e12 ms
+
+
+def test_looping_bag_reinitialises_the_node(ros_context, ros_executor, tmp_path, tracker_node):
+    """--loop: stamps jump back at each pass; the node resets and starts again from its
+    initial box instead of tracking across the jump."""
+    path = tmp_path / 'bag'
+    write_bag(_frames(), path, stamps='synthetic', rate=RATE, start=5.0)
+    node, tracker = tracker_node(use_sim_time=True, initial_bbox=[4, 4, 10, 8])
+    results = Results(ros_context)
+    ros_executor.add_node(node)
+    ros_executor.add_node(results)
+    player = BagPlayer(Node('replay', context=ros_context), path, rate=0.5, loop=True)
+    _play(ros_executor, player, results, None, stop_when=lambda: len(results.bbox) >= 2 * N + 1)
+    assert tracker.inits >= 2
+    stamps = [s for s, _ in results.bbox]
+    assert stamps[N] < stamps[N - 1]  # the second pass restarts at the bag's first stamp
