@@ -177,6 +177,9 @@ def test_disabled_modalities_cost_nothing():
     assert out.timings['hha'] == 0 and out.timings['flow'] == 0
     m = create_feature_model(load_params({'features.modalities': ['rgb'], 'device': 'cpu'}))
     assert m.hha is None and m.motion is None
+    m = model(['depth'], motion=Forbidden())           # depth alone: no colour crop, no flow
+    out = m.extract(frame, prev, [(320.0, 220.0, 200.0)], 64)
+    assert set(m.last_inputs) == {'depth'} and out.timings['flow'] == 0
 
 
 def test_stream_inputs_come_from_the_same_region():

@@ -151,7 +151,8 @@ class MMDFFFeatures:
         slots = {m: k * S for k, m in enumerate(self.crop_streams)}   # first batch index per stream
 
         t0 = time.perf_counter()
-        rgb = [sample_patch(frame.color, r, n, 'linear') for r in regions]
+        rgb = ([sample_patch(frame.color, r, n, 'linear') for r in regions]
+               if {'rgb', 'motion'} & set(slots) else [])   # motion needs the current crop too
         if 'rgb' in slots:
             images[slots['rgb']:slots['rgb'] + S] = rgb
         timings['streams'] += _ms(t0)
@@ -165,11 +166,11 @@ class MMDFFFeatures:
         if 'motion' in slots:
             t0 = time.perf_counter()
             for i, r in enumerate(regions):
-                prev = None if prev_frame is None else sample_patch(prev_frame.color, r, n, 'linear')
+                prev = (None if prev_frame is None
+                        else sample_patch(prev_frame.color, r, n, 'linear'))
                 images[slots['motion'] + i] = self.motion.compute(prev, rgb[i])
             timings['flow'] = _ms(t0)
-        self.last_inputs = {'rgb': rgb[0], **{m: images[k].copy() for m, k in slots.items()
-                                              if m != 'rgb'}}
+        self.last_inputs = {m: images[k].copy() for m, k in slots.items()}
 
         t0 = time.perf_counter()
         with torch.inference_mode():
