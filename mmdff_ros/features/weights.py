@@ -252,12 +252,17 @@ def _checksum_file(path: Path) -> Path:
     return path.with_name(path.name + '.sha256')
 
 
-def read_cached(path: Path, backbone: str) -> LoadedWeights:
-    """A converted file from the cache, checked against its sha256 side file."""
+def verify_cached(path: Path) -> None:
+    """Check a converted file against its sha256 side file (written when it was converted)."""
     side = _checksum_file(path)
     if not side.is_file():
         raise ChecksumError(f'{path}: checksum file {side.name} missing; run fetch_weights again')
     verify_sha256(path, side.read_text().split()[0], 'cached weights')
+
+
+def read_cached(path: Path, backbone: str) -> LoadedWeights:
+    """A converted file from the cache, checked against its sha256 side file."""
+    verify_cached(path)
     return read_weight_file(path, backbone)
 
 
@@ -274,7 +279,7 @@ def fetch(backbone: str, cache: str | Path | None = None,
     out = cache_dir(cache) / source.converted_name
     if out.is_file():
         try:
-            read_cached(out, backbone)
+            verify_cached(out)
             log(f'{backbone}: cached {out}')
             return out
         except WeightsError as exc:
