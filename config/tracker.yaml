@@ -58,8 +58,9 @@
 
     # RGB-D occlusion handling (DS-KCF style, beyond the paper)
     # (mcamplan/DSKCF_BMVC2015; "ref" = DS-KCF value). Score thresholds are RATIOS of the median
-    # of the last score_window C-COT scores of trained (confident) frames: C-COT's absolute peak
-    # level depends on the features, DS-KCF's absolute KCF thresholds (0.4/0.2/0.15) do not transfer.
+    # of the last score_window C-COT scores of clean TRACKING frames (no occluder, depth agrees):
+    # C-COT's absolute peak level depends on the features, DS-KCF's absolute KCF thresholds
+    # (0.4/0.2/0.15) do not transfer.
     occlusion:
       enabled: true              # report absent / freeze updates while the target is occluded (false: plain C-COT)
       # target depth model (histogram + peaks + 1-D k-means; target = nearest significant cluster)
@@ -87,15 +88,23 @@
       visible_score_ratio: 0.25  # while OCCLUDED the box is still reported if score >= this * ref and the target cluster is seen (ref 0.15 absolute)
       resume_score_ratio: 0.5    # leave OCCLUDED/LOST: score >= this * ref AND target depth found AND p <= threshold (ref 0.2 absolute)
       resume_score_ratio_no_depth: 0.7  # the same when the box has no depth evidence: appearance alone, stricter
-      update_score_ratio: 0.3    # C-COT trains only if score >= this * ref (not in ref: guards against occluders depth cannot see)
+      update_score_ratio: 0.3    # C-COT trains only if score >= this * ref (not in ref; 0.3 beat 0.4 and 0.5 on generated full_occlusion with C-COT on test/fakes features)
       lost_score_ratio: 0.3      # TRACKING -> LOST after lost_low_score_frames consecutive scores below this * ref (not in ref)
       lost_low_score_frames: 10  # frames
       lost_after_frames: 30      # frames OCCLUDED before the state becomes LOST (~1 s at 30 Hz)
       min_inside_fraction: 0.3   # candidate box less than this inside the image and a low score: LOST (left the view)
       depth_reseed_frames: 10    # frames of confident score at a depth that disagrees before the depth model re-seeds (0 = never)
-      reacquire_frames: 15       # LOST: frames of score >= resume_score_ratio_no_depth * ref at a steady depth to accept a new target depth (0 = never)
+      reacquire_frames: 15       # LOST: frames at a steady depth with score >= resume_score_ratio_no_depth * ref (new depth, re-seeds), or with the target depth nearest and score >= lost_score_ratio * ref (changed appearance), before TRACKING (0 = never)
       occluded_search_factor: 2.0  # search area multiplier while OCCLUDED (re-detection)
       lost_search_factor: 3.0    # search area multiplier while LOST
+
+    # Re-detection while OCCLUDED / LOST (mmdff_ros.tracker): the enlarged search area
+    # (occlusion.*_search_factor x the search region) is tiled by samples at half-sample spacing;
+    # each frame evaluates the tile at the last position plus the next few tiles in turn, so the
+    # cost per frame stays bounded while the whole area is covered every few frames.
+    redetection:
+      tile_spacing: 0.5          # tile centre spacing, fraction of the search-region side
+      tiles_per_frame: 2         # tiles evaluated per frame besides the one at the last position
 
     # Depth-aided scale (s proportional to 1/z, beyond the paper; DS-KCF getScaleFactorStruct, continuous variant)
     depth_scale:

@@ -326,8 +326,10 @@ class Decision:
     """What the tracker does with this frame's C-COT detection.
 
     state: TRACKING / OCCLUDED / LOST (mmdff_ros.frame).
-    report_box: output the box (False: report the target absent, box None).
-    commit: move the tracker to the detection (ccot.commit).
+    report_box: output the box (False: report the target absent, box None); the box to report
+      is the tracker's box after the optional commit (ccot.box).
+    commit: move the tracker to the detection (ccot.commit); False with report_box True means
+      hold the previous position (weak peak at a depth that is not the target's).
     update_model: train C-COT on this frame (ccot.update).
     redetect: search an enlarged area next frame; search_factor: its size relative to the
       normal search area (1.0 when not re-detecting).
@@ -447,15 +449,17 @@ class OcclusionStateMachine:
                               and rel >= self.update_score_ratio)
                     if update:
                         self._scores.append(score)
+                    # a weak peak at another depth: the target did not move there, hold position
+                    hold = conflict and rel < self.occlusion_score_ratio
                     reason = ('tracking' if update else 'tracking, model frozen ('
                               + ('after occlusion' if prev_occluded else 'occluder in box' if heavy
-                                 else 'depth disagrees' if conflict else 'low score') + ')')
-                    d = self._decision(True, True, update, ref, reason, reseed)
+                                 else 'depth disagrees' if conflict else 'low score')
+                              + (', holding position' if hold else '') + ')')
+                    d = self._decision(True, not hold, update, ref, reason, reseed)
         else:
             resume, why = self._resume(rel, a, depth_known, occluder)
             if self.state == LOST and not resume and self.reacquire_frames:
-                resume, reseed = self._appearance_reacquired(rel, a), True
-                why = 'reacquired on appearance at a new depth'
+                resume, reseed, why = self._reacquired(rel, a, depth_known, occluder)
             if resume:
                 self.state, self.occluded_frames = TRACKING, 0
                 self._low_frames = self._conflict_frames = self._reacquire = 0
@@ -491,17 +495,27 @@ class OcclusionStateMachine:
             return True, 're-detected on appearance (no depth evidence)'
         return False, ''
 
-    def _appearance_reacquired(self, rel, a) -> bool:
-        """LOST: a strict-score candidate at a steady (new) depth for reacquire_frames frames."""
-        steady = a is not None and a.evidence
-        if steady and rel >= self.resume_score_ratio_no_depth:
+    def _reacquired(self, rel, a, depth_known, occluder):
+        """LOST for good otherwise: accept a candidate that stays plausible, at a steady depth,
+        for reacquire_frames frames. Plausible = a strict score at any depth (the target moved
+        in depth while hidden: the depth model re-seeds), or the target's own depth cluster as
+        the nearest surface with a score above lost_score_ratio (the appearance changed while
+        hidden, so the reference score is stale)."""
+        at_target = (depth_known and a.target_found and a.consistent
+                     and occluder <= self.occluder_threshold and rel >= self.lost_score_ratio)
+        strict = a is not None and a.evidence and rel >= self.resume_score_ratio_no_depth
+        if at_target or strict:
             same = (self._reacquire == 0 or abs(a.nearest_depth - self._reacquire_depth)
                     < max(self.match_std * a.nearest_std, self.min_tolerance))
             self._reacquire = self._reacquire + 1 if same else 1
             self._reacquire_depth = a.nearest_depth
         else:
             self._reacquire = 0
-        return self._reacquire >= self.reacquire_frames
+        if self._reacquire < self.reacquire_frames:
+            return False, False, ''
+        if at_target:
+            return True, False, 'reacquired at the target depth (appearance changed)'
+        return True, True, 'reacquired on appearance at a new depth'
 
     def _decision(self, report, commit, update, ref, reason, reseed=False) -> Decision:
         factor = {TRACKING: 1.0, OCCLUDED: self.occluded_search_factor,

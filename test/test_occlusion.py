@@ -290,6 +290,31 @@ def test_depth_conflict_freezes_then_reseeds(params):
     assert not any(d.reseed_depth for d in ds[:-1]) and ds[-1].reseed_depth
 
 
+def test_weak_peak_at_another_depth_holds_position(params):
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    d = m.step(0.2, A(found=False, nearest=3.8))      # drifted onto the background
+    assert d.state == TRACKING and d.report_box and not d.commit and not d.update_model
+    d = m.step(0.2, A())                               # weak but on the target: follow it
+    assert d.commit
+
+
+def test_lost_target_with_changed_appearance_reacquired_at_its_depth(params):
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    run(m, [(0.05, A(p=1.0, found=False))] * (params.occlusion.lost_after_frames + 1))
+    n = params.occlusion.reacquire_frames
+    # weak score (the target turned while hidden) but its own depth is the nearest surface
+    ds = run(m, [(0.2, A())] * n)
+    assert all(d.state == LOST for d in ds[:-1])
+    assert ds[-1].state == TRACKING and not ds[-1].reseed_depth
+    # the same weak score on a candidate behind an occluder does not count
+    m.reset()
+    run(m, [(0.6, A())] * 10)
+    run(m, [(0.05, A(p=1.0, found=False))] * (params.occlusion.lost_after_frames + 1))
+    assert all(d.state == LOST for d in run(m, [(0.2, A(p=0.5))] * (2 * n)))
+
+
 def test_non_finite_score_is_treated_as_zero(params):
     m = OcclusionStateMachine(params)
     run(m, [(0.6, A())] * 10)
