@@ -3,6 +3,7 @@
 # dependencies and this package, fetches the pretrained weights, then:
 #   ./run.sh demo   - the tracker node tracks a generated RGB-D sequence over real ROS topics
 #   ./run.sh test   - the whole test suite
+#   ./run.sh report - docs/benchmark.md: MMDFF, its ablation, CSRT and KCF on the generated set
 #   ./run.sh setup  - only the set-up
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -37,5 +38,20 @@ case "${1:-}" in
         || echo "note: could not install visp-images-data; real-depth tests will be skipped"
     fi
     shift; exec "$VENV/bin/python" -m pytest test "$@" ;;
-  *) echo "usage: $0 demo|test|setup [args]" >&2; exit 2 ;;
+  report)
+    # docs/benchmark.md (benchmark_report --help for options). CSRT/KCF come from
+    # opencv-contrib, which ships the same cv2 module as the runtime's opencv-python-headless:
+    # they get their own light environment (no torch), never the runtime one.
+    setup
+    PEERS="${MMDFF_PEERS_VENV:-.venv-peers}"
+    peers_want=$(cat requirements.txt setup.py | sha256sum | cut -d' ' -f1)
+    if [ "$(cat "$PEERS/.mmdff-installed" 2>/dev/null)" != "$peers_want" ]; then
+      [ -x "$PEERS/bin/python" ] || "$(command -v python3.11 || command -v python3)" -m venv "$PEERS"
+      grep -E '^(numpy|PyYAML|tqdm|matplotlib|rosbags)==' requirements.txt > "$PEERS/requirements.txt"
+      "$PEERS/bin/python" -m pip install -q -r "$PEERS/requirements.txt"
+      "$PEERS/bin/python" -m pip install -q -e '.[peers]'   # + opencv-contrib-python-headless
+      echo "$peers_want" > "$PEERS/.mmdff-installed"
+    fi
+    shift; exec "$VENV/bin/python" -m mmdff_ros.eval.report --peers-python "$PEERS/bin/python" "$@" ;;
+  *) echo "usage: $0 demo|test|setup|report [args]" >&2; exit 2 ;;
 esac

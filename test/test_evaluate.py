@@ -143,3 +143,18 @@ def test_real_tracker_on_a_short_generated_sequence(tmp_path):
     assert m['success_rate'] > 0.9 and m['precision_20px'] > 0.9
     stages = summary['overall']['stages_ms']
     assert stages['total'] is not None and stages['streams'] is not None
+
+
+def test_benchmark_report_writes_markdown_even_when_a_tracker_cannot_run(tmp_path):
+    from mmdff_ros.eval import report
+    md = tmp_path / 'docs' / 'benchmark.md'
+    rc = report.main(['--output', str(md), '--work', str(tmp_path / 'work'), '--frames', '3',
+                      '--size', '160x120', '--attributes', 'translation', '--runs', 'kcf',
+                      '--peers-python', str(tmp_path / 'no-python')])
+    text = md.read_text()
+    assert '| sequence | frames |' in text and '**Machine:** cpu ' in text
+    if baselines.available('kcf'):
+        assert rc == 0 and '| OpenCV KCF (RGB) | 3 |' in text
+        assert (tmp_path / 'docs' / 'benchmark_success.png').is_file()
+    else:
+        assert rc == 1 and 'not run: opencv-contrib not available' in text

@@ -70,7 +70,8 @@ def run_sequence(tracker, seq: RGBDSequence, max_frames: Optional[int] = None,
     n = len(seq) if max_frames is None else min(len(seq), max_frames)
     result = SequenceResult(seq.name)
     writer = _VideoWriter(video) if video is not None else None
-    bar = tqdm(total=n, desc=seq.name, unit='frame', disable=not progress, leave=False)
+    bar = tqdm(total=n, desc=seq.name, unit='frame', leave=False,
+               disable=None if progress else True)  # None: only on a terminal
     try:
         for i, (frame, gt) in enumerate(itertools.islice(seq, n)):
             if i == 0:

@@ -1,0 +1,363 @@
+"""``benchmark_report``: one command for every accuracy and speed figure this project quotes.
+
+Runs MMDFF (default config; the paper's VGG-16 backbone on fewer frames; the Table 1 ablation
+[rgb], [rgb, depth], [rgb, depth, correlated] -- "all four" is the default row), then OpenCV's
+CSRT and KCF, over the generated set (``generate_sequences``) and any real sequences given with
+``--real``, and writes ``docs/benchmark.md`` (one results table, stage timings, the machine) plus
+plots under ``docs/``. The report is rewritten after each tracker, so an interrupted run still
+leaves the rows done so far; ``--resume`` reuses finished runs from the work folder.
+
+CSRT/KCF need opencv-contrib, which must not enter the runtime environment: they run through
+``evaluate`` in the interpreter given by ``--peers-python`` (default ``.venv-peers``, made by
+``./run.sh report``), or in-process if this environment's OpenCV has them, else are skipped.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from . import metrics
+from .baselines import available as baseline_available
+from .datasets import RGBDSequence, find_sequences, load_sequence
+from .evaluate import STAGES, build_params, evaluate
+from .generator import ATTRIBUTES, generate_sequence, write_vot_rgbd
+
+REPO = Path(__file__).resolve().parents[2]
+PAPER_TABLE1 = {'ablation-rgb': 0.73, 'ablation-rgb-depth': 0.77,
+                'ablation-rgb-depth-correlated': 0.79, 'mmdff': 0.84}  # PTB SR, NOTES.md
+
+
+@dataclass
+class Run:
+    """One row of the report."""
+    key: str
+    label: str
+    tracker: str = 'mmdff'
+    overrides: dict = field(default_factory=dict)
+    frames: Optional[int] = None     # per sequence; None = the report's --frames
+
+
+def default_runs(vgg_frames: int) -> list[Run]:
+    return [
+        Run('mmdff', 'MMDFF default (all four streams)'),
+        Run('mmdff-vgg16', 'MMDFF, VGG-16 backbone (paper)', overrides={'features.backbone': 'vgg16'},
+            frames=vgg_frames),
+        Run('ablation-rgb', 'ablation: [rgb]', overrides={'features.modalities': ['rgb']}),
+        Run('ablation-rgb-depth', 'ablation: [rgb, depth]',
+            overrides={'features.modalities': ['rgb', 'depth']}),
+        Run('ablation-rgb-depth-correlated', 'ablation: [rgb, depth, correlated]',
+            overrides={'features.modalities': ['rgb', 'depth', 'correlated']}),
+        Run('csrt', 'OpenCV CSRT (RGB)', tracker='csrt'),
+        Run('kcf', 'OpenCV KCF (RGB)', tracker='kcf'),
+    ]
+
+
+# ----------------------------------------------------------------------------- machine
+
+def _cmd(args: Sequence[str], cwd: Path = REPO) -> str:
+    try:
+        return subprocess.run(args, cwd=cwd, capture_output=True, text=True, timeout=60).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ''
+
+
+def machine_description(device: str, peers_python: Optional[Path]) -> dict:
+    """What the figures were measured on."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                cpu = line.split(':', 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = ''
+    try:
+        kb = int(Path('/proc/meminfo').read_text().split('\n')[0].split()[1])
+        mem = f'{kb / 2 ** 20:.0f} GiB RAM'
+    except (OSError, ValueError, IndexError):
+        pass
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else os.cpu_count()
+    import cv2
+    info = {'cpu': f'{cpu}, {cores} cores usable', 'memory': mem,
+            'os': f'{platform.system()} {platform.release()}',
+            'python': platform.python_version(), 'opencv': cv2.__version__,
+            'load_start': os.getloadavg()[0] if hasattr(os, 'getloadavg') else None}
+    try:
+        import torch
+        info['torch'] = f'{torch.__version__}, {torch.get_num_threads()} threads'
+        if device != 'cpu' and torch.cuda.is_available():
+            info['gpu'] = torch.cuda.get_device_name(0)
+    except ImportError:
+        info['torch'] = 'not installed'
+    commit = _cmd(['git', 'rev-parse', '--short', 'HEAD'])
+    dirty = _cmd(['git', 'status', '--porcelain', '--untracked-files=no'])
+    info['commit'] = (commit + ('+uncommitted changes' if dirty else '')) if commit else 'unknown'
+    if peers_python is not None:
+        info['opencv_peers'] = _cmd([str(peers_python), '-c', 'import cv2; print(cv2.__version__)'])
+    return info
+
+
+# ----------------------------------------------------------------------------- running
+
+def prepare_generated(folder: Path, frames: int, size: tuple[int, int], attributes: Sequence[str],
+                      seed: int) -> list[Path]:
+    """Write the generated set once (re-generated when the arguments change)."""
+    stamp = folder / 'generated.json'
+    want = {'frames': frames, 'size': list(size), 'attributes': list(attributes), 'seed': seed}
+    paths = [folder / (a if seed == 0 else f'{a}_seed{seed}') for a in attributes]
+    if stamp.is_file() and json.loads(stamp.read_text()) == want and all(p.is_dir() for p in paths):
+        return paths
+    for attribute in attributes:
+        print(f'generating {attribute} ({frames} frames)', flush=True)
+        write_vot_rgbd(generate_sequence(attribute, frames, seed, size), folder / attribute
+                       if seed == 0 else folder / f'{attribute}_seed{seed}')
+    stamp.write_text(json.dumps(want))
+    return paths
+
+
+def run_peers(run: Run, seq_paths: Sequence[Path], out: Path, frames: int,
+              peers_python: Path) -> dict:
+    """``evaluate --tracker csrt|kcf`` in the peers interpreter (opencv-contrib)."""
+    cmd = [str(peers_python), '-m', 'mmdff_ros.eval.evaluate', *map(str, seq_paths),
+           '--output', str(out), '--tracker', run.tracker, '--max-frames', str(frames),
+           '--no-progress']
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f'{" ".join(cmd)} failed ({proc.returncode}): {proc.stderr.strip()[-800:]}')
+    print(proc.stdout, flush=True)
+    return json.loads((out / 'summary.json').read_text())
+
+
+def read_predictions(path: Path) -> list:
+    boxes = []
+    for line in path.read_text().split():
+        vals = [float(v) for v in line.split(',')]
+        boxes.append(None if any(np.isnan(vals)) else tuple(vals))
+    return boxes
+
+
+# ----------------------------------------------------------------------------- report
+
+def _f(v, pct=True) -> str:
+    if v is None:
+        return '–'
+    return f'{v * 100:.1f}' if pct else f'{v:.2f}'
+
+
+def write_plots(done: dict, runs: dict, seqs: list[RGBDSequence], work: Path, docs: Path) -> list[str]:
+    """Pooled success plot per tracker and a per-sequence success-rate chart."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    names = []
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for key, summary in done.items():
+        preds, gts = [], []
+        for seq in seqs:
+            p = work / key / seq.name / 'predictions.txt'
+            if p.is_file():
+                boxes = read_predictions(p)
+                preds += boxes
+                gts += seq.groundtruth[:len(boxes)]
+        if not preds:
+            continue
+        curve = metrics.success_curve(preds, gts)
+        ax.plot(metrics.AUC_THRESHOLDS, curve, lw=2 if runs[key].tracker == 'mmdff' else 1.5,
+                ls='-' if runs[key].tracker == 'mmdff' else '--',
+                label=f'{key} [{np.nanmean(curve) * 100:.1f}]')
+    ax.set(xlabel='overlap threshold', ylabel='success rate', xlim=(0, 1), ylim=(0, 1.02),
+           title='Success plot, all sequences pooled [AUC %]')
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc='lower left')
+    fig.tight_layout()
+    fig.savefig(docs / 'benchmark_success.png', dpi=110)
+    plt.close(fig)
+    names.append('benchmark_success.png')
+
+    seq_names = [s.name for s in seqs]
+    fig, ax = plt.subplots(figsize=(max(7, 1.2 * len(seq_names)), 4.5))
+    width = 0.8 / max(len(done), 1)
+    for i, (key, summary) in enumerate(done.items()):
+        vals = [(summary['sequences'].get(n) or {}).get('success_rate') or 0.0 for n in seq_names]
+        ax.bar(np.arange(len(seq_names)) + (i - (len(done) - 1) / 2) * width, vals, width, label=key)
+    ax.set_xticks(np.arange(len(seq_names)), seq_names, rotation=25, ha='right', fontsize=8)
+    ax.set(ylabel='PTB success rate', ylim=(0, 1.05), title='Success rate per sequence')
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(axis='y', alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(docs / 'benchmark_sequences.png', dpi=110)
+    plt.close(fig)
+    names.append('benchmark_sequences.png')
+    return names
+
+
+def render_markdown(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequence],
+                    machine: dict, frames: int, command: str, plots: list[str],
+                    elapsed_s: float) -> str:
+    seq_names = [s.name for s in seqs]
+    lines = ['# Benchmark report', '',
+             f'Generated by `{command}` on {datetime.datetime.now():%Y-%m-%d %H:%M} '
+             f'({elapsed_s / 60:.0f} min). Every accuracy or speed figure this project quotes comes '
+             'from this file; re-create it with `./run.sh report`.', '',
+             '**Machine:** ' + '; '.join(f'{k} {v}' for k, v in machine.items()
+                                         if k not in ('load_start', 'load_end') and v), '',
+             f'**Load average** (1 min) at start {machine.get("load_start", 0):.1f}, at end '
+             f'{machine.get("load_end", 0):.1f}: speed figures are only as quiet as the machine.', '',
+             '## Sequences', '',
+             '| sequence | frames | attribute | frames with the target absent | median target size (px) |',
+             '|---|---:|---|---:|---:|']
+    for s in seqs:
+        boxes = [b for b in s.groundtruth if b is not None]
+        size = (f'{np.median([b[2] for b in boxes]):.0f} x {np.median([b[3] for b in boxes]):.0f}'
+                if boxes else '–')
+        attribute = s.name if s.name in ATTRIBUTES else f'real ({s.layout})'
+        lines.append(f'| {s.name} | {len(s)} | {attribute} | '
+                     f'{sum(b is None for b in s.groundtruth)} | {size} |')
+    lines += ['', f'Generated sequences: `generate_sequences` (ray-cast room, textured cuboids, '
+              'Kinect-like depth; exact ground truth, see `mmdff_ros/eval/generator.py`). '
+              f'Each tracker runs the first {frames} frames of each sequence unless its row says '
+              'otherwise.', '',
+              '## Results', '',
+              'SR: PTB success rate (IoU > 0.5; an absent target counts only if the tracker '
+              'reports it absent). AUC: OTB success-plot area (thresholds 0:0.05:1, visible-target '
+              'frames). P@20: centre error <= 20 px. F: VOT long-term F-score (tracker score as '
+              'confidence). All in %, pooled over all frames (frame-weighted). fps: track() calls '
+              'only. The last columns are the SR per sequence.', '',
+              '| tracker | frames/seq | SR | AUC | P@20 | F | fps | ' + ' | '.join(seq_names) + ' |',
+              '|---|---:|---:|---:|---:|---:|---:|' + '---:|' * len(seq_names)]
+    for key, summary in done.items():
+        o = summary['overall']
+        per = [_f((summary['sequences'].get(n) or {}).get('success_rate')) for n in seq_names]
+        n = runs[key].frames or frames
+        lines.append(f'| {runs[key].label} | {n} | {_f(o["success_rate"])} | {_f(o["auc"])} | '
+                     f'{_f(o["precision_20px"])} | {_f(o["f_score"])} | {_f(o["fps"], False)} | '
+                     + ' | '.join(per) + ' |')
+    for key, why in skipped.items():
+        lines.append(f'| {runs[key].label} | – | not run: {why} |' + ' |' * (5 + len(seq_names)))
+    lines += ['', '### Median milliseconds per frame, by stage', '',
+              '| tracker | ' + ' | '.join(STAGES) + ' |', '|---|' + '---:|' * len(STAGES)]
+    for key, summary in done.items():
+        st = summary['overall']['stages_ms']
+        lines.append(f'| {runs[key].label} | ' + ' | '.join(
+            '–' if st.get(s) is None else f'{st[s]:.1f}' for s in STAGES) + ' |')
+    ablation = [k for k in PAPER_TABLE1 if k in done]
+    if ablation:
+        lines += ['', '### Table 1 ablation next to the paper', '',
+                  'The paper reports the PTB success rate (VGG-16, Caffe, a TITAN GPU); ours is '
+                  'measured on the generated set with this project\'s default backbone, so only '
+                  'the trend between rows is comparable, not the values.', '',
+                  '| streams | paper (PTB) SR | ours SR | ours AUC |', '|---|---:|---:|---:|']
+        for k in ablation:
+            o = done[k]['overall']
+            lines.append(f'| {runs[k].label} | {PAPER_TABLE1[k] * 100:.0f} | {_f(o["success_rate"])} '
+                         f'| {_f(o["auc"])} |')
+    lines += ['', '## Plots', ''] + [f'![{p}]({p})' for p in plots]
+    lines += ['', '## Caveats', '',
+              '- The generated sequences are synthetic (`mmdff_ros/eval/generator.py`); they '
+              'exercise the attributes but are no substitute for PTB / VOT-RGBD, whose data are '
+              'not on this machine (pass them with `--real`).',
+              '- CSRT and KCF see colour only and report no confidence (score 1 or absent), so '
+              'their F-score is a single operating point.',
+              '- The pretrained weights are ImageNet/HED ones for every stream (no HHA- or '
+              'flow-finetuned nets, see `mmdff_ros/features/streams.py`).', '']
+    return '\n'.join(lines)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    ap = argparse.ArgumentParser(prog='benchmark_report', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--output', default=str(REPO / 'docs' / 'benchmark.md'), help='markdown file')
+    ap.add_argument('--work', default=str(REPO / 'out' / 'benchmark'),
+                    help='folder for sequences and per-tracker results')
+    ap.add_argument('--frames', type=int, default=60, help='frames per sequence')
+    ap.add_argument('--vgg-frames', type=int, default=30, help='frames per sequence for VGG-16')
+    ap.add_argument('--size', default='640x480', help='generated image size WIDTHxHEIGHT')
+    ap.add_argument('--attributes', default=','.join(ATTRIBUTES), help='generated sequences')
+    ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--real', nargs='*', default=[], help='real sequence folders (or folders of them)')
+    ap.add_argument('--runs', help='comma-separated subset of: ' + ', '.join(
+        r.key for r in default_runs(0)))
+    ap.add_argument('--device', choices=('cpu', 'cuda', 'auto'), default=None)
+    ap.add_argument('--peers-python', default=str(REPO / '.venv-peers' / 'bin' / 'python'),
+                    help='interpreter with opencv-contrib for CSRT/KCF')
+    ap.add_argument('--resume', action='store_true', help='reuse finished runs in --work')
+    args = ap.parse_args(argv)
+    t_start = time.time()
+    try:
+        width, height = (int(v) for v in args.size.lower().split('x'))
+    except ValueError:
+        ap.error(f'--size must look like 640x480, got {args.size!r}')
+    attributes = [a.strip() for a in args.attributes.split(',') if a.strip()]
+    unknown = [a for a in attributes if a not in ATTRIBUTES]
+    if unknown:
+        ap.error(f'unknown attributes {unknown}; choose from {", ".join(ATTRIBUTES)}')
+    all_runs = {r.key: r for r in default_runs(args.vgg_frames)}
+    keys = [k.strip() for k in args.runs.split(',')] if args.runs else list(all_runs)
+    if any(k not in all_runs for k in keys):
+        ap.error(f'unknown runs {[k for k in keys if k not in all_runs]}; choose from {list(all_runs)}')
+    work, output = Path(args.work), Path(args.output)
+    docs = output.parent
+    docs.mkdir(parents=True, exist_ok=True)
+    work.mkdir(parents=True, exist_ok=True)
+    peers = Path(args.peers_python)
+    peers = peers if peers.is_file() else None
+
+    seq_paths = prepare_generated(work / 'sequences', args.frames, (width, height), attributes,
+                                  args.seed)
+    for r in args.real:
+        found = find_sequences(r)
+        if not found:
+            ap.error(f'--real {r}: no PTB or VOT-RGBD sequence there')
+        seq_paths += found
+    seqs = [load_sequence(p) for p in seq_paths]
+    machine = machine_description(args.device or 'auto', peers)
+    command = 'benchmark_report ' + ' '.join(argv if argv is not None else sys.argv[1:])
+    done, skipped = {}, {}
+
+    def write_report():
+        machine['load_end'] = os.getloadavg()[0] if hasattr(os, 'getloadavg') else None
+        plots = write_plots(done, all_runs, seqs, work, docs) if done else []
+        output.write_text(render_markdown(done, all_runs, skipped, seqs, machine, args.frames,
+                                          command.strip(), plots, time.time() - t_start))
+
+    for key in keys:
+        run = all_runs[key]
+        out = work / key
+        frames = run.frames or args.frames
+        t0 = time.time()
+        print(f'== {key}: {run.label}, {frames} frames x {len(seqs)} sequences', flush=True)
+        try:
+            if args.resume and (out / 'summary.json').is_file():
+                done[key] = json.loads((out / 'summary.json').read_text())
+            elif run.tracker == 'mmdff':
+                params = build_params(device=args.device, overrides=run.overrides)
+                done[key] = evaluate(seqs, out, 'mmdff', params, max_frames=frames)
+            elif baseline_available(run.tracker):
+                done[key] = evaluate(seqs, out, run.tracker, build_params(), max_frames=frames)
+            elif peers is not None:
+                done[key] = run_peers(run, seq_paths, out, frames, peers)
+            else:
+                skipped[key] = ('opencv-contrib not available (./run.sh report builds '
+                                '.venv-peers with it)')
+        except Exception as exc:  # one failing tracker must not lose the other rows
+            skipped[key] = f'{type(exc).__name__}: {exc}'.replace('|', '/')[:300]
+            print(f'{key} failed: {skipped[key]}', file=sys.stderr, flush=True)
+        print(f'== {key} took {time.time() - t0:.0f} s', flush=True)
+        write_report()
+    print(f'wrote {output} ({(time.time() - t_start) / 60:.1f} min)')
+    return 0 if not skipped else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
