@@ -153,6 +153,7 @@ def test_matches_stream_by_stream_reference(mods):
     assert [tuple(b.shape) for b in out.blocks] == [(2, c, *hw) for c, hw in
                                                     zip(m.channels, m.map_sizes(n))]
     assert all(b.dtype == torch.float32 and b.is_contiguous() for b in out.blocks)
+    assert not any(b.is_inference() for b in out.blocks)   # C-COT may update them in place
     for s, region in enumerate(regions):
         want = reference(m, frame, prev, region, n, check_modalities(mods))
         for got, ref in zip(out.blocks, want):

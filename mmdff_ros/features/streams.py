@@ -184,14 +184,19 @@ class MMDFFFeatures:
             taps = self.net.rest(x)
             if self.device.type == 'cuda':
                 torch.cuda.synchronize(self.device)
-            timings['streams'] += _ms(t0)
+        timings['streams'] += _ms(t0)
 
-            t0 = time.perf_counter()
-            J = len(self.modalities)
-            blocks = [fuse(tap.float().reshape(J, S, *tap.shape[1:])).contiguous() for tap in taps]
-            if self.device.type == 'cuda':
-                torch.cuda.synchronize(self.device)
-            timings['fusion'] = _ms(t0)
+        # Fusion outside inference mode: the blocks are ordinary tensors that C-COT may modify
+        # in place (inference tensors refuse in-place updates outside inference mode).
+        t0 = time.perf_counter()
+        J = len(self.modalities)
+        with torch.no_grad():
+            blocks = [fuse(tap.float().reshape(J, S, *tap.shape[1:])) for tap in taps]
+            blocks = [b.clone(memory_format=torch.contiguous_format)
+                      if b.is_inference() or not b.is_contiguous() else b for b in blocks]
+        if self.device.type == 'cuda':
+            torch.cuda.synchronize(self.device)
+        timings['fusion'] = _ms(t0)
         return FeatureSample(blocks=blocks, timings=timings)
 
 
