@@ -171,6 +171,19 @@ def _room_textures(rng: np.random.Generator) -> dict[str, np.ndarray]:
 
 # ----------------------------------------------------------------------------- rendering
 
+def _sample(texture: np.ndarray, x: np.ndarray, y: np.ndarray, border: int) -> np.ndarray:
+    """Bilinear texture lookup at N points (texel coordinates) -> (N, 3) float32."""
+    n = len(x)
+    cols = 1024  # cv2.remap needs both map sides < 32767
+    rows = max(1, -(-n // cols))
+    mx = np.zeros(rows * cols, np.float32)
+    my = np.zeros(rows * cols, np.float32)
+    mx[:n], my[:n] = x, y
+    out = cv2.remap(texture, mx.reshape(rows, cols), my.reshape(rows, cols), cv2.INTER_LINEAR,
+                    borderMode=border)
+    return out.reshape(-1, texture.shape[2])[:n].astype(np.float32)
+
+
 class Renderer:
     """Ray-casts scenes into (colour, camera-z depth, object id) images; id -1 = room."""
 
@@ -197,37 +210,35 @@ class Renderer:
         key = (scene.cam_pos.tobytes(), scene.cam_rot.tobytes(), id(scene.static))
         if self._room_cache is not None and self._room_cache[0] == key:
             return self._room_cache[1]
-        d = self.rays @ scene.cam_rot.T  # world directions
-        o = scene.cam_pos
-        planes = [  # (axis, value, normal sign, texture, texel per m, the two in-plane axes)
-            (1, 0.0, 1, 'floor', 100.0, (0, 2)), (1, ROOM['ceiling'], -1, 'ceiling', 100.0, (0, 2)),
-            (2, ROOM['back'], -1, 'wall', 100.0, (0, 1)), (0, ROOM['x_min'], 1, 'wall', 100.0, (2, 1)),
-            (0, ROOM['x_max'], -1, 'wall', 100.0, (2, 1))]
-        depth = np.full(d.shape[:2], np.inf)
+        d = (self.rays @ scene.cam_rot.T).astype(np.float32)  # world directions
+        o = scene.cam_pos.astype(np.float32)
+        planes = [  # (axis, value, normal sign, texture, the two in-plane axes); 1 texel = 1 cm
+            (1, 0.0, 1, 'floor', (0, 2)), (1, ROOM['ceiling'], -1, 'ceiling', (0, 2)),
+            (2, ROOM['back'], -1, 'wall', (0, 1)), (0, ROOM['x_min'], 1, 'wall', (2, 1)),
+            (0, ROOM['x_max'], -1, 'wall', (2, 1))]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            ts = np.stack([(np.float32(value) - o[axis]) / d[..., axis]
+                           for axis, value, *_ in planes])
+        ts[~(ts > 0)] = np.inf
+        nearest = ts.argmin(axis=0)
+        depth = np.take_along_axis(ts, nearest[None], axis=0)[0].astype(np.float64)
+        points = o + depth[..., None].astype(np.float32) * d
         albedo = np.zeros(d.shape, np.float32)
         normal = np.zeros(d.shape, np.float64)
-        with np.errstate(divide='ignore', invalid='ignore'):
-            for axis, value, sign, tex_name, texel, (a, b) in planes:
-                t = (value - o[axis]) / d[..., axis]
-                hit = (t > 0) & (t < depth)
-                if not hit.any():
-                    continue
-                p_a = o[a] + t * d[..., a]
-                p_b = o[b] + t * d[..., b]
-                tex = self.tex[tex_name]
-                colour = cv2.remap(tex, (p_a * texel).astype(np.float32),
-                                   (p_b * texel).astype(np.float32), cv2.INTER_LINEAR,
-                                   borderMode=cv2.BORDER_WRAP)
-                depth[hit] = t[hit]
-                albedo[hit] = colour[hit]
-                n = np.zeros(3)
-                n[axis] = sign
-                normal[hit] = n
-                if axis == 2:  # the open door shows a corridor beyond the depth range
-                    px, py = o[0] + t * d[..., 0], o[1] + t * d[..., 1]
-                    door = hit & (px > DOOR['x_min']) & (px < DOOR['x_max']) & (py < DOOR['top'])
-                    depth[door] = ((DOOR['corridor'] - o[2]) / d[..., 2])[door]
-                    albedo[door] = 70.0
+        for k, (axis, _, sign, tex_name, (a, b)) in enumerate(planes):
+            hit = nearest == k
+            if not hit.any():
+                continue
+            p = points[hit]
+            albedo[hit] = _sample(self.tex[tex_name], p[:, a] * 100.0, p[:, b] * 100.0,
+                                  cv2.BORDER_WRAP)
+            normal[hit, axis] = sign
+            if axis == 2:  # the open door shows a corridor beyond the depth range
+                door = (p[:, 0] > DOOR['x_min']) & (p[:, 0] < DOOR['x_max']) & (p[:, 1] < DOOR['top'])
+                rows, cols = np.nonzero(hit)
+                rows, cols = rows[door], cols[door]
+                depth[rows, cols] = (DOOR['corridor'] - o[2]) / d[rows, cols, 2]
+                albedo[rows, cols] = 70.0
         self._draw(scene, scene.static, albedo, depth, normal, None)
         result = (albedo, depth, normal)
         self._room_cache = (key, result)
