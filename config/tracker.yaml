@@ -98,6 +98,14 @@
       occluded_search_factor: 2.0  # search area multiplier while OCCLUDED (re-detection)
       lost_search_factor: 3.0    # search area multiplier while LOST
 
+    # Re-detection while OCCLUDED / LOST (mmdff_ros.tracker): the enlarged search area
+    # (occlusion.*_search_factor x the search region) is tiled by samples at half-sample spacing;
+    # each frame evaluates the tile at the last position plus the next few tiles in turn, so the
+    # cost per frame stays bounded while the whole area is covered every few frames.
+    redetection:
+      tile_spacing: 0.5          # tile centre spacing, fraction of the search-region side
+      tiles_per_frame: 2         # tiles evaluated per frame besides the one at the last position
+
     # Depth-aided scale (s proportional to 1/z, beyond the paper; DS-KCF getScaleFactorStruct, continuous variant)
     depth_scale:
       mode: combine              # off | replace (scale = depth prediction) | combine (C-COT searches combine_scales around it)

@@ -1,0 +1,101 @@
+"""The tracker API (initialize / track) on generated sequences with exact ground truth."""
+import numpy as np
+import pytest
+
+from fakes import FakeFeatures
+from mmdff_ros.eval.generator import generate_sequence
+from mmdff_ros.eval.metrics import iou
+from mmdff_ros.frame import IDLE, OCCLUDED, LOST, TRACKING, Frame, InputError
+from mmdff_ros.params import load_params
+from mmdff_ros.tracker import MMDFFTracker, TrackerError, create_tracker
+
+SIZE = (320, 240)
+
+
+def run(tracker, seq):
+    first = next(i for i, b in enumerate(seq.boxes) if b is not None)
+    tracker.initialize(seq.frames[first], seq.boxes[first])
+    return first, [tracker.track(f) for f in seq.frames[first + 1:]]
+
+
+def fake_tracker(**overrides):
+    return MMDFFTracker(load_params(overrides), feature_model=FakeFeatures())
+
+
+@pytest.fixture(scope='module')
+def translation():
+    return generate_sequence('translation', n_frames=40, seed=1, size=SIZE)
+
+
+@pytest.fixture(scope='module')
+def occlusion():
+    return generate_sequence('full_occlusion', n_frames=100, seed=0, size=SIZE)
+
+
+def test_follows_a_moving_target(translation):
+    first, results = run(fake_tracker(), translation)
+    gt = translation.boxes[first + 1:]
+    ious = [iou(r.box, g) if r.box is not None and g is not None else 0.0
+            for r, g in zip(results, gt)]
+    assert np.mean(ious) > 0.6
+    # A tracker that stays put fails this: the target moves far more than its size.
+    still = [iou(translation.boxes[first], g) for g in gt if g is not None]
+    assert np.mean(still) < 0.5
+    assert all(r.state == TRACKING for r in results[:10])
+    assert {'ccot_detect', 'ccot_update', 'total'} <= set(results[-1].timings)
+
+
+def test_reports_absent_while_fully_occluded_and_recovers(occlusion):
+    first, results = run(fake_tracker(), occlusion)
+    gt = occlusion.boxes[first + 1:]
+    hidden = [i for i, g in enumerate(gt) if g is None]
+    assert hidden, 'the generated sequence must contain a full occlusion'
+    absent = [results[i].box is None for i in hidden]
+    assert np.mean(absent) >= 0.6
+    assert any(results[i].state in (OCCLUDED, LOST) for i in hidden)
+    after = [i for i in range(hidden[-1] + 1, len(gt)) if gt[i] is not None]
+    recovered = [results[i].box is not None and iou(results[i].box, gt[i]) > 0.5 for i in after]
+    assert len(after) >= 10 and np.mean(recovered[-10:]) >= 0.7
+
+
+def test_plain_ccot_without_occlusion_handling_never_reports_absent(occlusion):
+    _, results = run(fake_tracker(**{'occlusion.enabled': False}), occlusion)
+    assert all(r.box is not None and r.state == TRACKING for r in results)
+
+
+def test_api_order_and_bad_input(translation):
+    tracker = fake_tracker()
+    frame = translation.frames[0]
+    assert tracker.state == IDLE
+    with pytest.raises(TrackerError):
+        tracker.track(frame)
+    for bad in ([0, 0, 1, 1], [-5, 0, 20, 20], [300, 200, 50, 50], [np.nan, 0, 10, 10], 'box'):
+        with pytest.raises(InputError):
+            tracker.initialize(frame, bad)
+    tracker.initialize(frame, translation.boxes[0])
+    small = Frame(frame.color[:100, :100].copy(), frame.depth[:100, :100].copy(), frame.intrinsics)
+    with pytest.raises(InputError, match='differs'):
+        tracker.track(small)
+    assert tracker.track(translation.frames[1]).box is not None  # still usable after a bad frame
+    tracker.reset()
+    assert tracker.state == IDLE
+
+
+def test_debug_panels_only_on_request(translation):
+    tracker = fake_tracker()
+    tracker.initialize(translation.frames[0], translation.boxes[0])
+    assert tracker.track(translation.frames[1]).debug is None
+    tracker.debug = True
+    debug = tracker.track(translation.frames[2]).debug
+    assert debug['response'].ndim == 2 and debug['features'].dtype == np.uint8
+
+
+def test_real_mmdff_features_track_the_target(translation):
+    """The default tracker (MMDFF four-stream features, real weights) on a short sequence."""
+    tracker = create_tracker()
+    first, results = run(tracker, translation)
+    gt = translation.boxes[first + 1:]
+    ious = [iou(r.box, g) if r.box is not None and g is not None else 0.0
+            for r, g in zip(results, gt)]
+    assert np.mean(ious) > 0.6
+    assert {'flow', 'hha', 'streams', 'fusion', 'ccot_detect'} <= set(results[-1].timings)
