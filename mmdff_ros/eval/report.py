@@ -270,6 +270,9 @@ def render_markdown(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequen
               'not on this machine (pass them with `--real`).',
               '- CSRT and KCF see colour only and report no confidence (score 1 or absent), so '
               'their F-score is a single operating point.',
+              '- A row with fewer frames per sequence (VGG-16 by default) covers only the start of '
+              'each sequence, where the scheduled events (occluder, dimming, depth sweep) may not '
+              'have happened yet: compare it with the other rows only loosely.',
               '- The pretrained weights are ImageNet/HED ones for every stream (no HHA- or '
               'flow-finetuned nets, see `mmdff_ros/features/streams.py`).', '']
     return '\n'.join(lines)
@@ -281,7 +284,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--work', default=str(REPO / 'out' / 'benchmark'),
                     help='folder for sequences and per-tracker results')
     ap.add_argument('--frames', type=int, default=60, help='frames per sequence')
-    ap.add_argument('--vgg-frames', type=int, default=30, help='frames per sequence for VGG-16')
+    ap.add_argument('--vgg-frames', type=int, default=20,
+                    help='frames per sequence for VGG-16 (slow on a CPU; its row then covers only the '
+                    'start of each sequence)')
     ap.add_argument('--size', default='640x480', help='generated image size WIDTHxHEIGHT')
     ap.add_argument('--attributes', default=','.join(ATTRIBUTES), help='generated sequences')
     ap.add_argument('--seed', type=int, default=0)
