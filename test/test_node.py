@@ -336,7 +336,10 @@ def test_qos_pairing(ros_context, ros_executor, spin_until, driver_qos, reliable
                 reliable_qos=reliable_qos, initial_bbox=[10, 10, 20, 20])
     h.wait_connected(inputs=expect)
     if not expect:  # the subscription exists, yet the incompatible publisher never matches
-        spin_until(lambda: False, 0.3)
+        assert spin_until(lambda: any(
+            line.startswith('color/image_raw: a publisher offers incompatible QoS (policy '
+                            'RELIABILITY)') and 'reliable_qos to false' in line
+            for line in h.logs), 3.0), h.logs
         assert h.driver.pub_color.get_subscription_count() == 0
     h.send(expect=expect)
 

@@ -31,10 +31,11 @@ from geometry_msgs.msg import Point, Point32, PointStamped, PolygonStamped
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from rclpy.qos import qos_profile_sensor_data, QoSPolicyKind, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
@@ -226,7 +227,9 @@ class TrackerNode(Node):
         self._last_color_stamp: Optional[int] = None
         self._image_size: Optional[tuple[int, int]] = None  # (width, height) of the last frame
         self.state = IDLE
-        self.counts = {'dropped_pairs': 0, 'discarded_results': 0, 'processed': 0}
+        self.counts = {'dropped_pairs': 0, 'discarded_results': 0, 'processed': 0,
+                       f'lost {COLOR_TOPIC}': 0, f'lost {DEPTH_TOPIC}': 0,
+                       f'lost {INFO_TOPIC}': 0}  # lost: reported missing by the middleware
         self._latencies: list[float] = []
         self._processing: list[float] = []
         self.rates = {k: RateMeter() for k in ('color', 'depth', 'camera_info', 'synced',
@@ -235,9 +238,11 @@ class TrackerNode(Node):
         self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair)
         in_qos = (QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE) if p.reliable_qos
                   else qos_profile_sensor_data)
-        self.create_subscription(Image, COLOR_TOPIC, self._on_color, in_qos)
-        self.create_subscription(Image, DEPTH_TOPIC, self._on_depth, in_qos)
-        self.create_subscription(CameraInfo, INFO_TOPIC, self._on_camera_info, in_qos)
+        for msg_type, topic, callback in ((Image, COLOR_TOPIC, self._on_color),
+                                          (Image, DEPTH_TOPIC, self._on_depth),
+                                          (CameraInfo, INFO_TOPIC, self._on_camera_info)):
+            self.create_subscription(msg_type, topic, callback, in_qos,
+                                     event_callbacks=self._input_events(topic))
         self.create_subscription(RegionOfInterest, ROI_TOPIC, self._on_init_roi, OUTPUT_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.pub_bbox = self.create_publisher(PolygonStamped, '~/bbox', OUTPUT_QOS)
@@ -260,6 +265,20 @@ class TrackerNode(Node):
     def _initial_box_request(self):
         box = list(self.params.initial_bbox)
         return None if box[2] == 0 or box[3] == 0 else (tuple(box), 'initial_bbox')
+
+    def _input_events(self, topic: str) -> SubscriptionEventCallbacks:
+        def lost(info) -> None:
+            with self._cond:
+                self.counts[f'lost {topic}'] += int(info.total_count_change)
+
+        def incompatible(info) -> None:
+            policy = QoSPolicyKind(info.last_policy_kind).name
+            hint = ('the node subscribes RELIABLE (reliable_qos: true) and the publisher is '
+                    'best-effort: set reliable_qos to false' if self.params.reliable_qos
+                    else "check the publisher's QoS")
+            self.problems.report(topic, 'incompatible_qos', f'a publisher offers incompatible '
+                                 f'QoS (policy {policy}); {hint}', 'no messages from it')
+        return SubscriptionEventCallbacks(message_lost=lost, incompatible_qos=incompatible)
 
     def _on_color(self, msg: Image) -> None:
         self.rates['color'].tick()
@@ -473,6 +492,7 @@ class TrackerNode(Node):
         rates = {k: meter.rate() for k, meter in self.rates.items()}
         values = {'state': self.state, 'device': self.device, 'model': self.model}
         values.update({f'{k}_rate_hz': v for k, v in rates.items()})
+        values.update({f'{k}_total': meter.total for k, meter in self.rates.items()})
         values.update(counts)
         values['sync_unmatched_color'], values['sync_unmatched_depth'] = self.sync.dropped
         values['latency_mean_ms'] = float(np.mean(latencies)) if latencies else None
