@@ -33,6 +33,7 @@ W, H = 64, 48
 INTRINSICS = Intrinsics(60.0, 60.0, 31.5, 23.5)
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 BEST_EFFORT = qos_profile_sensor_data
+WAIT = 15.0  # s: upper bound for anything expected to arrive (the machine may be busy)
 
 
 class IdentityTracker:
@@ -194,25 +195,43 @@ class Harness:
                 and d.pub_roi.get_subscription_count() > 0)
 
     def wait_connected(self, inputs=True):
-        assert self.spin_until(lambda: self.connected(inputs), 5.0), 'discovery failed'
+        assert self.spin_until(lambda: self.connected(inputs), WAIT), 'discovery failed'
+
+    def handled(self, what, publish):
+        """Call ``publish()`` and spin until the node's ``what`` callback has run."""
+        before = self.node.rates[what].total
+        publish()
+        assert self.spin_until(lambda: self.node.rates[what].total > before, WAIT), what
+
+    def send_camera_info(self, info=None):
+        """camera_info first, so that frames never race it (the node keeps the latest)."""
+        info = info or intrinsics_to_camera_info(INTRINSICS, W, H, make_header(self.stamp))
+        self.handled('camera_info', lambda: self.driver.pub_info.publish(info))
+
+    def send_roi(self, box):
+        self.handled('init_roi', lambda: self.driver.send_roi(box))
 
     def next_stamp(self):
         self.stamp = max(self.stamp + 1_000_000, time.time_ns())  # increasing, ~wall time
         return self.stamp
 
-    def send(self, frame=None, timeout=5.0, expect=True, stamp=None, **kwargs):
+    def send(self, frame=None, timeout=WAIT, expect=True, stamp=None, **kwargs):
         """Publish one frame (a fresh stamp by default), wait for its status; returns the stamp."""
         stamp = self.next_stamp() if stamp is None else stamp
-        self.driver.publish_frame(frame or synthetic_frame(), stamp, **kwargs)
+        frame = frame or synthetic_frame()
+        if expect:
+            self.send_camera_info(intrinsics_to_camera_info(frame.intrinsics, frame.width,
+                                                            frame.height, make_header(stamp)))
+        self.driver.publish_frame(frame, stamp, info=not expect, **kwargs)
         got = self.spin_until(lambda: self.driver.status_for(stamp), timeout if expect else 0.5)
         assert got == expect, f'status for the frame: expected {expect}, got {got}'
         return stamp
 
     def bbox_for(self, stamp):
-        self.spin_until(lambda: any(header_ns(b.header) == stamp for b in self.driver.bbox), 2.0)
+        self.spin_until(lambda: any(header_ns(b.header) == stamp for b in self.driver.bbox), WAIT)
         return [b for b in self.driver.bbox if header_ns(b.header) == stamp][-1]
 
-    def diagnostics(self, predicate=lambda v: True, timeout=3.0):
+    def diagnostics(self, predicate=lambda v: True, timeout=WAIT):
         """Values of the next /diagnostics message that satisfies ``predicate``."""
         start = len(self.driver.diagnostics)
 
@@ -224,17 +243,19 @@ class Harness:
 
     def reset(self):
         client = self.driver.reset_client
-        assert self.spin_until(client.service_is_ready, 5.0)
+        assert self.spin_until(client.service_is_ready, WAIT)
         future = client.call_async(Trigger.Request())
-        assert self.spin_until(future.done, 5.0)
+        assert self.spin_until(future.done, WAIT)
         return future.result()
 
 
 @pytest.fixture
 def harness(ros_context, ros_executor, spin_until):
-    def make(**kwargs):
+    def make(camera_info=True, **kwargs):
         h = Harness(ros_context, ros_executor, spin_until, **kwargs)
         h.wait_connected()
+        if camera_info:
+            h.send_camera_info()
         return h
     return make
 
@@ -270,7 +291,7 @@ def test_initial_bbox_outputs_carry_the_colour_header(harness):
         assert float(values['target_depth_m']) == pytest.approx(2.0)
         assert 0 <= float(values['end_to_end_latency_ms']) < 5000
         assert {'latency_total_ms', 'latency_tracker_ms', 'latency_queue_wait_ms'} <= set(values)
-    assert h.spin_until(lambda: len(h.driver.target) >= 3)
+    assert h.spin_until(lambda: len(h.driver.target) >= 3, WAIT)
     target = h.driver.target[-1]
     assert header_ns(target.header) == stamps[-1]
     # centre pixel (19.5, 19.5) back-projected at 2 m with fx = fy = 60, cx = 31.5, cy = 23.5
@@ -283,8 +304,7 @@ def test_waits_for_init_roi_then_reset_then_reinitialises(harness):
     stamp = h.send()
     assert polygon_box(h.bbox_for(stamp)) is None
     assert status_values(h.driver.status_for(stamp)[0])['state'] == IDLE
-    h.driver.send_roi((4, 5, 10, 12))
-    h.spin_until(lambda: False, 0.2)  # let the ROI arrive before the next frame
+    h.send_roi((4, 5, 10, 12))
     stamp = h.send()
     assert polygon_box(h.bbox_for(stamp)) == (4, 5, 10, 12)
     response = h.reset()
@@ -293,11 +313,9 @@ def test_waits_for_init_roi_then_reset_then_reinitialises(harness):
     assert polygon_box(h.bbox_for(stamp)) is None
     assert status_values(h.driver.status_for(stamp)[0])['state'] == IDLE
     assert not h.driver.target or header_ns(h.driver.target[-1].header) != stamp
-    h.driver.send_roi((20, 6, 8, 8))  # re-init while idle ...
-    h.spin_until(lambda: False, 0.2)
+    h.send_roi((20, 6, 8, 8))  # re-init while idle ...
     assert polygon_box(h.bbox_for(h.send())) == (20, 6, 8, 8)
-    h.driver.send_roi((30, 20, 12, 10))  # ... and while tracking
-    h.spin_until(lambda: False, 0.2)
+    h.send_roi((30, 20, 12, 10))  # ... and while tracking
     assert polygon_box(h.bbox_for(h.send())) == (30, 20, 12, 10)
 
 
@@ -314,9 +332,9 @@ def test_debug_image_only_while_subscribed(harness):
     h.send()
     assert not any(h.tracker.debug_calls) and not h.driver.debug
     h.driver.subscribe_debug()
-    assert h.spin_until(lambda: h.node.pub_debug.get_subscription_count() > 0)
+    assert h.spin_until(lambda: h.node.pub_debug.get_subscription_count() > 0, WAIT)
     stamp = h.send()
-    assert h.spin_until(lambda: h.driver.debug)
+    assert h.spin_until(lambda: h.driver.debug, WAIT)
     image = h.driver.debug[-1]
     assert image.encoding == 'bgr8' and header_ns(image.header) == stamp
     assert (image.width, image.height) == (W + H // 2, H)  # frame + a column of two panels
@@ -339,7 +357,7 @@ def test_qos_pairing(ros_context, ros_executor, spin_until, driver_qos, reliable
         assert spin_until(lambda: any(
             line.startswith('color/image_raw: a publisher offers incompatible QoS (policy '
                             'RELIABILITY)') and 'reliable_qos to false' in line
-            for line in h.logs), 3.0), h.logs
+            for line in h.logs), WAIT), h.logs
         assert h.driver.pub_color.get_subscription_count() == 0
     h.send(expect=expect)
 
@@ -361,7 +379,7 @@ def test_slow_tracker_processes_the_newest_pair_and_counts_drops(harness):
         stamps.append(h.next_stamp())
         h.driver.publish_frame(synthetic_frame(), stamps[-1])
         h.spin_until(lambda: False, 0.01)
-    assert h.spin_until(lambda: h.driver.status_for(stamps[-1]), 5.0)  # newest pair processed
+    assert h.spin_until(lambda: h.driver.status_for(stamps[-1]), WAIT)  # newest pair processed
     assert h.node.rates['color'].total == 1 + len(stamps)  # callbacks never waited on the worker
     processed = [s for s in stamps if h.driver.status_for(s)]
     assert len(processed) < len(stamps)
@@ -457,15 +475,23 @@ def test_real_tracker_follows_a_generated_sequence(harness, real_tracker_availab
     seq = gen.generate_sequence('translation', n_frames=40, size=(160, 120))
     frames, truth = seq.frames[::4], seq.boxes[::4]  # ~2.5 px per frame
     h = _real_harness(harness, truth[0])
+    h.driver.subscribe_debug()
+    assert h.spin_until(lambda: h.node.pub_debug.get_subscription_count() > 0, WAIT)
     results = _track(h, frames)
     ious = [iou(box, gt) if box else 0.0 for (_, box, _), gt in zip(results, truth)]
     static = [iou(truth[0], gt) for gt in truth]  # a tracker that never moves
     assert sum(i > 0.5 for i in static) <= 0.3 * len(truth)
     assert sum(i > 0.5 for i in ious) >= 0.8 * len(truth), ious
     assert all(v['state'] == TRACKING for _, _, v in results)
-    assert h.spin_until(lambda: len(h.driver.target) >= len(frames) - 1, 2.0)
+    assert h.spin_until(lambda: len(h.driver.target) >= len(frames) - 1, WAIT)
     z = [t.point.z for t in h.driver.target]
     assert 1.5 < np.median(z) < 3.0  # the target moves at 1.95-2.45 m
+    assert h.spin_until(lambda: h.driver.debug, WAIT)
+    debug = image_to_numpy(h.driver.debug[-1])
+    side = 120 // 2
+    features, response = debug[:side, 160:], debug[side:2 * side, 160:]
+    assert (features.max(axis=2) > 0).mean() > 0.3  # a real panel, not the black 'n/a' one
+    assert (response.max(axis=2) > 0).mean() > 0.9  # JET colour map: no black pixels
     latencies = [float(v['end_to_end_latency_ms']) for _, _, v in results[1:]]
     print(f'\nnode end-to-end latency, {seq.name} 160x120 lock-step: median '
           f'{np.median(latencies):.0f} ms, max {max(latencies):.0f} ms')

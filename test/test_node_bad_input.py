@@ -5,12 +5,13 @@ import numpy as np
 import pytest
 from sensor_msgs.msg import CameraInfo
 
-from mmdff_ros.frame import IDLE, TRACKING
+from mmdff_ros.frame import IDLE, InputError, TRACKING
 from mmdff_ros.ros.diagnostics import ProblemLog
 from mmdff_ros.ros.image_conversion import intrinsics_to_camera_info
 
 from test_node import (color_msg, depth_msg, H, harness, IdentityTracker,  # noqa: I100
-                       INTRINSICS, make_header, polygon_box, status_values, synthetic_frame, W)
+                       INTRINSICS, make_header, polygon_box, status_values, synthetic_frame, W,
+                       WAIT)
 
 BOX = [10, 10, 20, 20]
 __all__ = ['harness']  # the fixture, re-used from test_node
@@ -21,7 +22,7 @@ def _expect_problem(h, topic, kind, action, stamp=None):
     for the bad frame; then the next good frame is tracked."""
     key = f'{topic}: {kind}'
     assert h.spin_until(lambda: any(line.startswith(f'{topic}: ') and action in line
-                                    for line in h.logs), 3.0), h.logs
+                                    for line in h.logs), WAIT), h.logs
     lines = [line for line in h.logs if line.startswith(f'{topic}: ')]
     assert len(lines) == 1, lines
     h.diagnostics(lambda v: int(v.get(f'error {key}', 0)) == 1)
@@ -39,7 +40,7 @@ def _publish(h, color=None, depth=None, info=True, frame=None):
     d = depth_msg(frame, stamp) if depth is None else depth
     c.header, d.header = make_header(stamp), make_header(stamp)
     if info:
-        h.driver.publish_camera_info(stamp)
+        h.send_camera_info()
     h.driver.pub_depth.publish(d)
     h.driver.pub_color.publish(c)
     return stamp
@@ -117,9 +118,9 @@ def test_colour_depth_size_mismatch_is_dropped(harness):
 
 
 def test_missing_camera_info_drops_frames_until_one_arrives(harness):
-    h = harness(initial_bbox=BOX)
+    h = harness(initial_bbox=BOX, camera_info=False)
     stamp = _publish(h, info=False)
-    assert h.spin_until(lambda: h.logs, 3.0)
+    assert h.spin_until(lambda: h.logs, WAIT)
     assert h.logs[0].startswith('color/camera_info: no valid camera_info')
     h.diagnostics(lambda v: int(v.get('error color/camera_info: missing', 0)) >= 1)
     assert not h.driver.status_for(stamp)
@@ -143,15 +144,14 @@ def test_bad_camera_info_is_rejected(harness, kind):
         action = 'frame dropped'
     stamp = h.next_stamp()
     info.header = make_header(stamp)
-    h.driver.pub_info.publish(info)
-    h.spin_until(lambda: False, 0.1)
+    h.send_camera_info(info)
     frame = synthetic_frame()
     h.driver.pub_depth.publish(depth_msg(frame, stamp))
     h.driver.pub_color.publish(color_msg(frame, stamp))
     if kind == 'size_mismatch':
         _expect_problem(h, 'color/camera_info', kind, action, stamp)
     else:  # the previous valid camera_info stays in use: the frame is tracked
-        assert h.spin_until(lambda: h.driver.status_for(stamp), 3.0)
+        assert h.spin_until(lambda: h.driver.status_for(stamp), WAIT)
         _expect_problem(h, 'color/camera_info', kind, action)
 
 
@@ -160,7 +160,7 @@ def test_bad_camera_info_is_rejected(harness, kind):
 def test_bad_init_roi_is_rejected_and_tracking_continues(harness, box, why):
     h = harness(initial_bbox=BOX)
     h.send()
-    h.driver.send_roi(box)
+    h.send_roi(box)
     line = _expect_problem(h, '~/init_roi', 'bad_box', 'request rejected')
     assert why in line
     assert polygon_box(h.bbox_for(h.send())) == tuple(BOX)  # still the old target
@@ -172,16 +172,14 @@ def test_bad_initial_bbox_parameter_is_rejected(harness):
     assert status_values(h.driver.status_for(stamp)[0])['state'] == IDLE
     assert any(line.startswith('initial_bbox: ') and 'not inside' in line for line in h.logs)
     h.diagnostics(lambda v: int(v.get('error initial_bbox: bad_box', 0)) == 1)
-    h.driver.send_roi(BOX)
-    h.spin_until(lambda: False, 0.2)
+    h.send_roi(BOX)
     assert polygon_box(h.bbox_for(h.send())) == tuple(BOX)
 
 
 def test_stamps_jumping_back_reset_the_tracker_and_the_sync(harness):
     h = harness(initial_bbox=BOX)
     h.send()
-    h.driver.send_roi([30, 20, 10, 10])
-    h.spin_until(lambda: False, 0.2)
+    h.send_roi([30, 20, 10, 10])
     assert polygon_box(h.bbox_for(h.send())) == (30, 20, 10, 10)
     stamp = h.send(stamp=h.stamp - 10_000_000_000)  # the bag loops: 10 s back
     assert any(line.startswith('color/image_raw: stamp jumped back by 10.0') for line in h.logs)
@@ -196,17 +194,17 @@ def test_zero_stamp_and_frame_id_mismatch_are_warned_about(harness):
     h.send()
     frame = synthetic_frame()
     stamp = h.next_stamp()
-    h.driver.publish_camera_info(stamp)
+    h.send_camera_info()
     d = depth_msg(frame, stamp)
     d.header.frame_id = 'camera_depth_optical_frame'
     h.driver.pub_depth.publish(d)
     h.driver.pub_color.publish(color_msg(frame, stamp))
-    assert h.spin_until(lambda: h.driver.status_for(stamp), 3.0)  # kept: only a warning
+    assert h.spin_until(lambda: h.driver.status_for(stamp), WAIT)  # kept: only a warning
     assert any(line.startswith('color/image_raw + depth/image_raw: colour frame_id')
                and "'camera_depth_optical_frame'" in line for line in h.logs)
     h.driver.pub_color.publish(color_msg(frame, 0))
     assert h.spin_until(lambda: any(line.startswith('color/image_raw: header stamp is zero')
-                                    for line in h.logs), 3.0)
+                                    for line in h.logs), WAIT)
 
 
 class RaisingTracker(IdentityTracker):
@@ -222,7 +220,7 @@ def test_tracker_exception_is_logged_and_the_node_goes_on(harness):
     h.send()
     stamp = _publish(h)
     assert h.spin_until(lambda: any(line.startswith('tracker: RuntimeError: boom')
-                                    for line in h.logs), 3.0)
+                                    for line in h.logs), WAIT)
     values = h.diagnostics(lambda v: int(v.get('error tracker: exception', 0)) == 1)
     assert values['errors_total'] == '1'
     assert polygon_box(h.bbox_for(h.send())) == tuple(BOX)
@@ -243,3 +241,33 @@ def test_problem_log_throttles_per_topic_and_kind():
     assert lines[-1] == ('color/image_raw: unsupported encoding; frame dropped '
                          '(2 more since the last report)')
     assert log.snapshot() == {'color/image_raw: encoding': 4, 'depth/image_raw: encoding': 1}
+
+
+class PickyTracker(IdentityTracker):
+    """Raises InputError (the tracker's own bad-input signal) on chosen calls."""
+
+    def initialize(self, frame, box):
+        if box[0] > 30:
+            raise InputError('no valid depth in the box')
+        return super().initialize(frame, box)
+
+    def track(self, frame):
+        if frame.color[0, 0, 0] == 7:
+            raise InputError('frame rejected by the tracker')
+        return super().track(frame)
+
+
+def test_tracker_input_errors_reject_the_request_or_drop_the_frame(harness):
+    h = harness(tracker_factory=PickyTracker, initial_bbox=BOX)
+    h.send()
+    marked = synthetic_frame()
+    marked.color[0, 0, 0] = 7
+    stamp = _publish(h, frame=marked)
+    line = _expect_problem(h, 'tracker', 'input_error', 'frame dropped', stamp)
+    assert 'frame rejected by the tracker' in line
+    h.send_roi([40, 10, 10, 10])
+    stamp = h.send()  # the failed init leaves the tracker reset: idle until a new box
+    assert any(line.startswith('~/init_roi: no valid depth in the box; request rejected')
+               for line in h.logs), h.logs
+    assert status_values(h.driver.status_for(stamp)[0])['state'] == IDLE
+    h.diagnostics(lambda v: int(v.get('error ~/init_roi: rejected_by_tracker', 0)) == 1)

@@ -165,7 +165,9 @@ def _panel(image: Optional[np.ndarray], side: int, label: str) -> np.ndarray:
         else:
             img = cv2.cvtColor(np.ascontiguousarray(image[..., :3]), cv2.COLOR_RGB2BGR)
         panel = cv2.resize(img, (side, side), interpolation=cv2.INTER_NEAREST)
-    cv2.putText(panel, label, (4, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1,
+    (tw, th), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, 0.4, 1)
+    cv2.rectangle(panel, (0, 0), (tw + 8, th + 8), (0, 0, 0), -1)  # legible on any panel
+    cv2.putText(panel, label, (4, th + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1,
                 cv2.LINE_AA)
     return panel
 
@@ -232,8 +234,8 @@ class TrackerNode(Node):
                        f'lost {INFO_TOPIC}': 0}  # lost: reported missing by the middleware
         self._latencies: list[float] = []
         self._processing: list[float] = []
-        self.rates = {k: RateMeter() for k in ('color', 'depth', 'camera_info', 'synced',
-                                               'processed')}
+        self.rates = {k: RateMeter() for k in ('color', 'depth', 'camera_info', 'init_roi',
+                                               'synced', 'processed')}
 
         self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair)
         in_qos = (QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE) if p.reliable_qos
@@ -346,6 +348,7 @@ class TrackerNode(Node):
             self._epoch += 1
 
     def _on_init_roi(self, msg: RegionOfInterest) -> None:
+        self.rates['init_roi'].tick()
         box = (int(msg.x_offset), int(msg.y_offset), int(msg.width), int(msg.height))
         if self._image_size is not None:  # reject at once when the image size is known
             try:
@@ -406,7 +409,12 @@ class TrackerNode(Node):
             self.problems.report(INFO_TOPIC, 'size_mismatch', f'camera_info is for {info_w}x'
                                  f'{info_h} but the colour image is {w}x{h}', 'frame dropped')
             return None
-        return Frame(pair.rgb, pair.depth, intrinsics, stamp=stamp_ns(pair.header.stamp) / 1e9)
+        try:
+            return Frame(pair.rgb, pair.depth, intrinsics,
+                         stamp=stamp_ns(pair.header.stamp) / 1e9)
+        except InputError as exc:
+            self.problems.report(PAIR, 'invalid_frame', str(exc), 'frame dropped')
+            return None
 
     def _process(self, pair: _Pair, camera_info, reset: bool, box, epoch: int) -> None:
         started = time.perf_counter()
@@ -431,13 +439,23 @@ class TrackerNode(Node):
             except InputError as exc:
                 self.problems.report(source, 'bad_box', str(exc), 'request rejected')
             else:
-                result = self.tracker.initialize(frame, checked)
-                self.get_logger().info(f'{source}: tracking from box {list(box[0])}')
+                try:
+                    result = self.tracker.initialize(frame, checked)
+                    self.get_logger().info(f'{source}: tracking from box {list(box[0])}')
+                except InputError as exc:  # e.g. nothing trackable in the box
+                    self.problems.report(source, 'rejected_by_tracker', str(exc),
+                                         'request rejected; waiting for a new box')
+                    self.tracker.reset()
+                    self.state = IDLE
         if result is None:
             if self.state == IDLE:
                 result = TrackResult(box=None, score=0.0, state=IDLE)
             else:
-                result = self.tracker.track(frame)
+                try:
+                    result = self.tracker.track(frame)
+                except InputError as exc:
+                    self.problems.report('tracker', 'input_error', str(exc), 'frame dropped')
+                    return
         tracked = time.perf_counter()
         with self._cond:
             if self._epoch != epoch:  # a reset/init arrived meanwhile: this result is stale
