@@ -183,6 +183,9 @@ class CCOT:
                                                                      / self.base_target_sz)))
                                              / math.log(step))
         self.row_offset = [(self.output_sz - n) // 2 for n in self.filter_sz]
+        half1 = self.output_sz // 2 + 1
+        self.freq_index = [((torch.arange(n)[:, None] + off) * half1 + torch.arange(n // 2 + 1)[None, :])
+                           .reshape(-1).to(dev) for n, off in zip(self.filter_sz, self.row_offset)]
         shapes = [(c, n, n // 2 + 1) for c, n in zip(self.model.channels, self.filter_sz)]
         self.memory = SampleMemory(p.n_samples, shapes, p.learning_rate, dev)
         self.hf = [torch.zeros(s, dtype=torch.complex64, device=dev) for s in shapes]
@@ -315,30 +318,33 @@ class CCOT:
             total[..., off:off + t.shape[-2], :t.shape[-1]] += t
         return total
 
-    def _crop_block(self, full: torch.Tensor, b: int) -> torch.Tensor:
-        off, n = self.row_offset[b], self.filter_sz[b]
-        return full[..., off:off + n, :n // 2 + 1]
-
     def _lhs(self, hf: list[torch.Tensor]) -> list[torch.Tensor]:
-        """(A^H Gamma A + W^H W) h of the normal equations of eq. (6) (``lhs_operation.m``)."""
-        m = self.memory.used()
-        alpha = self.memory.weights[:m].to(device=self.device, dtype=torch.float32)
-        samples = [s[:m] for s in self.memory.samples]
-        scores = self._sum_blocks([torch.einsum('mchw,chw->mhw', x, h) for x, h in zip(samples, hf)])
-        scores = torch.conj(scores * alpha[:, None, None])
+        """(A^H Gamma A + W^H W) h of the normal equations of eq. (6) (``lhs_operation.m``).
+
+        Per frequency: s_j = sum_blocks sum_d x_j^d h^d (smaller blocks land on block 1's centre
+        frequencies), then out^d = sum_j conj(x_j^d) alpha_j s_j.
+        """
+        samples = self.memory.matrices()                       # (F_b, C_b, m)
+        alpha = self.memory.weights[:samples[0].shape[-1]].to(device=self.device, dtype=torch.float32)
+        flat = [h.reshape(h.shape[0], -1).T.unsqueeze(1) for h in hf]   # (F_b, 1, C_b)
+        scores = torch.bmm(flat[0], samples[0])                 # (F_1, 1, m)
+        for b in range(1, len(hf)):
+            scores.index_add_(0, self.freq_index[b], torch.bmm(flat[b], samples[b]))
+        weighted = torch.conj(scores * alpha).transpose(1, 2)   # (F_1, m, 1)
         out = []
         for b, (x, h) in enumerate(zip(samples, hf)):
-            # sum_j conj(x_j) alpha_j s_j, computed as conj(sum_j x_j conj(alpha_j s_j)) (no conj copy of x)
-            data = torch.conj(torch.einsum('mchw,mhw->chw', x, self._crop_block(scores, b)))
+            w = weighted if b == 0 else weighted.index_select(0, self.freq_index[b])
+            # sum_j conj(x_j) alpha_j s_j = conj(X conj(alpha s)) (no conjugate copy of X)
+            data = torch.conj(torch.bmm(x, w)).reshape(-1, h.shape[0]).T.reshape(h.shape)
             out.append(data + self.reg(h))
         return out
 
     def _rhs(self) -> list[torch.Tensor]:
         """Right-hand side A^H Gamma y of the normal equations of eq. (6): (sum_j alpha_j conj(x_j)) y."""
-        m = self.memory.used()
-        alpha = self.memory.weights[:m].to(device=self.device, dtype=torch.complex64)
-        return [torch.conj(torch.einsum('m,mchw->chw', alpha, s[:m])) * y
-                for s, y in zip(self.memory.samples, self.yf)]
+        samples = self.memory.matrices()
+        alpha = self.memory.weights[:samples[0].shape[-1]].to(device=self.device, dtype=torch.complex64)
+        return [torch.conj(x @ alpha).T.reshape(shape) * y
+                for x, y, shape in zip(samples, self.yf, self.memory.shapes)]
 
     def _preconditioner(self) -> list[torch.Tensor]:
         """Diagonal preconditioner from the running sample energy (tracker.m diag_M)."""

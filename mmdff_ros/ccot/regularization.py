@@ -1,11 +1,8 @@
 """Spatial regularisation of the filter (the penalty term of paper eq. 5/6, ``get_reg_filter.m``)."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 from .fourier import mirror_columns
 
@@ -37,24 +34,57 @@ def regularization_kernel(support_sz: int, target_sz: tuple[float, float], edge:
 class RegularizationOperator:
     """W^H W applied to half-spectrum filters: convolve with w^ ('full'), then again ('valid').
 
-    Both convolutions are done as one 'same' convolution with w^ * w^ (associativity), on the
-    half spectrum padded with its mirrored conjugate columns.
+    The window is a sum of a row and a column function, so w^ is non-zero only on its centre row
+    and column (a cross): each convolution is a few shifted multiply-adds along one axis. The
+    half spectrum is first padded with its K - 1 mirrored conjugate columns (the reach of the two
+    convolutions). w^ is real and even, so convolution and correlation coincide.
     """
 
     def __init__(self, kernel: np.ndarray, device=None):
-        k = torch.as_tensor(kernel, dtype=torch.float64)
-        kk = F.conv2d(F.pad(k, (k.shape[1] - 1,) * 2 + (k.shape[0] - 1,) * 2)[None, None],
-                      torch.flip(k, (0, 1))[None, None])[0, 0]  # full self-convolution
-        self.kernel2 = torch.flip(kk, (0, 1)).to(torch.float32)[None, None].to(device)
-        self.pad = (k.shape[0] - 1, k.shape[1] - 1)
+        k = np.asarray(kernel, dtype=np.float64)
+        kh, kw = k.shape
+        cr, cc = kh // 2, kw // 2
+        off_cross = k.copy()
+        off_cross[cr, :] = 0
+        off_cross[:, cc] = 0
+        if kh % 2 == 0 or kw % 2 == 0 or np.any(off_cross != 0):
+            raise ValueError('regularisation kernel must be odd-sized and cross-shaped '
+                             '(a window that is a sum of a row and a column function)')
+        # Row taps (vertical offsets, including the centre) and column taps (without it).
+        self.row_taps = [(a, float(k[a, cc])) for a in range(kh) if k[a, cc] != 0]
+        self.col_taps = [(b, float(k[cr, b])) for b in range(kw) if b != cc and k[cr, b] != 0]
+        self.centre = (cr, cc)
+        self.pad = kw - 1
         self.energy = float((k ** 2).sum())  # reg_energy = ||w^||^2 (preconditioner)
+        self._buffers: dict[tuple, torch.Tensor] = {}
+
+    def _convolve_full(self, x: torch.Tensor) -> torch.Tensor:
+        c, h, w = x.shape
+        cr, cc = self.centre
+        key = (c, h, w, x.dtype, x.device)
+        out = self._buffers.get(key)
+        if out is None:
+            out = self._buffers[key] = x.new_zeros(c, h + 2 * cr, w + 2 * cc)
+        else:
+            out.zero_()
+        for a, v in self.row_taps:
+            out[:, a:a + h, cc:cc + w].add_(x, alpha=v)
+        for b, v in self.col_taps:
+            out[:, cr:cr + h, b:b + w].add_(x, alpha=v)
+        return out
+
+    def _convolve_valid(self, x: torch.Tensor, h: int, w: int) -> torch.Tensor:
+        cr, cc = self.centre
+        a0, v0 = self.row_taps[0]
+        out = x[:, a0:a0 + h, cc:cc + w] * v0
+        for a, v in self.row_taps[1:]:
+            out.add_(x[:, a:a + h, cc:cc + w], alpha=v)
+        for b, v in self.col_taps:
+            out.add_(x[:, cr:cr + h, b:b + w], alpha=v)
+        return out
 
     def __call__(self, hf: torch.Tensor) -> torch.Tensor:
         """hf: (C, H, Wh) complex half spectrum -> W^H W hf, same shape."""
-        pr, pc = self.pad
-        padded = torch.cat([mirror_columns(hf, pc), hf], dim=-1)
-        c, h, w = padded.shape
-        planes = torch.view_as_real(padded).permute(0, 3, 1, 2).reshape(2 * c, 1, h, w)
-        out = F.conv2d(planes, self.kernel2, padding=(pr, pc))
-        out = out.reshape(c, 2, h, w).permute(0, 2, 3, 1).contiguous()
-        return torch.view_as_complex(out)[..., pc:]
+        padded = torch.cat([mirror_columns(hf, self.pad), hf], dim=-1)
+        _, h, w = padded.shape
+        return self._convolve_valid(self._convolve_full(padded), h, w)[..., self.pad:]

@@ -5,7 +5,11 @@ import torch
 
 
 class SampleMemory:
-    """Preallocated half-spectrum samples of each block, (n_samples, C_b, H_b, Wh_b) complex64.
+    """Preallocated half-spectrum samples of each block.
+
+    A block's samples are stored frequency-major, (H_b * Wh_b, C_b, n_samples) complex64, so that
+    the data term of the normal equations is one batched matrix product per block (a channel x
+    sample matrix per frequency) without copies.
 
     Weights alpha_j of paper eq. (5): frame 1 gets [1, 0, ...]; each later sample replaces the
     lowest weight (empty slots first), the previous latest weight being alpha_latest (frame 2:
@@ -19,7 +23,9 @@ class SampleMemory:
         if n_samples < 1:
             raise ValueError(f'ccot.n_samples must be >= 1, got {n_samples}')
         self.lr = float(learning_rate)
-        self.samples = [torch.zeros(n_samples, *s, dtype=torch.complex64, device=device) for s in shapes]
+        self.shapes = [tuple(s) for s in shapes]
+        self.samples = [torch.zeros(h * w, c, n_samples, dtype=torch.complex64, device=device)
+                        for c, h, w in self.shapes]
         self.weights = torch.zeros(n_samples, dtype=torch.float64)
         self.count = 0
         self.latest = -1
@@ -44,7 +50,7 @@ class SampleMemory:
         """Store one sample (per block (C, H, Wh)); returns its slot."""
         slot, self.weights = self.next_weights()
         for store, x in zip(self.samples, xf):
-            store[slot].copy_(x)
+            store[:, :, slot].copy_(x.reshape(x.shape[0], -1).T)
         self.latest = slot
         self.count += 1
         return slot
@@ -52,3 +58,11 @@ class SampleMemory:
     def used(self) -> int:
         """Number of filled slots (they are the first ones: empty slots fill in order)."""
         return min(self.count, self.n_samples)
+
+    def matrices(self) -> list[torch.Tensor]:
+        """Per block the (F_b, C_b, used) view of the filled slots."""
+        return [s[:, :, :self.used()] for s in self.samples]
+
+    def sample(self, slot: int) -> list[torch.Tensor]:
+        """The stored sample of one slot, per block (C, H, Wh)."""
+        return [s[:, :, slot].T.reshape(c, h, w) for s, (c, h, w) in zip(self.samples, self.shapes)]
