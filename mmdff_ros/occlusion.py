@@ -5,7 +5,8 @@ Three pieces, each usable alone, and :class:`OcclusionHandler`, which wires them
 - :class:`TargetDepthModel`: the target's depth distribution (Camplani et al., BMVC 2015;
   mcamplan/DSKCF_BMVC2015 ``initDistributionFast.m``, ``checkOcclusionsDSKCF_noiseModel.m``):
   a depth histogram of the box, peaks, 1-D k-means seeded by the peaks; the target is the
-  nearest significant cluster; ``p`` is the fraction of the box nearer than the target.
+  nearest significant cluster (on the first frame: of those present in the box centre);
+  ``p`` is the fraction of the box nearer than the target.
 - :class:`OcclusionStateMachine`: TRACKING -> OCCLUDED -> LOST -> TRACKING on the C-COT score
   (relative to the median of recent confident scores, since absolute C-COT levels depend on the
   features) and the depth assessment.
@@ -19,8 +20,8 @@ Wiring in the tracker (per frame, after ``handler.initialize(frame.depth, box, c
     d = handler.step(frame.depth, det_box, det.score, det.scale)
     if d.commit: ccot.commit(det)
     if d.update_model: ccot.update(frame, prev, det)
-    TrackResult(box=det_box if d.report_box else None, score=det.score, state=d.state,
-                target_depth=d.target_depth)
+    TrackResult(box=ccot.box if d.report_box else None, score=det.score, state=d.state,
+                target_depth=d.target_depth)     # ccot.box: held position when not committed
 
 Frame counts (lost_after_frames, ...) are processed frames, not camera frames.
 """
