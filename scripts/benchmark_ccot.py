@@ -4,7 +4,8 @@
 Block shapes (finest first): MobileNetV2 fused blocks 32 ch @ stride 8 + 96 ch @ stride 16,
 VGG-16 fused conv3_3 / conv5_3 256 ch @ stride 4 + 512 ch @ stride 16. Prints the median
 ``ccot_detect`` (excluding feature extraction) and ``ccot_update`` in ms over --frames frames, after
---warmup frames that fill the sample memory (the steady state).
+--warmup frames that fill the sample memory (the steady state), as wall time and as process CPU
+time (all threads; on a loaded shared machine the CPU time of a 1-thread run is the steadier figure).
 
   .venv/bin/python scripts/benchmark_ccot.py [--frames 100] [--threads 1 2] [--set ccot.n_samples=100]
 """
@@ -79,18 +80,24 @@ def bench(name, params, frames, warmup, scales):
     ccot.initialize(frame, (300, 220, side, side))
     init_ms = (time.perf_counter() - t0) * 1e3
     factors = [params.ccot.scale_step ** e for e in range(-(scales // 2), scales - scales // 2)]
-    detect, update = [], []
+    detect, update, detect_cpu, update_cpu = [], [], [], []
     for i in range(warmup + frames):
+        c0 = time.process_time()
         det = ccot.detect(frame, frame, factors)
+        c1 = time.process_time()
         ccot.commit(det)
         ccot.set_scale(1.0)  # random features: keep the sample size fixed
         up = ccot.update(frame, frame, det)
+        c2 = time.process_time()
         if i >= warmup:
             detect.append(det.timings['ccot_detect'])
             update.append(up['ccot_update'])
+            detect_cpu.append((c1 - c0) * 1e3)
+            update_cpu.append((c2 - c1) * 1e3)
     sizes = model.map_sizes(ccot.input_size)
     return dict(input=ccot.input_size, maps=sizes, filters=ccot.filter_sz, init=init_ms,
-                detect=statistics.median(detect), update=statistics.median(update))
+                detect=statistics.median(detect), update=statistics.median(update),
+                detect_cpu=statistics.median(detect_cpu), update_cpu=statistics.median(update_cpu))
 
 
 def main(argv=None):
@@ -108,7 +115,7 @@ def main(argv=None):
           f'reuse_detection_sample={params.ccot.reuse_detection_sample}; median of {args.frames} frames '
           f'after {warmup} warm-up frames')
     print(f'{"config":13s} {"thr":>3s} {"scales":>6s} {"input":>5s} {"maps":>16s} {"init ms":>8s} '
-          f'{"detect ms":>9s} {"update ms":>9s} {"sum ms":>7s}')
+          f'{"detect ms":>9s} {"update ms":>9s} {"sum ms":>7s} {"cpu det":>7s} {"cpu upd":>7s}')
     for name in args.configs:
         for threads in args.threads:
             torch.set_num_threads(threads)
@@ -116,7 +123,8 @@ def main(argv=None):
                 r = bench(name, params, args.frames, warmup, scales)
                 maps = '+'.join(f'{h}x{w}' for h, w in r['maps'])
                 print(f'{name:13s} {threads:3d} {scales:6d} {r["input"]:5d} {maps:>16s} {r["init"]:8.1f} '
-                      f'{r["detect"]:9.2f} {r["update"]:9.2f} {r["detect"] + r["update"]:7.2f}', flush=True)
+                      f'{r["detect"]:9.2f} {r["update"]:9.2f} {r["detect"] + r["update"]:7.2f} '
+                      f'{r["detect_cpu"]:7.2f} {r["update_cpu"]:7.2f}', flush=True)
 
 
 if __name__ == '__main__':

@@ -148,3 +148,37 @@ def test_detect_is_pure_and_batches_regions():
             tracker.detect(frames[2], frames[1], scale_factors=bad)
     with pytest.raises(CCOTError):
         tracker.set_scale(-1.0)
+
+
+def test_redetection_centres_find_a_jumped_target():
+    """After a jump far outside the search region, a candidate centre near it recovers the target."""
+    path = [(90.0, 80.0)] * 3 + [(230.0, 160.0)]
+    frames, gt = render_patch_sequence(path, [(40, 44)] * 4, seed=3)
+    tracker = CCOT(load_params(), FakeFeatures())
+    tracker.initialize(frames[0], gt[0])
+    for i in (1, 2):
+        det = tracker.detect(frames[i], frames[i - 1])
+        tracker.commit(det)
+        tracker.update(frames[i], frames[i - 1], det)
+    local = tracker.detect(frames[3], frames[2], [1.0])
+    found = tracker.detect(frames[3], frames[2], [1.0], centers=[tracker.pos, (200.0, 150.0), (90.0, 200.0)])
+    assert found.score > 2 * local.score
+    assert math.hypot(found.center[0] - 230.0, found.center[1] - 160.0) < 3.0
+
+
+def test_non_finite_features_do_not_poison_the_filter():
+    class NaNFeatures(FakeFeatures):
+        def extract(self, frame, prev_frame, regions, input_size):
+            sample = super().extract(frame, prev_frame, regions, input_size)
+            for b in sample.blocks:
+                b[..., :3, :3] = float('nan')
+            return sample
+    frames, gt = render_patch_sequence([(120 + 3 * i, 100.0) for i in range(4)], [(40, 40)] * 4)
+    tracker = CCOT(load_params(), NaNFeatures())
+    tracker.initialize(frames[0], gt[0])
+    for i in range(1, 4):
+        det = tracker.detect(frames[i], frames[i - 1])
+        tracker.commit(det)
+        tracker.update(frames[i], frames[i - 1], det)
+        assert math.isfinite(det.score) and all(math.isfinite(v) for v in tracker.box)
+    assert abs(tracker.pos[0] - 129.0) < 3.0

@@ -303,7 +303,8 @@ class CCOT:
         """Power normalisation, cosine window, centred half DFT and interpolation (eq. 3) per block."""
         out = []
         for x, window, spectrum, interp in zip(blocks, self.windows, self.spectra, self.interp):
-            x = x.to(torch.float32)
+            # A feature model fed a bad frame must not turn the filter into NaN: zero such values.
+            x = torch.nan_to_num(x.to(torch.float32), nan=0.0, posinf=0.0, neginf=0.0)
             s, c, h, w = x.shape
             # x <- x (H W C / sum |x|^2)^(1/2): mean square 1 per block and sample (extract_features.m)
             energy = x.square().sum(dim=(1, 2, 3), keepdim=True)
