@@ -400,7 +400,7 @@ def test_generated_full_occlusion_is_flagged(params):
     visible part of the target.
     """
     from mmdff_ros.eval.generator import generate_sequence
-    seq = generate_sequence('full_occlusion', n_frames=40, seed=0, size=(320, 240))
+    seq = generate_sequence('full_occlusion', n_frames=40, seed=0, size=(256, 192))
     h = OcclusionHandler(params)
     box = seq.boxes[0]
     h.initialize(seq.frames[0].depth, box)
