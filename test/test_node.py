@@ -23,6 +23,7 @@ from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
+from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.frame import Frame, IDLE, Intrinsics, TRACKING, TrackResult
 from mmdff_ros.params import load_params
 from mmdff_ros.ros.image_conversion import (image_to_numpy, intrinsics_to_camera_info,
@@ -427,7 +428,7 @@ def _run_main(*ros_args, until=None, timeout=60.0):
     return proc.returncode, ''.join(out) + rest
 
 
-def test_main_runs_until_ctrl_c_and_exits_cleanly(real_tracker_available):
+def test_main_runs_until_ctrl_c_and_exits_cleanly():
     rc, out = _run_main('-r', '__node:=tracker_main', until='tracking on')
     assert rc == 0 and 'Traceback' not in out, out
 
@@ -447,12 +448,6 @@ def test_destroy_stops_the_worker(ros_context):
 # ---------------------------------------------------------------------- the real tracker
 
 
-@pytest.fixture(scope='module')
-def real_tracker_available():
-    pytest.importorskip('mmdff_ros.tracker', reason='mmdff_ros.tracker not written yet')
-    return pytest.importorskip('mmdff_ros.eval.generator', reason='generator not written yet')
-
-
 def _track(h, frames):
     """Publish each frame and wait for its result (lock-step: no drops).
 
@@ -470,9 +465,8 @@ def _real_harness(harness, first_box):
     return harness(tracker_factory=None, initial_bbox=[int(round(v)) for v in first_box])
 
 
-def test_real_tracker_follows_a_generated_sequence(harness, real_tracker_available):
-    gen = real_tracker_available
-    seq = gen.generate_sequence('translation', n_frames=40, size=(160, 120))
+def test_real_tracker_follows_a_generated_sequence(harness):
+    seq = generate_sequence('translation', n_frames=40, size=(160, 120))
     frames, truth = seq.frames[::4], seq.boxes[::4]  # ~2.5 px per frame
     h = _real_harness(harness, truth[0])
     h.driver.subscribe_debug()
@@ -489,7 +483,7 @@ def test_real_tracker_follows_a_generated_sequence(harness, real_tracker_availab
     assert h.spin_until(lambda: h.driver.debug, WAIT)
     debug = image_to_numpy(h.driver.debug[-1])
     side = 120 // 2
-    features, response = debug[:side, 160:], debug[side:2 * side, 160:]
+    features, response = debug[20:side, 160:], debug[side + 20:2 * side, 160:]  # below labels
     assert (features.max(axis=2) > 0).mean() > 0.3  # a real panel, not the black 'n/a' one
     assert (response.max(axis=2) > 0).mean() > 0.9  # JET colour map: no black pixels
     latencies = [float(v['end_to_end_latency_ms']) for _, _, v in results[1:]]
@@ -497,9 +491,8 @@ def test_real_tracker_follows_a_generated_sequence(harness, real_tracker_availab
           f'{np.median(latencies):.0f} ms, max {max(latencies):.0f} ms')
 
 
-def test_real_tracker_reports_absent_target_while_occluded(harness, real_tracker_available):
-    gen = real_tracker_available
-    seq = gen.generate_sequence('full_occlusion', n_frames=20, size=(160, 120))
+def test_real_tracker_reports_absent_target_while_occluded(harness):
+    seq = generate_sequence('full_occlusion', n_frames=20, size=(160, 120))
     h = _real_harness(harness, seq.boxes[0])
     results = _track(h, seq.frames)
     hidden = [i for i, gt in enumerate(seq.boxes) if gt is None]
