@@ -49,10 +49,9 @@ class Run:
 
 
 def default_runs(vgg_frames: int) -> list[Run]:
+    """The report's rows, in run order: the slow VGG-16 row last ("where time allows")."""
     return [
         Run('mmdff', 'MMDFF default (all four streams)'),
-        Run('mmdff-vgg16', 'MMDFF, VGG-16 backbone (paper)', overrides={'features.backbone': 'vgg16'},
-            frames=vgg_frames),
         Run('ablation-rgb', 'ablation: [rgb]', overrides={'features.modalities': ['rgb']}),
         Run('ablation-rgb-depth', 'ablation: [rgb, depth]',
             overrides={'features.modalities': ['rgb', 'depth']}),
@@ -60,6 +59,8 @@ def default_runs(vgg_frames: int) -> list[Run]:
             overrides={'features.modalities': ['rgb', 'depth', 'correlated']}),
         Run('csrt', 'OpenCV CSRT (RGB)', tracker='csrt'),
         Run('kcf', 'OpenCV KCF (RGB)', tracker='kcf'),
+        Run('mmdff-vgg16', 'MMDFF, VGG-16 backbone (paper)', overrides={'features.backbone': 'vgg16'},
+            frames=vgg_frames),
     ]
 
 
@@ -138,6 +139,17 @@ def run_peers(run: Run, seq_paths: Sequence[Path], out: Path, frames: int,
         raise RuntimeError(f'{" ".join(cmd)} failed ({proc.returncode}): {proc.stderr.strip()[-800:]}')
     print(proc.stdout, flush=True)
     return json.loads((out / 'summary.json').read_text())
+
+
+def _reusable(out: Path, seqs: list[RGBDSequence], frames: int) -> Optional[dict]:
+    """A finished run's summary.json if it covers exactly these sequences and frame counts."""
+    try:
+        summary = json.loads((out / 'summary.json').read_text())
+    except (OSError, ValueError):
+        return None
+    want = {s.name: min(len(s), frames) for s in seqs}
+    got = {name: m.get('frames') for name, m in summary.get('sequences', {}).items()}
+    return summary if got == want else None
 
 
 def read_predictions(path: Path) -> list:
@@ -297,6 +309,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--peers-python', default=str(REPO / '.venv-peers' / 'bin' / 'python'),
                     help='interpreter with opencv-contrib for CSRT/KCF')
     ap.add_argument('--resume', action='store_true', help='reuse finished runs in --work')
+    ap.add_argument('--max-minutes', type=float,
+                    help='start no further tracker once this much time has passed (its row says so)')
     args = ap.parse_args(argv)
     t_start = time.time()
     try:
@@ -343,8 +357,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         t0 = time.time()
         print(f'== {key}: {run.label}, {frames} frames x {len(seqs)} sequences', flush=True)
         try:
-            if args.resume and (out / 'summary.json').is_file():
-                done[key] = json.loads((out / 'summary.json').read_text())
+            previous = _reusable(out, seqs, frames) if args.resume else None
+            if previous is not None:
+                done[key] = previous
+            elif args.max_minutes and time.time() - t_start > 60 * args.max_minutes:
+                skipped[key] = f'time budget of {args.max_minutes:g} min used up'
             elif run.tracker == 'mmdff':
                 params = build_params(device=args.device, overrides=run.overrides)
                 done[key] = evaluate(seqs, out, 'mmdff', params, max_frames=frames)
