@@ -3,11 +3,12 @@
 
 Block shapes (finest first): MobileNetV2 fused blocks 32 ch @ stride 8 + 96 ch @ stride 16,
 VGG-16 fused conv3_3 / conv5_3 256 ch @ stride 4 + 512 ch @ stride 16. Prints the median
-``ccot_detect`` (excluding feature extraction) and ``ccot_update`` in ms over --frames frames, after
---warmup frames that fill the sample memory (the steady state), as wall time and as process CPU
-time (all threads; on a loaded shared machine the CPU time of a 1-thread run is the steadier figure).
+``ccot_detect`` (excluding feature extraction) and ``ccot_update`` in ms over --frames frames,
+after --warmup frames that fill the sample memory (the steady state), as wall time and as process
+CPU time (all threads; on a loaded shared machine the CPU time of a 1-thread run is steadier).
 
-  .venv/bin/python scripts/benchmark_ccot.py [--frames 100] [--threads 1 2] [--set ccot.n_samples=100]
+  .venv/bin/python scripts/benchmark_ccot.py [--frames 100] [--threads 1 2] \
+      [--set ccot.n_samples=100]
 """
 from __future__ import annotations
 
@@ -103,16 +104,20 @@ def bench(name, params, frames, warmup, scales):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--frames', type=int, default=100, help='measured frames (median)')
-    ap.add_argument('--warmup', type=int, default=None, help='frames before measuring (default: ccot.n_samples)')
-    ap.add_argument('--threads', type=int, nargs='+', default=[1, 2], help='torch intra-op thread counts')
+    ap.add_argument('--warmup', type=int, default=None,
+                    help='frames before measuring (default: ccot.n_samples)')
+    ap.add_argument('--threads', type=int, nargs='+', default=[1, 2],
+                    help='torch intra-op thread counts')
     ap.add_argument('--scales', type=int, nargs='+', default=[1, 3], help='scales per detect')
     ap.add_argument('--configs', nargs='+', default=list(CONFIGS), choices=list(CONFIGS))
-    ap.add_argument('--set', nargs='*', metavar='NAME=VALUE', help='parameter overrides, e.g. ccot.n_samples=100')
+    ap.add_argument('--set', nargs='*', metavar='NAME=VALUE',
+                    help='parameter overrides, e.g. ccot.n_samples=100')
     args = ap.parse_args(argv)
     params = load_params(parse_overrides(args.set))
     warmup = params.ccot.n_samples if args.warmup is None else args.warmup
     print(f'n_samples={params.ccot.n_samples} cg_iter={params.ccot.cg_iter} '
-          f'reuse_detection_sample={params.ccot.reuse_detection_sample}; median of {args.frames} frames '
+          f'reuse_detection_sample={params.ccot.reuse_detection_sample}; '
+          f'median of {args.frames} frames '
           f'after {warmup} warm-up frames')
     print(f'{"config":13s} {"thr":>3s} {"scales":>6s} {"input":>5s} {"maps":>16s} {"init ms":>8s} '
           f'{"detect ms":>9s} {"update ms":>9s} {"sum ms":>7s} {"cpu det":>7s} {"cpu upd":>7s}')
@@ -122,7 +127,8 @@ def main(argv=None):
             for scales in args.scales:
                 r = bench(name, params, args.frames, warmup, scales)
                 maps = '+'.join(f'{h}x{w}' for h, w in r['maps'])
-                print(f'{name:13s} {threads:3d} {scales:6d} {r["input"]:5d} {maps:>16s} {r["init"]:8.1f} '
+                print(f'{name:13s} {threads:3d} {scales:6d} {r["input"]:5d} {maps:>16s} '
+                      f'{r["init"]:8.1f} '
                       f'{r["detect"]:9.2f} {r["update"]:9.2f} {r["detect"] + r["update"]:7.2f} '
                       f'{r["detect_cpu"]:7.2f} {r["update_cpu"]:7.2f}', flush=True)
 

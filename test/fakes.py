@@ -35,14 +35,15 @@ class FakeFeatures:
         self.extract_calls = 0
         self.regions_seen = 0
 
-    def extract(self, frame: Frame, prev_frame: Optional[Frame], regions: Sequence[tuple[float, float, float]],
-                input_size: int) -> FeatureSample:
+    def extract(self, frame: Frame, prev_frame: Optional[Frame],
+                regions: Sequence[tuple[float, float, float]], input_size: int) -> FeatureSample:
         t0 = time.perf_counter()
         self.extract_calls += 1
         self.regions_seen += len(regions)
         blocks: list[list[np.ndarray]] = [[], []]
         for region in regions:
-            rgb = sample_patch(frame.color, region, input_size, 'linear').astype(np.float32) / 255.0
+            rgb = sample_patch(frame.color, region, input_size, 'linear').astype(np.float32)
+            rgb /= 255.0
             r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
             grey = (r + g + b) / 3.0 - 0.5
             gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3) / 8.0
@@ -50,7 +51,8 @@ class FakeFeatures:
             chans = [grey, gx, gy, r - g, (r + g) / 2.0 - b, np.sqrt(gx * gx + gy * gy)]
             for b, (stride, c) in enumerate(zip(self.strides, self.channels)):
                 n = input_size // stride
-                pooled = [cv2.resize(ch[:n * stride, :n * stride], (n, n), interpolation=cv2.INTER_AREA)
+                pooled = [cv2.resize(ch[:n * stride, :n * stride], (n, n),
+                                     interpolation=cv2.INTER_AREA)
                           for ch in chans[:c]]  # block 1 drops the gradient magnitude
                 blocks[b].append(np.stack(pooled))
         tensors = [torch.from_numpy(np.stack(b)).to(self.device) for b in blocks]

@@ -6,13 +6,13 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from mmdff_ros.ccot.cg import ConjugateGradient, blocks_ip
-from mmdff_ros.ccot.fourier import (HalfSpectrum, frequencies, inner_product, sample_fourier_series,
-                                    shift_sample)
+from mmdff_ros.ccot.cg import blocks_ip, ConjugateGradient
+from mmdff_ros.ccot.fourier import (frequencies, HalfSpectrum, inner_product,
+                                    sample_fourier_series, shift_sample)
 from mmdff_ros.ccot.interpolation import cubic_kernel_fourier, interpolation_coefficients
 from mmdff_ros.ccot.label import gaussian_label
 from mmdff_ros.ccot.localization import optimize_scores
-from mmdff_ros.ccot.regularization import RegularizationOperator, regularization_kernel
+from mmdff_ros.ccot.regularization import regularization_kernel, RegularizationOperator
 from mmdff_ros.ccot.sample_memory import SampleMemory
 
 
@@ -42,8 +42,10 @@ def test_cubic_kernel_fourier_matches_direct_integral():
     t = np.linspace(-2, 2, 40001)
     for f in (0.0, 0.1, 0.25, 0.5, 0.8):
         direct = np.trapezoid(keys_kernel(t) * np.cos(2 * np.pi * f * t), t)  # b is even
-        assert float(cubic_kernel_fourier(torch.tensor([f]), -0.75)[0]) == pytest.approx(direct, abs=1e-6)
-    assert float(cubic_kernel_fourier(torch.tensor([0.5]), -0.75)[0]) == pytest.approx(48 / np.pi ** 4, rel=1e-6)
+        closed = float(cubic_kernel_fourier(torch.tensor([f]), -0.75)[0])
+        assert closed == pytest.approx(direct, abs=1e-6)
+    half = float(cubic_kernel_fourier(torch.tensor([0.5]), -0.75)[0])
+    assert half == pytest.approx(48 / np.pi ** 4, rel=1e-6)
 
 
 @pytest.mark.parametrize('n', [7, 11])
@@ -54,7 +56,7 @@ def test_interpolation_coefficients_are_fourier_coefficients_of_eq3(n):
     fine = 64 * n
     t = np.arange(fine) / fine
     j = sum(x[m] * keys_kernel(n * (t - (m + 0.5) / n + w)) for m in range(n) for w in (-1, 0, 1))
-    direct = np.fft.fft(j) / fine                                   # c_k = int J(t) e^{-i2pi k t} dt
+    direct = np.fft.fft(j) / fine                     # c_k = int J(t) e^{-i2pi k t} dt
     k = np.arange(-(n - 1) // 2, (n - 1) // 2 + 1)
     dft = np.array([np.sum(x * np.exp(-2j * np.pi * kk * np.arange(n) / n)) for kk in k])
     coeff = interpolation_coefficients(n, -0.75).numpy()
@@ -64,7 +66,8 @@ def test_interpolation_coefficients_are_fourier_coefficients_of_eq3(n):
 def test_half_spectrum_and_inner_product_match_full_spectrum():
     rng = np.random.default_rng(1)
     for h, w in [(7, 9), (8, 6), (5, 10)]:
-        a, b = (torch.from_numpy(rng.standard_normal((3, h, w)).astype(np.float32)) for _ in range(2))
+        a, b = (torch.from_numpy(rng.standard_normal((3, h, w)).astype(np.float32))
+                for _ in range(2))
         spectrum = HalfSpectrum(h, w)
         af, bf = spectrum(a), spectrum(b)
         assert af.shape == (3, h + (h + 1) % 2, (w + (w + 1) % 2) // 2 + 1)
@@ -146,7 +149,8 @@ def test_newton_matches_fine_grid_search():
     sfs = []
     for (y0, x0) in peaks:
         bump = torch.exp(-0.5 * (ky ** 2 + kx ** 2) * (2 * math.pi * 1.8 / n) ** 2)
-        noise = 0.02 * torch.from_numpy(rng.standard_normal((n, n // 2 + 1)) * np.exp(-0.1 * np.arange(n // 2 + 1)))
+        decay = np.exp(-0.1 * np.arange(n // 2 + 1))
+        noise = 0.02 * torch.from_numpy(rng.standard_normal((n, n // 2 + 1)) * decay)
         sfs.append(bump * torch.exp(-2j * math.pi * (ky * y0 + kx * x0) / n) + noise)
     sf = torch.stack(sfs).to(torch.complex64)
     score, dy, dx, grid = optimize_scores(sf, 5)
@@ -155,13 +159,14 @@ def test_newton_matches_fine_grid_search():
     kf = frequencies(n).double()
     ey = torch.exp(2j * math.pi * kf[None, :] * fine[:, None] / n)       # (G, N)
     for i in range(len(peaks)):
-        values = torch.einsum('gk,kl,hl->gh', ey, full[i], ey).real       # direct series on a 0.01 grid
+        values = torch.einsum('gk,kl,hl->gh', ey, full[i], ey).real  # series on a 0.01 grid
         g = int(torch.argmax(values))
         fy, fx = fine[g // fine.numel()], fine[g % fine.numel()]
         assert float(dy[i]) == pytest.approx(float(fy), abs=0.02)
         assert float(dx[i]) == pytest.approx(float(fx), abs=0.02)
         assert float(score[i]) >= float(values.max()) - 1e-4
-    e_int = torch.exp(2j * math.pi * kf[None, :] * torch.arange(n, dtype=torch.float64)[:, None] / n)
+    t_int = torch.arange(n, dtype=torch.float64)[:, None]
+    e_int = torch.exp(2j * math.pi * kf[None, :] * t_int / n)
     on_grid = torch.einsum('gk,skl,hl->sgh', e_int, full, e_int).real
     np.testing.assert_allclose(grid.double().numpy(), on_grid.numpy(), atol=1e-4)
 
@@ -183,7 +188,7 @@ def test_sample_memory_weights_closed_form_and_replacement():
 
 
 def test_cg_matches_dense_solve():
-    """PCG on A h = b (data term of two blocks + regularisation) vs a dense solve over real filters."""
+    """PCG on A h = b (data term of two blocks + regularisation) vs a dense solve."""
     rng = np.random.default_rng(5)
     sizes = [(2, 7), (3, 5)]                                      # (channels, odd map size)
     spectra = [HalfSpectrum(n, n) for _, n in sizes]
@@ -214,7 +219,8 @@ def test_cg_matches_dense_solve():
 
     def flat(h):  # half-spectrum inner product <u, v> = Re(flat(u)^H diag(weight) flat(v))
         return torch.cat([x.reshape(-1) for x in h]).to(torch.complex128)
-    weight = flat([torch.where(torch.arange(x.shape[-1]) == 0, 1.0, 2.0).expand(x.shape) for x in b]).real
+    weight = flat([torch.where(torch.arange(x.shape[-1]) == 0, 1.0, 2.0).expand(x.shape)
+                   for x in b]).real
     bm, am = torch.stack([flat(h) for h in basis]), torch.stack([flat(h) for h in a_basis])
     dense = ((bm.conj() * weight) @ am.T).real
     rhs = ((bm.conj() * weight) @ flat(b)).real

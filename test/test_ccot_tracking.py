@@ -2,11 +2,11 @@
 import math
 
 import cv2
+from fakes import FakeFeatures
 import numpy as np
 import pytest
 import torch
 
-from fakes import FakeFeatures
 from mmdff_ros.ccot.ccot import CCOT, CCOTError
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.eval.metrics import centre_errors, overlaps
@@ -16,7 +16,7 @@ from mmdff_ros.params import load_params
 
 @pytest.fixture(autouse=True, scope='module')
 def one_thread():
-    """Small tensors: one intra-op thread avoids thread-pool contention on the shared 2-core CPU."""
+    """Small tensors: one intra-op thread avoids thread-pool contention on a shared CPU."""
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     yield
@@ -43,9 +43,11 @@ def render_patch_sequence(path, sizes, seed=0, image=(320, 240)):
     frames, boxes = [], []
     for (cx, cy), (w, h) in zip(path, sizes):
         sx, sy = w / texture.shape[1], h / texture.shape[0]
-        m = np.array([[sx, 0, cx - sx * (texture.shape[1] - 1) / 2], [0, sy, cy - sy * (texture.shape[0] - 1) / 2]])
+        m = np.array([[sx, 0, cx - sx * (texture.shape[1] - 1) / 2],
+                      [0, sy, cy - sy * (texture.shape[0] - 1) / 2]])
         warped = cv2.warpAffine(texture, m, (width, height), flags=cv2.INTER_LINEAR)
-        mask = cv2.warpAffine(np.ones(texture.shape[:2], np.float32), m, (width, height), flags=cv2.INTER_LINEAR)
+        mask = cv2.warpAffine(np.ones(texture.shape[:2], np.float32), m, (width, height),
+                              flags=cv2.INTER_LINEAR)
         img = (background * (1 - mask[..., None]) + warped * mask[..., None]).astype(np.uint8)
         frames.append(Frame(img, depth, intrinsics))
         boxes.append((cx - (w - 1) / 2, cy - (h - 1) / 2, w, h))
@@ -89,7 +91,8 @@ def test_translation_rendered_patch():
 @pytest.mark.parametrize('reuse', [True, False])
 def test_fast_motion_rendered_patch(reuse):
     n = 30
-    path = [(160 + 90 * math.sin(i / 3.0), 120 + 50 * math.cos(i / 4.0)) for i in range(n)]  # up to 30 px/frame
+    # up to 30 px/frame
+    path = [(160 + 90 * math.sin(i / 3.0), 120 + 50 * math.cos(i / 4.0)) for i in range(n)]
     frames, gt = render_patch_sequence(path, [(44, 40)] * n, seed=1)
     pred, _, _ = run(frames, gt, {'ccot.reuse_detection_sample': reuse})
     assert_tracked(pred, gt)
@@ -132,9 +135,11 @@ def test_detect_is_pure_and_batches_regions():
                          centers=[(200.0, 180.0), tracker.pos])
     assert features.extract_calls == calls + 1                    # one batched extract
     assert tracker.box == box and tracker.scale == scale          # no state change
-    assert det.center[0] == pytest.approx(124.0, abs=1.5) and det.center[1] == pytest.approx(100, abs=1.5)
+    assert det.center[0] == pytest.approx(124.0, abs=1.5)
+    assert det.center[1] == pytest.approx(100.0, abs=1.5)
     assert det.response.ndim == 2 and det.response.shape[0] == det.response.shape[1]
-    assert np.unravel_index(np.argmax(det.response), det.response.shape)[1] > det.response.shape[1] // 2
+    peak = np.unravel_index(np.argmax(det.response), det.response.shape)
+    assert peak[1] > det.response.shape[1] // 2  # moved right: peak right of the centre
     assert 'ccot_detect' in det.timings and 'streams' in det.timings
     tracker.commit(det)
     assert tracker.pos == det.center
@@ -151,7 +156,7 @@ def test_detect_is_pure_and_batches_regions():
 
 
 def test_redetection_centres_find_a_jumped_target():
-    """After a jump far outside the search region, a candidate centre near it recovers the target."""
+    """After a jump far outside the search region, a candidate centre near it finds the target."""
     path = [(90.0, 80.0)] * 3 + [(230.0, 160.0)]
     frames, gt = render_patch_sequence(path, [(40, 44)] * 4, seed=3)
     tracker = CCOT(load_params(), FakeFeatures())
@@ -161,7 +166,8 @@ def test_redetection_centres_find_a_jumped_target():
         tracker.commit(det)
         tracker.update(frames[i], frames[i - 1], det)
     local = tracker.detect(frames[3], frames[2], [1.0])
-    found = tracker.detect(frames[3], frames[2], [1.0], centers=[tracker.pos, (200.0, 150.0), (90.0, 200.0)])
+    found = tracker.detect(frames[3], frames[2], [1.0],
+                           centers=[tracker.pos, (200.0, 150.0), (90.0, 200.0)])
     assert found.score > 2 * local.score
     assert math.hypot(found.center[0] - 230.0, found.center[1] - 160.0) < 3.0
 

@@ -35,23 +35,23 @@ Coordinates: centres are 0-based pixel coordinates where pixel i spans [i - 0.5,
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import math
 import time
-from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
 import numpy as np
 import torch
 
-from ..features.base import FeatureModel
-from ..frame import Frame, validate_box
 from .cg import ConjugateGradient
-from .fourier import HalfSpectrum, cosine_window, odd_size, shift_sample
+from .fourier import cosine_window, HalfSpectrum, odd_size, shift_sample
 from .interpolation import interpolation_coefficients
 from .label import gaussian_label
 from .localization import optimize_scores
-from .regularization import RegularizationOperator, regularization_kernel
+from .regularization import regularization_kernel, RegularizationOperator
 from .sample_memory import SampleMemory
+from ..features.base import FeatureModel
+from ..frame import Frame, validate_box
 
 
 class CCOTError(ValueError):
@@ -134,7 +134,8 @@ class CCOT:
         self._scale = self._clamp_scale(scale * self._scale0)
 
     # ------------------------------------------------------------------ initialisation
-    def initialize(self, frame: Frame, box, prev_frame: Optional[Frame] = None) -> dict[str, float]:
+    def initialize(self, frame: Frame, box,
+                   prev_frame: Optional[Frame] = None) -> dict[str, float]:
         """Set up all sizes and operators for this target and train on the first frame."""
         p = self.p
         x, y, w, h = validate_box(box, frame.width, frame.height)
@@ -173,19 +174,20 @@ class CCOT:
         sigma = (math.sqrt(float(np.prod(np.floor(self.base_target_sz)))) * p.output_sigma_factor
                  * self.output_sz / self.support)
         self.yf = gaussian_label(self.output_sz, sigma, self.filter_sz, dev)
-        kernel = regularization_kernel(self.input_size, tuple(self.base_target_sz), p.reg_window_edge,
-                                       p.reg_window_min, p.reg_window_power, p.reg_sparsity_threshold)
+        kernel = regularization_kernel(self.input_size, tuple(self.base_target_sz),
+                                       p.reg_window_edge, p.reg_window_min, p.reg_window_power,
+                                       p.reg_sparsity_threshold)
         self.reg = RegularizationOperator(kernel, dev)
         # Scale bounds (tracker.m): the sample keeps >= 5 px, the target fits in the image.
         step = p.scale_step
         self._min_scale = step ** math.ceil(math.log(5.0 / self.support) / math.log(step))
-        self._max_scale = step ** math.floor(math.log(float(np.min(np.array(self.image_size)
-                                                                     / self.base_target_sz)))
-                                             / math.log(step))
+        fit = float(np.min(np.array(self.image_size) / self.base_target_sz))
+        self._max_scale = step ** math.floor(math.log(fit) / math.log(step))
         self.row_offset = [(self.output_sz - n) // 2 for n in self.filter_sz]
         half1 = self.output_sz // 2 + 1
-        self.freq_index = [((torch.arange(n)[:, None] + off) * half1 + torch.arange(n // 2 + 1)[None, :])
-                           .reshape(-1).to(dev) for n, off in zip(self.filter_sz, self.row_offset)]
+        self.freq_index = [((torch.arange(n)[:, None] + off) * half1
+                            + torch.arange(n // 2 + 1)[None, :]).reshape(-1).to(dev)
+                           for n, off in zip(self.filter_sz, self.row_offset)]
         shapes = [(c, n, n // 2 + 1) for c, n in zip(self.model.channels, self.filter_sz)]
         self.memory = SampleMemory(p.n_samples, shapes, p.learning_rate, dev)
         self.hf = [torch.zeros(s, dtype=torch.complex64, device=dev) for s in shapes]
@@ -193,7 +195,8 @@ class CCOT:
         self.sample_energy: Optional[list[torch.Tensor]] = None
         self._initialized = True
 
-        sample = self.model.extract(frame, prev_frame, [self._region(self._pos, 1.0)], self.input_size)
+        sample = self.model.extract(frame, prev_frame, [self._region(self._pos, 1.0)],
+                                    self.input_size)
         t1 = time.perf_counter()
         self._check_blocks(sample.blocks, 1)
         xf = [b[0] for b in self._transform(sample.blocks)]
@@ -203,9 +206,10 @@ class CCOT:
         return timings
 
     # ------------------------------------------------------------------ detection
-    def detect(self, frame: Frame, prev_frame: Optional[Frame], scale_factors: Optional[Sequence[float]] = None,
+    def detect(self, frame: Frame, prev_frame: Optional[Frame],
+               scale_factors: Optional[Sequence[float]] = None,
                centers: Optional[Sequence[tuple[float, float]]] = None) -> Detection:
-        """Localise the target at each centre x scale factor (one batched extract); best one wins."""
+        """Localise the target at each centre x scale factor (one batched extract); best wins."""
         self._check()
         factors = list(self.scale_factors if scale_factors is None else scale_factors)
         cands = [self._pos] if centers is None else [(float(c[0]), float(c[1])) for c in centers]
@@ -220,7 +224,8 @@ class CCOT:
         t0 = time.perf_counter()
         self._check_blocks(sample.blocks, len(regions))
         xf = self._transform(sample.blocks)
-        scores_f = self._sum_blocks([torch.einsum('schw,chw->shw', x, h) for x, h in zip(xf, self.hf)])
+        scores_f = self._sum_blocks([torch.einsum('schw,chw->shw', x, h)
+                                     for x, h in zip(xf, self.hf)])
         score, dy, dx, grid = optimize_scores(scores_f, self.p.newton_iterations)
         best = int(torch.argmax(score))
         (cx, cy), factor = pairs[best]
@@ -236,7 +241,8 @@ class CCOT:
         return Detection(center=center, size=(float(w), float(h)), scale=new_scale / self._scale0,
                          score=float(score[best]), response=response, timings=timings,
                          sample_blocks=[b[best] for b in sample.blocks],
-                         sample_xf=[x[best] for x in xf], sample_center=(cx, cy), sample_scale=sample_scale)
+                         sample_xf=[x[best] for x in xf], sample_center=(cx, cy),
+                         sample_scale=sample_scale)
 
     def commit(self, detection: Detection) -> None:
         """Accept a detection: pos and scale <- detection."""
@@ -245,18 +251,21 @@ class CCOT:
         self._scale = self._clamp_scale(detection.scale * self._scale0)
 
     # ------------------------------------------------------------------ update
-    def update(self, frame: Frame, prev_frame: Optional[Frame], detection: Optional[Detection] = None) -> dict[str, float]:
+    def update(self, frame: Frame, prev_frame: Optional[Frame],
+               detection: Optional[Detection] = None) -> dict[str, float]:
         """Train on the sample at the current pos/scale (sample memory + PCG)."""
         self._check()
         timings: dict[str, float] = {}
-        if self.p.reuse_detection_sample and detection is not None and detection.sample_xf is not None:
+        reuse = detection is not None and detection.sample_xf is not None
+        if self.p.reuse_detection_sample and reuse:
             t0 = time.perf_counter()
             d = detection.sample_scale * self.support  # image px per period T
             shift = ((self._pos[1] - detection.sample_center[1]) / d,
                      (self._pos[0] - detection.sample_center[0]) / d)
             xf = [shift_sample(x, shift) for x in detection.sample_xf]
         else:
-            sample = self.model.extract(frame, prev_frame, [self._region(self._pos, 1.0)], self.input_size)
+            sample = self.model.extract(frame, prev_frame, [self._region(self._pos, 1.0)],
+                                        self.input_size)
             t0 = time.perf_counter()
             self._check_blocks(sample.blocks, 1)
             xf = [b[0] for b in self._transform(sample.blocks)]
@@ -274,7 +283,8 @@ class CCOT:
     @staticmethod
     def _scale_set(n: int, step: float) -> list[float]:
         if n < 1 or step <= 1.0:
-            raise CCOTError(f'ccot.number_of_scales must be >= 1 and ccot.scale_step > 1, got {n}, {step}')
+            raise CCOTError(f'ccot.number_of_scales must be >= 1 and ccot.scale_step > 1, '
+                            f'got {n}, {step}')
         return [step ** e for e in range(-((n - 1) // 2), (n - 1) - (n - 1) // 2 + 1)]
 
     def _clamp_scale(self, s: float) -> float:
@@ -288,7 +298,8 @@ class CCOT:
             deepest = self.model.map_sizes(size + grow)[-1]
             if all(n % 2 == 1 for n in deepest):
                 return size + grow
-        raise CCOTError(f'feature model gives no odd deepest map for inputs {size}..{size + 2 * cell}')
+        raise CCOTError(f'feature model gives no odd deepest map for inputs '
+                        f'{size}..{size + 2 * cell}')
 
     def _region(self, center: tuple[float, float], factor: float) -> tuple[float, float, float]:
         return (center[0], center[1], self.support * self._scale * factor)
@@ -300,20 +311,20 @@ class CCOT:
             raise CCOTError(f'feature model returned blocks {got}, expected {want}')
 
     def _transform(self, blocks: list[torch.Tensor]) -> list[torch.Tensor]:
-        """Power normalisation, cosine window, centred half DFT and interpolation (eq. 3) per block."""
+        """Power normalisation, cosine window, centred half DFT, interpolation (eq. 3)."""
         out = []
         for x, window, spectrum, interp in zip(blocks, self.windows, self.spectra, self.interp):
             # A feature model fed a bad frame must not turn the filter into NaN: zero such values.
             x = torch.nan_to_num(x.to(torch.float32), nan=0.0, posinf=0.0, neginf=0.0)
             s, c, h, w = x.shape
-            # x <- x (H W C / sum |x|^2)^(1/2): mean square 1 per block and sample (extract_features.m)
+            # x <- x (H W C / sum |x|^2)^(1/2): mean square 1 per block, sample (extract_features)
             energy = x.square().sum(dim=(1, 2, 3), keepdim=True)
             x = x * torch.sqrt(h * w * c / (energy + 1e-12)) * window
             out.append(spectrum(x) * interp)
         return out
 
     def _sum_blocks(self, per_block: list[torch.Tensor]) -> torch.Tensor:
-        """Add each block's (..., N_b, Nh_b) into the centre rows / first columns of block 1's grid."""
+        """Add each block's (..., N_b, Nh_b) into the centre rows / first columns of block 1."""
         total = per_block[0].clone()
         for t, off in zip(per_block[1:], self.row_offset[1:]):
             total[..., off:off + t.shape[-2], :t.shape[-1]] += t
@@ -326,7 +337,7 @@ class CCOT:
         frequencies), then out^d = sum_j conj(x_j^d) alpha_j s_j.
         """
         samples = self.memory.matrices()                       # (F_b, C_b, m)
-        alpha = self.memory.weights[:samples[0].shape[-1]].to(device=self.device, dtype=torch.float32)
+        alpha = self.memory.weights[:samples[0].shape[-1]].to(self.device, torch.float32)
         flat = [h.reshape(h.shape[0], -1).T.unsqueeze(1) for h in hf]   # (F_b, 1, C_b)
         scores = torch.bmm(flat[0], samples[0])                 # (F_1, 1, m)
         for b in range(1, len(hf)):
@@ -341,18 +352,18 @@ class CCOT:
         return out
 
     def _rhs(self) -> list[torch.Tensor]:
-        """Right-hand side A^H Gamma y of the normal equations of eq. (6): (sum_j alpha_j conj(x_j)) y."""
+        """Right-hand side A^H Gamma y of eq. (6)'s normal equations: sum_j alpha_j conj(x_j) y."""
         samples = self.memory.matrices()
-        alpha = self.memory.weights[:samples[0].shape[-1]].to(device=self.device, dtype=torch.complex64)
+        alpha = self.memory.weights[:samples[0].shape[-1]].to(self.device, torch.complex64)
         return [torch.conj(x @ alpha).T.reshape(shape) * y
                 for x, y, shape in zip(samples, self.yf, self.memory.shapes)]
 
     def _preconditioner(self) -> list[torch.Tensor]:
         """Diagonal preconditioner from the running sample energy (tracker.m diag_M)."""
         p = self.p
-        return [(1 - p.precond_reg_param) * (p.precond_data_param * e
-                                             + (1 - p.precond_data_param) * e.mean(dim=0, keepdim=True))
-                + p.precond_reg_param * self.reg.energy for e in self.sample_energy]
+        data, reg = p.precond_data_param, p.precond_reg_param
+        return [(1 - reg) * (data * e + (1 - data) * e.mean(dim=0, keepdim=True))
+                + reg * self.reg.energy for e in self.sample_energy]
 
     def _train(self, xf: list[torch.Tensor], iterations: int) -> None:
         self.memory.insert(xf)
@@ -361,8 +372,10 @@ class CCOT:
             self.sample_energy = energy
         else:
             lr = self.p.learning_rate
-            self.sample_energy = [(1 - lr) * e + lr * n for e, n in zip(self.sample_energy, energy)]
-        self.hf = self.cg.solve(self._lhs, self._rhs(), self.hf, self._preconditioner(), iterations)
+            self.sample_energy = [(1 - lr) * e + lr * n
+                                  for e, n in zip(self.sample_energy, energy)]
+        self.hf = self.cg.solve(self._lhs, self._rhs(), self.hf, self._preconditioner(),
+                                iterations)
         for h in self.hf:  # symmetrize_filter.m: the DC column of a real filter is Hermitian
             dc = h[..., 0]
             h[..., 0] = 0.5 * (dc + torch.conj(torch.flip(dc, dims=(-1,))))

@@ -40,7 +40,8 @@ class HalfSpectrum:
     def __init__(self, h: int, w: int, device=None):
         self.h, self.w = h, w
         # Rows of the rfft2 output in centred order; an even H repeats the Nyquist row at the end.
-        self.row_index = torch.cat([torch.arange((h + 1) // 2, h), torch.arange(0, h // 2 + 1)]).to(device)
+        self.row_index = torch.cat([torch.arange((h + 1) // 2, h),
+                                    torch.arange(0, h // 2 + 1)]).to(device)
         self.shape = (odd_size(h), odd_size(w) // 2 + 1)
 
     def __call__(self, x: torch.Tensor) -> torch.Tensor:
@@ -60,7 +61,7 @@ def inner_product(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 
 def mirror_columns(x: torch.Tensor, n: int) -> torch.Tensor:
-    """The n negative columns -n..-1 of a half spectrum (conjugate mirror, rows flipped), in order."""
+    """The negative columns -n..-1 of a half spectrum (conjugate mirror, rows flipped)."""
     m = min(n, x.shape[-1] - 1)
     cols = torch.conj(torch.flip(x[..., 1:m + 1], dims=(-2, -1)))
     if m < n:  # frequencies beyond the filter support are zero

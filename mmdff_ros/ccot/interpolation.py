@@ -31,8 +31,8 @@ def interpolation_coefficients(n: int, a: float, centering: bool = True, half: b
                                device=None) -> torch.Tensor:
     """b^[k] = (1/N) B(k/N) e^{-i pi k / N} for an odd N (``get_interp_fourier.m``), complex64.
 
-    The centring phase moves cell n to t = T (n + 1/2) / N, so the middle cell of an odd map sits at
-    T/2, where the spatial regularisation window has its minimum. half=True: k = 0..(N-1)/2 only.
+    The centring phase moves cell n to t = T (n + 1/2) / N, so the middle cell of an odd map sits
+    at T/2, where the spatial regularisation window has its minimum. half=True: k = 0..(N-1)/2.
     """
     k = frequencies(n, half=half).to(torch.float64)
     b = cubic_kernel_fourier(k / n, a) / n

@@ -1,4 +1,4 @@
-"""Target localisation on the continuous score (``optimize_scores.m``): grid maximum, then Newton."""
+"""Localisation on the continuous score (``optimize_scores.m``): grid maximum, then Newton."""
 from __future__ import annotations
 
 import math
@@ -8,7 +8,8 @@ import torch
 from .fourier import frequencies, sample_fourier_series
 
 
-def optimize_scores(scores_f: torch.Tensor, iterations: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+def optimize_scores(scores_f: torch.Tensor, iterations: int
+                    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     """Maximise s(y, x) = sum_k s^[k] e^{i (k_y y + k_x x)} for each of S score spectra.
 
     scores_f: (S, N, N // 2 + 1) centred half spectra (N odd). Returns (score (S,), dy (S,),
@@ -51,5 +52,7 @@ def optimize_scores(scores_f: torch.Tensor, iterations: int) -> tuple[torch.Tens
     score = torch.where(worse, grid_max.to(torch.float64), score)
     y = torch.where(worse, y0, y)
     x = torch.where(worse, x0, x)
-    wrap = lambda a: (torch.remainder(a + math.pi, 2.0 * math.pi) - math.pi) / (2.0 * math.pi) * n
+
+    def wrap(a):  # angle -> displacement in cells, [-N/2, N/2)
+        return (torch.remainder(a + math.pi, 2.0 * math.pi) - math.pi) / (2.0 * math.pi) * n
     return score, wrap(y), wrap(x), grid

@@ -1,4 +1,4 @@
-"""Spatial regularisation of the filter (the penalty term of paper eq. 5/6, ``get_reg_filter.m``)."""
+"""Spatial regularisation of the filter (penalty term of paper eq. 5/6, ``get_reg_filter.m``)."""
 from __future__ import annotations
 
 import numpy as np
@@ -24,7 +24,7 @@ def regularization_kernel(support_sz: int, target_sz: tuple[float, float], edge:
     wf = np.fft.fft2(window) / window.size
     wf[np.abs(wf) < sparsity_threshold * np.abs(wf).max()] = 0
     sparse_window = np.real(np.fft.ifft2(wf)) * window.size
-    wf[0, 0] += minimum - sparse_window.min()  # the sparse window's minimum is reg_window_min again
+    wf[0, 0] += minimum - sparse_window.min()  # sparse window's minimum is reg_window_min again
     wf = np.fft.fftshift(wf)
     keep_r = ~np.all(wf == 0, axis=1)
     keep_c = ~np.all(wf == 0, axis=0)

@@ -1,4 +1,4 @@
-"""Training-sample memory with decaying prior weights (``update_prior_weights.m``, 'lowest_prior')."""
+"""Training-sample memory with decaying weights (``update_prior_weights.m``, 'lowest_prior')."""
 from __future__ import annotations
 
 import torch
@@ -62,7 +62,3 @@ class SampleMemory:
     def matrices(self) -> list[torch.Tensor]:
         """Per block the (F_b, C_b, used) view of the filled slots."""
         return [s[:, :, :self.used()] for s in self.samples]
-
-    def sample(self, slot: int) -> list[torch.Tensor]:
-        """The stored sample of one slot, per block (C, H, Wh)."""
-        return [s[:, :, slot].T.reshape(c, h, w) for s, (c, h, w) in zip(self.samples, self.shapes)]
