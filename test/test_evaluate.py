@@ -158,3 +158,23 @@ def test_benchmark_report_writes_markdown_even_when_a_tracker_cannot_run(tmp_pat
         assert (tmp_path / 'docs' / 'benchmark_success.png').is_file()
     else:
         assert rc == 1 and 'not run: opencv-contrib not available' in text
+
+
+def test_cli_on_a_bag_with_named_topics(tmp_path, monkeypatch):
+    from rosbags.rosbag2 import StoragePlugin
+    from test_datasets import _write_bag
+    bag = _write_bag(tmp_path / 'rec', StoragePlugin.MCAP)
+    (tmp_path / 'gt.txt').write_text('1,2,10,8\n' * 4)
+    seen = {}
+
+    def fake_evaluate(seqs, output, tracker, params, **kw):
+        seen['seqs'] = seqs
+        return {}
+    monkeypatch.setattr(E, 'evaluate', fake_evaluate)
+    assert E.main([str(bag), '--groundtruth', str(tmp_path / 'gt.txt'), '--output', str(tmp_path),
+                   '--color-topic', '/cam/color/image_raw', '--depth-topic',
+                   '/cam/depth/image_raw']) == 0
+    (seq,) = seen['seqs']
+    assert seq.layout == 'bag' and len(seq) == 4
+    assert E.main([str(bag), '--groundtruth', str(tmp_path / 'gt.txt'), '--output', str(tmp_path),
+                   '--color-topic', '/nope']) == 2

@@ -196,15 +196,17 @@ class _VideoWriter:
             self.writer.release()
 
 
-def resolve_sequences(paths: Sequence[str], groundtruth: Optional[str] = None) -> list[RGBDSequence]:
-    """Load each path; a folder holding several sequences expands to all of them."""
+def resolve_sequences(paths: Sequence[str], groundtruth: Optional[str] = None,
+                      **bag_options) -> list[RGBDSequence]:
+    """Load each path; a folder holding several sequences expands to all of them.
+    ``bag_options`` (color_topic, depth_topic, info_topic, slop) go to the rosbag2 loader."""
     if groundtruth is not None and len(paths) != 1:
         raise EvaluationError('--groundtruth goes with exactly one sequence (a rosbag2 recording)')
     seqs = []
     for p in paths:
         path = Path(p)
         if groundtruth is not None or is_bag(path):
-            seqs.append(load_sequence(path, groundtruth))
+            seqs.append(load_sequence(path, groundtruth, **bag_options))
             continue
         found = find_sequences(path)
         if not found:
@@ -290,6 +292,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--config', help='parameters YAML (config/tracker.yaml format, any subset)')
     ap.add_argument('--device', choices=('cpu', 'cuda', 'auto'), help='default: the config\'s')
     ap.add_argument('--groundtruth', help='ground-truth file for a rosbag2 recording')
+    for kind in ('color', 'depth', 'info'):
+        ap.add_argument(f'--{kind}-topic', help=f'rosbag2: the {kind} topic (default: detected)')
     ap.add_argument('--max-frames', type=int, help='track at most N frames per sequence')
     ap.add_argument('--video', action='store_true', help='write an annotated video per sequence')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
@@ -298,7 +302,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         ap.error('--max-frames must be >= 1')
     try:
         params = build_params(args.config, args.modalities, args.device)
-        seqs = resolve_sequences(args.sequences, args.groundtruth)
+        topics = {f'{k}_topic': getattr(args, f'{k}_topic') for k in ('color', 'depth', 'info')}
+        seqs = resolve_sequences(args.sequences, args.groundtruth,
+                                 **{k: v for k, v in topics.items() if v})
         evaluate(seqs, args.output, args.tracker, params, max_frames=args.max_frames,
                  video=args.video, progress=not args.no_progress)
     except (EvaluationError, DatasetError) as exc:
