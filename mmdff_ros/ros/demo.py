@@ -2,7 +2,7 @@
 
 With no arguments it renders (once; cached under ~/.cache/mmdff_ros/demo) a generated sequence
 with exact ground truth, starts the real ``tracker`` node and a camera node in one process,
-publishes colour + depth + camera_info on the node's default topics (sensor-data QoS, stamps
+publishes colour + depth + camera_info on the node's default topics (reliable QoS, stamps
 from the ROS clock at publish time, like a live driver), gives the first ground-truth box as
 ``initial_bbox``, collects ``~/bbox`` and ``~/status``, and writes an annotated video, the
 predictions and a summary. It prints the pacing mode, fps, end-to-end latency (publish ->
@@ -39,7 +39,8 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import qos_profile_sensor_data, QoSProfile
+from rclpy.qos import QoSProfile
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import CameraInfo, Image
 
 from mmdff_ros.eval import metrics
@@ -56,6 +57,10 @@ DEFAULT_FRAMES = 150
 DEFAULT_SIZE = (640, 480)
 DEFAULT_OUTPUT = Path('out') / 'demo'
 RESULT_QOS = QoSProfile(depth=100)  # reliable and deep: every result is counted
+# Reliable inputs (the node's reliable_qos, like RealSense's default): best effort may lose
+# the first samples after matching, which would stall lock-step pacing; drops under load are
+# still the node's own (it keeps the newest pair), and counted.
+INPUT_QOS = QoSProfile(depth=5)
 
 
 class DemoError(ValueError):
@@ -131,7 +136,7 @@ class DemoCamera(Node):
     def __init__(self, tracker: Node, frame_id: str = DEFAULT_FRAME_ID, **node_kwargs):
         super().__init__('demo_camera', **node_kwargs)
         self.frame_id = frame_id
-        self.pubs = {topic: self.create_publisher(msgtype, topic, qos_profile_sensor_data)
+        self.pubs = {topic: self.create_publisher(msgtype, topic, INPUT_QOS)
                      for topic, msgtype in ((INFO_TOPIC, CameraInfo), (COLOR_TOPIC, Image),
                                             (DEPTH_TOPIC, Image))}
         self.bbox_topic = tracker.resolve_topic_name('~/bbox')
@@ -260,14 +265,17 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
     mode = 'lock-step' if rate == 0 else f'{rate:g} Hz'
 
     context = rclpy.Context()
-    rclpy.init(context=context)
+    # Ctrl-C raises KeyboardInterrupt in the spin loop below (clean stop in ``finally``)
+    # instead of rclpy's handler invalidating the context under the publisher thread.
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
     tracker = camera = None
     stop = threading.Event()
     try:
         cli = ['--ros-args', '--params-file', str(params_file)] if params_file else None
         tracker = TrackerNode(tracker_factory, context=context, cli_args=cli,
-                              parameter_overrides=[Parameter('initial_bbox', value=init_box)])
+                              parameter_overrides=[Parameter('initial_bbox', value=init_box),
+                                                   Parameter('reliable_qos', value=True)])
         camera = DemoCamera(tracker, context=context)
         executor.add_node(tracker)
         executor.add_node(camera)
@@ -304,9 +312,6 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
         wall = time.monotonic() - wall0
         counts = dict(tracker.counts)
         device, model = tracker.device, tracker.model
-    except KeyboardInterrupt:
-        stop.set()
-        raise
     finally:
         stop.set()
         executor.shutdown(timeout_sec=1.0)

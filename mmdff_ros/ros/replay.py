@@ -24,6 +24,7 @@ from typing import Callable, Iterator, Mapping, Optional, Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
 from rclpy.qos import (HistoryPolicy, qos_profile_sensor_data, QoSProfile,
                        ReliabilityPolicy)
@@ -225,6 +226,14 @@ class BagPlayer:
                 self._publish_clock(first_ns + int(elapsed * 1e9))
 
 
+def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    """(own arguments, ``--ros-args ...``). Ours may contain ``old:=new``, which rcl would take
+    for a (deprecated) remap rule of the node itself, so only the ROS part goes to rclpy."""
+    argv = list(argv)
+    k = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
+    return argv[:k], argv[k:]
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog='replay', description=__doc__.split('\n\n')[0],
@@ -250,9 +259,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    args = build_parser().parse_args(rclpy.utilities.remove_ros_args(['replay'] + argv)[1:])
-    rclpy.init(args=['replay'] + argv)
+    own, ros = split_ros_args(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(own)
+    # Without rclpy's SIGINT handler Ctrl-C raises KeyboardInterrupt here (a clean stop)
+    # instead of invalidating the context under a publish.
+    rclpy.init(args=['replay'] + ros, signal_handler_options=SignalHandlerOptions.NO)
     node = Node('replay')
     try:
         player = BagPlayer(node, args.bag, rate=args.rate, loop=args.loop,
