@@ -219,8 +219,10 @@ def test_tracker_exception_is_logged_and_the_node_goes_on(harness):
     h = harness(tracker_factory=RaisingTracker, initial_bbox=BOX)
     h.send()
     stamp = _publish(h)
-    assert h.spin_until(lambda: any(line.startswith('tracker: RuntimeError: boom')
-                                    for line in h.logs), WAIT)
+    assert h.spin_until(lambda: any(
+        line.startswith('tracker: RuntimeError: boom inside the tracker (at '
+                        'test_node_bad_input.py:') and 'in track); frame dropped' in line
+        for line in h.logs), WAIT), h.logs
     values = h.diagnostics(lambda v: int(v.get('error tracker: exception', 0)) == 1)
     assert values['errors_total'] == '1'
     assert polygon_box(h.bbox_for(h.send())) == tuple(BOX)

@@ -23,6 +23,7 @@ import re
 import sys
 import threading
 import time
+import traceback
 from typing import Any, Callable, Optional
 
 import cv2
@@ -382,8 +383,10 @@ class TrackerNode(Node):
             try:
                 self._process(pair, camera_info, reset, box, epoch)
             except Exception as exc:  # the node must survive anything the tracker raises
-                self.problems.report('tracker', 'exception', f'{type(exc).__name__}: {exc}',
-                                     'frame dropped')
+                where = traceback.extract_tb(exc.__traceback__)[-1]
+                self.problems.report('tracker', 'exception', f'{type(exc).__name__}: {exc} (at '
+                                     f'{Path(where.filename).name}:{where.lineno} in '
+                                     f'{where.name})', 'frame dropped')
 
     def _frame(self, pair: _Pair, camera_info) -> Optional[Frame]:
         """The Frame for a synchronized pair, or None (reported) when it is unusable."""
