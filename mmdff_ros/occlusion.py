@@ -547,13 +547,16 @@ class DepthScale:
     """Depth-aided scale state: reference (depth, scale) and the smoothed factor."""
 
     def __init__(self, params=None):
-        p = _params_or_default(params).depth_scale
+        params = _params_or_default(params)
+        p = params.depth_scale
         if p.mode not in ('off', 'replace', 'combine'):
             raise ValueError(f"depth_scale.mode must be off, replace or combine, got {p.mode!r}")
         self.mode = p.mode
         self.smoothing = float(p.smoothing)
         self.min_factor, self.max_factor = float(p.min_factor), float(p.max_factor)
-        self.combine_step, self.combine_scales = float(p.combine_step), int(p.combine_scales)
+        # combine: C-COT's own scale set (ccot.scale_step, ccot.number_of_scales), re-centred
+        self.combine_step = float(params.ccot.scale_step)
+        self.combine_scales = int(params.ccot.number_of_scales)
         self.reset()
 
     def reset(self) -> None:

@@ -120,7 +120,7 @@ class MMDFFTracker:
         self._search_factor = decision.search_factor if decision.redetect else 1.0
         self._prev = frame
         timings['total'] = (time.perf_counter() - t0) * 1e3
-        box = (ccot.box if decision.commit else _box_of(det)) if decision.report_box else None
+        box = ccot.box if decision.report_box else None  # not committed: hold the position
         debug = None
         if self.debug:
             debug = {'response': det.response}
