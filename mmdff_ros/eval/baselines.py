@@ -15,10 +15,11 @@ import cv2
 from ..frame import LOST, TRACKING, Frame, TrackResult, validate_box
 
 BASELINES = ('csrt', 'kcf')
-INSTALL_HINT = ('install the peers extra in a separate environment: python3.11 -m venv .venv-peers '
-                '&& .venv-peers/bin/pip install -e ".[peers]" (opencv-contrib-python-headless '
-                'provides the same cv2 module as opencv-python-headless; never install both into '
-                'one environment), or run ./run.sh report, which does this')
+INSTALL_HINT = ('install the peers extra in a separate environment: '
+                'python3.11 -m venv .venv-peers && .venv-peers/bin/pip install -e ".[peers]" '
+                '(opencv-contrib-python-headless provides the same cv2 module as '
+                'opencv-python-headless; never install both into one environment), or run '
+                './run.sh report, which does this')
 
 
 class BaselineUnavailable(RuntimeError):

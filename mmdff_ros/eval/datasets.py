@@ -236,7 +236,8 @@ def load_ptb(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSeq
     try:
         meta = json.loads(meta_file.read_text())
     except (OSError, ValueError) as exc:
-        raise DatasetError(f'{path}: not a PTB sequence (cannot read frames.json: {exc})') from None
+        raise DatasetError(f'{path}: not a PTB sequence (cannot read frames.json: {exc})'
+                           ) from None
     try:
         k = np.asarray(meta['K'], dtype=np.float64).reshape(-1)
         K = Intrinsics(k[0], k[4], k[2], k[5])
@@ -332,7 +333,8 @@ def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional
 
     with open_reader() as reader:
         topics = {c.topic: c.msgtype for c in reader.connections}
-        ct = _pick_topic(topics, color_topic, 'colour', ('color', 'rgb', 'image'), IMAGE_TYPE, root)
+        ct = _pick_topic(topics, color_topic, 'colour', ('color', 'rgb', 'image'), IMAGE_TYPE,
+                         root)
         dt = _pick_topic(topics, depth_topic, 'depth', ('depth',), IMAGE_TYPE, root)
         infos = [t for t, ty in topics.items() if ty == INFO_TYPE]
         it = info_topic or next((t for t in infos if t.rsplit('/', 2)[0] == ct.rsplit('/', 2)[0]),
@@ -345,7 +347,8 @@ def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional
             msg = store.deserialize_cdr(raw, conn.msgtype)
             if conn.topic == it:
                 if K is None and any(msg.k):
-                    K = Intrinsics(float(msg.k[0]), float(msg.k[4]), float(msg.k[2]), float(msg.k[5]))
+                    k = [float(v) for v in msg.k]
+                    K = Intrinsics(k[0], k[4], k[2], k[5])
             else:
                 stamps[conn.topic].append(_stamp(msg))
     pairs = _pair_by_stamp(stamps[ct], stamps[dt], slop)

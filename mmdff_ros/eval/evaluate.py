@@ -152,7 +152,8 @@ def success_plot(results: Sequence[SequenceResult], path: Path, title: str) -> N
                 label=f'{r.name} [{np.nanmean(curve) * 100:.1f}]')
     pooled = metrics.success_curve([b for r in results for b in r.boxes],
                                    [g for r in results for g in r.groundtruth])
-    ax.plot(metrics.AUC_THRESHOLDS, pooled, 'k', lw=2.5, label=f'all [{np.nanmean(pooled) * 100:.1f}]')
+    ax.plot(metrics.AUC_THRESHOLDS, pooled, 'k', lw=2.5,
+            label=f'all [{np.nanmean(pooled) * 100:.1f}]')
     ax.set(xlabel='overlap threshold', ylabel='success rate', xlim=(0, 1), ylim=(0, 1.02),
            title=title)
     ax.grid(alpha=0.3)
@@ -214,7 +215,8 @@ def resolve_sequences(paths: Sequence[str], groundtruth: Optional[str] = None,
         seqs.extend(load_sequence(f) for f in found)
     names = [s.name for s in seqs]
     if len(set(names)) != len(names):
-        raise EvaluationError(f'sequence names must be unique (they name the output folders): {names}')
+        raise EvaluationError('sequence names must be unique (they name the output folders): '
+                              f'{names}')
     return seqs
 
 
@@ -247,7 +249,8 @@ def evaluate(sequences: Sequence[RGBDSequence], output: str | Path, tracker_name
     for seq in sequences:
         folder = output / seq.name
         folder.mkdir(parents=True, exist_ok=True)
-        r = run_sequence(tracker, seq, max_frames, folder / 'video.mp4' if video else None, progress)
+        r = run_sequence(tracker, seq, max_frames, folder / 'video.mp4' if video else None,
+                         progress)
         write_sequence(r, folder)
         results.append(r)
     summary = {'tracker': tracker_name, 'config': params.flat(),
@@ -267,11 +270,13 @@ def _pct(v) -> str:
 
 def format_table(summary: dict) -> str:
     """Plain-text tables: per-sequence metrics, the overall row, the stage medians."""
-    rows = [f'{"sequence":<24} {"frames":>6} {"SR%":>6} {"AUC%":>6} {"P@20%":>6} {"F%":>6} {"fps":>7}']
+    rows = [f'{"sequence":<24} {"frames":>6} {"SR%":>6} {"AUC%":>6} {"P@20%":>6} {"F%":>6} '
+            f'{"fps":>7}']
     items = list(summary['sequences'].items()) + [('OVERALL', summary['overall'])]
     for name, m in items:
         fps = '      -' if m['fps'] is None else f'{m["fps"]:7.2f}'
-        rows.append(f'{name:<24} {m["frames"]:>6} {_pct(m["success_rate"]):>6} {_pct(m["auc"]):>6} '
+        rows.append(f'{name:<24} {m["frames"]:>6} {_pct(m["success_rate"]):>6} '
+                    f'{_pct(m["auc"]):>6} '
                     f'{_pct(m["precision_20px"]):>6} {_pct(m["f_score"]):>6} {fps}')
     stages = summary['overall']['stages_ms']
     rows.append('median ms per frame: ' + ', '.join(

@@ -1,9 +1,9 @@
 """Rendered RGB-D sequences with exact ground truth (ROS-free).
 
-A pinhole camera (1.3 m above the floor, pitched 12 degrees down, f = 550 px at 640 x 480) looks into
-a closed room (floor, ceiling, three walls: gravity and height are meaningful for HHA) with static
-clutter boxes. The target is a textured cuboid moving in 3-D; every surface is ray-cast per pixel,
-so colour and depth agree exactly. Each attribute is one named scenario (``ATTRIBUTES``).
+A pinhole camera (1.3 m above the floor, pitched 12 degrees down, f = 550 px at 640 x 480) looks
+into a closed room (floor, ceiling, three walls: gravity and height are meaningful for HHA) with
+static clutter boxes. The target is a textured cuboid moving in 3-D; every surface is ray-cast per
+pixel, so colour and depth agree exactly. Each attribute is one named scenario (``ATTRIBUTES``).
 
 Depth is made Kinect-like: Gaussian noise with the DS-KCF noise model
 sigma(z) = 2.3 + 0.00055 z + 2.35e-6 z^2 (mm, z in mm; tracker-facts section 7), holes at depth
@@ -11,7 +11,7 @@ discontinuities and in the projector shadow left of near objects, random dropout
 valid range [0.5, 4.5] m, and quantisation to millimetres.
 
 Ground truth (the definition every test and metric here relies on): the box is the bounding box of
-the target's full projected silhouette (convex hull of its 8 projected corners, which is exact for a
+the target's full projected silhouette (convex hull of its 8 projected corners, exact for a
 cuboid), clipped to the image, in the (x, y, w, h) top-left convention where pixel (i, j) spans
 [i, i+1) x [j, j+1). It is ``None`` while less than ``MIN_VISIBLE_FRACTION`` of the silhouette area
 is visible in the image (fully occluded or out of view).
@@ -37,7 +37,8 @@ FOCAL_640 = 550.0             # focal length (px) at 640 px width; scales with t
 CAMERA_HEIGHT = 1.3           # m above the floor
 CAMERA_PITCH = math.radians(12.0)  # downward tilt
 ROOM = dict(x_min=-2.6, x_max=2.6, ceiling=2.7, back=4.2)  # floor at y = 0, world y up
-DOOR = dict(x_min=0.9, x_max=1.8, top=2.0, corridor=6.5)  # open door in the back wall: beyond range
+# An open door in the back wall shows a corridor beyond the depth range.
+DOOR = dict(x_min=0.9, x_max=1.8, top=2.0, corridor=6.5)
 DEPTH_RANGE = (0.5, 4.5)      # m; outside -> NaN (Kinect-like working range)
 MIN_VISIBLE_FRACTION = 0.1    # GT absent below this visible fraction of the silhouette
 LIGHT_DIR = np.array([-0.35, 0.85, -0.4])  # towards the light (world), normalised below
@@ -52,7 +53,7 @@ class GeneratorError(ValueError):
 
 @dataclass
 class GeneratedSequence:
-    """A rendered sequence: ``boxes[i]`` is the exact ground truth of ``frames[i]`` (None: absent)."""
+    """A rendered sequence; ``boxes[i]``: exact ground truth of ``frames[i]`` (None: absent)."""
     name: str
     frames: list[Frame]
     boxes: list[Optional[Box]]
@@ -73,7 +74,8 @@ class Cuboid:
         return _rot_y(self.yaw)
 
     def corners(self) -> np.ndarray:
-        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)],
+                         float)
         return self.center + (signs * self.half) @ self.rotation().T
 
 
@@ -105,7 +107,8 @@ def _rot_z(a: float) -> np.ndarray:
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
-def camera_rotation(yaw: float = 0.0, pitch: float = CAMERA_PITCH, roll: float = 0.0) -> np.ndarray:
+def camera_rotation(yaw: float = 0.0, pitch: float = CAMERA_PITCH,
+                    roll: float = 0.0) -> np.ndarray:
     """R_wc for a camera yawed left/right, pitched down by ``pitch`` and rolled about its axis."""
     flip = np.diag([1.0, -1.0, 1.0])  # camera y is down, world y is up
     return _rot_y(yaw) @ _rot_x(pitch) @ flip @ _rot_z(roll)
@@ -123,7 +126,8 @@ def _palette(rng: np.random.Generator, n: int = 5) -> np.ndarray:
     return rgb.astype(np.float64)
 
 
-def make_texture(rng: np.random.Generator, palette: np.ndarray, size: int = TEXTURE_SIZE) -> np.ndarray:
+def make_texture(rng: np.random.Generator, palette: np.ndarray,
+                 size: int = TEXTURE_SIZE) -> np.ndarray:
     """Blobby low-frequency colour field + random shapes from ``palette`` + fine grain (uint8 RGB).
 
     Textures drawn from the same palette look alike (that is what makes a distractor similar)."""
@@ -159,7 +163,8 @@ def _room_textures(rng: np.random.Generator) -> dict[str, np.ndarray]:
     wall_low = cv2.resize(rng.random((8, 8)).astype(np.float32), (400, 400),
                           interpolation=cv2.INTER_CUBIC)
     wall = np.stack([200 + 25 * wall_low, 195 + 20 * wall_low, 180 + 10 * wall_low], axis=2)
-    wall = np.ascontiguousarray(np.clip(wall + rng.normal(0, 5, wall.shape), 0, 255).astype(np.uint8))
+    wall = np.clip(wall + rng.normal(0, 5, wall.shape), 0, 255)
+    wall = np.ascontiguousarray(wall.astype(np.uint8))
     for _ in range(3):  # posters: textured rectangles on the wall
         poster = make_texture(rng, _palette(rng), 96)
         x, y = (int(v) for v in rng.integers(10, 290, 2))
@@ -234,7 +239,8 @@ class Renderer:
                                   cv2.BORDER_WRAP)
             normal[hit, axis] = sign
             if axis == 2:  # the open door shows a corridor beyond the depth range
-                door = (p[:, 0] > DOOR['x_min']) & (p[:, 0] < DOOR['x_max']) & (p[:, 1] < DOOR['top'])
+                door = ((p[:, 0] > DOOR['x_min']) & (p[:, 0] < DOOR['x_max'])
+                        & (p[:, 1] < DOOR['top']))
                 rows, cols = np.nonzero(hit)
                 rows, cols = rows[door], cols[door]
                 depth[rows, cols] = (DOOR['corridor'] - o[2]) / d[rows, cols, 2]
@@ -367,7 +373,7 @@ def ground_truth(silhouette: Optional[np.ndarray], visible_px: int, width: int,
 # ----------------------------------------------------------------------------- scenarios
 
 def _height_for_row(z: float, row_angle: float = 0.0) -> float:
-    """World height that appears at the image row ``row_angle`` rad below the optical axis at depth z."""
+    """World height seen at depth z on the image row ``row_angle`` rad below the optical axis."""
     return CAMERA_HEIGHT - z * math.tan(CAMERA_PITCH + row_angle)
 
 
@@ -417,7 +423,8 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int):
             x = -0.3 + 0.6 * u
             z, row = 2.2, 0.0
             panel_half = np.array([0.35, 0.8, 0.03])
-            extra.append(Cuboid(np.array([1.2 - 2.4 * u, 0.8, 1.4]), panel_half, 0.0, occluder_tex))
+            extra.append(Cuboid(np.array([1.2 - 2.4 * u, 0.8, 1.4]), panel_half, 0.0,
+                                occluder_tex))
         elif attribute == 'partial_occlusion':  # similar box passes in front, covering ~half
             x = 0.1 * math.sin(2 * math.pi * s / 4.0 + phase[0])
             z, row = 2.2, 0.0
@@ -431,7 +438,8 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int):
             light = np.array([math.sin(2 * math.pi * u) * 0.8, 0.8, -0.4])
         elif attribute == 'camera_motion':  # pan +-14 degrees with hand-held shake
             yaw_cam = 0.25 * math.sin(2 * math.pi * s / 3.0)
-            yaw_cam += 0.012 * math.sin(2 * math.pi * s * 4.7) + 0.008 * math.sin(2 * math.pi * s * 7.3)
+            yaw_cam += (0.012 * math.sin(2 * math.pi * s * 4.7)
+                        + 0.008 * math.sin(2 * math.pi * s * 7.3))
             roll_cam = 0.01 * math.sin(2 * math.pi * s * 3.1)
             cam_pos = cam_pos + np.array([0.03 * math.sin(2 * math.pi * s * 2.3),
                                           0.02 * math.sin(2 * math.pi * s * 5.1), 0.0])
@@ -459,7 +467,8 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
     Motion is defined in seconds (30 Hz stamps); scheduled events (occluder passes, dimming, the
     depth sweep) in fractions of the sequence, so short sequences still contain them."""
     if attribute not in ATTRIBUTES:
-        raise GeneratorError(f'unknown attribute {attribute!r}; choose from {", ".join(ATTRIBUTES)}')
+        raise GeneratorError(f'unknown attribute {attribute!r}; '
+                             f'choose from {", ".join(ATTRIBUTES)}')
     if n_frames < 1:
         raise GeneratorError(f'n_frames must be >= 1, got {n_frames}')
     width, height = (int(v) for v in size)
@@ -473,7 +482,8 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
     for i in range(n_frames):
         noise = np.random.default_rng([seed, ATTRIBUTES.index(attribute), i])
         colour, depth, ids, silhouettes = renderer.render(scene_at(i))
-        box, fraction = ground_truth(silhouettes[0], int(np.count_nonzero(ids == 0)), width, height)
+        visible_px = int(np.count_nonzero(ids == 0))
+        box, fraction = ground_truth(silhouettes[0], visible_px, width, height)
         frames.append(Frame(sensor_colour(colour, noise), sensor_depth(depth, noise), K, i / FPS))
         boxes.append(box)
         fractions.append(fraction)
@@ -491,10 +501,13 @@ def write_vot_rgbd(seq: GeneratedSequence, folder: str | Path) -> Path:
     (folder / 'color').mkdir(parents=True, exist_ok=True)
     (folder / 'depth').mkdir(parents=True, exist_ok=True)
     for i, frame in enumerate(seq.frames, start=1):
-        cv2.imwrite(str(folder / 'color' / f'{i:08d}.png'), cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR))
+        cv2.imwrite(str(folder / 'color' / f'{i:08d}.png'),
+                    cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR))
         mm = np.nan_to_num(np.round(frame.depth * 1000.0), nan=0.0)
-        cv2.imwrite(str(folder / 'depth' / f'{i:08d}.png'), np.clip(mm, 0, 65535).astype(np.uint16))
-    lines = ['nan,nan,nan,nan' if b is None else ','.join(f'{v:.4f}' for v in b) for b in seq.boxes]
+        cv2.imwrite(str(folder / 'depth' / f'{i:08d}.png'),
+                    np.clip(mm, 0, 65535).astype(np.uint16))
+    lines = ['nan,nan,nan,nan' if b is None else ','.join(f'{v:.4f}' for v in b)
+             for b in seq.boxes]
     (folder / 'groundtruth.txt').write_text('\n'.join(lines) + '\n')
     K = seq.frames[0].intrinsics
     (folder / 'intrinsics.txt').write_text(f'{K.fx} {K.fy} {K.cx} {K.cy}\n')
