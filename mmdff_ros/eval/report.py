@@ -253,8 +253,8 @@ def render_markdown(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequen
               'SR: PTB success rate (IoU > 0.5; an absent target counts only if the tracker '
               'reports it absent). AUC: OTB success-plot area (thresholds 0:0.05:1, '
               'visible-target frames). P@20: centre error <= 20 px. F: VOT long-term F-score '
-              '(tracker score as confidence). All in %, pooled over all frames (frame-weighted). fps: track() calls '
-              'only. The last columns are the SR per sequence.', '',
+              '(tracker score as confidence). All in %, pooled over all frames (frame-weighted). '
+              'fps: track() calls only. The last columns are the SR per sequence.', '',
               '| tracker | frames/seq | SR | AUC | P@20 | F | fps | ' + ' | '.join(seq_names)
               + ' |',
               '|---|---:|---:|---:|---:|---:|---:|' + '---:|' * len(seq_names)]
