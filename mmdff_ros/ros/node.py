@@ -33,7 +33,7 @@ import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSPolicyKind, QoSProfile, ReliabilityPolicy
@@ -43,7 +43,7 @@ from std_srvs.srv import Trigger
 
 from mmdff_ros.frame import (Frame, IDLE, InputError, LOST, OCCLUDED, TRACKING, TrackResult,
                              validate_box)
-from mmdff_ros.params import default_config_path, load_params, ParamError, Params
+from mmdff_ros.params import default_config_path, load_params, Params
 from mmdff_ros.ros.diagnostics import (ERROR, make_array, make_status, OK, ProblemLog, RateMeter,
                                        WARN)
 from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
@@ -216,7 +216,10 @@ class TrackerNode(Node):
         if tracker_factory is None:
             from mmdff_ros.tracker import create_tracker as tracker_factory
         self.tracker = tracker_factory(p)
-        self.device = str(getattr(self.tracker, 'device', p.device))
+        # Build the feature model now (the MMDFF tracker does it lazily): loading weights takes
+        # seconds that would otherwise delay the first frame, and bad settings surface here.
+        features = getattr(self.tracker, 'features', None)
+        self.device = str(getattr(features, 'device', getattr(self.tracker, 'device', p.device)))
         self.model = f'{p.features.backbone} [{", ".join(p.features.modalities)}]'
 
         # State shared between callbacks and the worker (guarded by _cond).
@@ -550,9 +553,8 @@ def main(args=None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (NodeConfigError, ParamError, InvalidParameterTypeException,
-            InvalidParameterValueException) as exc:
-        print(f'tracker: bad parameter: {exc}', file=sys.stderr)
+    except (ValueError, ParameterException) as exc:  # NodeConfigError, ParamError, ...
+        print(f'tracker: cannot start: {exc}', file=sys.stderr)
         return 1
     finally:
         if node is not None:
