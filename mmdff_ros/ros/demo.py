@@ -232,13 +232,15 @@ def _draw(frame: Frame, index: int, n: int, gt, pred, state: str, score: float,
     colour = STATE_COLOURS.get(state, (255, 255, 255))
     if pred is not None:
         rect(pred, colour, 2 if processed else 1)
-    text = f'{index + 1}/{n} {state} {score:.2f}'
+    text = f'{index + 1}/{n} {state} score {score:.2f}'
     if gt is not None or pred is not None:
         text += f' IoU {metrics.iou(pred, gt) if gt and pred else 0.0:.2f}'
     text += f' {latency_ms:.0f} ms' if processed and latency_ms is not None else ' (dropped)'
-    scale = max(0.35, img.shape[1] / 1200.0)
-    cv2.putText(img, text, (6, int(22 * scale / 0.5)), cv2.FONT_HERSHEY_SIMPLEX, scale, colour,
-                1, cv2.LINE_AA)
+    scale = max(0.35, img.shape[1] / 900.0)
+    (_, text_h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
+    cv2.rectangle(img, (0, 0), (img.shape[1] - 1, text_h + base + 8), (0, 0, 0), -1)
+    cv2.putText(img, text, (6, text_h + 4), cv2.FONT_HERSHEY_SIMPLEX, scale, colour, 1,
+                cv2.LINE_AA)
     return img
 
 
