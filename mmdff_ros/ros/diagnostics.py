@@ -23,7 +23,7 @@ def _text(value: Any) -> str:
 
 def make_status(name: str, level: bytes, message: str, values: Mapping[str, Any],
                 hardware_id: str = '') -> DiagnosticStatus:
-    """A DiagnosticStatus with ``values`` as key/value strings (floats: 4 significant digits)."""
+    """Build a DiagnosticStatus; ``values`` become key/value strings (floats: 4 digits)."""
     return DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id,
                             values=[KeyValue(key=str(k), value=_text(v))
                                     for k, v in values.items()])

@@ -89,7 +89,7 @@ def image_to_numpy(msg: Image) -> np.ndarray:
 
 
 def color_to_rgb(msg: Image) -> np.ndarray:
-    """A colour Image (rgb8, bgr8, rgba8, bgra8, mono8) as H x W x 3 uint8 RGB."""
+    """Convert a colour Image (rgb8, bgr8, rgba8, bgra8, mono8) to H x W x 3 uint8 RGB."""
     if msg.encoding not in COLOR_ENCODINGS:
         raise ImageConversionError(f'colour image has encoding {msg.encoding!r}; expected one of '
                                    f'{", ".join(COLOR_ENCODINGS)}', 'encoding')
@@ -99,7 +99,7 @@ def color_to_rgb(msg: Image) -> np.ndarray:
 
 
 def depth_to_metres(msg: Image) -> np.ndarray:
-    """A depth Image (REP 118) as H x W float32 metres, NaN where invalid.
+    """Convert a depth Image (REP 118) to H x W float32 metres, NaN where invalid.
 
     16UC1: millimetres, 0 = invalid. 32FC1: metres, non-finite = invalid; values <= 0 are also
     treated as invalid (no sensor measures a zero or negative distance, and some drivers use 0).
@@ -151,7 +151,7 @@ def numpy_to_image(array_: np.ndarray, encoding: str, header=None) -> Image:
 
 
 def camera_info_to_intrinsics(msg: CameraInfo) -> Intrinsics:
-    """The pinhole model of a CameraInfo (K row-major: fx 0 cx / 0 fy cy / 0 0 1)."""
+    """Read the pinhole model of a CameraInfo (K row-major: fx 0 cx / 0 fy cy / 0 0 1)."""
     k = [float(v) for v in msg.k]
     if not any(k):
         raise ImageConversionError('camera_info K is all zero (uncalibrated camera or an '
@@ -164,7 +164,7 @@ def camera_info_to_intrinsics(msg: CameraInfo) -> Intrinsics:
 
 def intrinsics_to_camera_info(intrinsics: Intrinsics, width: int, height: int,
                               header=None) -> CameraInfo:
-    """A distortion-free CameraInfo (plumb_bob, D = 0) for the given pinhole model and size."""
+    """Build a distortion-free CameraInfo (plumb_bob, D = 0) for a pinhole model and size."""
     msg = CameraInfo()
     if header is not None:
         msg.header = header

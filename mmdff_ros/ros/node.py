@@ -68,7 +68,7 @@ def stamp_ns(stamp) -> int:
 
 
 def _plain(value: Any) -> Any:
-    """rclpy returns arrays as array.array or tuples; params wants lists."""
+    """Convert rclpy's array.array / tuple parameter values to the lists params expects."""
     return list(value) if isinstance(value, (array.array, tuple, list)) else value
 
 
@@ -150,7 +150,7 @@ STATE_COLOURS = {TRACKING: (0, 200, 0), OCCLUDED: (0, 160, 255), LOST: (0, 0, 25
 
 
 def _panel(image: Optional[np.ndarray], side: int, label: str) -> np.ndarray:
-    """A side x side BGR panel of a uint8 image (grey or RGB) or a float map (min-max, JET)."""
+    """Draw a side x side BGR panel of a uint8 image (grey, RGB) or a float map (min-max, JET)."""
     if image is None or not isinstance(image, np.ndarray) or image.ndim not in (2, 3) \
             or image.size == 0:
         panel = np.zeros((side, side, 3), np.uint8)
@@ -174,8 +174,11 @@ def _panel(image: Optional[np.ndarray], side: int, label: str) -> np.ndarray:
 
 
 def render_debug(rgb: np.ndarray, result: TrackResult) -> np.ndarray:
-    """The frame (BGR) with box, state and score, and to its right the fused-feature and
-    response-map panels from ``result.debug`` (n/a when the tracker gave none)."""
+    """Draw the debug image: the frame (BGR) with box, state and score, then two panels.
+
+    To the right: the fused-feature and response-map panels from ``result.debug`` (n/a when
+    the tracker gave none).
+    """
     frame = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
     colour = STATE_COLOURS.get(result.state, (255, 255, 255))
     if result.box is not None:
@@ -392,7 +395,7 @@ class TrackerNode(Node):
                                      f'{where.name})', 'frame dropped')
 
     def _frame(self, pair: _Pair, camera_info) -> Optional[Frame]:
-        """The Frame for a synchronized pair, or None (reported) when it is unusable."""
+        """Build the Frame of a synchronized pair; None (reported) when it is unusable."""
         h, w = pair.rgb.shape[:2]
         if pair.depth.shape != (h, w):
             dh, dw = pair.depth.shape

@@ -85,6 +85,6 @@ class ApproximateTimeSync:
                 queue.clear()
 
     def queued(self) -> list[int]:
-        """Number of messages waiting in each input queue."""
+        """Count the messages waiting in each input queue."""
         with self._lock:
             return [len(q) for q in self._queues]
