@@ -275,6 +275,11 @@ def test_every_yaml_parameter_is_declared_and_overrides_reach_the_tracker(harnes
     assert slop.read_only and 'ApproximateTime' in slop.description  # the yaml comment
 
 
+def test_unknown_parameter_names_are_reported(harness):
+    h = harness(slopp=0.05)  # a typo: rclpy alone would ignore it silently
+    assert h.node.problems.snapshot() == {'parameters: unknown': 1}
+
+
 # ---------------------------------------------------------------------- outputs and control
 
 

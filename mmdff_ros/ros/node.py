@@ -216,6 +216,11 @@ class TrackerNode(Node):
         p = self.params
         _check_node_params(p)
         self.problems = ProblemLog(self.get_logger().warning, p.log_throttle)
+        # rclpy silently ignores overrides of undeclared names: a typo would go unnoticed.
+        for name in sorted(set(getattr(self, '_parameter_overrides', {})) - set(p.flat())):
+            if name != 'use_sim_time' and not name.startswith('qos_overrides.'):
+                self.problems.report('parameters', 'unknown', f'{name!r} is not a parameter '
+                                     'of this node (see config/tracker.yaml)', 'ignored')
         if tracker_factory is None:
             from mmdff_ros.tracker import create_tracker as tracker_factory
         self.tracker = tracker_factory(p)
