@@ -13,7 +13,9 @@ Pacing: ``--rate 0`` (default) is lock-step: each frame is published when the no
 the previous one, so no frame is dropped and the accuracy is the tracker's own; the printed
 throughput says what fraction of a 30 Hz camera the node keeps up with. ``--rate 30`` paces
 like a 30 Hz camera: the node drops what it cannot process (its drop counter), and the
-accuracy then counts a dropped frame with the last box the node had published.
+accuracy then counts a dropped frame with the last box the node had published. In that mode
+all messages are encoded before the clock starts (held in memory), so the camera side costs
+only the stamping and publishing, as a driver in another process would.
 """
 from __future__ import annotations
 
@@ -152,12 +154,18 @@ class DemoCamera(Node):
         return (all(p.get_subscription_count() > 0 for p in self.pubs.values())
                 and self.count_publishers(self.bbox_topic) > 0)
 
-    def publish_frame(self, index: int, frame: Frame) -> None:
-        """Publish one frame stamped with the ROS clock now (a live driver's stamp)."""
-        now = self.get_clock().now().nanoseconds
-        color, depth, info = frame_messages(frame, now, self.frame_id)
+    def prepare(self, frame: Frame) -> tuple:
+        """The (colour, depth, camera_info) messages of a frame, to be stamped at publish."""
+        return frame_messages(frame, 0, self.frame_id)
+
+    def publish_frame(self, index: int, msgs: tuple) -> None:
+        """Publish prepared messages stamped with the ROS clock now (a live driver's stamp)."""
+        now = self.get_clock().now()
+        color, depth, info = msgs
+        for msg in msgs:
+            msg.header.stamp = now.to_msg()
         with self.cond:
-            self.sent[now] = _Sent(index, time.monotonic())
+            self.sent[now.nanoseconds] = _Sent(index, time.monotonic())
         for topic, msg in ((INFO_TOPIC, info), (COLOR_TOPIC, color), (DEPTH_TOPIC, depth)):
             self.pubs[topic].publish(msg)  # camera_info first, as seq2bag writes it
 
@@ -291,16 +299,20 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
                ' (camera-like; the node drops what it cannot keep up with)')
             + f', initial box {init_box}')
 
+        frames = (camera.prepare(f) for f in itertools.islice(seq.frames(), n))
+        if rate > 0:  # decode and encode beforehand: the pacing thread only stamps + publishes
+            frames = list(frames)
+
         def publish_all():
             t0 = time.monotonic()
-            for i, frame in enumerate(itertools.islice(seq.frames(), n)):
+            for i, msgs in enumerate(frames):
                 if stop.is_set():
                     return
                 if rate > 0:
                     delay = t0 + i / rate - time.monotonic()
                     if delay > 0 and stop.wait(delay):
                         return
-                camera.publish_frame(i, frame)
+                camera.publish_frame(i, msgs)
                 if rate == 0 and not camera.wait_for(i, frame_timeout, stop):
                     log(f'demo: no result for frame {i} within {frame_timeout} s')
         publisher = threading.Thread(target=publish_all, name='demo_camera', daemon=True)
