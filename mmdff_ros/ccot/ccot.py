@@ -16,9 +16,14 @@ Deviations from the reference (for speed on a 2-core CPU, or by design of the AP
 - ``reuse_detection_sample`` (default on, ECO's trick): the update trains on the detection sample
   at the chosen scale, shifted in the Fourier domain to the new position, instead of extracting
   features again at the new position (which would cost a second CNN pass per frame). The shift is
-  circular, so a few border cells wrap around.
-- The position is kept in sub-pixel precision (no rounding of the translation, as ECO); the
-  feature model samples at sub-pixel centres anyway.
+  circular, so a few border cells wrap around. If the scale is changed (set_scale) between
+  detect and update, the reused sample is still the one taken at the detection's scale.
+- The position is kept in sub-pixel precision (no rounding of the translation, as ECO; the
+  reference floors the initial position and size and rounds each translation); the feature
+  model samples at sub-pixel centres anyway. Box sizes are not floored either.
+- Default parameters follow the CNN_HOG settings (search area 4.5, lr 0.012, forgetting rate 5,
+  preconditioner 0.7/0.02) with a smaller sample area (150^2..200^2 px instead of 200^2..300^2)
+  so that the CNN input stays ~176 px.
 - ``n_samples`` defaults to 50 instead of 400: the data term of every CG iteration streams the
   whole memory, which dominates the update cost.
 - ``number_of_scales`` defaults to 3 instead of 5; the tracker passes ``scale_factors`` (e.g. a
@@ -29,6 +34,8 @@ Deviations from the reference (for speed on a 2-core CPU, or by design of the AP
 - ``scale`` / ``Detection.scale`` / ``set_scale`` are relative to the initial box (1.0 at
   initialisation); the reference's scale additionally contains the scale normalisation.
 - No feature_reg term (0 in every reference setting), one refinement iteration, no lt memory.
+- Non-finite feature values (a feature model fed a broken frame) are zeroed before the DFT so they
+  can never reach the filter.
 
 Coordinates: centres are 0-based pixel coordinates where pixel i spans [i - 0.5, i + 0.5]
 (features/base.py), so a box (x, y, w, h) has its centre at (x + (w - 1) / 2, y + (h - 1) / 2).
@@ -129,9 +136,13 @@ class CCOT:
     def set_scale(self, scale: float) -> None:
         """Set the scale (relative to the initial box), clamped to the reference's bounds."""
         self._check()
-        if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+        try:
+            value = float(scale)
+        except (TypeError, ValueError):
+            value = math.nan
+        if not (math.isfinite(value) and value > 0):
             raise CCOTError(f'scale must be a finite number > 0, got {scale!r}')
-        self._scale = self._clamp_scale(scale * self._scale0)
+        self._scale = self._clamp_scale(value * self._scale0)
 
     # ------------------------------------------------------------------ initialisation
     def initialize(self, frame: Frame, box,
