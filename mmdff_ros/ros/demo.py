@@ -52,7 +52,7 @@ from mmdff_ros.eval.generator import write_vot_rgbd
 from mmdff_ros.frame import Frame, InputError, TRACKING
 from mmdff_ros.ros.node import (COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, NodeConfigError,
                                 stamp_ns, STATE_COLOURS, TrackerNode)
-from mmdff_ros.ros.seq2bag import DEFAULT_FRAME_ID, frame_messages
+from mmdff_ros.ros.seq2bag import DEFAULT_FRAME_ID, frame_messages, write_boxes
 
 DEFAULT_ATTRIBUTE = 'full_occlusion'  # the target moves, is hidden, and reappears
 DEFAULT_FRAMES = 150
@@ -393,9 +393,7 @@ def _report(seq, camera, gt, n, output, mode, rate, wall, counts, device, model,
         if done else None,
     }
     outputs = {'summary': output / 'summary.json', 'predictions': output / 'predictions.txt'}
-    outputs['predictions'].write_text(''.join(
-        ('nan,nan,nan,nan' if b is None else ','.join(f'{v:.4f}' for v in b)) + '\n'
-        for b in predictions))
+    write_boxes(outputs['predictions'], predictions)
     if video or save_frames:
         writer = None
         if save_frames:

@@ -158,8 +158,12 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
     return BagSummary(path, len(written), topics, written[0], written[-1])
 
 
-def _box_line(box) -> str:
-    return 'nan,nan,nan,nan' if box is None else ','.join(f'{v:.4f}' for v in box)
+def write_boxes(path: str | Path, boxes) -> Path:
+    """One ``x,y,w,h`` row per box (``nan,nan,nan,nan`` for None), as read_groundtruth reads."""
+    path = Path(path)
+    path.write_text(''.join(('nan,nan,nan,nan' if b is None else
+                             ','.join(f'{v:.4f}' for v in b)) + '\n' for b in boxes))
+    return path
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -202,8 +206,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except (DatasetError, InputError, Seq2BagError) as exc:
         print(f'seq2bag: error: {exc}', file=sys.stderr)
         return 2
-    gt_path = summary.path / 'groundtruth.txt'
-    gt_path.write_text(''.join(_box_line(b) + '\n' for b in seq.groundtruth[:summary.frames]))
+    gt_path = write_boxes(summary.path / 'groundtruth.txt', seq.groundtruth[:summary.frames])
     span = (summary.end_ns - summary.start_ns) / 1e9
     print(f'{summary.path}: {summary.frames} frames ({args.storage}, {span:.2f} s, '
           f'depth {args.depth_encoding}) on {", ".join(summary.topics.values())}; '
