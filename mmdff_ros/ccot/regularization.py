@@ -73,18 +73,19 @@ class RegularizationOperator:
             out[:, cr:cr + h, b:b + w].add_(x, alpha=v)
         return out
 
-    def _convolve_valid(self, x: torch.Tensor, h: int, w: int) -> torch.Tensor:
+    def _convolve_valid(self, x: torch.Tensor, h: int, w: int, first: int) -> torch.Tensor:
+        """'valid' convolution, output columns first..w-1 only (the rest are mirrored padding)."""
         cr, cc = self.centre
         a0, v0 = self.row_taps[0]
-        out = x[:, a0:a0 + h, cc:cc + w] * v0
+        out = x[:, a0:a0 + h, cc + first:cc + w] * v0
         for a, v in self.row_taps[1:]:
-            out.add_(x[:, a:a + h, cc:cc + w], alpha=v)
+            out.add_(x[:, a:a + h, cc + first:cc + w], alpha=v)
         for b, v in self.col_taps:
-            out.add_(x[:, cr:cr + h, b:b + w], alpha=v)
+            out.add_(x[:, cr:cr + h, b + first:b + w], alpha=v)
         return out
 
     def __call__(self, hf: torch.Tensor) -> torch.Tensor:
         """hf: (C, H, Wh) complex half spectrum -> W^H W hf, same shape."""
         padded = torch.cat([mirror_columns(hf, self.pad), hf], dim=-1)
         _, h, w = padded.shape
-        return self._convolve_valid(self._convolve_full(padded), h, w)[..., self.pad:]
+        return self._convolve_valid(self._convolve_full(padded), h, w, self.pad)
