@@ -96,7 +96,6 @@ def test_camera_pacing_counts_drops_and_holds_the_last_box(tmp_path, seq):
 
 def test_cli_with_the_real_tracker(tmp_path, monkeypatch, capsys):
     """`demo` as the README runs it, on a few small frames with the real MMDFF tracker."""
-    pytest.importorskip('mmdff_ros.tracker', reason='mmdff_ros.tracker not written yet')
     monkeypatch.setenv('XDG_CACHE_HOME', str(tmp_path / 'cache'))
     out = tmp_path / 'out'
     assert main(['--frames', '3', '--size', '128x96', '--output', str(out)]) == 0
