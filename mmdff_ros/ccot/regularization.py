@@ -22,7 +22,8 @@ def regularization_kernel(support_sz: int, target_sz: tuple[float, float], edge:
     cols = np.abs(grid / (target_sz[1] / 2.0)) ** power
     window = (edge - minimum) * (rows[:, None] + cols[None, :]) + minimum
     wf = np.fft.fft2(window) / window.size
-    wf[np.abs(wf) < sparsity_threshold * np.abs(wf).max()] = 0
+    # (a floor of 1e-10 removes the round-off off the centre row/column, which is exactly 0)
+    wf[np.abs(wf) < max(sparsity_threshold, 1e-10) * np.abs(wf).max()] = 0
     sparse_window = np.real(np.fft.ifft2(wf)) * window.size
     wf[0, 0] += minimum - sparse_window.min()  # sparse window's minimum is reg_window_min again
     wf = np.fft.fftshift(wf)
