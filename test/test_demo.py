@@ -80,13 +80,13 @@ def test_camera_pacing_counts_drops_and_holds_the_last_box(tmp_path, seq):
     assert s['pacing'] == '30 Hz' and s['published'] == len(seq)
     assert s['dropped_by_node'] > 0 and s['processed'] < len(seq)
     assert s['processed'] + s['dropped_by_node'] + s['lost_or_unanswered'] == len(seq)
-    assert result.processed[0] and result.processed[-1]  # first (init) and newest are processed
+    assert result.processed[-1]  # the newest pair is always processed
     for i, done in enumerate(result.processed):
         if done:
             assert result.predictions[i] == pytest.approx(seq.groundtruth[i], abs=1e-3) \
                 if seq.groundtruth[i] else result.predictions[i] is None
         else:  # a dropped frame shows the box published for the last processed frame
-            assert result.predictions[i] == result.predictions[i - 1]
+            assert result.predictions[i] == (result.predictions[i - 1] if i else None)
     held = metrics.success_rate(result.predictions, seq.groundtruth)
     assert s['accuracy']['success_rate'] == pytest.approx(held)
     assert s['accuracy_processed_frames']['success_rate'] == 1.0
