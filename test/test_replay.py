@@ -88,9 +88,10 @@ def _play(executor, player, listener, topic, stop_when=None, extra_wait=0.3):
     result, stop = {}, threading.Event()
     thread = threading.Thread(target=lambda: result.update(stats=player.play(stop)))
     thread.start()
+    give_up = time.monotonic() + 30.0  # bounded: a looping player never ends by itself
     while thread.is_alive():
         executor.spin_once(timeout_sec=0.01)
-        if stop_when is not None and stop_when():
+        if (stop_when is not None and stop_when()) or time.monotonic() > give_up:
             stop.set()
     deadline = time.monotonic() + extra_wait
     while time.monotonic() < deadline:  # drain what is still in flight
