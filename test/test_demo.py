@@ -50,7 +50,8 @@ class OracleTracker:
 
 def test_lock_step_delivers_every_frame_and_scores_it(tmp_path, seq):
     out = tmp_path / 'out'
-    result = run_demo(seq, out, rate=0.0, tracker_factory=OracleTracker(seq), log=lambda _: None)
+    result = run_demo(seq, out, rate=0.0, tracker_factory=OracleTracker(seq), frame_timeout=10.0,
+                      log=lambda _: None)
     s = result.summary
     n = len(seq)
     assert (s['published'], s['processed'], s['dropped_by_node'], s['lost_or_unanswered']) == \
@@ -75,7 +76,7 @@ def test_lock_step_delivers_every_frame_and_scores_it(tmp_path, seq):
 def test_camera_pacing_counts_drops_and_holds_the_last_box(tmp_path, seq):
     # 100 ms per frame against a 30 Hz stream: the node must drop frames.
     result = run_demo(seq, tmp_path / 'out', rate=30.0, tracker_factory=OracleTracker(seq, 0.1),
-                      video=False, save_frames=True, log=lambda _: None)
+                      video=False, save_frames=True, frame_timeout=10.0, log=lambda _: None)
     s = result.summary
     assert s['pacing'] == '30 Hz' and s['published'] == len(seq)
     assert s['dropped_by_node'] > 0 and s['processed'] < len(seq)
