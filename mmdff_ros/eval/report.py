@@ -258,15 +258,18 @@ def render_markdown(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequen
               '| tracker | frames/seq | SR | AUC | P@20 | F | fps | ' + ' | '.join(seq_names)
               + ' |',
               '|---|---:|---:|---:|---:|---:|---:|' + '---:|' * len(seq_names)]
-    for key, summary in done.items():
-        o = summary['overall']
-        per = [_f((summary['sequences'].get(n) or {}).get('success_rate')) for n in seq_names]
+    for key in runs:  # the report's row order, whatever order the runs finished in
+        if key in skipped:
+            lines.append(f'| {runs[key].label} | – | not run: {skipped[key]} |'
+                         + ' |' * (5 + len(seq_names)))
+        if key not in done:
+            continue
+        o = done[key]['overall']
+        per = [_f((done[key]['sequences'].get(n) or {}).get('success_rate')) for n in seq_names]
         n = runs[key].frames or frames
         lines.append(f'| {runs[key].label} | {n} | {_f(o["success_rate"])} | {_f(o["auc"])} | '
                      f'{_f(o["precision_20px"])} | {_f(o["f_score"])} | {_f(o["fps"], False)} | '
                      + ' | '.join(per) + ' |')
-    for key, why in skipped.items():
-        lines.append(f'| {runs[key].label} | – | not run: {why} |' + ' |' * (5 + len(seq_names)))
     lines += ['', '### Median milliseconds per frame, by stage', '',
               '| tracker | ' + ' | '.join(STAGES) + ' |', '|---|' + '---:|' * len(STAGES)]
     for key, summary in done.items():
