@@ -111,4 +111,4 @@
       mode: combine              # off | replace (scale = depth prediction) | combine (C-COT's scale set, ccot.number_of_scales x ccot.scale_step, centred on it)
       smoothing: 0.7             # weight of the new z_ref/z in the log-domain running average (1 = no smoothing)
       min_factor: 0.2            # scale factor relative to the reference frame clamped to [min_factor, max_factor] (ref levels 0.4:0.1:2.2, for KCF templates)
-      max_factor: 5.0
+      max_factor: 5.0            # upper clamp of that factor

@@ -6,6 +6,7 @@ default changed in the YAML changes everywhere. Overrides are flat dotted names
 """
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 from typing import Any, Iterator, Mapping
@@ -70,6 +71,27 @@ def read_params_file(path: str | Path) -> dict[str, Any]:
     for section in sections:
         flat.update(_flatten(section or {}))
     return flat
+
+
+_YAML_ENTRY = re.compile(r'^(\s*)([A-Za-z_]\w*):\s*([^#]*?)\s*(?:#\s*(.*))?$')
+
+
+def parameter_descriptions(path: str | Path | None = None) -> dict[str, str]:
+    """``{dotted name: trailing comment}`` of tracker.yaml (ROS descriptors, the README table)."""
+    comments, sections = {}, []  # sections: (indent, key) of the enclosing mappings
+    for line in Path(path or default_config_path()).read_text().splitlines():
+        m = _YAML_ENTRY.match(line)
+        if not m:
+            continue
+        indent, key, value, comment = len(m.group(1)), m.group(2), m.group(3), m.group(4)
+        while sections and sections[-1][0] >= indent:
+            sections.pop()
+        if not value:
+            sections.append((indent, key))
+        elif comment:
+            names = [k for _, k in sections if k != 'ros__parameters'] + [key]
+            comments['.'.join(names)] = comment
+    return comments
 
 
 def _coerce(name: str, default: Any, value: Any) -> Any:

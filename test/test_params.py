@@ -34,3 +34,17 @@ def test_ros_style_and_plain_files(tmp_path):
     bad.write_text('a: [1,\n')
     with pytest.raises(ParamError, match='cannot read'):
         read_params_file(bad)
+
+
+def test_every_parameter_is_documented_in_the_yaml_and_the_readme():
+    import sys
+    from pathlib import Path
+    from mmdff_ros.params import parameter_descriptions
+    root = Path(__file__).resolve().parents[1]
+    docs = parameter_descriptions()
+    missing = [n for n in load_params().flat() if not docs.get(n)]
+    assert not missing, f'parameters without a comment in tracker.yaml: {missing}'
+    sys.path.insert(0, str(root / 'scripts'))
+    from params_table import params_table
+    assert params_table() in (root / 'README.md').read_text(), \
+        'README parameter table is stale: paste the output of scripts/params_table.py'

@@ -19,7 +19,6 @@ import array
 from dataclasses import dataclass
 import math
 from pathlib import Path
-import re
 import sys
 import threading
 import time
@@ -43,7 +42,7 @@ from std_srvs.srv import Trigger
 
 from mmdff_ros.frame import (Frame, IDLE, InputError, LOST, OCCLUDED, TRACKING, TrackResult,
                              validate_box)
-from mmdff_ros.params import default_config_path, load_params, Params
+from mmdff_ros.params import load_params, parameter_descriptions, Params
 from mmdff_ros.ros.diagnostics import (ERROR, make_array, make_status, OK, ProblemLog, RateMeter,
                                        WARN)
 from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
@@ -72,31 +71,10 @@ def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, (array.array, tuple, list)) else value
 
 
-_YAML_ENTRY = re.compile(r'^(\s*)([A-Za-z_]\w*):\s*([^#]*?)\s*(?:#\s*(.*))?$')
-
-
-def yaml_comments(path) -> dict[str, str]:
-    """``{dotted name: trailing comment}`` of tracker.yaml, for ``ros2 param describe``."""
-    comments, sections = {}, []  # sections: (indent, key) of the enclosing mappings
-    for line in Path(path).read_text().splitlines():
-        m = _YAML_ENTRY.match(line)
-        if not m:
-            continue
-        indent, key, value, comment = len(m.group(1)), m.group(2), m.group(3), m.group(4)
-        while sections and sections[-1][0] >= indent:
-            sections.pop()
-        if not value:
-            sections.append((indent, key))
-        elif comment:
-            names = [k for _, k in sections if k != 'ros__parameters'] + [key]
-            comments['.'.join(names)] = comment
-    return comments
-
-
 def declare_all_parameters(node: Node) -> Params:
     """Declare every entry of tracker.yaml (defaults from the yaml only) and read them back."""
     defaults = load_params().flat()
-    comments = yaml_comments(default_config_path())
+    comments = parameter_descriptions()
     for name, value in defaults.items():
         descriptor = ParameterDescriptor(
             description=comments.get(name, '') + ' (tracker.yaml; read once at start-up)',

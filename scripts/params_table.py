@@ -1,0 +1,15 @@
+"""Print the markdown table of every parameter of config/tracker.yaml (for the README)."""
+from mmdff_ros.params import load_params, parameter_descriptions
+
+
+def params_table() -> str:
+    docs = parameter_descriptions()
+    rows = ['| parameter | default | meaning |', '|---|---|---|']
+    for name, value in load_params().flat().items():
+        shown = ('`' + repr(value) + '`') if value != '' else "`''`"
+        rows.append(f'| `{name}` | {shown} | {docs.get(name, "").replace("|", "/")} |')
+    return '\n'.join(rows)
+
+
+if __name__ == '__main__':
+    print(params_table())
