@@ -288,7 +288,13 @@ def render_markdown(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequen
             lines.append(f'| {runs[k].label} | {PAPER_TABLE1[k] * 100:.0f} | '
                          f'{_f(o["success_rate"])} | {_f(o["auc"])} |')
     lines += ['', '## Plots', ''] + [f'![{p}]({p})' for p in plots]
-    lines += ['', '## Caveats', '',
+    lines += ['', '## Caveats', '']
+    mmdff_sr = [done[k]['overall']['success_rate'] for k in done if runs[k].tracker == 'mmdff']
+    if len(mmdff_sr) > 1 and min(v or 0 for v in mmdff_sr) > 0.95:
+        lines.append('- **Ceiling:** every MMDFF configuration scores above 95 % SR here, so this '
+                     'set does not separate them (nor reproduce the Table 1 gaps); longer or harder '
+                     'sequences (`--frames`, real data via `--real`) are needed for that.')
+    lines += [
               '- The generated sequences are synthetic (`mmdff_ros/eval/generator.py`); they '
               'exercise the attributes but are no substitute for PTB / VOT-RGBD, whose data are '
               'not on this machine (pass them with `--real`).',
