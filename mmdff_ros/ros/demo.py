@@ -58,6 +58,9 @@ DEFAULT_ATTRIBUTE = 'full_occlusion'  # the target moves, is hidden, and reappea
 DEFAULT_FRAMES = 150
 DEFAULT_SIZE = (640, 480)
 DEFAULT_OUTPUT = Path('out') / 'demo'
+# Own namespace: a driver running on the same machine (e.g. on /color/image_raw) cannot mix
+# its frames into the demo, while ros2 topic echo / rviz can still watch the demo's topics.
+DEMO_NAMESPACE = '/mmdff_demo'
 RESULT_QOS = QoSProfile(depth=100)  # reliable and deep: every result is counted
 # Reliable inputs (the node's reliable_qos, like RealSense's default): best effort may lose
 # the first samples after matching, which would stall lock-step pacing; drops under load are
@@ -284,9 +287,10 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
     try:
         cli = ['--ros-args', '--params-file', str(params_file)] if params_file else None
         tracker = TrackerNode(tracker_factory, context=context, cli_args=cli,
+                              namespace=DEMO_NAMESPACE,
                               parameter_overrides=[Parameter('initial_bbox', value=init_box),
                                                    Parameter('reliable_qos', value=True)])
-        camera = DemoCamera(tracker, context=context)
+        camera = DemoCamera(tracker, context=context, namespace=DEMO_NAMESPACE)
         executor.add_node(tracker)
         executor.add_node(camera)
         deadline = time.monotonic() + 10.0
@@ -297,7 +301,7 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
         log(f'demo: {seq.name}, {n} frames {first.width}x{first.height}, pacing {mode}'
             + (' (each frame sent when the previous result arrived)' if rate == 0 else
                ' (camera-like; the node drops what it cannot keep up with)')
-            + f', initial box {init_box}')
+            + f', initial box {init_box}; topics under {DEMO_NAMESPACE}/')
 
         frames = (camera.prepare(f) for f in itertools.islice(seq.frames(), n))
         if rate > 0:  # decode and encode beforehand: the pacing thread only stamps + publishes
