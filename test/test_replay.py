@@ -1,4 +1,8 @@
 """replay: a small bag played through real rclpy topics in one process (timing, remap, /clock)."""
+import os
+import random
+import subprocess
+import sys
 import threading
 import time
 
@@ -15,8 +19,7 @@ from sensor_msgs.msg import CameraInfo, Image
 
 from mmdff_ros.frame import Frame, Intrinsics, TRACKING, TrackResult
 from mmdff_ros.ros.node import TrackerNode
-from mmdff_ros.ros.replay import (BagPlayer, message_class, parse_remaps,
-                                  ReplayError)
+from mmdff_ros.ros.replay import BagPlayer, message_class, parse_remaps, ReplayError
 from mmdff_ros.ros.seq2bag import write_bag
 
 N = 6
@@ -281,3 +284,49 @@ def test_looping_bag_reinitialises_the_node(ros_context, ros_executor, tmp_path,
     stamps = [s for s, _ in results.bbox]
     jumps = [k for k in range(1, len(stamps)) if stamps[k] < stamps[k - 1]]
     assert jumps  # a later pass restarts near the bag's first stamp
+
+
+LISTEN = """
+import sys, time
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import Image
+rclpy.init()
+node = Node('cli_listener')
+got = []
+node.create_subscription(Image, '/cli/rgb', lambda m: got.append(
+    m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), QoSProfile(depth=10))
+print('ready', flush=True)
+deadline = time.monotonic() + 30
+while len(got) < int(sys.argv[1]) and time.monotonic() < deadline:
+    rclpy.spin_once(node, timeout_sec=0.05)
+print(' '.join(map(str, got)), flush=True)
+"""
+
+
+def test_cli_between_processes(tmp_path):
+    """`replay` as a user runs it, heard by a node in another process (localhost discovery on
+    a random domain: this test's own small ROS graph)."""
+    path = tmp_path / 'bag'
+    write_bag(_frames(), path, stamps='synthetic', rate=RATE, start=5.0)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               ROS_DOMAIN_ID=str(random.SystemRandom().randint(101, 200)))
+    listener = subprocess.Popen([sys.executable, '-c', LISTEN, str(N)], env=env, text=True,
+                                stdout=subprocess.PIPE)
+    try:
+        assert listener.stdout.readline().strip() == 'ready'
+        replay = subprocess.run(
+            [sys.executable, '-m', 'mmdff_ros.ros.replay', str(path), '--rate', '4',
+             '--qos', 'reliable', '--wait-subscribers', '20',
+             '--remap', '/color/image_raw:=/cli/rgb', '--topics', '/color/image_raw'],
+            env=env, capture_output=True, text=True, timeout=60)
+        out, _ = listener.communicate(timeout=40)
+    finally:
+        listener.kill()
+    assert replay.returncode == 0, replay.stderr
+    assert 'published 6 messages' in replay.stderr
+    assert out.split() == [str(5 * 10**9 + round(i * 1e9 / RATE)) for i in range(N)]
+    bad = subprocess.run([sys.executable, '-m', 'mmdff_ros.ros.replay', str(path), '--remap',
+                          'no-separator'], env=env, capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and 'old_topic:=new_topic' in bad.stderr
