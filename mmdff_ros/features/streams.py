@@ -191,9 +191,13 @@ class MMDFFFeatures:
         t0 = time.perf_counter()
         J = len(self.modalities)
         with torch.no_grad():
-            blocks = [fuse(tap.float().reshape(J, S, *tap.shape[1:])) for tap in taps]
-            blocks = [b.clone(memory_format=torch.contiguous_format)
-                      if b.is_inference() or not b.is_contiguous() else b for b in blocks]
+            blocks = []
+            for tap in taps:   # channels-last: fuse as (J, S, H, W, C) views, no copy (faster)
+                _, C, H, W = tap.shape
+                fused = fuse(tap.float().permute(0, 2, 3, 1).reshape(J, S, H, W, C))
+                fused = fused.permute(0, 3, 1, 2)
+                blocks.append(fused.clone(memory_format=torch.contiguous_format)
+                              if fused.is_inference() or not fused.is_contiguous() else fused)
         if self.device.type == 'cuda':
             torch.cuda.synchronize(self.device)
         timings['fusion'] = _ms(t0)
