@@ -10,12 +10,13 @@ columns time each stream alone (its own preprocessing + trunk + conv3..; correla
 the mean of the RGB and depth trunk maps), so they add up to more than the batched figure.
 
     python scripts/benchmark_features.py [--backbones mobilenet_v2 vgg16] [--sizes 176 208]
-        [--frames 100] [--modalities rgb depth correlated motion]
+        [--frames 100] [--vgg-frames 20] [--modalities rgb depth correlated motion] [--threads 1]
 """
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import platform
 import time
 
@@ -83,11 +84,13 @@ def main(argv=None) -> int:
                         help='frames for vgg16 (default: --frames; it is ~50x slower)')
     parser.add_argument('--modalities', nargs='+', default=list(MODALITIES))
     parser.add_argument('--attribute', default='translation', help='generated sequence type')
+    parser.add_argument('--threads', type=int, default=None,
+                        help='override num_threads (torch intra-op threads; 0 = all cores)')
     args = parser.parse_args(argv)
 
-    base = load_params()
+    base = load_params({} if args.threads is None else {'num_threads': args.threads})
     print(f'# features benchmark: {platform.processor() or platform.machine()}, '
-          f'torch {torch.__version__}, {torch.get_num_threads()} threads, device {base.device}, '
+          f'torch {torch.__version__}, {base.num_threads or os.cpu_count()} threads, device {base.device}, '
           f'modalities {args.modalities}\n')
     cols = ['flow', 'hha', *[m for m in MODALITIES if m in args.modalities], 'streams', 'fusion',
             'total']
