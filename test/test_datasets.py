@@ -7,6 +7,7 @@ import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from mmdff_ros import image_encodings as E
 from mmdff_ros.eval import datasets as D
 from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd
 
@@ -27,30 +28,31 @@ def _mm(i):
 
 # ----------------------------------------------------------------------------- decoding
 
-def test_decode_image_honours_step_endianness_and_encodings():
+def _img(encoding, height, width, step, data, is_bigendian=False):
+    """A rosbags-style Image: plain fields, data as a numpy uint8 array."""
+    return SimpleNamespace(encoding=encoding, height=height, width=width, step=step,
+                           is_bigendian=is_bigendian, data=np.frombuffer(data, np.uint8))
+
+
+def test_rosbags_style_images_decode_with_step_endianness_and_encodings():
     px = np.arange(12, dtype=np.uint16).reshape(3, 4) * 1000
     big = px.astype('>u2').tobytes()
     padded = b''.join(big[r * 8:(r + 1) * 8] + b'\xff\xff' for r in range(3))  # step 10
-    out = D.decode_image('16UC1', 3, 4, 10, True, padded)
+    out = E.image_to_numpy(_img('16UC1', 3, 4, 10, padded, is_bigendian=True))
     assert out.dtype == np.uint16 and np.array_equal(out, px)
     bgra = np.zeros((2, 2, 4), np.uint8)
     bgra[..., 0] = 255  # blue
-    msg = SimpleNamespace(encoding='bgra8', height=2, width=2, step=8, is_bigendian=False,
-                          data=np.frombuffer(bgra.tobytes(), np.uint8))
-    assert D.decode_color(msg)[0, 0].tolist() == [0, 0, 255]
-    mono = SimpleNamespace(encoding='mono8', height=1, width=2, step=2, is_bigendian=False,
-                           data=bytes([7, 9]))
-    assert D.decode_color(mono).tolist() == [[[7, 7, 7], [9, 9, 9]]]
+    assert E.color_to_rgb(_img('bgra8', 2, 2, 8, bgra.tobytes()))[0, 0].tolist() == [0, 0, 255]
+    assert E.color_to_rgb(_img('mono8', 1, 2, 2, bytes([7, 9]))).tolist() == [[[7, 7, 7], [9, 9, 9]]]
     f = np.array([[1.5, 0.0], [np.inf, -1.0]], np.float32)
-    depth = D.decode_depth(SimpleNamespace(encoding='32FC1', height=2, width=2, step=8,
-                                           is_bigendian=False, data=f.tobytes()))
+    depth = E.depth_to_metres(_img('32FC1', 2, 2, 8, f.tobytes()))
     assert depth[0, 0] == 1.5 and np.isnan(depth).sum() == 3
-    with pytest.raises(D.DatasetError, match='step'):
-        D.decode_image('rgb8', 2, 2, 5, False, bytes(10))
-    with pytest.raises(D.DatasetError, match='unsupported'):
-        D.decode_image('yuv422', 2, 2, 4, False, bytes(8))
-    with pytest.raises(D.DatasetError, match='colour image has encoding'):
-        D.decode_color(SimpleNamespace(encoding='16UC1'))
+    with pytest.raises(E.ImageConversionError, match='step'):
+        E.image_to_numpy(_img('rgb8', 2, 2, 5, bytes(10)))
+    with pytest.raises(E.ImageConversionError, match='unsupported'):
+        E.image_to_numpy(_img('yuv422', 2, 2, 4, bytes(8)))
+    with pytest.raises(E.ImageConversionError, match='colour image has encoding'):
+        E.color_to_rgb(SimpleNamespace(encoding='16UC1'))
 
 
 def test_ptb_depth_rotation():

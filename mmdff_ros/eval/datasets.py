@@ -3,9 +3,8 @@
 Every loader returns an :class:`RGBDSequence`; iterating it yields ``(Frame, gt_box or None)``
 with frames read lazily (one at a time), so long sequences do not fill the memory.
 
-Bags are read with ``rosbags`` (pure Python, typestore ``Stores.ROS2_JAZZY``), never rclpy. The
-sensor_msgs/Image decoding of this ROS-free path is :func:`decode_image`; it works on the plain
-fields (encoding, height, width, step, is_bigendian, data) of any Image-like message.
+Bags are read with ``rosbags`` (pure Python, typestore ``Stores.ROS2_JAZZY``), never rclpy; their
+Image messages are decoded by ``mmdff_ros.image_encodings``, the same code the node uses.
 """
 from __future__ import annotations
 
@@ -20,17 +19,12 @@ import cv2
 import numpy as np
 
 from ..frame import Frame, InputError, Intrinsics
+from ..image_encodings import (color_to_rgb, depth_to_metres, ImageConversionError,
+                               millimetres_to_metres)
 
 Box = tuple[float, float, float, float]
 
 VOT_FPS = 30.0  # VOT-RGBD folders carry no timestamps: stamps are i / VOT_FPS
-# encoding -> (dtype, channels): the colour encodings depth_image_proc accepts, REP 118 depth.
-IMAGE_ENCODINGS = {'rgb8': (np.uint8, 3), 'bgr8': (np.uint8, 3), 'rgba8': (np.uint8, 4),
-                   'bgra8': (np.uint8, 4), 'mono8': (np.uint8, 1),
-                   '16UC1': (np.uint16, 1), '32FC1': (np.float32, 1)}
-_TO_RGB = {'rgb8': None, 'bgr8': cv2.COLOR_BGR2RGB, 'rgba8': cv2.COLOR_RGBA2RGB,
-           'bgra8': cv2.COLOR_BGRA2RGB, 'mono8': cv2.COLOR_GRAY2RGB}
-DEPTH_ENCODINGS = ('16UC1', '32FC1')
 IMAGE_TYPE = 'sensor_msgs/msg/Image'
 INFO_TYPE = 'sensor_msgs/msg/CameraInfo'
 
@@ -59,63 +53,6 @@ class RGBDSequence:
         return zip(self._frames(), self.groundtruth)
 
 
-# ----------------------------------------------------------------------------- decoding
-
-def decode_image(encoding: str, height: int, width: int, step: int, is_bigendian: bool,
-                 data) -> np.ndarray:
-    """sensor_msgs/Image pixels as (H, W) or (H, W, C) in host byte order; rows read via step."""
-    if encoding not in IMAGE_ENCODINGS:
-        raise DatasetError(f'unsupported image encoding {encoding!r} '
-                           f'(supported: {", ".join(IMAGE_ENCODINGS)})')
-    height, width, step = int(height), int(width), int(step)
-    if height <= 0 or width <= 0:
-        raise DatasetError(f'zero-size image ({width}x{height})')
-    dtype, channels = IMAGE_ENCODINGS[encoding]
-    itemsize = np.dtype(dtype).itemsize
-    row = width * channels * itemsize
-    buf = np.frombuffer(bytes(data) if not isinstance(data, np.ndarray) else data, np.uint8)
-    if step < row or buf.size != step * height:
-        raise DatasetError(f'{encoding} image {width}x{height}: step {step} and {buf.size} data '
-                           f'bytes do not fit (need step >= {row} and data = step x height)')
-    rows = buf.reshape(height, step)[:, :row]
-    pixels = rows.copy().view(np.dtype(dtype).newbyteorder('>' if is_bigendian else '<'))
-    pixels = pixels.astype(np.dtype(dtype).newbyteorder('='), copy=False)
-    return pixels.reshape((height, width) if channels == 1 else (height, width, channels))
-
-
-def decode_color(msg) -> np.ndarray:
-    """A colour Image-like message as H x W x 3 uint8 RGB."""
-    if msg.encoding not in _TO_RGB:
-        raise DatasetError(f'colour image has encoding {msg.encoding!r}; expected one of '
-                           f'{", ".join(_TO_RGB)}')
-    px = decode_image(msg.encoding, msg.height, msg.width, msg.step, msg.is_bigendian, msg.data)
-    code = _TO_RGB[msg.encoding]
-    return np.ascontiguousarray(px if code is None else cv2.cvtColor(px, code))
-
-
-def decode_depth(msg) -> np.ndarray:
-    """A REP 118 depth Image-like message as float32 metres, NaN invalid (16UC1 mm with 0
-    invalid; 32FC1 m with non-finite or <= 0 invalid)."""
-    if msg.encoding not in DEPTH_ENCODINGS:
-        raise DatasetError(f'depth image has encoding {msg.encoding!r}; expected 16UC1 or 32FC1')
-    px = decode_image(msg.encoding, msg.height, msg.width, msg.step, msg.is_bigendian, msg.data)
-    return millimetres_to_metres(px) if px.dtype == np.uint16 else _clean_metres(px)
-
-
-def millimetres_to_metres(mm: np.ndarray) -> np.ndarray:
-    """uint16 millimetres (0 = invalid) as float32 metres with NaN."""
-    depth = mm.astype(np.float32) * np.float32(0.001)
-    depth[mm == 0] = np.nan
-    return depth
-
-
-def _clean_metres(m: np.ndarray) -> np.ndarray:
-    depth = np.array(m, dtype=np.float32)
-    with np.errstate(invalid='ignore'):
-        depth[~(np.isfinite(depth) & (depth > 0))] = np.nan
-    return depth
-
-
 def ptb_depth_to_metres(raw: np.ndarray) -> np.ndarray:
     """PTB depth PNG -> metres: undo the 3-bit circular shift, d = (d >> 3) | (d << 13)
     (16-bit rotation, tracker-facts section 7), giving millimetres with 0 invalid."""
@@ -124,6 +61,15 @@ def ptb_depth_to_metres(raw: np.ndarray) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------- files
+
+def write_groundtruth(path: str | Path, boxes) -> Path:
+    """One ``x,y,w,h`` row per box, ``nan,nan,nan,nan`` for None (absent): what
+    :func:`read_groundtruth` reads, and the ``predictions.txt`` format of ``evaluate``."""
+    path = Path(path)
+    path.write_text(''.join(('nan,nan,nan,nan' if b is None else
+                             ','.join(f'{v:.4f}' for v in b)) + '\n' for b in boxes))
+    return path
+
 
 def read_groundtruth(path: Path) -> list[Optional[Box]]:
     """x,y,w,h per line (comma, tab or space separated; extra columns ignored); a line with
@@ -376,11 +322,14 @@ def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional
             for conn, _, raw in reader.messages(conns):
                 i = counts[conn.topic]
                 counts[conn.topic] += 1
-                if conn.topic == ct and i in depth_for:
-                    msg = store.deserialize_cdr(raw, conn.msgtype)
-                    colours[i] = (decode_color(msg), _stamp(msg))
-                elif conn.topic == dt and i in wanted_depth:
-                    depths[i] = decode_depth(store.deserialize_cdr(raw, conn.msgtype))
+                try:
+                    if conn.topic == ct and i in depth_for:
+                        msg = store.deserialize_cdr(raw, conn.msgtype)
+                        colours[i] = (color_to_rgb(msg), _stamp(msg))
+                    elif conn.topic == dt and i in wanted_depth:
+                        depths[i] = depth_to_metres(store.deserialize_cdr(raw, conn.msgtype))
+                except ImageConversionError as exc:
+                    raise DatasetError(f'{root}: {conn.topic} message {i}: {exc}') from None
                 while nxt is not None and nxt in colours and depth_for[nxt] in depths:
                     color, stamp = colours.pop(nxt)
                     depth = depths.pop(depth_for[nxt])
