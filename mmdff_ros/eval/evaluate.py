@@ -25,7 +25,8 @@ from ..frame import InputError
 from ..params import ParamError, Params, load_params, read_params_file
 from . import metrics
 from .baselines import BaselineUnavailable
-from .datasets import DatasetError, RGBDSequence, find_sequences, is_bag, load_sequence
+from .datasets import (DatasetError, RGBDSequence, find_sequences, is_bag, load_sequence,
+                       write_groundtruth)
 
 TRACKERS = ('mmdff', 'csrt', 'kcf')
 STAGES = ('flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'total')
@@ -134,9 +135,7 @@ def _json_safe(value):
 
 def write_sequence(result: SequenceResult, folder: Path) -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    lines = ['nan,nan,nan,nan' if b is None else ','.join(f'{v:.3f}' for v in b)
-             for b in result.boxes]
-    (folder / 'predictions.txt').write_text('\n'.join(lines) + '\n')
+    write_groundtruth(folder / 'predictions.txt', result.boxes)
     (folder / 'scores.txt').write_text('\n'.join(f'{s:.6f}' for s in result.scores) + '\n')
 
 

@@ -28,6 +28,7 @@ import cv2
 import numpy as np
 
 from ..frame import Frame, Intrinsics
+from .datasets import write_groundtruth
 
 ATTRIBUTES = ('translation', 'full_occlusion', 'partial_occlusion', 'fast_motion',
               'scale_change', 'illumination', 'camera_motion', 'small_target')
@@ -506,9 +507,7 @@ def write_vot_rgbd(seq: GeneratedSequence, folder: str | Path) -> Path:
         mm = np.nan_to_num(np.round(frame.depth * 1000.0), nan=0.0)
         cv2.imwrite(str(folder / 'depth' / f'{i:08d}.png'),
                     np.clip(mm, 0, 65535).astype(np.uint16))
-    lines = ['nan,nan,nan,nan' if b is None else ','.join(f'{v:.4f}' for v in b)
-             for b in seq.boxes]
-    (folder / 'groundtruth.txt').write_text('\n'.join(lines) + '\n')
+    write_groundtruth(folder / 'groundtruth.txt', seq.boxes)
     K = seq.frames[0].intrinsics
     (folder / 'intrinsics.txt').write_text(f'{K.fx} {K.fy} {K.cx} {K.cy}\n')
     for attribute in seq.attributes:  # VOT-style per-frame tag: 1 where the attribute applies

@@ -46,13 +46,14 @@ from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import CameraInfo, Image
 
 from mmdff_ros.eval import metrics
-from mmdff_ros.eval.datasets import DatasetError, load_sequence, load_vot, RGBDSequence
+from mmdff_ros.eval.datasets import (DatasetError, load_sequence, load_vot, RGBDSequence,
+                                     write_groundtruth)
 from mmdff_ros.eval.generator import ATTRIBUTES, generate_sequence, GeneratorError
 from mmdff_ros.eval.generator import write_vot_rgbd
 from mmdff_ros.frame import Frame, InputError, TRACKING
 from mmdff_ros.ros.node import (COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, NodeConfigError,
                                 stamp_ns, STATE_COLOURS, TrackerNode)
-from mmdff_ros.ros.seq2bag import DEFAULT_FRAME_ID, frame_messages, write_boxes
+from mmdff_ros.ros.seq2bag import DEFAULT_FRAME_ID, frame_messages
 
 DEFAULT_ATTRIBUTE = 'full_occlusion'  # the target moves, is hidden, and reappears
 DEFAULT_FRAMES = 150
@@ -397,7 +398,7 @@ def _report(seq, camera, gt, n, output, mode, rate, wall, counts, device, model,
         if done else None,
     }
     outputs = {'summary': output / 'summary.json', 'predictions': output / 'predictions.txt'}
-    write_boxes(outputs['predictions'], predictions)
+    write_groundtruth(outputs['predictions'], predictions)
     if video or save_frames:
         writer = None
         if save_frames:

@@ -158,14 +158,6 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
     return BagSummary(path, len(written), topics, written[0], written[-1])
 
 
-def write_boxes(path: str | Path, boxes) -> Path:
-    """One ``x,y,w,h`` row per box (``nan,nan,nan,nan`` for None), as read_groundtruth reads."""
-    path = Path(path)
-    path.write_text(''.join(('nan,nan,nan,nan' if b is None else
-                             ','.join(f'{v:.4f}' for v in b)) + '\n' for b in boxes))
-    return path
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog='seq2bag', description=__doc__.split('\n\n')[0],
@@ -195,7 +187,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     from tqdm import tqdm
 
-    from mmdff_ros.eval.datasets import DatasetError, load_sequence
+    from mmdff_ros.eval.datasets import DatasetError, load_sequence, write_groundtruth
     try:
         seq = load_sequence(args.input, args.groundtruth)
         frames = tqdm(seq.frames(), total=len(seq), unit='frame', desc=seq.name)
@@ -206,7 +198,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except (DatasetError, InputError, Seq2BagError) as exc:
         print(f'seq2bag: error: {exc}', file=sys.stderr)
         return 2
-    gt_path = write_boxes(summary.path / 'groundtruth.txt', seq.groundtruth[:summary.frames])
+    gt_path = write_groundtruth(summary.path / 'groundtruth.txt', seq.groundtruth[:summary.frames])
     span = (summary.end_ns - summary.start_ns) / 1e9
     print(f'{summary.path}: {summary.frames} frames ({args.storage}, {span:.2f} s, '
           f'depth {args.depth_encoding}) on {", ".join(summary.topics.values())}; '
