@@ -9,6 +9,9 @@ Fixtures:
   ros_executor  a ``SingleThreadedExecutor`` on it; nodes added to it are destroyed afterwards
   spin_until    ``spin_until(predicate, timeout=5.0) -> bool``: spins ros_executor in 10 ms steps
                 until ``predicate()`` is true or the timeout passes (bounded, never hangs)
+  one_torch_thread  (module scope) one torch intra-op thread: small tensors run faster without
+                thread-pool contention on a 2-core CPU; opt in with
+                ``pytestmark = pytest.mark.usefixtures('one_torch_thread')``
 """
 import os
 import random
@@ -54,3 +57,12 @@ def spin_until(ros_executor):
             ros_executor.spin_once(timeout_sec=0.01)
         return bool(predicate())
     return spin
+
+
+@pytest.fixture(scope='module')
+def one_torch_thread():
+    import torch
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)

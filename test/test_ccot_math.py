@@ -16,13 +16,7 @@ from mmdff_ros.ccot.regularization import regularization_kernel, RegularizationO
 from mmdff_ros.ccot.sample_memory import SampleMemory
 
 
-@pytest.fixture(autouse=True, scope='module')
-def one_thread():
-    """Tiny tensors: one intra-op thread avoids thread-pool contention on the shared 2-core CPU."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures('one_torch_thread')
 
 
 def keys_kernel(t, a=-0.75):

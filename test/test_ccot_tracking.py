@@ -14,13 +14,7 @@ from mmdff_ros.frame import Frame, InputError, Intrinsics
 from mmdff_ros.params import load_params
 
 
-@pytest.fixture(autouse=True, scope='module')
-def one_thread():
-    """Small tensors: one intra-op thread avoids thread-pool contention on a shared CPU."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures('one_torch_thread')
 
 
 def smooth_noise(rng, shape, sigma, lo, hi):

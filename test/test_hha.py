@@ -1,7 +1,6 @@
 """HHA encoding: normals against a direct least-squares fit, gravity/height/angle on rendered
 floor-and-wall scenes with a known camera tilt, hole handling, and real SR300 depth (ViSP)."""
 import math
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -12,6 +11,7 @@ from mmdff_ros.features.hha import (GravityEstimate, HHAEncoder, compute_normals
                                     estimate_gravity, gravity_prior)
 from mmdff_ros.frame import Frame, InputError, Intrinsics
 from mmdff_ros.params import load_params
+from visp import castel_depth_files, read_visp_depth
 
 PARAMS = load_params()
 R = PARAMS.features.hha_normal_radius
@@ -311,20 +311,6 @@ def test_crop_uses_the_full_frame_gravity():
 
 # ---------------------------------------------------------------- real SR300 depth (ViSP)
 
-VISP = Path('/usr/share/visp-images-data/ViSP-images/mbt-depth/castel')
-SR300_DEPTH_SCALE = 0.000124986647  # m per unit (ViSP testGenericTrackerDepth.cpp, "SR300")
-
-
-def read_visp_depth(path):
-    """ViSP .bin: uint32 LE height, width, then height*width uint16 LE raw depth (0 = missing)."""
-    raw = path.read_bytes()
-    h, w = np.frombuffer(raw[:8], '<u4')
-    d = np.frombuffer(raw[8:8 + 2 * h * w], '<u2').reshape(h, w).astype(np.float32)
-    d *= SR300_DEPTH_SCALE
-    d[d == 0] = np.nan
-    return d
-
-
 def test_real_sr300_depth():
     """Castle model on a table seen from above by an SR300 on a gantry (ViSP mbt-depth/castel).
 
@@ -333,9 +319,7 @@ def test_real_sr300_depth():
     so gravity is along the model's y axis, which is R[:, 1] of the frame-0 pose cMo used by
     ViSP's testGenericTrackerDepth (thetaU vector below); -R[:, 1] points image-down.
     """
-    files = sorted((VISP / 'castel').glob('depth_image_*.bin')) if VISP.is_dir() else []
-    if not files:
-        pytest.skip(f'{VISP} (Debian visp-images-data) not installed')
+    files = castel_depth_files()
     k = Intrinsics(476.0536193848, 476.0534973145, 311.4845581055, 246.2832336426)
     depth = read_visp_depth(files[0])
     assert 0.15 < np.nanmedian(depth) < 0.6
