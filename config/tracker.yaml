@@ -108,7 +108,7 @@
 
     # Depth-aided scale (s proportional to 1/z, beyond the paper; DS-KCF getScaleFactorStruct, continuous variant)
     depth_scale:
-      mode: combine              # off | replace (scale = depth prediction) | combine (C-COT's scale set, ccot.number_of_scales x ccot.scale_step, centred on it)
+      mode: replace              # replace (default: scale = depth prediction, one feature pass; C-COT's scale set when depth is missing) | off | combine (C-COT's scale set, ccot.number_of_scales x ccot.scale_step, centred on it)
       smoothing: 0.7             # weight of the new z_ref/z in the log-domain running average (1 = no smoothing)
       min_factor: 0.2            # scale factor relative to the reference frame clamped to [min_factor, max_factor] (ref levels 0.4:0.1:2.2, for KCF templates)
       max_factor: 5.0            # upper clamp of that factor

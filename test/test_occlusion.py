@@ -9,6 +9,7 @@ from mmdff_ros.occlusion import (DepthAssessment, DepthScale, OcclusionHandler,
                                  OcclusionStateMachine, TargetDepthModel, depth_noise_std,
                                  depth_scale_factor, scale_search_factors, segment_depth)
 from mmdff_ros.params import load_params
+from visp import castel_depth_files, read_visp_depth
 
 H, W = 240, 320
 BOX = (100, 60, 100, 120)          # x, y, w, h
@@ -365,7 +366,8 @@ def test_depth_scale_mode_is_checked(params):
 # ----------------------------------------------------------------------- handler
 
 def test_handler_tracks_depth_scale_and_freezes_on_occlusion(params):
-    h = OcclusionHandler(params.with_overrides({'depth_scale.smoothing': 1.0}))
+    h = OcclusionHandler(params.with_overrides({'depth_scale.smoothing': 1.0,
+                                                'depth_scale.mode': 'combine'}))
     h.initialize(scene(target=2.0), BOX, scale=1.0)
     for i, z in enumerate(np.linspace(2.0, 1.6, 9)):        # approaching: 50 mm per frame
         d = h.step(scene(target=float(z), seed=i), BOX, 0.6, scale=1.0)
@@ -438,35 +440,18 @@ def test_generated_partial_occlusion_keeps_reporting_the_target(params):
     assert decisions[-1].state == TRACKING and decisions[-1].update_model
 
 
-VISP = '/usr/share/visp-images-data/ViSP-images/mbt-depth/castel/castel'
-SR300_DEPTH_SCALE = 0.000124986647  # m per unit (ViSP testGenericTrackerDepth.cpp, "SR300")
-
-
-def _visp_depth(path):
-    """ViSP .bin: uint32 LE height, width, then height*width uint16 LE raw depth (0 = missing)."""
-    raw = path.read_bytes()
-    h, w = np.frombuffer(raw[:8], '<u4')
-    d = np.frombuffer(raw[8:8 + 2 * h * w], '<u2').reshape(h, w).astype(np.float32)
-    d *= SR300_DEPTH_SCALE
-    d[d == 0] = np.nan
-    return d
-
-
 def test_real_sr300_depth_stable_then_synthetic_occluder(params):
     """Real RealSense SR300 frames (holes, edge noise, a moving gantry camera), fixed box on the
     castle tower: no false occlusion; a pasted near occluder over 60% of it is detected."""
-    from pathlib import Path
-    files = sorted(Path(VISP).glob('depth_image_*.bin')) if Path(VISP).is_dir() else []
-    if not files:
-        pytest.skip(f'{VISP} (Debian visp-images-data) not installed')
+    files = castel_depth_files()
     box = (250, 100, 120, 140)
     h = OcclusionHandler(params)
-    h.initialize(_visp_depth(files[0]), box)
+    h.initialize(read_visp_depth(files[0]), box)
     assert h.depth_model.depth == pytest.approx(0.25, abs=0.02)
     for f in files[1:]:
-        d = h.step(_visp_depth(f), box, 0.6)
+        d = h.step(read_visp_depth(f), box, 0.6)
         assert d.state == TRACKING and d.update_model and d.assessment.occluder_fraction < 0.1
-    depth = _visp_depth(files[-1])
+    depth = read_visp_depth(files[-1])
     x, y, w, hh = box
     depth[:, :x + int(0.6 * w)] = 0.15 + np.random.default_rng(0).normal(0, 0.002, (480, x + int(0.6 * w)))
     d = h.step(depth, box, 0.1)
