@@ -72,3 +72,10 @@ def test_bad_arguments_raise():
         sample_patch(ramp(), (5.0, 5.0, 5.0), 10, 'cubic')
     with pytest.raises(InputError):
         sample_patch(np.zeros((0, 5), np.float32), (5.0, 5.0, 5.0), 10)
+
+
+def test_outside_value_fills_beyond_the_image_only():
+    depth = np.full((20, 20), 2.0, np.float32)
+    out = sample_patch(depth, (0.0, 10.0, 20.0), 20, 'nearest', outside=np.nan)
+    assert np.isnan(out[:, :9]).all()          # columns left of the image
+    assert np.all(out[:, 11:] == 2.0)          # inside: untouched

@@ -19,11 +19,13 @@ INTERPOLATIONS = {'linear': cv2.INTER_LINEAR, 'nearest': cv2.INTER_NEAREST}
 
 
 def sample_patch(image: np.ndarray, region, out_size: int,
-                 interpolation: str = 'linear') -> np.ndarray:
+                 interpolation: str = 'linear', outside: float | None = None) -> np.ndarray:
     """Resample the square ``region = (cx, cy, side)`` of ``image`` to ``out_size`` x ``out_size``.
 
     image: H x W or H x W x C (uint8 or float32). interpolation: 'linear' (colour) or 'nearest'
-    (depth). Returns an array of the image's dtype, (out_size, out_size[, C]).
+    (depth). outside: value for pixels beyond the image (None: replicate the border, as C-COT;
+    NaN for depth, so no fake geometry is invented there). Returns an array of the image's
+    dtype, (out_size, out_size[, C]).
     """
     if not isinstance(image, np.ndarray) or image.ndim not in (2, 3) or image.size == 0:
         raise InputError(f'sample_patch: expected a non-empty H x W [x C] array, got '
@@ -44,6 +46,8 @@ def sample_patch(image: np.ndarray, region, out_size: int,
     # Inverse map (output -> image): x = step * u + cx - step * (n - 1) / 2.
     m = np.array([[step, 0.0, cx - step * (n - 1) / 2.0],
                   [0.0, step, cy - step * (n - 1) / 2.0]])
-    return cv2.warpAffine(image, m, (n, n),
-                          flags=INTERPOLATIONS[interpolation] | cv2.WARP_INVERSE_MAP,
-                          borderMode=cv2.BORDER_REPLICATE)
+    flags = INTERPOLATIONS[interpolation] | cv2.WARP_INVERSE_MAP
+    if outside is None:
+        return cv2.warpAffine(image, m, (n, n), flags=flags, borderMode=cv2.BORDER_REPLICATE)
+    return cv2.warpAffine(image, m, (n, n), flags=flags, borderMode=cv2.BORDER_CONSTANT,
+                          borderValue=float(outside))

@@ -159,7 +159,7 @@ class MMDFFFeatures:
         if 'depth' in slots:
             t0 = time.perf_counter()
             for i, r in enumerate(regions):
-                depth = sample_patch(frame.depth, r, n, 'nearest')
+                depth = sample_patch(frame.depth, r, n, 'nearest', outside=np.nan)
                 images[slots['depth'] + i] = self.hha.encode(frame, depth,
                                                              _crop_intrinsics(frame, r, n))
             timings['hha'] = _ms(t0)
