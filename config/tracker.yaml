@@ -104,7 +104,9 @@
     # cost per frame stays bounded while the whole area is covered every few frames.
     redetection:
       tile_spacing: 0.5          # tile centre spacing, fraction of the search-region side
-      tiles_per_frame: 2         # tiles evaluated per frame besides the one at the last position
+      tiles_per_frame: 2         # tiles evaluated per frame besides the last and the predicted position
+      motion_prediction_frames: 30  # the search centre follows the target's last velocity for at most this many frames (0 = stay)
+      velocity_smoothing: 0.2    # weight of the newest displacement in the velocity average (confident frames only)
 
     # Depth-aided scale (s proportional to 1/z, beyond the paper; DS-KCF getScaleFactorStruct, continuous variant)
     depth_scale:

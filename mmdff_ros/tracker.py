@@ -57,6 +57,8 @@ class MMDFFTracker:
         self._prev: Optional[Frame] = None
         self._search_factor = 1.0
         self._tile_cursor = 0
+        self._velocity = (0.0, 0.0)  # px per processed frame, from confident frames
+        self._hidden = 0             # frames searched since the target was last confirmed
 
     @property
     def features(self) -> FeatureModel:
@@ -75,6 +77,8 @@ class MMDFFTracker:
         self._prev = None
         self._search_factor = 1.0
         self._tile_cursor = 0
+        self._velocity = (0.0, 0.0)
+        self._hidden = 0
         self.occlusion.reset()
 
     def initialize(self, frame: Frame, box) -> TrackResult:
@@ -110,13 +114,19 @@ class MMDFFTracker:
         det = ccot.detect(frame, self._prev, factors, centers)
         decision = self.occlusion.step(frame.depth, _box_of(det), det.score, det.scale)
         timings = dict(det.timings)
+        old = ccot.pos
         if decision.commit:
             ccot.commit(det)
         if decision.update_model:
+            a = self.params.redetection.velocity_smoothing
+            self._velocity = tuple((1 - a) * v + a * (p - q)
+                                   for v, p, q in zip(self._velocity, ccot.pos, old))
             for key, ms in ccot.update(frame, self._prev, det).items():
                 timings[key] = timings.get(key, 0.0) + ms
-        if not decision.redetect:
-            self._tile_cursor = 0
+        if decision.redetect:
+            self._hidden += 1
+        else:
+            self._tile_cursor = self._hidden = 0
         self._search_factor = decision.search_factor if decision.redetect else 1.0
         self._prev = frame
         timings['total'] = (time.perf_counter() - t0) * 1e3
@@ -130,13 +140,18 @@ class MMDFFTracker:
                            target_depth=decision.target_depth, timings=timings, debug=debug)
 
     def _search_centers(self, frame: Frame) -> list[tuple[float, float]]:
-        """The last position plus the next tiles (in turn) of the enlarged search area."""
-        cx, cy = self.ccot.pos
+        """The last position, the position the target's last motion predicts, and the next
+        tiles (in turn) of the enlarged search area around the prediction."""
+        p = self.params.redetection
+        last = self.ccot.pos
+        steps = min(self._hidden, p.motion_prediction_frames)
+        cx = min(max(last[0] + self._velocity[0] * steps, 0.0), frame.width - 1.0)
+        cy = min(max(last[1] + self._velocity[1] * steps, 0.0), frame.height - 1.0)
         tiles = self._tiles(frame, cx, cy)
-        k = min(self.params.redetection.tiles_per_frame, len(tiles))
+        k = min(p.tiles_per_frame, len(tiles))
         chosen = [tiles[(self._tile_cursor + i) % len(tiles)] for i in range(k)]
         self._tile_cursor = (self._tile_cursor + k) % max(len(tiles), 1)
-        return [(cx, cy)] + chosen
+        return list(dict.fromkeys([last, (cx, cy)] + chosen))
 
     def _tiles(self, frame: Frame, cx: float, cy: float) -> list[tuple[float, float]]:
         """Tile centres at ``tile_spacing`` x the search-region side covering ``search_factor``

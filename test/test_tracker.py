@@ -99,3 +99,20 @@ def test_real_mmdff_features_track_the_target(translation):
             for r, g in zip(results, gt)]
     assert np.mean(ious) > 0.6
     assert {'flow', 'hha', 'streams', 'fusion', 'ccot_detect'} <= set(results[-1].timings)
+
+
+def test_redetection_search_follows_the_last_motion(translation):
+    """While re-detecting, samples cover the last position and where the last velocity leads."""
+    tracker = fake_tracker(**{'redetection.motion_prediction_frames': 3})
+    first, results = run(tracker, translation)
+    vx, vy = tracker._velocity
+    gt = translation.boxes[-11:]
+    recent_v = (gt[-1][0] + gt[-1][2] / 2 - gt[0][0] - gt[0][2] / 2) / 10  # GT centre px/frame
+    assert abs(recent_v) > 0.5 and vx * recent_v > 0 and abs(recent_v) / 3 < abs(vx) < 3 * abs(recent_v)
+    tracker._search_factor, tracker._hidden = 2.0, 10
+    x, y = tracker.ccot.pos
+    centers = tracker._search_centers(translation.frames[-1])
+    w, h = translation.frames[-1].width, translation.frames[-1].height
+    predicted = (min(max(x + 3 * vx, 0), w - 1), min(max(y + 3 * vy, 0), h - 1))
+    assert centers[0] == (x, y) and centers[1] == pytest.approx(predicted)  # capped at 3 frames
+    assert len(centers) == 2 + tracker.params.redetection.tiles_per_frame

@@ -313,8 +313,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--output', default=str(REPO / 'docs' / 'benchmark.md'), help='markdown file')
     ap.add_argument('--work', default=str(REPO / 'out' / 'benchmark'),
                     help='folder for sequences and per-tracker results')
-    ap.add_argument('--frames', type=int, default=50, help='frames per sequence')
-    ap.add_argument('--vgg-frames', type=int, default=10,
+    ap.add_argument('--frames', type=int, default=150, help='frames per sequence')
+    ap.add_argument('--vgg-frames', type=int, default=30,
                     help='frames per sequence for VGG-16 (slow on a CPU; its row then covers '
                     'only the start of each sequence)')
     ap.add_argument('--size', default='640x480', help='generated image size WIDTHxHEIGHT')
