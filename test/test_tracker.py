@@ -116,3 +116,17 @@ def test_redetection_search_follows_the_last_motion(translation):
     predicted = (min(max(x + 3 * vx, 0), w - 1), min(max(y + 3 * vy, 0), h - 1))
     assert centers[0] == (x, y) and centers[1] == pytest.approx(predicted)  # capped at 3 frames
     assert len(centers) == 2 + tracker.params.redetection.tiles_per_frame
+
+
+def test_real_sr300_frames_hold_the_target():
+    """Real RealSense SR300 frames (ViSP castel, slowly moving camera): the tracker stays on the
+    round plate of the tower, whose centre in image_0029 is at (520, 152) (checked by eye)."""
+    from visp import castel_frames
+    frames = castel_frames()
+    tracker = create_tracker()
+    tracker.initialize(frames[0], (460, 110, 90, 90))
+    results = [tracker.track(f) for f in frames[1:]]
+    assert all(r.box is not None and r.state == TRACKING for r in results)
+    x, y, w, h = results[-1].box
+    assert abs(x + w / 2 - 520) < 8 and abs(y + h / 2 - 152) < 8
+    assert abs(460 + 90 / 2 - 520) > 8  # a tracker that stays put fails

@@ -24,3 +24,19 @@ def castel_depth_files():
     if not files:
         pytest.skip(f'{CASTEL} (Debian visp-images-data) not installed')
     return files
+
+
+def castel_frames():
+    """The 30 castel frames as Frames: the grey image as RGB, SR300 depth (the depth camera is
+    ~2.5 cm beside the colour one and not registered: depth is only roughly aligned)."""
+    import cv2
+
+    from mmdff_ros.frame import Frame, Intrinsics
+    k = Intrinsics(615.1674804688, 615.1675415039, 312.1889953613, 243.4373779297)  # chateau.xml
+    images = sorted(CASTEL.glob('image_*.pgm'))
+    frames = []
+    for i, (image, depth) in enumerate(zip(images, castel_depth_files())):
+        grey = cv2.imread(str(image), cv2.IMREAD_GRAYSCALE)
+        frames.append(Frame(cv2.cvtColor(grey, cv2.COLOR_GRAY2RGB), read_visp_depth(depth), k,
+                            i / 30.0))
+    return frames
