@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Optional
 
@@ -94,6 +95,11 @@ def validate_box(box, width: int, height: int) -> tuple[float, float, float, flo
     if x < 0 or y < 0 or x + w > width or y + h > height:
         raise InputError(f'box {box!r} is not inside the {width}x{height} image')
     return x, y, w, h
+
+
+def elapsed_ms(t0: float) -> float:
+    """Milliseconds since ``t0 = time.perf_counter()`` (the unit of TrackResult.timings)."""
+    return (time.perf_counter() - t0) * 1e3
 
 
 @dataclass

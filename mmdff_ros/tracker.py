@@ -18,7 +18,8 @@ import numpy as np
 
 from .ccot.ccot import CCOT, Detection
 from .features.base import FeatureModel
-from .frame import IDLE, TRACKING, Frame, InputError, TrackResult, validate_box
+from .frame import (IDLE, TRACKING, Frame, InputError, TrackResult, elapsed_ms,
+                    validate_box)
 from .occlusion import OcclusionHandler
 from .params import Params, load_params
 
@@ -90,7 +91,7 @@ class MMDFFTracker:
         timings = ccot.initialize(frame, box)
         assessment = self.occlusion.initialize(frame.depth, box, ccot.scale)
         self.ccot, self._prev = ccot, frame
-        timings['total'] = (time.perf_counter() - t0) * 1e3
+        timings['total'] = elapsed_ms(t0)
         depth = assessment.target_depth if assessment.target_found else None
         return TrackResult(box=box, score=1.0, state=TRACKING,
                            target_depth=depth if depth is not None and math.isfinite(depth) else None,
@@ -129,7 +130,7 @@ class MMDFFTracker:
             self._tile_cursor = self._hidden = 0
         self._search_factor = decision.search_factor if decision.redetect else 1.0
         self._prev = frame
-        timings['total'] = (time.perf_counter() - t0) * 1e3
+        timings['total'] = elapsed_ms(t0)
         box = ccot.box if decision.report_box else None  # not committed: hold the position
         debug = None
         if self.debug:

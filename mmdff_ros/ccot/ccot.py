@@ -58,7 +58,7 @@ from .localization import optimize_scores
 from .regularization import regularization_kernel, RegularizationOperator
 from .sample_memory import SampleMemory
 from ..features.base import FeatureModel
-from ..frame import Frame, validate_box
+from ..frame import Frame, elapsed_ms, validate_box
 
 
 class CCOTError(ValueError):
@@ -86,10 +86,6 @@ class Detection:
     sample_xf: Optional[list[torch.Tensor]] = field(default=None, repr=False)
     sample_center: Optional[tuple[float, float]] = None
     sample_scale: float = 1.0
-
-
-def _ms(t0: float) -> float:
-    return (time.perf_counter() - t0) * 1e3
 
 
 class CCOT:
@@ -213,7 +209,7 @@ class CCOT:
         xf = [b[0] for b in self._transform(sample.blocks)]
         self._train(xf, p.init_cg_iter)
         timings = dict(sample.timings)
-        timings['ccot_update'] = _ms(t1)
+        timings['ccot_update'] = elapsed_ms(t1)
         return timings
 
     # ------------------------------------------------------------------ detection
@@ -248,7 +244,7 @@ class CCOT:
         h, w = self.base_target_sz * new_scale
         response = torch.fft.fftshift(grid[best]).cpu().numpy()
         timings = dict(sample.timings)
-        timings['ccot_detect'] = _ms(t0)
+        timings['ccot_detect'] = elapsed_ms(t0)
         return Detection(center=center, size=(float(w), float(h)), scale=new_scale / self._scale0,
                          score=float(score[best]), response=response, timings=timings,
                          sample_blocks=[b[best] for b in sample.blocks],
@@ -283,7 +279,7 @@ class CCOT:
             timings.update(sample.timings)
         self.cg.new_frame()
         self._train(xf, self.p.cg_iter)
-        timings['ccot_update'] = _ms(t0)
+        timings['ccot_update'] = elapsed_ms(t0)
         return timings
 
     # ------------------------------------------------------------------ internals

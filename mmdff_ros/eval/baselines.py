@@ -12,7 +12,7 @@ from typing import Callable, Optional
 
 import cv2
 
-from ..frame import LOST, TRACKING, Frame, TrackResult, validate_box
+from ..frame import LOST, TRACKING, Frame, TrackResult, elapsed_ms, validate_box
 
 BASELINES = ('csrt', 'kcf')
 INSTALL_HINT = ('install the peers extra in a separate environment: '
@@ -72,14 +72,14 @@ class OpenCVTracker:
         self._tracker.init(cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR),
                            (int(round(x)), int(round(y)), int(round(w)), int(round(h))))
         return TrackResult(box=(x, y, w, h), score=1.0, state=TRACKING,
-                           timings={'total': (time.perf_counter() - t0) * 1e3})
+                           timings={'total': elapsed_ms(t0)})
 
     def track(self, frame: Frame) -> TrackResult:
         if self._tracker is None:
             raise RuntimeError('track() before initialize(): give the tracker a box first')
         t0 = time.perf_counter()
         ok, rect = self._tracker.update(cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR))
-        timings = {'total': (time.perf_counter() - t0) * 1e3}
+        timings = {'total': elapsed_ms(t0)}
         box = _clip(rect, frame.width, frame.height) if ok else None
         if box is None:
             return TrackResult(box=None, score=0.0, state=LOST, timings=timings)

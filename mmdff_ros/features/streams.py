@@ -31,7 +31,7 @@ from typing import Optional, Sequence
 import numpy as np
 import torch
 
-from ..frame import Frame, InputError
+from ..frame import Frame, InputError, elapsed_ms
 from .base import FeatureSample, Region
 from .fusion import fuse
 from .sampling import sample_patch
@@ -155,21 +155,21 @@ class MMDFFFeatures:
                if {'rgb', 'motion'} & set(slots) else [])   # motion needs the current crop too
         if 'rgb' in slots:
             images[slots['rgb']:slots['rgb'] + S] = rgb
-        timings['streams'] += _ms(t0)
+        timings['streams'] += elapsed_ms(t0)
         if 'depth' in slots:
             t0 = time.perf_counter()
             for i, r in enumerate(regions):
                 depth = sample_patch(frame.depth, r, n, 'nearest', outside=np.nan)
                 images[slots['depth'] + i] = self.hha.encode(frame, depth,
                                                              _crop_intrinsics(frame, r, n))
-            timings['hha'] = _ms(t0)
+            timings['hha'] = elapsed_ms(t0)
         if 'motion' in slots:
             t0 = time.perf_counter()
             for i, r in enumerate(regions):
                 prev = (None if prev_frame is None
                         else sample_patch(prev_frame.color, r, n, 'linear'))
                 images[slots['motion'] + i] = self.motion.compute(prev, rgb[i])
-            timings['flow'] = _ms(t0)
+            timings['flow'] = elapsed_ms(t0)
         self.last_inputs = {m: images[k].copy() for m, k in slots.items()}
 
         t0 = time.perf_counter()
@@ -184,7 +184,7 @@ class MMDFFFeatures:
             taps = self.net.rest(x)
             if self.device.type == 'cuda':
                 torch.cuda.synchronize(self.device)
-        timings['streams'] += _ms(t0)
+        timings['streams'] += elapsed_ms(t0)
 
         # Fusion outside inference mode: the blocks are ordinary tensors that C-COT may modify
         # in place (inference tensors refuse in-place updates outside inference mode).
@@ -200,7 +200,7 @@ class MMDFFFeatures:
                               if fused.is_inference() or not fused.is_contiguous() else fused)
         if self.device.type == 'cuda':
             torch.cuda.synchronize(self.device)
-        timings['fusion'] = _ms(t0)
+        timings['fusion'] = elapsed_ms(t0)
         return FeatureSample(blocks=blocks, timings=timings)
 
 
@@ -210,10 +210,6 @@ def _crop_intrinsics(frame: Frame, region: Region, n: int):
     scale = n / side
     return frame.intrinsics.crop_resize(cx - (n - 1) / (2 * scale), cy - (n - 1) / (2 * scale),
                                         scale)
-
-
-def _ms(t0: float) -> float:
-    return 1e3 * (time.perf_counter() - t0)
 
 
 def create_feature_model(params=None) -> MMDFFFeatures:
