@@ -28,7 +28,8 @@ from rosbags.typesys import get_typestore, Stores
 from std_msgs.msg import Header
 
 from mmdff_ros.frame import Frame, InputError
-from mmdff_ros.ros.image_conversion import intrinsics_to_camera_info, numpy_to_image
+from mmdff_ros.ros.image_conversion import (DEPTH_ENCODINGS, intrinsics_to_camera_info,
+                                            numpy_to_image)
 
 DEFAULT_FRAME_ID = 'camera_color_optical_frame'
 # The tracker node's relative subscriptions (ros2-facts section 1 convention).
@@ -38,7 +39,6 @@ INFO_TOPIC = 'color/camera_info'
 IMAGE_TYPE = 'sensor_msgs/msg/Image'
 INFO_TYPE = 'sensor_msgs/msg/CameraInfo'
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
-DEPTH_ENCODINGS = ('16UC1', '32FC1')
 STAMP_MODES = ('auto', 'sequence', 'synthetic')
 MAX_16UC1_M = 65.535  # largest distance a 16UC1 millimetre pixel can hold
 
