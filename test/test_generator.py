@@ -4,7 +4,8 @@ import pytest
 
 from mmdff_ros.eval import generator
 from mmdff_ros.eval.generator import (ATTRIBUTES, GeneratorError, generate_sequence,
-                                      kinect_noise_sigma_m, sensor_depth, write_vot_rgbd)
+                                      kinect_noise_sigma_m, motion_blur_kernel, sensor_depth,
+                                      write_vot_rgbd)
 from mmdff_ros.frame import Frame
 
 SIZE = (320, 240)
@@ -29,8 +30,10 @@ def test_every_attribute_renders_valid_frames_and_boxes(sequences):
                 x, y, w, h = box
                 assert 0 <= x and 0 <= y and x + w <= 320 and y + h <= 240 and w > 2 and h > 2
         assert seq.boxes[0] is not None, attribute  # initialisable
-        stamps = [f.stamp for f in seq.frames]
-        assert np.allclose(np.diff(stamps), 1 / 30)
+        steps = np.diff([f.stamp for f in seq.frames]) * 30
+        assert np.allclose(steps, np.round(steps)) and steps.min() == pytest.approx(1)
+        if attribute != 'handheld':   # only the hand-held recording drops frames
+            assert np.allclose(steps, 1)
 
 
 def test_deterministic_with_the_seed():
@@ -97,6 +100,90 @@ def test_motion_scale_illumination_camera_and_size_attributes(sequences):
     def background_change(seq):
         return np.abs(seq.frames[8].color.astype(int) - seq.frames[0].color.astype(int))[:60].mean()
     assert background_change(sequences['camera_motion']) > 5 * background_change(sequences['translation'])
+
+
+def absent_runs(seq):
+    """(first, last) frame index of each run of frames with the target absent."""
+    absent = np.array([b is None for b in seq.boxes] + [False])
+    starts = np.nonzero(absent & ~np.r_[False, absent[:-1]])[0]
+    ends = np.nonzero(absent & ~np.r_[absent[1:], False])[0]
+    return list(zip(starts, ends))
+
+
+def nearer_surface_over_last_box(seq, first):
+    """Median depth over the last visible box before frame ``first`` minus the target's."""
+    k = first - 1
+    x, y, w, h = (int(round(v)) for v in seq.boxes[k])
+    region = seq.frames[first].depth[y:y + h, x:x + w]
+    return np.nanmedian(region) - np.nanmedian(seq.frames[k].depth[seq.masks[k]])
+
+
+def test_people_cross_in_front_while_the_target_moves_on(sequences):
+    seq = sequences['person_crossing']
+    runs = absent_runs(seq)
+    assert len(runs) == 2   # two people walk in front of it (the third passes behind)
+    for first, last in runs:
+        assert nearer_surface_over_last_box(seq, first) < -0.3   # hidden by something nearer
+        before, after = seq.boxes[first - 1], seq.boxes[last + 1]
+        assert after[0] - before[0] > 2   # the target kept moving right while hidden
+    # A person is tall: the occluder's depth covers the image rows above and below the box.
+    first = runs[0][0]
+    x, y, w, h = (int(round(v)) for v in seq.boxes[first - 1])
+    column = seq.frames[first].depth[:, x + w // 2]
+    assert np.isfinite(column).mean() > 0.5 and np.nanmin(column) < 1.6
+
+
+def test_handheld_shakes_blurs_drops_frames_and_has_an_invalid_depth_band(sequences):
+    seq = sequences['handheld']
+    steps = np.round(np.diff([f.stamp for f in seq.frames]) * 30)
+    assert steps.max() >= 2                                    # frames were dropped
+    band = round(40 * SIZE[0] / 640)
+    assert all(np.isnan(f.depth[:, :band]).all() for f in seq.frames)
+    assert all(np.isfinite(f.depth[:, band:]).mean() > 0.8 for f in seq.frames)
+    # The static room jumps between frames: the camera shakes.
+    jumps = [np.abs(b.color.astype(int) - a.color.astype(int))[:60].mean()
+             for a, b in zip(seq.frames, seq.frames[1:])]
+    still = sequences['translation']
+    still_jumps = [np.abs(b.color.astype(int) - a.color.astype(int))[:60].mean()
+                   for a, b in zip(still.frames, still.frames[1:])]
+    assert np.median(jumps) > 3 * np.median(still_jumps)   # still: sensor noise only
+
+
+def test_motion_blur_kernel_spreads_a_point_along_the_motion():
+    assert motion_blur_kernel(0.5, 0.3) is None
+    k = motion_blur_kernel(9.0, 0.0)
+    assert k.sum() == pytest.approx(1.0) and k.shape == (11, 11)
+    assert np.count_nonzero(k) == 10 and np.count_nonzero(k[5]) == 10   # one horizontal line
+    diagonal = motion_blur_kernel(6.0, 6.0)
+    ys, xs = np.nonzero(diagonal)
+    assert np.array_equal(ys, xs) and xs.max() - xs.min() == 6
+
+
+def test_a_look_alike_crosses_in_front_and_both_move_on(sequences):
+    seq = sequences['distractor_crossing']
+    runs = absent_runs(seq)
+    assert len(runs) == 1
+    first, last = runs[0]
+    assert nearer_surface_over_last_box(seq, first) < -0.3
+    assert seq.boxes[last + 1][0] > seq.boxes[first - 1][0]   # the target moved right
+    # Afterwards the look-alike (nearer, at the target's rows) is left of the target.
+    k = len(seq.frames) - 1
+    x, y, w, h = (int(round(v)) for v in seq.boxes[k])
+    left = seq.frames[k].depth[y + h // 4:y + 3 * h // 4, :x]
+    target_z = np.nanmedian(seq.frames[k].depth[seq.masks[k]])
+    assert (np.abs(left - (target_z - 0.55)) < 0.1).sum() > 200
+
+
+def test_out_of_view_the_target_leaves_the_image_unoccluded(sequences):
+    seq = sequences['out_of_view']
+    runs = absent_runs(seq)
+    assert len(runs) == 1
+    first, last = runs[0]
+    # It leaves at an image edge (not behind something) and comes back in at the same edge.
+    before, after = seq.boxes[first - 1], seq.boxes[last + 1]
+    assert before[0] + before[2] > SIZE[0] - 2 or before[0] < 2
+    assert (after[0] + after[2] > SIZE[0] - 2) == (before[0] + before[2] > SIZE[0] - 2)
+    assert all(seq.masks[i].sum() < 0.1 * seq.masks[0].sum() for i in range(first, last + 1))
 
 
 def test_kinect_like_depth():

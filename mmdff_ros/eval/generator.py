@@ -31,7 +31,12 @@ from ..frame import Frame, Intrinsics
 from .datasets import write_groundtruth
 
 ATTRIBUTES = ('translation', 'full_occlusion', 'partial_occlusion', 'fast_motion',
-              'scale_change', 'illumination', 'camera_motion', 'small_target')
+              'scale_change', 'illumination', 'camera_motion', 'small_target',
+              # harder scenes, modelled on the recordings robots meet: a static camera with people
+              # walking between it and the target; a hand-held camera (shake, motion blur, frame
+              # drops, RealSense's invalid depth band); a look-alike crossing in front; the
+              # camera panning away from the target and back.
+              'person_crossing', 'handheld', 'distractor_crossing', 'out_of_view')
 
 FPS = 30.0                    # frame rate of the generated stream (stamps are i / FPS)
 FOCAL_640 = 550.0             # focal length (px) at 640 px width; scales with the image width
@@ -42,6 +47,7 @@ ROOM = dict(x_min=-2.6, x_max=2.6, ceiling=2.7, back=4.2)  # floor at y = 0, wor
 DOOR = dict(x_min=0.9, x_max=1.8, top=2.0, corridor=6.5)
 DEPTH_RANGE = (0.5, 4.5)      # m; outside -> NaN (Kinect-like working range)
 MIN_VISIBLE_FRACTION = 0.1    # GT absent below this visible fraction of the silhouette
+EXPOSURE = 0.5 / FPS          # s: motion blur integrates the image motion over this time
 LIGHT_DIR = np.array([-0.35, 0.85, -0.4])  # towards the light (world), normalised below
 TEXTURE_SIZE = 128            # object texture side (px)
 
@@ -91,6 +97,8 @@ class Scene:
     light_gain: float = 1.0
     light_tint: np.ndarray = field(default_factory=lambda: np.ones(3))
     light_dir: np.ndarray = field(default_factory=lambda: LIGHT_DIR / np.linalg.norm(LIGHT_DIR))
+    blur: tuple[float, float] = (0.0, 0.0)  # px the image moves during the exposure (camera shake)
+    invalid_band: int = 0      # px of invalid depth at the left edge (RealSense D4xx stereo)
 
 
 def _rot_x(a: float) -> np.ndarray:
@@ -344,9 +352,28 @@ def sensor_depth(z: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return (np.round(measured * 1000.0) / 1000.0).astype(np.float32)  # millimetre quantisation
 
 
-def sensor_colour(colour: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Slight optical blur and sensor noise, uint8 RGB."""
-    blurred = cv2.GaussianBlur(colour.astype(np.float32), (0, 0), 0.6)
+def motion_blur_kernel(dx: float, dy: float) -> Optional[np.ndarray]:
+    """Normalised box filter along the segment (0, 0) -> (dx, dy) px; None if under a pixel."""
+    length = math.hypot(dx, dy)
+    if length < 1.0:
+        return None
+    r = int(math.ceil(length / 2.0))
+    kernel = np.zeros((2 * r + 1, 2 * r + 1), np.float32)
+    for t in np.linspace(-0.5, 0.5, 4 * r + 1):   # dense points on the centred segment
+        # pixel i spans [i - 0.5, i + 0.5)
+        kernel[math.floor(r + t * dy + 0.5), math.floor(r + t * dx + 0.5)] = 1.0
+    return kernel / kernel.sum()
+
+
+def sensor_colour(colour: np.ndarray, rng: np.random.Generator,
+                  blur: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Motion blur of ``blur`` px (image motion during the exposure), slight optical blur and
+    sensor noise, uint8 RGB."""
+    colour = colour.astype(np.float32)
+    kernel = motion_blur_kernel(*blur)
+    if kernel is not None:
+        colour = cv2.filter2D(colour, -1, kernel, borderType=cv2.BORDER_REPLICATE)
+    blurred = cv2.GaussianBlur(colour, (0, 0), 0.6)
     noisy = blurred + rng.normal(0, 2.0, colour.shape).astype(np.float32)
     return np.clip(np.round(noisy), 0, 255).astype(np.uint8)
 
@@ -391,8 +418,39 @@ def _clutter(rng: np.random.Generator) -> list[Cuboid]:
     return boxes
 
 
-def _scenario(attribute: str, rng: np.random.Generator, n: int):
-    """A function frame index -> Scene, plus the static parts it uses."""
+def _person(x: float, z: float, texture: np.ndarray, height: float = 1.7) -> Cuboid:
+    """A pedestrian as a standing cuboid (shoulder width 0.46 m, depth 0.28 m) at (x, z)."""
+    return Cuboid(np.array([x, height / 2.0, z]), np.array([0.23, height / 2.0, 0.14]), 0.0,
+                  texture)
+
+
+def _walk(u: float, start: float, end: float, x0: float, x1: float) -> Optional[float]:
+    """x of someone walking from x0 to x1 during the sequence fraction [start, end], else None."""
+    if not start <= u <= end:
+        return None
+    return x0 + (x1 - x0) * (u - start) / (end - start)
+
+
+def _shake(s: float, amplitudes: Sequence[float], freqs: Sequence[float],
+           phases: Sequence[float]) -> float:
+    """Hand tremor: a sum of sinusoids (rad or m) at time ``s``."""
+    return sum(a * math.sin(2 * math.pi * f * s + p) for a, f, p in zip(amplitudes, freqs, phases))
+
+
+def frame_times(attribute: str, rng: np.random.Generator, n: int) -> np.ndarray:
+    """Sensor frame index of each delivered frame: consecutive, except that the hand-held
+    recording drops 1-2 frames now and then (USB bandwidth, a busy robot computer)."""
+    steps = np.ones(n, np.int64)
+    if attribute == 'handheld':
+        drops = rng.random(n) < 0.07
+        steps[drops] += rng.integers(1, 3, n)[drops]
+    steps[0] = 0
+    return np.cumsum(steps)
+
+
+def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
+    """A function sensor frame index (0 .. n - 1) -> Scene, plus the static parts it uses;
+    ``fx``: the focal length (px), for the image-space blur."""
     target_palette = _palette(rng)
     target_tex = make_texture(rng, target_palette)
     clutter = _clutter(rng)
@@ -402,11 +460,47 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int):
     # Similar-looking distractor: same palette, different layout (partial occlusion).
     distractor_tex = make_texture(rng, target_palette)
     occluder_tex = make_texture(rng, _palette(rng))
+    people = [make_texture(rng, _palette(rng)) for _ in range(3)]
+    shake_phase = rng.uniform(0, 2 * math.pi, 12)
+    span = max(n - 1, 1)
+
+    def camera(s: float, u: float):
+        """Camera position and R_wc at time s (sequence fraction u)."""
+        yaw, pitch, roll, pos = 0.0, CAMERA_PITCH, 0.0, np.array([0.0, CAMERA_HEIGHT, 0.0])
+        if attribute == 'camera_motion':  # pan +-14 degrees with hand-held shake
+            yaw = 0.25 * math.sin(2 * math.pi * s / 3.0)
+            yaw += 0.012 * math.sin(2 * math.pi * s * 4.7) + 0.008 * math.sin(2 * math.pi * s * 7.3)
+            roll = 0.01 * math.sin(2 * math.pi * s * 3.1)
+            pos = pos + np.array([0.03 * math.sin(2 * math.pi * s * 2.3),
+                                  0.02 * math.sin(2 * math.pi * s * 5.1), 0.0])
+        elif attribute == 'handheld':  # slow sway + tremor at 1.7-5.9 Hz, up to ~15 px/frame
+            yaw = 0.08 * math.sin(2 * math.pi * s / 2.7) + _shake(
+                s, (0.02, 0.012, 0.006), (1.7, 3.3, 5.9), shake_phase[0:3])
+            pitch += 0.04 * math.sin(2 * math.pi * s / 3.4) + _shake(
+                s, (0.015, 0.01, 0.005), (1.3, 2.9, 6.3), shake_phase[3:6])
+            roll = 0.05 * math.sin(2 * math.pi * s / 4.1) + _shake(
+                s, (0.01, 0.006), (2.1, 4.4), shake_phase[6:8])
+            pos = pos + np.array([_shake(s, (0.04, 0.01), (0.4, 2.6), shake_phase[8:10]),
+                                  _shake(s, (0.03, 0.008), (0.7, 3.1), shake_phase[10:12]), 0.0])
+        elif attribute == 'out_of_view':  # pan 40 degrees away from the target and back
+            yaw = -0.7 * float(np.interp(u, [0, 0.2, 0.4, 0.6, 0.8, 1.0],
+                                         [0, 0, 1, 1, 0, 0]))
+        return pos, camera_rotation(yaw, pitch, roll)
+
+    def blur(s: float, u: float) -> tuple[float, float]:
+        """Image motion (px) of the scene straight ahead during the exposure ending at s."""
+        if attribute not in ('camera_motion', 'handheld', 'out_of_view'):
+            return 0.0, 0.0
+        pos, rot = camera(s, u)
+        earlier_pos, earlier_rot = camera(s - EXPOSURE, u - EXPOSURE * FPS / span)
+        ahead = pos + rot @ np.array([0.0, 0.0, 2.0])
+        pc = (ahead - earlier_pos) @ earlier_rot
+        return (fx * pc[0] / pc[2], fx * pc[1] / pc[2])
 
     def at(i: int) -> Scene:
         s = i / FPS                      # seconds
-        u = i / max(n - 1, 1)            # sequence fraction for scheduled events
-        yaw_cam, roll_cam, cam_pos = 0.0, 0.0, np.array([0.0, CAMERA_HEIGHT, 0.0])
+        u = i / span                     # sequence fraction for scheduled events
+        cam_pos, cam_rot = camera(s, u)
         x = 0.45 * math.sin(2 * math.pi * s / 4.0 + phase[0])
         z = 2.2 + 0.25 * math.sin(2 * math.pi * s / 5.0 + phase[1])
         row = 0.08 * math.sin(2 * math.pi * s / 3.0 + phase[2])
@@ -437,19 +531,32 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int):
             gain = float(np.interp(u, [0, 0.3, 0.5, 0.7, 1.0], [1.0, 0.3, 0.3, 1.3, 1.0]))
             tint = np.array([1.0, 0.9 + 0.1 * gain / 1.3, 0.75 + 0.25 * gain / 1.3])
             light = np.array([math.sin(2 * math.pi * u) * 0.8, 0.8, -0.4])
-        elif attribute == 'camera_motion':  # pan +-14 degrees with hand-held shake
-            yaw_cam = 0.25 * math.sin(2 * math.pi * s / 3.0)
-            yaw_cam += (0.012 * math.sin(2 * math.pi * s * 4.7)
-                        + 0.008 * math.sin(2 * math.pi * s * 7.3))
-            roll_cam = 0.01 * math.sin(2 * math.pi * s * 3.1)
-            cam_pos = cam_pos + np.array([0.03 * math.sin(2 * math.pi * s * 2.3),
-                                          0.02 * math.sin(2 * math.pi * s * 5.1), 0.0])
+        elif attribute == 'camera_motion':
             x = 0.5 * math.sin(2 * math.pi * s / 3.0 + 0.3)   # the camera follows, loosely
         elif attribute == 'small_target':
             z = 2.8 + 0.2 * math.sin(2 * math.pi * s / 5.0 + phase[1])
+        elif attribute == 'person_crossing':  # static camera, three people walk through
+            x, z = -0.5 + 1.0 * u, 2.3          # the target moves on while it is hidden
+            row = 0.03 * math.sin(2 * math.pi * s / 2.0)
+            walkers = [(_walk(u, 0.12, 0.55, 1.6, -1.6), 1.4, people[0]),   # in front
+                       (_walk(u, 0.45, 0.95, -1.4, 1.4), 1.8, people[1]),   # in front, slower
+                       (_walk(u, 0.25, 0.75, -2.0, 2.0), 3.3, people[2])]   # behind the target
+            extra += [_person(px, pz, tex) for px, pz, tex in walkers if px is not None]
+        elif attribute == 'handheld':  # somebody also moves the target, nearer and farther
+            x = 0.35 * math.sin(2 * math.pi * s / 3.5 + phase[0])
+            z = 2.0 + 0.4 * math.sin(2 * math.pi * s / 4.5 + phase[1])
+        elif attribute == 'distractor_crossing':  # a look-alike passes in front, both move on
+            x, z, row = -0.6 + 1.2 * u, 2.3, 0.0
+            zd = 1.75
+            extra.append(Cuboid(np.array([(0.6 - 1.2 * u) * zd / z * 1.6,
+                                          _height_for_row(zd, 0.0), zd]), half.copy(), yaw,
+                                distractor_tex))
+        elif attribute == 'out_of_view':
+            x, z = -0.2 + 0.1 * math.sin(2 * math.pi * s / 4.0 + phase[0]), 2.2
         target = Cuboid(np.array([x, _height_for_row(z, row), z]), half, yaw, target_tex)
-        return Scene(cam_pos, camera_rotation(yaw_cam, roll=roll_cam), [target] + extra, clutter,
-                     gain, tint, light / np.linalg.norm(light))
+        return Scene(cam_pos, cam_rot, [target] + extra, clutter, gain, tint,
+                     light / np.linalg.norm(light), blur(s, u),
+                     invalid_band=round(40 * fx / FOCAL_640) if attribute == 'handheld' else 0)
 
     return at
 
@@ -465,7 +572,7 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
                       return_masks: bool = False) -> GeneratedSequence:
     """Render one scenario; deterministic for (attribute, n_frames, seed, size).
 
-    Motion is defined in seconds (30 Hz stamps); scheduled events (occluder passes, dimming, the
+    Motion is defined in seconds (30 Hz stamps; ``handheld`` skips some); scheduled events (occluder passes, dimming, the
     depth sweep) in fractions of the sequence, so short sequences still contain them."""
     if attribute not in ATTRIBUTES:
         raise GeneratorError(f'unknown attribute {attribute!r}; '
@@ -478,14 +585,18 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
     rng = np.random.default_rng([seed, ATTRIBUTES.index(attribute)])
     K = default_intrinsics(width, height)
     renderer = Renderer(width, height, K, _room_textures(rng))
-    scene_at = _scenario(attribute, rng, n_frames)
+    times = frame_times(attribute, rng, n_frames)
+    scene_at = _scenario(attribute, rng, int(times[-1]) + 1, K.fx)
     frames, boxes, fractions, masks = [], [], [], []
-    for i in range(n_frames):
-        noise = np.random.default_rng([seed, ATTRIBUTES.index(attribute), i])
-        colour, depth, ids, silhouettes = renderer.render(scene_at(i))
+    for i in times:
+        noise = np.random.default_rng([seed, ATTRIBUTES.index(attribute), int(i)])
+        scene = scene_at(int(i))
+        colour, depth, ids, silhouettes = renderer.render(scene)
         visible_px = int(np.count_nonzero(ids == 0))
         box, fraction = ground_truth(silhouettes[0], visible_px, width, height)
-        frames.append(Frame(sensor_colour(colour, noise), sensor_depth(depth, noise), K, i / FPS))
+        measured = sensor_depth(depth, noise)
+        measured[:, :scene.invalid_band] = np.nan
+        frames.append(Frame(sensor_colour(colour, noise, scene.blur), measured, K, i / FPS))
         boxes.append(box)
         fractions.append(fraction)
         if return_masks:
