@@ -11,7 +11,7 @@ from mmdff_ros.ccot.fourier import (frequencies, HalfSpectrum, inner_product,
                                     sample_fourier_series, shift_sample)
 from mmdff_ros.ccot.interpolation import cubic_kernel_fourier, interpolation_coefficients
 from mmdff_ros.ccot.label import gaussian_label
-from mmdff_ros.ccot.localization import optimize_scores
+from mmdff_ros.ccot.localization import optimize_scores, score_peaks
 from mmdff_ros.ccot.regularization import regularization_kernel, RegularizationOperator
 from mmdff_ros.ccot.sample_memory import SampleMemory
 
@@ -163,6 +163,35 @@ def test_newton_matches_fine_grid_search():
     e_int = torch.exp(2j * math.pi * kf[None, :] * t_int / n)
     on_grid = torch.einsum('gk,skl,hl->sgh', e_int, full, e_int).real
     np.testing.assert_allclose(grid.double().numpy(), on_grid.numpy(), atol=1e-4)
+
+
+def test_score_peaks_are_the_local_maxima_of_the_series_highest_first():
+    n = 31
+    ky, kx = frequencies(n)[:, None], frequencies(n, half=True)[None, :]
+    bump = torch.exp(-0.5 * (ky ** 2 + kx ** 2) * (2 * math.pi * 1.5 / n) ** 2)
+    peaks = [((2.3, -5.6), 1.0), ((-8.4, 6.2), 0.7), ((10.1, 9.7), 0.4)]  # (dy, dx), height
+    sf = sum(a * bump * torch.exp(-2j * math.pi * (ky * y0 + kx * x0) / n)
+             for (y0, x0), a in peaks)[None].to(torch.complex64)
+    best, by, bx, grid = optimize_scores(sf, 5)
+    score, dy, dx = score_peaks(sf, grid, 4, 3, 5)
+    assert score.shape == (1, 4)
+    assert float(score[0, 0]) == pytest.approx(float(best[0]), abs=1e-5)   # first = the maximum
+    assert (float(dy[0, 0]), float(dx[0, 0])) == pytest.approx((float(by[0]), float(bx[0])))
+    assert torch.all(score[0, :-1] >= score[0, 1:])
+    # Each of the three bumps is found where a fine grid search of the series puts its maximum.
+    full = full_from_half(sf.to(torch.complex128))[0]
+    kf = frequencies(n).double()
+    for k, ((y0, x0), _) in enumerate(peaks):
+        fy = torch.arange(y0 - 1, y0 + 1, 0.01, dtype=torch.float64)
+        fx = torch.arange(x0 - 1, x0 + 1, 0.01, dtype=torch.float64)
+        ey = torch.exp(2j * math.pi * kf[None, :] * fy[:, None] / n)
+        ex = torch.exp(2j * math.pi * kf[None, :] * fx[:, None] / n)
+        values = torch.einsum('gk,kl,hl->gh', ey, full, ex).real
+        g = int(torch.argmax(values))
+        assert float(dy[0, k]) == pytest.approx(float(fy[g // len(fx)]), abs=0.02)
+        assert float(dx[0, k]) == pytest.approx(float(fx[g % len(fx)]), abs=0.02)
+        assert float(score[0, k]) == pytest.approx(float(values.max()), abs=1e-3)
+    assert float(score[0, 3]) < 0.1    # no fourth bump: only the flat floor between them
 
 
 def test_sample_memory_weights_closed_form_and_replacement():

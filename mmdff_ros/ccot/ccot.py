@@ -54,7 +54,7 @@ from .cg import ConjugateGradient
 from .fourier import cosine_window, HalfSpectrum, odd_size, shift_sample
 from .interpolation import interpolation_coefficients
 from .label import gaussian_label
-from .localization import optimize_scores
+from .localization import optimize_scores, score_peaks
 from .regularization import regularization_kernel, RegularizationOperator
 from .sample_memory import SampleMemory
 from ..features.base import FeatureModel
@@ -86,6 +86,8 @@ class Detection:
     sample_xf: Optional[list[torch.Tensor]] = field(default=None, repr=False)
     sample_center: Optional[tuple[float, float]] = None
     sample_scale: float = 1.0
+    # detect(peaks=...): every candidate (sample maximum or secondary peak), best first.
+    candidates: list['Detection'] = field(default_factory=list, repr=False)
 
 
 class CCOT:
@@ -215,8 +217,12 @@ class CCOT:
     # ------------------------------------------------------------------ detection
     def detect(self, frame: Frame, prev_frame: Optional[Frame],
                scale_factors: Optional[Sequence[float]] = None,
-               centers: Optional[Sequence[tuple[float, float]]] = None) -> Detection:
-        """Localise the target at each centre x scale factor (one batched extract); best wins."""
+               centers: Optional[Sequence[tuple[float, float]]] = None,
+               peaks: int = 1) -> Detection:
+        """Localise the target at each centre x scale factor (one batched extract); best wins.
+
+        ``peaks`` > 1: also the next-highest local maxima of each sample's score (at least half a
+        target apart) become candidates; all candidates, best first, are in ``candidates``."""
         self._check()
         factors = list(self.scale_factors if scale_factors is None else scale_factors)
         cands = [self._pos] if centers is None else [(float(c[0]), float(c[1])) for c in centers]
@@ -234,22 +240,36 @@ class CCOT:
         scores_f = self._sum_blocks([torch.einsum('schw,chw->shw', x, h)
                                      for x, h in zip(xf, self.hf)])
         score, dy, dx, grid = optimize_scores(scores_f, self.p.newton_iterations)
-        best = int(torch.argmax(score))
-        (cx, cy), factor = pairs[best]
-        sample_scale = self._scale * factor
-        cell = self.support / self.output_sz * sample_scale  # image px per output-grid cell
-        center = (min(max(cx + float(dx[best]) * cell, 0.0), frame.width - 1.0),
-                  min(max(cy + float(dy[best]) * cell, 0.0), frame.height - 1.0))
-        new_scale = self._clamp_scale(sample_scale)
-        h, w = self.base_target_sz * new_scale
-        response = torch.fft.fftshift(grid[best]).cpu().numpy()
+        score, dy, dx = score[:, None], dy[:, None], dx[:, None]
+        if peaks > 1:  # the first peak of each sample is its maximum, as above
+            half_target = max(1, round(grid.shape[-1] / (2.0 * self.p.search_area_scale)))
+            score, dy, dx = score_peaks(scores_f, grid, peaks, half_target,
+                                        self.p.newton_iterations)
+        order = sorted(((float(score[i, j]), i, j) for i in range(len(pairs))
+                        for j in range(score.shape[1]) if math.isfinite(float(score[i, j]))),
+                       reverse=True)
+        ms = elapsed_ms(t0)
+        responses = torch.fft.fftshift(grid, dim=(-2, -1)).cpu().numpy()
+        found = []
+        for value, i, j in order:
+            (cx, cy), factor = pairs[i]
+            sample_scale = self._scale * factor
+            cell = self.support / self.output_sz * sample_scale  # image px per output-grid cell
+            center = (min(max(cx + float(dx[i, j]) * cell, 0.0), frame.width - 1.0),
+                      min(max(cy + float(dy[i, j]) * cell, 0.0), frame.height - 1.0))
+            new_scale = self._clamp_scale(sample_scale)
+            h, w = self.base_target_sz * new_scale
+            found.append(Detection(
+                center=center, size=(float(w), float(h)), scale=new_scale / self._scale0,
+                score=value, response=responses[i], sample_blocks=[b[i] for b in sample.blocks],
+                sample_xf=[x[i] for x in xf], sample_center=(cx, cy), sample_scale=sample_scale))
         timings = dict(sample.timings)
-        timings['ccot_detect'] = elapsed_ms(t0)
-        return Detection(center=center, size=(float(w), float(h)), scale=new_scale / self._scale0,
-                         score=float(score[best]), response=response, timings=timings,
-                         sample_blocks=[b[best] for b in sample.blocks],
-                         sample_xf=[x[best] for x in xf], sample_center=(cx, cy),
-                         sample_scale=sample_scale)
+        timings['ccot_detect'] = ms
+        for d in found:
+            d.timings = timings
+        best = found[0]
+        best.candidates = found
+        return best
 
     def commit(self, detection: Detection) -> None:
         """Accept a detection: pos and scale <- detection."""
