@@ -91,10 +91,14 @@
       update_score_ratio: 0.3    # C-COT trains only if score >= this * ref (not in ref; 0.3 beat 0.4 and 0.5 on generated full_occlusion with C-COT on test/fakes features)
       lost_score_ratio: 0.3      # TRACKING -> LOST after lost_low_score_frames consecutive scores below this * ref (not in ref)
       lost_low_score_frames: 10  # frames
-      lost_after_frames: 30      # frames OCCLUDED before the state becomes LOST (~1 s at 30 Hz)
-      min_inside_fraction: 0.3   # candidate box less than this inside the image and a low score: LOST (left the view)
+      lost_after_frames: 60      # frames OCCLUDED before the state becomes LOST (~2 s at 30 Hz: a person walking past a nearby target hides it for 1-2 s)
+      min_inside_fraction: 0.6   # candidate box less than this inside the image, a low score and no target depth in it: LOST (left the view; a box centred on the image border is half inside)
       depth_reseed_frames: 10    # frames of confident score at a depth that disagrees before the depth model re-seeds (0 = never)
       reacquire_frames: 15       # LOST: frames at a steady depth with score >= resume_score_ratio_no_depth * ref (new depth, re-seeds), or with the target depth nearest and score >= lost_score_ratio * ref (changed appearance), before TRACKING (0 = never)
+      peaks: 3                   # response peaks per sample (at least half a target apart) ranked by depth (DS-KCF bestResponses); 1 = the maximum only
+      peak_score_ratio: 0.5      # a lower peak whose box shows the target depth unoccluded wins over the maximum if it scores at least this fraction of it
+      depth_drift_speed: 0.2     # m/s: while OCCLUDED/LOST every depth tolerance widens by this x the time since the target was last seen (it moves in depth while hidden; not in ref) ...
+      depth_drift_max: 0.3       # m: ... up to this much (a look-alike 0.5 m nearer must stay apart); on re-detection the depth model adopts the depth found
       occluded_search_factor: 2.0  # search area multiplier while OCCLUDED (re-detection)
       lost_search_factor: 3.0    # search area multiplier while LOST
 

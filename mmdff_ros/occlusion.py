@@ -16,8 +16,12 @@ Three pieces, each usable alone, and :class:`OcclusionHandler`, which wires them
 Wiring in the tracker (per frame, after ``handler.initialize(frame.depth, box, ccot.scale)``)::
 
     det = ccot.detect(frame, prev, scale_factors=handler.scale_factors(ccot.scale),
-                      centers=<spread over last.search_factor x the search area> if last.redetect)
-    d = handler.step(frame.depth, det_box, det.score, det.scale)
+                      centers=<spread over last.search_factor x the search area> if last.redetect,
+                      peaks=occlusion.peaks)
+    # DS-KCF multi-peak check: a lower peak that shows the target's depth beats a look-alike
+    for cand in det.candidates (scoring >= occlusion.peak_score_ratio x the best):
+        agrees, a = handler.depth_agrees(frame.depth, cand_box); if agrees: det = cand; break
+    d = handler.step(frame.depth, det_box, det.score, det.scale, a)
     if d.commit: ccot.commit(det)
     if d.update_model: ccot.update(frame, prev, det)
     TrackResult(box=ccot.box if d.report_box else None, score=det.score, state=d.state,
@@ -201,6 +205,7 @@ class TargetDepthModel:
         self.std: Optional[float] = None     # m
         self.velocity = 0.0                  # m per update, running average of depth changes
         self.reference_valid_fraction = 0.0
+        self.slack = 0.0  # m added to every depth tolerance (the target may have moved while hidden)
 
     @property
     def has_depth(self) -> bool:
@@ -242,7 +247,7 @@ class TargetDepthModel:
         return max(self.noise_bin_factor * noise, float(clusters.stds[i]))
 
     def _tolerance(self, k: float) -> float:
-        return max(k * self.std, self.min_tolerance)
+        return max(k * self.std, self.min_tolerance) + self.slack
 
     def _distance(self, centres):
         """Distance to the stored depth or to its constant-velocity prediction, whichever is
@@ -320,6 +325,13 @@ class TargetDepthModel:
         self.depth, self.std = assessment.nearest_depth, assessment.nearest_std
         self.reference_valid_fraction = assessment.valid_fraction
         return True
+
+    def adopt(self, assessment: DepthAssessment) -> None:
+        """Re-detected after a gap: the target cluster found (within the slack) is the target's
+        depth now; the old depth velocity means nothing across the gap."""
+        if assessment.evidence and assessment.target_found:
+            self.depth, self.std = assessment.target_depth, assessment.target_std
+            self.velocity = 0.0
 
 
 @dataclass(frozen=True)
@@ -407,7 +419,7 @@ class OcclusionStateMachine:
         ref = float(np.median(self._scores)) if self._scores else score
         return max(ref, 1e-6)
 
-    def _occluder_evidence(self, a: Optional[DepthAssessment]) -> float:
+    def occluder_evidence(self, a: Optional[DepthAssessment]) -> float:
         if a is None:
             return 0.0
         p = a.occluder_fraction if a.evidence else 0.0
@@ -420,14 +432,16 @@ class OcclusionStateMachine:
         ref = self.reference_score(score)
         rel = score / ref
         a = assessment
-        occluder = self._occluder_evidence(a)
+        occluder = self.occluder_evidence(a)
         heavy = occluder > self.occluder_threshold
         has_model = a is not None and math.isfinite(a.target_depth)
         depth_known = a is not None and a.evidence and has_model
         prev_occluded = self._prev_occluded
         reseed = False
         if self.state == TRACKING:
-            left_view = a is not None and a.inside_fraction < self.min_inside_fraction
+            # at the border with a weak score and no target depth in the box: it left the view
+            left_view = (a is not None and a.inside_fraction < self.min_inside_fraction
+                         and not (a.evidence and a.target_found))
             if heavy and rel < self.occlusion_score_ratio:
                 self.state, self.occluded_frames = OCCLUDED, 1
                 visible = self._visible(rel, a)
@@ -613,6 +627,8 @@ class OcclusionHandler:
     def __init__(self, params=None):
         params = _params_or_default(params)
         self.enabled = bool(params.occlusion.enabled)
+        self.depth_drift_speed = float(params.occlusion.depth_drift_speed)
+        self.depth_drift_max = float(params.occlusion.depth_drift_max)
         self.depth_model = TargetDepthModel(params)
         self.machine = OcclusionStateMachine(params)
         self.depth_scale = DepthScale(params)
@@ -636,24 +652,51 @@ class OcclusionHandler:
         self.reset()
         return self._seed(depth_m, box, scale)
 
+    def set_hidden_time(self, seconds: float) -> None:
+        """Seconds since the target was last confirmed (0 while tracking): the depth match
+        tolerates depth_drift_speed x that much change of the target's depth, up to
+        depth_drift_max (a walking person or a moving hand-held camera changes it)."""
+        self.depth_model.slack = min(max(seconds, 0.0) * self.depth_drift_speed,
+                                     self.depth_drift_max)
+
     def scale_factors(self, current_scale: float) -> Optional[list[float]]:
         """Relative scale factors for the next ccot.detect (see scale_search_factors)."""
         ds = self.depth_scale
         return scale_search_factors(ds.scale, current_scale, ds.mode, ds.combine_step,
                                     ds.combine_scales)
 
-    def step(self, depth_m, box, score: float, scale: float = 1.0) -> Decision:
-        """Assess the candidate ``box`` (x, y, w, h) with C-COT ``score``; returns the Decision."""
+    def depth_agrees(self, depth_m, box) -> tuple[bool, Optional[DepthAssessment]]:
+        """Does the depth in candidate ``box`` show the target unoccluded? (False without a
+        depth model or with occlusion handling off.) Also returns the assessment, for step()."""
+        if not self.enabled or not self.depth_model.has_depth:
+            return False, None
+        a = self.depth_model.assess(depth_m, box)
+        agrees = (a.evidence and a.target_found
+                  and self.machine.occluder_evidence(a) <= self.machine.occluder_threshold)
+        return agrees, a
+
+    def step(self, depth_m, box, score: float, scale: float = 1.0,
+             assessment: Optional[DepthAssessment] = None) -> Decision:
+        """Assess the candidate ``box`` (x, y, w, h) with C-COT ``score``; returns the Decision.
+        ``assessment``: the one depth_agrees() already made of this box."""
         need_depth = self.enabled or self.depth_scale.mode != 'off'
-        a = self.depth_model.assess(depth_m, box) if need_depth else None
+        a = assessment
+        if a is None and need_depth:
+            a = self.depth_model.assess(depth_m, box)
+        was_hidden = self.machine.state != TRACKING
         if self.enabled:
             d = self.machine.step(score, a)
         else:
             d = Decision(TRACKING, True, True, True, False, 1.0, float(score),
                          'occlusion handling disabled')
+        resumed = self.enabled and was_hidden and d.state == TRACKING
         if a is not None:
             if d.reseed_depth:
                 a = self._seed(depth_m, box, scale)
+            elif resumed:
+                self.depth_model.adopt(a)
+                if self.depth_model.has_depth:
+                    self.depth_scale.observe(self.depth_model.depth)
             elif d.update_model or not self.enabled:
                 had_depth = self.depth_model.has_depth
                 if self.depth_model.update(a):

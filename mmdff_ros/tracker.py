@@ -18,7 +18,7 @@ import numpy as np
 
 from .ccot.ccot import CCOT, Detection
 from .features.base import FeatureModel
-from .frame import (IDLE, TRACKING, Frame, InputError, TrackResult, elapsed_ms,
+from .frame import (IDLE, TRACKING, Frame, InputError, TrackResult, clip_box, elapsed_ms,
                     validate_box)
 from .occlusion import OcclusionHandler
 from .params import Params, load_params
@@ -60,6 +60,7 @@ class MMDFFTracker:
         self._tile_cursor = 0
         self._velocity = (0.0, 0.0)  # px per processed frame, from confident frames
         self._hidden = 0             # frames searched since the target was last confirmed
+        self._seen_stamp = 0.0       # stamp (s) of the last frame the target was confirmed on
 
     @property
     def features(self) -> FeatureModel:
@@ -90,7 +91,7 @@ class MMDFFTracker:
         ccot = CCOT(self.params, self.features)
         timings = ccot.initialize(frame, box)
         assessment = self.occlusion.initialize(frame.depth, box, ccot.scale)
-        self.ccot, self._prev = ccot, frame
+        self.ccot, self._prev, self._seen_stamp = ccot, frame, frame.stamp
         timings['total'] = elapsed_ms(t0)
         depth = assessment.target_depth if assessment.target_found else None
         return TrackResult(box=box, score=1.0, state=TRACKING,
@@ -107,13 +108,17 @@ class MMDFFTracker:
                              'initialised on; re-initialise')
         t0 = time.perf_counter()
         ccot = self.ccot
+        hidden = self.occlusion.state != TRACKING
+        self.occlusion.set_hidden_time(frame.stamp - self._seen_stamp if hidden else 0.0)
         factors = self.occlusion.scale_factors(ccot.scale)
         centers = None
         if self._search_factor > 1.0:
             centers = self._search_centers(frame)
             factors = [factors[len(factors) // 2]] if factors else [1.0]  # one scale per tile
-        det = ccot.detect(frame, self._prev, factors, centers)
-        decision = self.occlusion.step(frame.depth, _box_of(det), det.score, det.scale)
+        det = ccot.detect(frame, self._prev, factors, centers, self.params.occlusion.peaks)
+        det, assessment = self._rank_by_depth(frame, det)
+        decision = self.occlusion.step(frame.depth, _box_of(det), det.score, det.scale,
+                                       assessment)
         timings = dict(det.timings)
         old = ccot.pos
         if decision.commit:
@@ -128,10 +133,12 @@ class MMDFFTracker:
             self._hidden += 1
         else:
             self._tile_cursor = self._hidden = 0
+            self._seen_stamp = frame.stamp
         self._search_factor = decision.search_factor if decision.redetect else 1.0
         self._prev = frame
         timings['total'] = elapsed_ms(t0)
-        box = ccot.box if decision.report_box else None  # not committed: hold the position
+        # not committed: hold the position
+        box = clip_box(ccot.box, frame.width, frame.height) if decision.report_box else None
         debug = None
         if self.debug:
             debug = {'response': det.response}
@@ -139,6 +146,24 @@ class MMDFFTracker:
                 debug['features'] = feature_panel(det.sample_blocks[-1])
         return TrackResult(box=box, score=det.score, state=decision.state,
                            target_depth=decision.target_depth, timings=timings, debug=debug)
+
+    def _rank_by_depth(self, frame: Frame, det: Detection):
+        """DS-KCF's multi-peak check: the best-scoring candidate whose box shows the target's
+        depth unoccluded, among those scoring at least occlusion.peak_score_ratio x the best
+        (a look-alike or occluder may hold the highest peak); else the best candidate."""
+        floor = self.params.occlusion.peak_score_ratio * det.score
+        best_assessment = None
+        for cand in det.candidates or [det]:
+            if cand.score < floor:
+                break
+            agrees, assessment = self.occlusion.depth_agrees(frame.depth, _box_of(cand))
+            if assessment is None:    # no depth model: appearance alone
+                return det, None
+            if agrees:
+                return cand, assessment
+            if cand is det:
+                best_assessment = assessment
+        return det, best_assessment
 
     def _search_centers(self, frame: Frame) -> list[tuple[float, float]]:
         """The last position, the position the target's last motion predicts, and the next

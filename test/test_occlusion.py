@@ -278,7 +278,10 @@ def test_target_leaving_the_image_is_lost(params):
     m = OcclusionStateMachine(params)
     run(m, [(0.6, A())] * 10)
     assert m.step(0.5, A(inside=0.5)).state == TRACKING
-    d = m.step(0.1, A(inside=0.1))
+    # half out of view, weak score, but its depth is still in the box: reported at the border
+    d = m.step(0.2, A(inside=0.45))
+    assert d.state == TRACKING and d.report_box
+    d = m.step(0.1, A(inside=0.45, found=False, nearest=3.5))   # gone: only background there
     assert d.state == LOST and not d.report_box
 
 
@@ -378,6 +381,40 @@ def test_handler_tracks_depth_scale_and_freezes_on_occlusion(params):
     d = h.step(occlude(scene(target=1.6), 0.8, 1.0), BOX, 0.1)
     assert d.state == OCCLUDED and not d.report_box and d.target_depth is None
     assert h.depth_model.depth == pytest.approx(1.6, abs=0.02)   # not learned from the occluder
+
+
+@pytest.mark.parametrize('hidden_s', [0.0, 1.5])
+def test_target_back_at_another_depth_after_a_gap(params, hidden_s):
+    """Hidden for a while, the target may come back 0.3 m farther: with the time it was hidden
+    (set_hidden_time) the depth match widens and, once re-detected, the model adopts the new
+    depth; without it, the target is not recognised at the new depth."""
+    h = OcclusionHandler(params)
+    h.initialize(scene(target=2.0), BOX, scale=1.0)
+    for i in range(10):
+        h.step(scene(target=2.0, seed=i), BOX, 0.6)
+    d = h.step(occlude(scene(target=2.0), 0.8, 1.0), BOX, 0.1)
+    assert d.state == OCCLUDED
+    h.set_hidden_time(hidden_s)
+    d = h.step(scene(target=2.25, seed=11), BOX, 0.6)
+    if hidden_s == 0.0:
+        assert d.state == OCCLUDED and not d.report_box
+        assert h.depth_model.depth == pytest.approx(2.0, abs=0.02)
+        return
+    assert d.state == TRACKING and d.target_depth == pytest.approx(2.25, abs=0.03)
+    assert h.depth_model.depth == pytest.approx(2.25, abs=0.03) and h.depth_model.velocity == 0
+    h.set_hidden_time(0.0)
+    d = h.step(scene(target=2.25, seed=12), BOX, 0.6)
+    assert d.state == TRACKING and d.update_model and d.assessment.consistent
+
+
+def test_hidden_time_slack_is_capped(params):
+    h = OcclusionHandler(params)
+    h.set_hidden_time(1.0)
+    assert h.depth_model.slack == pytest.approx(params.occlusion.depth_drift_speed)
+    h.set_hidden_time(1e6)
+    assert h.depth_model.slack == pytest.approx(params.occlusion.depth_drift_max)
+    h.set_hidden_time(-3.0)                  # a stamp that jumped back: no slack
+    assert h.depth_model.slack == 0.0
 
 
 def test_handler_seeds_depth_late_and_disabled_mode(params):

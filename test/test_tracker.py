@@ -5,7 +5,7 @@ import pytest
 from fakes import FakeFeatures
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.eval.metrics import iou
-from mmdff_ros.frame import IDLE, OCCLUDED, LOST, TRACKING, Frame, InputError
+from mmdff_ros.frame import IDLE, OCCLUDED, LOST, TRACKING, Frame, InputError, clip_box
 from mmdff_ros.params import load_params
 from mmdff_ros.tracker import MMDFFTracker, TrackerError, create_tracker
 
@@ -130,3 +130,51 @@ def test_real_sr300_frames_hold_the_target():
     x, y, w, h = results[-1].box
     assert abs(x + w / 2 - 520) < 8 and abs(y + h / 2 - 152) < 8
     assert abs(460 + 90 / 2 - 520) > 8  # a tracker that stays put fails
+
+
+def test_clip_box_keeps_the_part_inside_the_image():
+    assert clip_box((10, 20, 30, 40), 320, 240) == (10, 20, 30, 40)
+    assert clip_box((300, -10, 40, 30), 320, 240) == (300, 0, 20, 20)
+    assert clip_box((319.5, 0, 40, 30), 320, 240) is None   # under a pixel inside
+    assert clip_box((-50, -50, 20, 20), 320, 240) is None
+
+
+def _lookalike_frames():
+    """Frame 0: a textured target at 2.0 m on a 3.0 m background. Frame 1: the target (changed)
+    35 px left of where it was, and an exact copy of its first appearance 35 px right at 1.4 m:
+    the copy scores higher, only its depth tells it apart."""
+    rng = np.random.default_rng(3)
+    h, w = 240, 320
+
+    def background():   # faint, a new one each frame: only the target's own texture matches
+        blocks = (100 + rng.random((h // 8, w // 8, 3)) * 30).astype(np.uint8)
+        return np.ascontiguousarray(np.kron(blocks, np.ones((8, 8, 1), np.uint8)))
+    texture = np.kron((rng.random((5, 5, 3)) * 255).astype(np.uint8), np.ones((8, 8, 1), np.uint8))
+    depth = np.full((h, w), 3.0, np.float32)
+    first = background()
+    first[100:140, 100:140] = texture
+    d0 = depth.copy()
+    d0[100:140, 100:140] = 2.0
+    second = background()
+    changed = np.clip(texture.astype(int) + rng.normal(0, 40, texture.shape), 0, 255)
+    second[100:140, 65:105] = changed.astype(np.uint8)
+    second[100:140, 135:175] = texture
+    d1 = depth.copy()
+    d1[100:140, 65:105] = 2.0
+    d1[100:140, 135:175] = 1.4
+    K = generate_sequence('translation', n_frames=1, size=(w, h)).frames[0].intrinsics
+    return Frame(first, d0, K, 0.0), Frame(second, d1, K, 1 / 30), (100, 100, 40, 40)
+
+
+@pytest.mark.parametrize('peaks', [1, 3])
+def test_response_peaks_are_ranked_by_depth(peaks):
+    """With several peaks per response the tracker takes the lower one at the target's depth
+    over a look-alike's higher one at another depth; with the maximum alone it takes the copy."""
+    first, second, box = _lookalike_frames()
+    tracker = fake_tracker(**{'occlusion.peaks': peaks})
+    tracker.initialize(first, box)
+    result = tracker.track(second)
+    on = (65, 100, 40, 40) if peaks > 1 else (135, 100, 40, 40)
+    assert result.box is not None and iou(result.box, on) > 0.7, result
+    if peaks > 1:
+        assert result.target_depth == pytest.approx(2.0, abs=0.05)
