@@ -173,7 +173,8 @@ def test_score_peaks_are_the_local_maxima_of_the_series_highest_first():
     sf = sum(a * bump * torch.exp(-2j * math.pi * (ky * y0 + kx * x0) / n)
              for (y0, x0), a in peaks)[None].to(torch.complex64)
     best, by, bx, grid = optimize_scores(sf, 5)
-    score, dy, dx = score_peaks(sf, grid, 4, 3, 5)
+    score, dy, dx, peaks_grid = score_peaks(sf, 4, 3, 5)
+    assert torch.equal(peaks_grid, grid)
     assert score.shape == (1, 4)
     assert float(score[0, 0]) == pytest.approx(float(best[0]), abs=1e-5)   # first = the maximum
     assert (float(dy[0, 0]), float(dx[0, 0])) == pytest.approx((float(by[0]), float(bx[0])))

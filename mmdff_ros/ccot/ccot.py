@@ -239,12 +239,13 @@ class CCOT:
         xf = self._transform(sample.blocks)
         scores_f = self._sum_blocks([torch.einsum('schw,chw->shw', x, h)
                                      for x, h in zip(xf, self.hf)])
-        score, dy, dx, grid = optimize_scores(scores_f, self.p.newton_iterations)
-        score, dy, dx = score[:, None], dy[:, None], dx[:, None]
-        if peaks > 1:  # the first peak of each sample is its maximum, as above
-            half_target = max(1, round(grid.shape[-1] / (2.0 * self.p.search_area_scale)))
-            score, dy, dx = score_peaks(scores_f, grid, peaks, half_target,
-                                        self.p.newton_iterations)
+        if peaks > 1:
+            half_target = max(1, round(scores_f.shape[1] / (2.0 * self.p.search_area_scale)))
+            score, dy, dx, grid = score_peaks(scores_f, peaks, half_target,
+                                              self.p.newton_iterations)
+        else:
+            score, dy, dx, grid = optimize_scores(scores_f, self.p.newton_iterations)
+            score, dy, dx = score[:, None], dy[:, None], dx[:, None]
         order = sorted(((float(score[i, j]), i, j) for i in range(len(pairs))
                         for j in range(score.shape[1]) if math.isfinite(float(score[i, j]))),
                        reverse=True)

@@ -73,12 +73,14 @@ def optimize_scores(scores_f: torch.Tensor, iterations: int
     return score, dy, dx, grid
 
 
-def score_peaks(scores_f: torch.Tensor, grid: torch.Tensor, k: int, min_distance: int,
-                iterations: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """The ``k`` highest local maxima of each periodic score grid (S, N, N), at least
-    ``min_distance`` cells apart (a maximum over a (2 min_distance + 1)^2 window), each refined
-    by Newton. Returns (score, dy, dx), each (S, k), highest first; missing peaks score -inf."""
-    s, n, _ = grid.shape
+def score_peaks(scores_f: torch.Tensor, k: int, min_distance: int, iterations: int
+                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Like :func:`optimize_scores`, for the ``k`` highest local maxima of each periodic score
+    grid, at least ``min_distance`` cells apart (a maximum over a (2 min_distance + 1)^2 window),
+    each refined by Newton. Returns (score, dy, dx), each (S, k), highest first (the first is
+    optimize_scores' maximum; missing peaks score -inf), and the grid (S, N, N)."""
+    s, n, _ = scores_f.shape
+    grid = sample_fourier_series(scores_f, n)
     win = 2 * min_distance + 1
     padded = F.pad(grid[:, None].float(), (min_distance,) * 4, mode='circular')
     local_max = F.max_pool2d(padded, win, stride=1)[:, 0]
@@ -92,4 +94,5 @@ def score_peaks(scores_f: torch.Tensor, grid: torch.Tensor, k: int, min_distance
                             torch.nan_to_num(top.reshape(-1), neginf=-1e30), iterations)
     score = torch.where(torch.isfinite(top.reshape(-1)), score, torch.full_like(score, -math.inf))
     order = score.reshape(s, k).argsort(dim=1, descending=True)
-    return tuple(torch.gather(t.reshape(s, k), 1, order) for t in (score, dy, dx))
+    score, dy, dx = (torch.gather(t.reshape(s, k), 1, order) for t in (score, dy, dx))
+    return score, dy, dx, grid
