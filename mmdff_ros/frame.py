@@ -101,7 +101,7 @@ def clip_box(box, width: int, height: int) -> Optional[tuple[float, float, float
     """The part of box (x, y, w, h) inside a width x height image; None if under a pixel wide or
     high there (a target partly out of view is reported by its visible part, as benchmarks
     annotate it)."""
-    x, y, w, h = box
+    x, y, w, h = (float(v) for v in box)
     x0, y0 = max(x, 0.0), max(y, 0.0)
     x1, y1 = min(x + w, float(width)), min(y + h, float(height))
     if x1 - x0 < 1.0 or y1 - y0 < 1.0:

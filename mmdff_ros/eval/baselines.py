@@ -8,11 +8,11 @@ runs ``evaluate --tracker csrt|kcf`` there.
 from __future__ import annotations
 
 import time
-from typing import Callable, Optional
+from typing import Callable
 
 import cv2
 
-from ..frame import LOST, TRACKING, Frame, TrackResult, elapsed_ms, validate_box
+from ..frame import LOST, TRACKING, Frame, TrackResult, clip_box, elapsed_ms, validate_box
 
 BASELINES = ('csrt', 'kcf')
 INSTALL_HINT = ('install the peers extra in a separate environment: '
@@ -80,19 +80,10 @@ class OpenCVTracker:
         t0 = time.perf_counter()
         ok, rect = self._tracker.update(cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR))
         timings = {'total': elapsed_ms(t0)}
-        box = _clip(rect, frame.width, frame.height) if ok else None
+        box = clip_box(rect, frame.width, frame.height) if ok else None
         if box is None:
             return TrackResult(box=None, score=0.0, state=LOST, timings=timings)
         return TrackResult(box=box, score=1.0, state=TRACKING, timings=timings)
-
-
-def _clip(rect, width: int, height: int) -> Optional[tuple[float, float, float, float]]:
-    x, y, w, h = (float(v) for v in rect)
-    x0, y0 = max(x, 0.0), max(y, 0.0)
-    x1, y1 = min(x + w, float(width)), min(y + h, float(height))
-    if x1 - x0 < 1 or y1 - y0 < 1:
-        return None
-    return x0, y0, x1 - x0, y1 - y0
 
 
 def create_baseline(name: str, params=None) -> OpenCVTracker:
