@@ -141,12 +141,11 @@ def test_handheld_shakes_blurs_drops_frames_and_has_an_invalid_depth_band(sequen
     assert all(np.isnan(f.depth[:, :band]).all() for f in seq.frames)
     assert all(np.isfinite(f.depth[:, band:]).mean() > 0.8 for f in seq.frames)
     # The static room jumps between frames: the camera shakes.
-    jumps = [np.abs(b.color.astype(int) - a.color.astype(int))[:60].mean()
-             for a, b in zip(seq.frames, seq.frames[1:])]
-    still = sequences['translation']
-    still_jumps = [np.abs(b.color.astype(int) - a.color.astype(int))[:60].mean()
-                   for a, b in zip(still.frames, still.frames[1:])]
-    assert np.median(jumps) > 3 * np.median(still_jumps)   # still: sensor noise only
+    def median_jump(s):   # mean colour change of the top rows between consecutive frames
+        return np.median([np.abs(b.color.astype(int) - a.color.astype(int))[:60].mean()
+                          for a, b in zip(s.frames, s.frames[1:])])
+    # still camera: sensor noise only
+    assert median_jump(seq) > 3 * median_jump(sequences['translation'])
 
 
 def test_motion_blur_kernel_spreads_a_point_along_the_motion():

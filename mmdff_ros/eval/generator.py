@@ -487,11 +487,11 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
                                          [0, 0, 1, 1, 0, 0]))
         return pos, camera_rotation(yaw, pitch, roll)
 
-    def blur(s: float, u: float) -> tuple[float, float]:
-        """Image motion (px) of the scene straight ahead during the exposure ending at s."""
+    def blur(s: float, u: float, pos: np.ndarray, rot: np.ndarray) -> tuple[float, float]:
+        """Image motion (px) of the scene straight ahead during the exposure ending at s, for
+        the camera pose (pos, rot) at s."""
         if attribute not in ('camera_motion', 'handheld', 'out_of_view'):
             return 0.0, 0.0
-        pos, rot = camera(s, u)
         earlier_pos, earlier_rot = camera(s - EXPOSURE, u - EXPOSURE * FPS / span)
         ahead = pos + rot @ np.array([0.0, 0.0, 2.0])
         pc = (ahead - earlier_pos) @ earlier_rot
@@ -555,7 +555,7 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
             x, z = -0.2 + 0.1 * math.sin(2 * math.pi * s / 4.0 + phase[0]), 2.2
         target = Cuboid(np.array([x, _height_for_row(z, row), z]), half, yaw, target_tex)
         return Scene(cam_pos, cam_rot, [target] + extra, clutter, gain, tint,
-                     light / np.linalg.norm(light), blur(s, u),
+                     light / np.linalg.norm(light), blur(s, u, cam_pos, cam_rot),
                      invalid_band=round(40 * fx / FOCAL_640) if attribute == 'handheld' else 0)
 
     return at
