@@ -35,6 +35,18 @@ class Intrinsics:
                              f'cx={self.cx} cy={self.cy}: focal lengths must be finite and > 0')
 
     @classmethod
+    def from_k(cls, k) -> 'Intrinsics':
+        """Read a camera matrix K (3 x 3, or its 9 entries row-major as in ROS CameraInfo.k).
+
+        K = [fx 0 cx; 0 fy cy; 0 0 1]; skew and the last row are not used.
+        """
+        try:
+            m = np.asarray(k, dtype=np.float64).reshape(3, 3)
+        except (TypeError, ValueError):
+            raise InputError(f'K must be a 3x3 camera matrix (9 numbers), got {k!r}') from None
+        return cls(fx=float(m[0, 0]), fy=float(m[1, 1]), cx=float(m[0, 2]), cy=float(m[1, 2]))
+
+    @classmethod
     def default_for(cls, width: int, height: int) -> 'Intrinsics':
         """Kinect-v1 style defaults (575.8 px focal, centred principal point)."""
         return cls(575.8, 575.8, width / 2.0, height / 2.0)

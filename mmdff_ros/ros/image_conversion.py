@@ -54,12 +54,11 @@ def numpy_to_image(array_: np.ndarray, encoding: str, header=None) -> Image:
 
 def camera_info_to_intrinsics(msg: CameraInfo) -> Intrinsics:
     """Read the pinhole model of a CameraInfo (K row-major: fx 0 cx / 0 fy cy / 0 0 1)."""
-    k = [float(v) for v in msg.k]
-    if not any(k):
+    if not any(msg.k):
         raise ImageConversionError('camera_info K is all zero (uncalibrated camera or an '
                                    'empty message)', 'all_zero')
     try:
-        return Intrinsics(fx=k[0], fy=k[4], cx=k[2], cy=k[5])
+        return Intrinsics.from_k(msg.k)
     except InputError as exc:
         raise ImageConversionError(f'camera_info K unusable: {exc}', 'invalid_k') from None
 
