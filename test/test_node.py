@@ -200,9 +200,9 @@ class Harness:
 
     def handled(self, what, publish):
         """Call ``publish()`` and spin until the node's ``what`` callback has run."""
-        before = self.node.rates[what].total
+        before = self.node.stats.rates[what].total
         publish()
-        assert self.spin_until(lambda: self.node.rates[what].total > before, WAIT), what
+        assert self.spin_until(lambda: self.node.stats.rates[what].total > before, WAIT), what
 
     def send_camera_info(self, info=None):
         """camera_info first, so that frames never race it (the node keeps the latest)."""
@@ -386,7 +386,8 @@ def test_slow_tracker_processes_the_newest_pair_and_counts_drops(harness):
         h.driver.publish_frame(synthetic_frame(), stamps[-1])
         h.spin_until(lambda: False, 0.01)
     assert h.spin_until(lambda: h.driver.status_for(stamps[-1]), WAIT)  # newest pair processed
-    assert h.node.rates['color'].total == 1 + len(stamps)  # callbacks never waited on the worker
+    # callbacks never waited on the worker
+    assert h.node.stats.rates['color'].total == 1 + len(stamps)
     processed = [s for s in stamps if h.driver.status_for(s)]
     assert len(processed) < len(stamps)
     values = h.diagnostics(lambda v: int(v['dropped_pairs']) > 0)

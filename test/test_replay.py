@@ -258,7 +258,7 @@ def test_replay_into_the_tracker_node_with_sim_time(ros_context, ros_executor, t
     # Bag stamps, in order, ending with the newest frame; a frame the worker had not picked up
     # before the next one arrived is dropped and counted (loaded 2-core machine), never lost.
     assert set(got) <= set(want) and got == sorted(got) and got[-1] == want[-1]
-    assert len(got) + node.counts['dropped_pairs'] == N, node.counts
+    assert len(got) + node.stats.counts['dropped_pairs'] == N, node.stats.counts
     assert len(got) >= N // 2
     assert all(points == 4 for _, points in results.bbox)
     assert tracker.stamps == pytest.approx([t / 1e9 for t in got], abs=1e-9)

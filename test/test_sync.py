@@ -3,7 +3,7 @@ import random
 
 import pytest
 
-from mmdff_ros.ros.sync import ApproximateTimeSync
+from mmdff_ros.sync import ApproximateTimeSync
 
 MS = 1_000_000  # ns
 

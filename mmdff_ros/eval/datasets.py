@@ -21,6 +21,7 @@ import numpy as np
 from ..frame import Frame, InputError, Intrinsics
 from ..image_encodings import (color_to_rgb, depth_to_metres, ImageConversionError,
                                millimetres_to_metres)
+from ..sync import pair_stamps
 
 Box = tuple[float, float, float, float]
 
@@ -185,9 +186,8 @@ def load_ptb(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSeq
         raise DatasetError(f'{path}: not a PTB sequence (cannot read frames.json: {exc})'
                            ) from None
     try:
-        k = np.asarray(meta['K'], dtype=np.float64).reshape(-1)
-        K = Intrinsics(k[0], k[4], k[2], k[5])
-    except (KeyError, ValueError, IndexError, InputError) as exc:
+        K = Intrinsics.from_k(meta['K'])
+    except (KeyError, InputError) as exc:
         raise DatasetError(f'{meta_file}: K must be a 3x3 camera matrix ({exc})') from None
     keys = ('imageTimestamp', 'imageFrameID', 'depthTimestamp', 'depthFrameID')
     if all(key in meta for key in keys):
@@ -256,18 +256,21 @@ def _pick_topic(topics: dict[str, str], wanted: Optional[str], kind: str, words:
 
 def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional[str] = None,
              depth_topic: Optional[str] = None, info_topic: Optional[str] = None,
-             slop: Optional[float] = None) -> RGBDSequence:
+             slop: Optional[float] = None, queue_size: Optional[int] = None) -> RGBDSequence:
     """A rosbag2 recording (MCAP or sqlite3) + a GT file with one x,y,w,h row per paired frame.
 
-    Colour and depth are paired by header stamp (each colour image with the nearest unused depth
-    image within ``slop`` s, default the node's ``slop`` parameter); unpaired colour images are
-    dropped with a warning. Intrinsics come from the first camera_info (else Kinect-v1 defaults).
+    Colour and depth are paired by header stamp with the node's rule: the stamps, in recorded
+    order, go through the node's ApproximateTime synchronizer (``mmdff_ros.sync``; ``slop`` s
+    and ``queue_size`` default to the node's parameters). Unpaired colour images are dropped with
+    a warning. Intrinsics come from the first camera_info (else Kinect-v1 defaults).
     """
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
-    if slop is None:
+    if slop is None or queue_size is None:
         from ..params import load_params
-        slop = float(load_params().slop)
+        defaults = load_params()
+        slop = float(defaults.slop) if slop is None else slop
+        queue_size = int(defaults.queue_size) if queue_size is None else queue_size
     root = _bag_root(Path(path))
     store = get_typestore(Stores.ROS2_JAZZY)
 
@@ -285,23 +288,27 @@ def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional
         infos = [t for t, ty in topics.items() if ty == INFO_TYPE]
         it = info_topic or next((t for t in infos if t.rsplit('/', 2)[0] == ct.rsplit('/', 2)[0]),
                                 infos[0] if infos else None)
-        # Pass 1: stamps only, to pair colour with depth.
-        stamps: dict[str, list[float]] = {ct: [], dt: []}
+        # Pass 1: stamps only, in recorded order, to pair colour with depth.
+        arrivals: list[tuple[int, int]] = []  # (0 colour | 1 depth, header stamp ns)
         K = None
         for conn, _, raw in reader.messages([c for c in reader.connections
                                              if c.topic in (ct, dt, it)]):
             msg = store.deserialize_cdr(raw, conn.msgtype)
             if conn.topic == it:
                 if K is None and any(msg.k):
-                    k = [float(v) for v in msg.k]
-                    K = Intrinsics(k[0], k[4], k[2], k[5])
+                    K = Intrinsics.from_k(msg.k)
             else:
-                stamps[conn.topic].append(_stamp(msg))
-    pairs = _pair_by_stamp(stamps[ct], stamps[dt], slop)
+                stamp = msg.header.stamp
+                arrivals.append((int(conn.topic == dt), stamp.sec * 10**9 + stamp.nanosec))
+    try:
+        pairs = sorted(pair_stamps(arrivals, 2, queue_size, slop))
+    except ValueError as exc:  # a bad slop or queue_size
+        raise DatasetError(f'{root}: cannot pair colour with depth: {exc}') from None
     if not pairs:
         raise DatasetError(f'{root}: no colour/depth pair within {slop} s on {ct} and {dt}')
-    if len(pairs) < len(stamps[ct]):
-        warnings.warn(f'{root}: {len(stamps[ct]) - len(pairs)} colour images have no depth '
+    n_colour = sum(1 for index, _ in arrivals if index == 0)
+    if len(pairs) < n_colour:
+        warnings.warn(f'{root}: {n_colour - len(pairs)} colour images have no depth '
                       f'image within {slop} s and are skipped', stacklevel=2)
     gt = read_groundtruth(Path(groundtruth))
     if len(gt) != len(pairs):
@@ -340,23 +347,6 @@ def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional
                     yield _make_frame(color, depth, K, stamp, f'{root} frame {nxt}')
                     nxt = next(order, None)
     return RGBDSequence(root.name, root, 'bag', gt, _first_box(root.name, gt), frames)
-
-
-def _pair_by_stamp(color: list[float], depth: list[float], slop: float) -> list[tuple[int, int]]:
-    """(colour index, depth index): each colour with the nearest not-yet-used depth within slop."""
-    if not depth:
-        return []
-    d = np.asarray(depth)
-    used = np.zeros(len(d), bool)
-    pairs = []
-    for i, t in enumerate(color):
-        gap = np.abs(d - t)
-        gap[used] = np.inf
-        j = int(np.argmin(gap))
-        if gap[j] <= slop:
-            used[j] = True
-            pairs.append((i, j))
-    return pairs
 
 
 # ----------------------------------------------------------------------------- dispatch

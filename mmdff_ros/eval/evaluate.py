@@ -21,8 +21,9 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from ..frame import InputError
+from ..controller import TrackingController
 from ..params import ParamError, Params, load_params, read_params_file
+from ..viz import annotate
 from . import metrics
 from .baselines import BaselineUnavailable
 from .datasets import (DatasetError, RGBDSequence, find_sequences, is_bag, load_sequence,
@@ -66,34 +67,43 @@ def make_tracker(name: str, params: Params):
 
 def run_sequence(tracker, seq: RGBDSequence, max_frames: Optional[int] = None,
                  video: Optional[Path] = None, progress: bool = True) -> SequenceResult:
-    """Initialise on frame 0 with ``seq.init_box`` and track the rest."""
+    """Initialise on frame 0 with ``seq.init_box`` and track the rest.
+
+    Frames go through the node's :class:`TrackingController`. A frame the tracker rejects
+    (InputError) gets no box and a warning; a rejected initial box raises EvaluationError.
+    """
     from tqdm import tqdm
     n = len(seq) if max_frames is None else min(len(seq), max_frames)
     result = SequenceResult(seq.name)
+    problems: list[str] = []
+    controller = TrackingController(tracker, lambda source, kind, detail, action:
+                                    problems.append(detail))
+    controller.request_init(seq.init_box, 'init_box')
     writer = _VideoWriter(video) if video is not None else None
     bar = tqdm(total=n, desc=seq.name, unit='frame', leave=False,
                disable=None if progress else True)  # None: only on a terminal
     try:
-        for i, (frame, gt) in enumerate(itertools.islice(seq, n)):
-            if i == 0:
-                out = tracker.initialize(frame, seq.init_box)
-            else:
-                t0 = time.perf_counter()
-                try:
-                    out = tracker.track(frame)
-                except InputError as exc:  # a bad frame: the tracker reports nothing for it
-                    result.bad_frames += 1
-                    warnings.warn(f'{seq.name} frame {i}: {exc}', stacklevel=2)
-                    out = None
+        for frame_index, (frame, gt) in enumerate(itertools.islice(seq, n)):
+            t0 = time.perf_counter()
+            step = controller.step(frame)
+            if frame_index == 0 and (step is None or not step.initialized):
+                raise EvaluationError(f'{seq.name}: initial box {list(seq.init_box)} rejected: '
+                                      + '; '.join(problems))
+            for detail in problems:  # a bad frame: the tracker reports nothing for it
+                warnings.warn(f'{seq.name} frame {frame_index}: {detail}', stacklevel=2)
+            problems.clear()
+            out = step.result if step is not None else None
+            if frame_index > 0:  # fps counts the track() calls only
                 result.seconds.append(time.perf_counter() - t0)
                 result.timings.append(dict(out.timings) if out is not None else {})
+                result.bad_frames += out is None
             box = None if out is None or out.box is None else tuple(float(v) for v in out.box)
             result.boxes.append(box)
             result.scores.append(float(out.score) if out is not None else 0.0)
             result.states.append(out.state if out is not None else 'error')
             result.groundtruth.append(gt)
             if writer is not None:
-                writer.write(frame, gt, box, result.states[-1], result.scores[-1], i)
+                writer.write(frame, gt, box, result.states[-1], result.scores[-1], frame_index)
             bar.update(1)
     finally:
         bar.close()
@@ -163,22 +173,17 @@ def success_plot(results: Sequence[SequenceResult], path: Path, title: str) -> N
 
 
 class _VideoWriter:
-    """Annotated mp4 (cv2.VideoWriter); falls back to a folder of JPEGs if no codec opens."""
+    """Annotated mp4 (cv2.VideoWriter); falls back to a folder of JPEGs if no codec opens.
+
+    Ground truth thin white, the tracker's box in the colour of its state (``mmdff_ros.viz``).
+    """
 
     def __init__(self, path: Path):
         self.path, self.writer, self.folder = path, None, None
 
     def write(self, frame, gt, box, state, score, index):
         import cv2
-        img = cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR)
-        for b, colour in ((gt, (0, 200, 0)), (box, (0, 0, 255))):
-            if b is not None:
-                x, y, w, h = (int(round(v)) for v in b)
-                cv2.rectangle(img, (x, y), (x + w, y + h), colour, 2)
-        cv2.putText(img, f'#{index} {state} score {score:.2f}', (8, 20), cv2.FONT_HERSHEY_SIMPLEX,
-                    0.55, (255, 255, 255), 2, cv2.LINE_AA)
-        cv2.putText(img, 'green: ground truth  red: tracker', (8, img.shape[0] - 10),
-                    cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
+        img = annotate(frame.color, box, state, f'#{index} {state} score {score:.2f}', gt)
         if self.writer is None and self.folder is None:
             self.writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*'mp4v'), 30.0,
                                           (img.shape[1], img.shape[0]))

@@ -51,9 +51,11 @@ from mmdff_ros.eval.datasets import (DatasetError, load_sequence, load_vot, RGBD
 from mmdff_ros.eval.generator import ATTRIBUTES, generate_sequence, GeneratorError
 from mmdff_ros.eval.generator import write_vot_rgbd
 from mmdff_ros.frame import Frame, InputError, TRACKING
-from mmdff_ros.ros.node import (COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, NodeConfigError,
-                                stamp_ns, STATE_COLOURS, TrackerNode)
+from mmdff_ros.ros.inputs import stamp_ns
+from mmdff_ros.ros.node import NodeConfigError, TrackerNode
 from mmdff_ros.ros.seq2bag import DEFAULT_FRAME_ID, frame_messages
+from mmdff_ros.ros.topics import BBOX_TOPIC, COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, STATUS_TOPIC
+from mmdff_ros.viz import annotate
 
 DEFAULT_ATTRIBUTE = 'full_occlusion'  # the target moves, is hidden, and reappears
 DEFAULT_FRAMES = 150
@@ -145,9 +147,9 @@ class DemoCamera(Node):
         self.pubs = {topic: self.create_publisher(msgtype, topic, INPUT_QOS)
                      for topic, msgtype in ((INFO_TOPIC, CameraInfo), (COLOR_TOPIC, Image),
                                             (DEPTH_TOPIC, Image))}
-        self.bbox_topic = tracker.resolve_topic_name('~/bbox')
+        self.bbox_topic = tracker.resolve_topic_name(BBOX_TOPIC)
         self.create_subscription(PolygonStamped, self.bbox_topic, self._on_bbox, RESULT_QOS)
-        self.create_subscription(DiagnosticArray, tracker.resolve_topic_name('~/status'),
+        self.create_subscription(DiagnosticArray, tracker.resolve_topic_name(STATUS_TOPIC),
                                  self._on_status, RESULT_QOS)
         self.cond = threading.Condition()
         self.sent: dict[int, _Sent] = {}  # stamp ns -> frame
@@ -232,28 +234,12 @@ def _accuracy(pred, gt, scores) -> dict[str, float]:
 
 def _draw(frame: Frame, index: int, n: int, gt, pred, state: str, score: float,
           processed: bool, latency_ms: Optional[float]) -> np.ndarray:
-    """The frame (BGR) with the ground truth (thin white) and the node's box (state colour)."""
-    img = cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR)
-
-    def rect(box, colour, thickness):
-        x, y, w, h = box
-        cv2.rectangle(img, (int(round(x)), int(round(y))),
-                      (int(round(x + w)) - 1, int(round(y + h)) - 1), colour, thickness)
-    if gt is not None:
-        rect(gt, (255, 255, 255), 1)
-    colour = STATE_COLOURS.get(state, (255, 255, 255))
-    if pred is not None:
-        rect(pred, colour, 2 if processed else 1)
+    """The frame (BGR) with the ground truth and the node's box (thinner: a dropped frame)."""
     text = f'{index + 1}/{n} {state} score {score:.2f}'
     if gt is not None or pred is not None:
         text += f' IoU {metrics.iou(pred, gt) if gt and pred else 0.0:.2f}'
     text += f' {latency_ms:.0f} ms' if processed and latency_ms is not None else ' (dropped)'
-    scale = max(0.35, img.shape[1] / 900.0)
-    (_, text_h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
-    cv2.rectangle(img, (0, 0), (img.shape[1] - 1, text_h + base + 8), (0, 0, 0), -1)
-    cv2.putText(img, text, (6, text_h + 4), cv2.FONT_HERSHEY_SIMPLEX, scale, colour, 1,
-                cv2.LINE_AA)
-    return img
+    return annotate(frame.color, pred, state, text, gt, 2 if processed else 1)
 
 
 def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: float = 0.0,
@@ -329,7 +315,7 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
         while time.monotonic() < deadline and not _last_done(camera, n):
             executor.spin_once(timeout_sec=0.01)
         wall = time.monotonic() - wall0
-        counts = dict(tracker.counts)
+        counts = dict(tracker.stats.counts)
         device, model = tracker.device, tracker.model
     finally:
         stop.set()

@@ -3,9 +3,12 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Optional, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+import numpy as np
+
+from mmdff_ros.frame import IDLE, TRACKING
 
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
@@ -96,3 +99,78 @@ class ProblemLog:
     def total(self) -> int:
         with self._lock:
             return sum(self.counts.values())
+
+
+RATES = ('color', 'depth', 'camera_info', 'init_roi', 'synced', 'processed')
+
+
+class NodeStats:
+    """The node's input/output rates, counters and per-frame latencies (thread-safe)."""
+
+    def __init__(self, counters: Sequence[str]):
+        self.rates = {name: RateMeter() for name in RATES}
+        self.counts = dict.fromkeys(counters, 0)
+        self._lock = threading.Lock()
+        self._latencies: list[float] = []
+        self._tracker_ms: list[float] = []
+
+    def count(self, key: str, n: int = 1) -> None:
+        with self._lock:
+            self.counts[key] += n
+
+    def frame_done(self, latency_ms: float, tracker_ms: float) -> None:
+        """One published result: its stamp -> publish latency and tracker time."""
+        self.rates['processed'].tick()
+        with self._lock:
+            self.counts['processed'] += 1
+            self._latencies.append(latency_ms)
+            self._tracker_ms.append(tracker_ms)
+
+    def period(self) -> dict[str, Any]:
+        """Rates since the last call, totals, counters, and the period's latency figures."""
+        with self._lock:
+            counts = dict(self.counts)
+            latencies, self._latencies = self._latencies, []
+            tracker_ms, self._tracker_ms = self._tracker_ms, []
+        values: dict[str, Any] = {f'{k}_rate_hz': m.rate() for k, m in self.rates.items()}
+        values.update({f'{k}_total': m.total for k, m in self.rates.items()})
+        values.update(counts)
+        values['latency_mean_ms'] = float(np.mean(latencies)) if latencies else None
+        values['latency_max_ms'] = float(np.max(latencies)) if latencies else None
+        values['tracker_mean_ms'] = float(np.mean(tracker_ms)) if tracker_ms else None
+        return values
+
+
+def summary_status(name: str, state: str, values: Mapping[str, Any],
+                   problems: Mapping[str, int], hardware_id: str = '') -> DiagnosticStatus:
+    """Build the node's periodic /diagnostics status.
+
+    ``values`` (NodeStats.period() and more) with the state and the problem counts, at a level
+    that says whether anything is wrong.
+    """
+    if problems.get('tracker: exception'):
+        level, message = ERROR, 'tracker raised exceptions'
+    elif values.get('synced_rate_hz') == 0:
+        level, message = WARN, 'no synchronized colour + depth input'
+    elif problems:
+        level, message = WARN, f'{state}; {sum(problems.values())} input problems'
+    else:
+        level, message = OK, state
+    out = {'state': state, **values, 'errors_total': sum(problems.values())}
+    out.update({f'error {k}': v for k, v in sorted(problems.items())})
+    return make_status(name, level, message, out, hardware_id)
+
+
+def frame_status(name: str, result, target_depth: Optional[float], latency_ms: float,
+                 node_timings: Mapping[str, float], hardware_id: str = '') -> DiagnosticStatus:
+    """Build the ~/status of one processed frame (a TrackResult and the node's timings).
+
+    The level is WARN while the target is occluded or lost.
+    """
+    values = {'state': result.state, 'score': float(result.score),
+              'box': list(result.box) if result.box is not None else None,
+              'target_depth_m': target_depth, 'end_to_end_latency_ms': latency_ms}
+    for stage, ms in {**result.timings, **node_timings}.items():
+        values[f'latency_{stage}_ms'] = float(ms)
+    level = OK if result.state in (IDLE, TRACKING) else WARN
+    return make_status(name, level, result.state, values, hardware_id)

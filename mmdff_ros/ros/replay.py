@@ -32,8 +32,9 @@ from rosbags.interfaces import QosHistory, QosReliability
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 
+from mmdff_ros.ros.topics import CLOCK_TOPIC, COLOR_TOPIC
+
 QOS_CHOICES = ('sensor', 'reliable', 'recorded')
-CLOCK_TOPIC = '/clock'
 
 
 class ReplayError(ValueError):
@@ -238,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog='replay', description=__doc__.split('\n\n')[0],
         epilog='Example: replay seq_bag --rate 0.5 '
-               '--remap /camera/color/image_raw:=/color/image_raw')
+               f'--remap /camera/{COLOR_TOPIC}:=/{COLOR_TOPIC}')
     p.add_argument('bag', help='rosbag2 folder (MCAP or sqlite3)')
     p.add_argument('--rate', type=float, default=1.0, help='playback speed factor (default 1)')
     p.add_argument('--loop', action='store_true', help='play again from the start until Ctrl-C')

@@ -30,12 +30,9 @@ from std_msgs.msg import Header
 from mmdff_ros.frame import Frame, InputError
 from mmdff_ros.ros.image_conversion import (DEPTH_ENCODINGS, intrinsics_to_camera_info,
                                             numpy_to_image)
+from mmdff_ros.ros.topics import input_topics
 
 DEFAULT_FRAME_ID = 'camera_color_optical_frame'
-# The tracker node's relative subscriptions (ros2-facts section 1 convention).
-COLOR_TOPIC = 'color/image_raw'
-DEPTH_TOPIC = 'depth/image_raw'
-INFO_TOPIC = 'color/camera_info'
 IMAGE_TYPE = 'sensor_msgs/msg/Image'
 INFO_TYPE = 'sensor_msgs/msg/CameraInfo'
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
@@ -62,13 +59,6 @@ class BagSummary:
     topics: dict[str, str]
     start_ns: int
     end_ns: int
-
-
-def topic_names(namespace: str = '') -> dict[str, str]:
-    """Absolute topic names {'color', 'depth', 'info'} under ``namespace`` ('' or '/camera')."""
-    ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
-    return {'color': f'{ns}/{COLOR_TOPIC}', 'depth': f'{ns}/{DEPTH_TOPIC}',
-            'info': f'{ns}/{INFO_TOPIC}'}
 
 
 def encode_depth(depth_m: np.ndarray, encoding: str = '16UC1') -> np.ndarray:
@@ -126,7 +116,7 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
     path = Path(path)
     if path.exists():
         raise Seq2BagError(f'{path} exists; rosbag2 writes a new folder')
-    topics = topic_names(namespace)
+    topics = input_topics(namespace)
     typestore = get_typestore(Stores.ROS2_JAZZY)
     written: list[int] = []
     try:

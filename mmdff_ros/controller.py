@@ -1,0 +1,192 @@
+"""The tracking controller (ROS-free): what happens to each frame, for every front end.
+
+The node, the demo (through the node) and ``evaluate`` drive frames through one
+:class:`TrackingController`. Commands (reset, initialise on a box) may come from any thread at
+any time and apply to the next frame :meth:`TrackingController.step` is given; per frame the
+controller decides: reset if asked, initialise if a box is pending, else track, or stay idle
+(no target). A command bumps the epoch: a result computed while a newer command arrived is
+discarded, since the command already made it obsolete. It also gives the 3-D target point.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+import math
+import threading
+import time
+from typing import Any, Callable, Optional
+import warnings
+
+import numpy as np
+
+from .frame import Frame, IDLE, InputError, Intrinsics, TrackResult, validate_box
+
+# report(source, kind, detail, action): ProblemLog.report's signature
+Report = Callable[[str, str, str, str], Any]
+
+
+def _warn(source: str, kind: str, detail: str, action: str) -> None:
+    warnings.warn(f'{source}: {detail}; {action}', stacklevel=3)
+
+
+def median_depth(depth: np.ndarray, box) -> Optional[float]:
+    """Median of the valid (finite) depth inside box (x, y, w, h); None when none is valid."""
+    x, y, w, h = box
+    crop = depth[max(int(y), 0):max(int(math.ceil(y + h)), 0),
+                 max(int(x), 0):max(int(math.ceil(x + w)), 0)]
+    valid = crop[np.isfinite(crop)]
+    return float(np.median(valid)) if valid.size else None
+
+
+def target_point(box, depth_m: float, intrinsics: Intrinsics) -> tuple[float, float, float]:
+    """Back-project the box centre at ``depth_m`` into the colour optical frame (x, y, z metres).
+
+    Pixel i spans [i, i+1) in box coordinates and has its centre at i in the camera model (the
+    OpenCV/ROS convention of K), hence the 0.5 shift.
+    """
+    x, y, w, h = box
+    u, v = x + w / 2.0 - 0.5, y + h / 2.0 - 0.5
+    return ((u - intrinsics.cx) * depth_m / intrinsics.fx,
+            (v - intrinsics.cy) * depth_m / intrinsics.fy, float(depth_m))
+
+
+@dataclass
+class Step:
+    """The outcome of one frame: the tracker's result and what follows from it."""
+
+    frame: Frame
+    result: TrackResult
+    tracker_ms: float  # initialise / track call, in milliseconds
+    initialized: bool = False  # this frame (re-)initialised the target
+
+    @cached_property
+    def target_depth(self) -> Optional[float]:
+        """The tracker's target depth, else the median valid depth in the box (m); None."""
+        if self.result.box is None:
+            return None
+        depth = self.result.target_depth
+        if depth is not None and math.isfinite(depth):
+            return float(depth)
+        return median_depth(self.frame.depth, self.result.box)
+
+    @cached_property
+    def target(self) -> Optional[tuple[float, float, float]]:
+        """The 3-D target point (colour optical frame, m); None while the target is absent."""
+        depth = self.target_depth
+        if depth is None:
+            return None
+        return target_point(self.result.box, depth, self.frame.intrinsics)
+
+
+@dataclass
+class _Request:
+    box: Any
+    source: str
+    checked: Optional[tuple[float, float, float, float]] = None
+    checked_for: Optional[tuple[int, int]] = None  # image size the box was validated against
+
+
+class TrackingController:
+    """Reset / initialise / track / idle for one tracker, with stale-result discarding.
+
+    ``tracker``: initialize(frame, box) / track(frame) / reset() -> TrackResult, and a ``debug``
+    attribute it may read. ``report(source, kind, detail, action)``: bad requests and frames the
+    tracker rejects (default: a warning). ``info``: one line per accepted initialisation.
+    Thread-safe: commands from any thread, :meth:`step` from one worker.
+    """
+
+    def __init__(self, tracker, report: Optional[Report] = None,
+                 info: Optional[Callable[[str], Any]] = None):
+        self.tracker = tracker
+        self.report = report or _warn
+        self.info = info or (lambda line: None)
+        self.state = IDLE
+        self.discarded = 0  # results dropped because a newer command arrived meanwhile
+        self._lock = threading.Lock()
+        self._reset = False
+        self._request: Optional[_Request] = None
+        self._epoch = 0
+        self._image_size: Optional[tuple[int, int]] = None  # (width, height) of the last frame
+
+    # ------------------------------------------------------------------ commands
+    def request_init(self, box, source: str) -> bool:
+        """(Re-)initialise on ``box`` (x, y, w, h) at the next frame; False if rejected now.
+
+        The box is checked at once when the image size is known, else on the next frame.
+        """
+        request = _Request(box, source)
+        size = self._image_size
+        if size is not None and not self._check(request, size):
+            return False
+        self._command(reset=False, request=request)
+        return True
+
+    def request_reset(self, box=None, source: str = '') -> None:
+        """Forget the target at the next frame; then initialise on ``box`` if one is given."""
+        self._command(reset=True, request=None if box is None else _Request(box, source))
+
+    def _command(self, reset: bool, request: Optional[_Request]) -> None:
+        with self._lock:
+            if reset:
+                self._reset = True
+                self._request = None
+            if request is not None:
+                self._request = request
+            self._epoch += 1
+
+    def _check(self, request: _Request, size: tuple[int, int]) -> bool:
+        """Validate the request's box once per image size; report and False if it is bad."""
+        if request.checked_for != size:
+            try:
+                request.checked = validate_box(request.box, *size)
+            except InputError as exc:
+                self.report(request.source, 'bad_box', str(exc), 'request rejected')
+                return False
+            request.checked_for = size
+        return True
+
+    # ------------------------------------------------------------------ frames
+    def step(self, frame: Frame, debug: bool = False) -> Optional[Step]:
+        """Process one frame; None when it gives no output (rejected, or made stale)."""
+        with self._lock:
+            reset, self._reset = self._reset, False
+            request, self._request = self._request, None
+            epoch = self._epoch
+        self._image_size = (frame.width, frame.height)
+        if reset:
+            self.tracker.reset()
+            self.state = IDLE
+        self.tracker.debug = debug
+        started = time.perf_counter()
+        result = self._initialize(frame, request) if request is not None else None
+        initialized = result is not None
+        if result is None:
+            if self.state == IDLE:
+                result = TrackResult(box=None, score=0.0, state=IDLE)
+            else:
+                try:
+                    result = self.tracker.track(frame)
+                except InputError as exc:
+                    self.report('tracker', 'input_error', str(exc), 'frame dropped')
+                    return None
+        tracker_ms = (time.perf_counter() - started) * 1e3
+        with self._lock:
+            if self._epoch != epoch:  # a reset/init arrived meanwhile: this result is stale
+                self.discarded += 1
+                return None
+        self.state = result.state
+        return Step(frame, result, tracker_ms, initialized)
+
+    def _initialize(self, frame: Frame, request: _Request) -> Optional[TrackResult]:
+        if not self._check(request, (frame.width, frame.height)):
+            return None
+        try:
+            result = self.tracker.initialize(frame, request.checked)
+        except InputError as exc:  # e.g. nothing trackable in the box
+            self.report(request.source, 'rejected_by_tracker', str(exc),
+                        'request rejected; waiting for a new box')
+            self.tracker.reset()
+            self.state = IDLE
+            return None
+        self.info(f'{request.source}: tracking from box {list(request.box)}')
+        return result

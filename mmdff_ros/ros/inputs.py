@@ -1,0 +1,117 @@
+"""The node's inputs: stamps, lazy decoding of the pair the worker takes, and the Frame.
+
+Callbacks keep each message with its stamp and feed the synchronizer; only the pair the worker
+takes is decoded (:func:`pair_to_frame`), so pairs dropped while the tracker is busy cost no
+pixel work. One decoder per input, each ``message -> numpy`` raising ImageConversionError with a
+problem kind: :func:`decode_color`, :func:`decode_depth` (another transport's decoder, e.g.
+compressed images, slots in beside them).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Optional
+
+import numpy as np
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.qos import QoSPolicyKind
+
+from mmdff_ros.frame import Frame, InputError, Intrinsics
+from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
+                                            depth_to_metres, ImageConversionError)
+from mmdff_ros.ros.topics import COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, PAIR
+
+# report(topic, kind, detail, action): ProblemLog.report's signature
+Report = Callable[[str, str, str, str], Any]
+
+
+def stamp_ns(stamp) -> int:
+    """Convert a builtin_interfaces/Time to integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def decode_color(msg) -> np.ndarray:
+    """Decode a colour Image to H x W x 3 uint8 RGB."""
+    return color_to_rgb(msg)
+
+
+def decode_depth(msg) -> np.ndarray:
+    """Decode a depth Image to H x W float32 metres (NaN invalid); one pixel must be valid."""
+    depth = depth_to_metres(msg)
+    if not np.isfinite(depth).any():
+        raise ImageConversionError('every depth pixel is invalid (0, NaN or inf)', 'all_invalid')
+    return depth
+
+
+def input_events(topic: str, count_lost: Callable[[str, int], Any], report: Report,
+                 reliable_qos: bool) -> SubscriptionEventCallbacks:
+    """Event callbacks of an input subscription: count lost messages, report QoS mismatches."""
+    def lost(info) -> None:
+        count_lost(f'lost {topic}', int(info.total_count_change))
+
+    def incompatible(info) -> None:
+        policy = QoSPolicyKind(info.last_policy_kind).name
+        hint = ('the node subscribes RELIABLE (reliable_qos: true) and the publisher is '
+                'best-effort: set reliable_qos to false' if reliable_qos
+                else "check the publisher's QoS")
+        report(topic, 'incompatible_qos', f'a publisher offers incompatible QoS (policy '
+               f'{policy}); {hint}', 'no messages from it')
+    return SubscriptionEventCallbacks(message_lost=lost, incompatible_qos=incompatible)
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """The colour camera of the latest valid camera_info (size 0 x 0: not given)."""
+
+    intrinsics: Intrinsics
+    width: int
+    height: int
+
+    @classmethod
+    def from_msg(cls, msg) -> 'CameraModel':
+        """Read a CameraInfo; raises ImageConversionError when its K is unusable."""
+        return cls(camera_info_to_intrinsics(msg), int(msg.width), int(msg.height))
+
+
+@dataclass
+class Pair:
+    """A synchronized colour + depth message pair, not decoded yet."""
+
+    color: Any
+    depth: Any
+    synced_at: float  # time.perf_counter() when the pair was formed
+
+
+def pair_to_frame(pair: Pair, camera: Optional[CameraModel], report: Report) -> Optional[Frame]:
+    """Decode and check a pair; None (reported) when it is unusable."""
+    if camera is None:
+        report(INFO_TOPIC, 'missing', 'no valid camera_info received yet (is the driver'
+               f"'s camera_info remapped to {INFO_TOPIC}?)", 'frame dropped')
+        return None
+    decoded = []
+    for topic, decode, msg in ((COLOR_TOPIC, decode_color, pair.color),
+                               (DEPTH_TOPIC, decode_depth, pair.depth)):
+        try:
+            decoded.append(decode(msg))
+        except ImageConversionError as exc:
+            report(topic, exc.problem, str(exc), 'frame dropped')
+            return None
+    rgb, depth = decoded
+    h, w = rgb.shape[:2]
+    if depth.shape != (h, w):
+        dh, dw = depth.shape
+        report(PAIR, 'size_mismatch', f'colour {w}x{h} and depth {dw}x{dh} differ: use depth '
+               'registered (aligned) to colour', 'frame dropped')
+        return None
+    color_id, depth_id = pair.color.header.frame_id, pair.depth.header.frame_id
+    if color_id != depth_id:
+        report(PAIR, 'frame_id_mismatch', f'colour frame_id {color_id!r} != depth frame_id '
+               f'{depth_id!r}: is the depth registered?', 'frame kept')
+    if (camera.width, camera.height) not in ((0, 0), (w, h)):
+        report(INFO_TOPIC, 'size_mismatch', f'camera_info is for {camera.width}x'
+               f'{camera.height} but the colour image is {w}x{h}', 'frame dropped')
+        return None
+    try:
+        return Frame(rgb, depth, camera.intrinsics, stamp=stamp_ns(pair.color.header.stamp) / 1e9)
+    except InputError as exc:
+        report(PAIR, 'invalid_frame', str(exc), 'frame dropped')
+        return None

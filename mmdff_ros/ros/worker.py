@@ -1,0 +1,68 @@
+"""A worker thread that processes only the newest item (ROS-free).
+
+The camera_calibration design: callbacks hand items to a size-1 slot and return at once; the
+worker takes the newest one when it is free, and an item replaced before it was taken is dropped
+(and counted by ``on_drop``), so no backlog builds up when processing is slower than the input.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+import threading
+import traceback
+from typing import Any, Callable, Optional
+
+
+def describe_exception(exc: BaseException) -> str:
+    """``Type: message (at file:line in function)``, naming where it was raised."""
+    where = traceback.extract_tb(exc.__traceback__)[-1]
+    return (f'{type(exc).__name__}: {exc} (at {Path(where.filename).name}:{where.lineno} in '
+            f'{where.name})')
+
+
+class NewestWorker:
+    """Runs ``process(item)`` on a thread for the newest offered item.
+
+    ``on_drop()``: an item was replaced before the worker took it. ``on_error(exc)``: ``process``
+    raised; the worker goes on with the next item.
+    """
+
+    def __init__(self, process: Callable[[Any], Any], on_drop: Callable[[], Any],
+                 on_error: Callable[[Exception], Any], name: str = 'worker'):
+        self._process, self._on_drop, self._on_error = process, on_drop, on_error
+        self._cond = threading.Condition()
+        self._slot: Optional[Any] = None
+        self._stopping = False
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def offer(self, item: Any) -> None:
+        """Put ``item`` in the slot (never waits for the processing)."""
+        with self._cond:
+            if self._slot is not None:
+                self._on_drop()
+            self._slot = item
+            self._cond.notify()
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                while self._slot is None and not self._stopping:
+                    self._cond.wait()
+                if self._stopping:
+                    return
+                item, self._slot = self._slot, None
+            try:
+                self._process(item)
+            except Exception as exc:  # the worker must survive anything process raises
+                self._on_error(exc)
+
+    def is_alive(self) -> bool:
+        return self._thread.is_alive()
+
+    def stop(self, timeout: float = 10.0) -> None:
+        """Stop after the item in progress (the slot is abandoned); waits up to ``timeout`` s."""
+        with self._cond:
+            self._stopping = True
+            self._cond.notify_all()
+        if self._thread.is_alive() and self._thread is not threading.current_thread():
+            self._thread.join(timeout=timeout)
