@@ -259,3 +259,57 @@ def test_bag_pairing_and_errors(tmp_path):
     gt.write_text('1,2,10,8\n' * 4)
     with pytest.warns(UserWarning), pytest.raises(D.DatasetError, match='4 ground-truth rows for 3'):
         D.load_bag(bag, gt)
+
+
+def test_bag_pairs_colour_and_depth_exactly_as_the_node_does(tmp_path):
+    """The loader and the node's ApproximateTimeSync pair the same stamp stream identically."""
+    from mmdff_ros.sync import ApproximateTimeSync
+    store = get_typestore(Stores.ROS2_JAZZY)
+    Image, Header = store.types['sensor_msgs/msg/Image'], store.types['std_msgs/msg/Header']
+    Time = store.types['builtin_interfaces/msg/Time']
+    ms = 1_000_000
+    rng = np.random.default_rng(5)
+    arrivals = []  # (receive ns, 0 colour | 1 depth, index in its stream, header stamp ns)
+    for k in range(40):
+        t = 1000 * ms + k * 33 * ms
+        arrivals.append((t + int(rng.integers(0, 4 * ms)), 0, k, t))
+        if k % 9 == 4:
+            continue  # a lost depth image
+        offset = 20 * ms if k == 7 else int(rng.integers(-6, 7)) * ms  # k = 7: exactly slop
+        arrivals.append((t + int(rng.integers(0, 12 * ms)), 1, k, t + offset))
+    # a stalled depth stream: colours 40..54 pile up past the queue, then their depths arrive
+    for k in range(40, 55):
+        t = 1000 * ms + k * 33 * ms
+        arrivals.append((t, 0, k, t))
+        arrivals.append((t + 600 * ms, 1, k, t + 2 * ms))
+    arrivals.sort()
+    path = tmp_path / 'jitter'
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        conns = [writer.add_connection(f'/cam/{kind}/image_raw', D.IMAGE_TYPE, typestore=store)
+                 for kind in ('color', 'depth')]
+        for received, which, k, stamp in arrivals:
+            sec, nanosec = divmod(stamp, 10**9)
+            header = Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id='cam')
+            if which == 0:
+                msg = Image(header=header, height=2, width=2, encoding='rgb8', is_bigendian=0,
+                            step=6, data=np.full(12, k, np.uint8))
+            else:
+                msg = Image(header=header, height=2, width=2, encoding='16UC1', is_bigendian=0,
+                            step=4, data=np.full(4, 1000 + k, '<u2').view(np.uint8))
+            writer.write(conns[which], received, store.serialize_cdr(msg, D.IMAGE_TYPE))
+
+    node_pairs = []  # what the node's synchronizer fires for the same arrivals
+    sync = ApproximateTimeSync(2, 10, 0.02, lambda c, d: node_pairs.append((c, d)))
+    for _, which, k, stamp in arrivals:
+        sync.add(which, stamp, k)
+    assert (7, 7) not in node_pairs  # a spread of exactly slop never pairs (strict <)
+    assert sync.dropped[0] > 0       # the stall evicted colours
+    assert len(node_pairs) > 30
+
+    gt = tmp_path / 'gt.txt'
+    gt.write_text('1,1,1,1\n' * len(node_pairs))
+    with pytest.warns(UserWarning, match='have no depth'):
+        seq = D.load_bag(path, gt, slop=0.02, queue_size=10)
+        loaded = [(int(f.color[0, 0, 0]), int(round(f.depth[0, 0] * 1000)) - 1000)
+                  for f in seq.frames()]
+    assert loaded == sorted(node_pairs)

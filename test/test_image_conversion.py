@@ -4,7 +4,7 @@ import pytest
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
-from mmdff_ros.frame import Intrinsics
+from mmdff_ros.frame import InputError, Intrinsics
 from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
                                             depth_to_metres, image_to_numpy,
                                             ImageConversionError, intrinsics_to_camera_info,
@@ -144,3 +144,14 @@ def test_camera_info_round_trip_and_rejects_zero_k():
     neg.k[0] = -1.0
     with pytest.raises(ImageConversionError, match='unusable'):
         camera_info_to_intrinsics(neg)
+
+
+def test_intrinsics_from_k_reads_3x3_or_row_major_and_rejects_the_rest():
+    k = [500.0, 0.0, 320.5, 0.0, 510.0, 240.5, 0.0, 0.0, 1.0]
+    assert Intrinsics.from_k(k) == Intrinsics(500.0, 510.0, 320.5, 240.5)
+    assert Intrinsics.from_k(np.reshape(k, (3, 3))) == Intrinsics.from_k(k)
+    for bad in ([1.0, 2.0], 'K', [[1.0, 0.0, 2.0]]):
+        with pytest.raises(InputError, match='3x3'):
+            Intrinsics.from_k(bad)
+    with pytest.raises(InputError, match='focal lengths'):
+        Intrinsics.from_k([float('nan')] + k[1:])

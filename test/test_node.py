@@ -395,6 +395,29 @@ def test_slow_tracker_processes_the_newest_pair_and_counts_drops(harness):
     assert int(values['processed']) >= len(processed)
 
 
+def test_only_the_pairs_the_worker_takes_are_decoded(harness, monkeypatch):
+    from mmdff_ros.ros import inputs
+    decoded = {'color': [], 'depth': []}
+
+    def counting(key, decode):
+        def wrapper(msg):
+            decoded[key].append(header_ns(msg.header))
+            return decode(msg)
+        return wrapper
+    monkeypatch.setattr(inputs, 'decode_color', counting('color', inputs.decode_color))
+    monkeypatch.setattr(inputs, 'decode_depth', counting('depth', inputs.decode_depth))
+    h = harness(tracker_factory=SlowTracker, initial_bbox=[10, 10, 20, 20])
+    stamps = [h.send()]
+    for _ in range(12):  # ~100 Hz, far faster than the tracker
+        stamps.append(h.next_stamp())
+        h.driver.publish_frame(synthetic_frame(), stamps[-1])
+        h.spin_until(lambda: False, 0.01)
+    assert h.spin_until(lambda: h.driver.status_for(stamps[-1]), WAIT)
+    processed = [s for s in stamps if h.driver.status_for(s)]
+    assert len(processed) < len(stamps)  # pairs were dropped ...
+    assert decoded['color'] == decoded['depth'] == processed  # ... and never decoded
+
+
 def test_diagnostics_report_rates_device_and_model(harness):
     h = harness(initial_bbox=[10, 10, 20, 20])
     for _ in range(3):

@@ -3,7 +3,7 @@ import random
 
 import pytest
 
-from mmdff_ros.sync import ApproximateTimeSync
+from mmdff_ros.sync import ApproximateTimeSync, pair_stamps
 
 MS = 1_000_000  # ns
 
@@ -137,3 +137,12 @@ def test_bad_settings_are_rejected(kwargs):
     args.update(kwargs)
     with pytest.raises(ValueError):
         ApproximateTimeSync(**args)
+
+
+def test_pair_stamps_gives_positions_within_each_stream_in_firing_order():
+    arrivals = [(0, 0), (1, 90 * MS), (0, 100 * MS), (1, 104 * MS), (0, 130 * MS),
+                (1, 5 * MS), (1, 128 * MS)]
+    # online, like the node: colour 1 (100 ms) takes depth 0 (90 ms), the only one queued when
+    # it arrives, although depth 1 (104 ms) comes later and is nearer; colour 0 waits for depth 2
+    assert pair_stamps(arrivals, 2, 10, 0.02) == [(1, 0), (0, 2), (2, 3)]
+    assert pair_stamps(arrivals, 2, 10, 0.0) == []
