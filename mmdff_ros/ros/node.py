@@ -85,6 +85,14 @@ def _check_node_params(p: Params) -> None:
         raise NodeConfigError(f'initial_bbox must be [x, y, w, h], got {p.initial_bbox}')
 
 
+def _report_unknown_overrides(node: Node, p: Params, problems: ProblemLog) -> None:
+    """Report overrides of undeclared names: rclpy ignores them silently, hiding a typo."""
+    for name in sorted(set(getattr(node, '_parameter_overrides', {})) - set(p.flat())):
+        if name != 'use_sim_time' and not name.startswith('qos_overrides.'):
+            problems.report('parameters', 'unknown', f'{name!r} is not a parameter of this node '
+                            '(see config/tracker.yaml)', 'ignored')
+
+
 def box_corners(box) -> list[Point32]:
     """List the corners of box (x, y, w, h) clockwise from the top-left (the ~/bbox polygon)."""
     x, y, w, h = box
@@ -101,11 +109,7 @@ class TrackerNode(Node):
         self.params = p = declare_all_parameters(self)
         _check_node_params(p)
         self.problems = ProblemLog(self.get_logger().warning, p.log_throttle)
-        # rclpy silently ignores overrides of undeclared names: a typo would go unnoticed.
-        for name in sorted(set(getattr(self, '_parameter_overrides', {})) - set(p.flat())):
-            if name != 'use_sim_time' and not name.startswith('qos_overrides.'):
-                self.problems.report('parameters', 'unknown', f'{name!r} is not a parameter '
-                                     'of this node (see config/tracker.yaml)', 'ignored')
+        _report_unknown_overrides(self, p, self.problems)
         if tracker_factory is None:
             from mmdff_ros.tracker import MMDFFTracker as tracker_factory
         self.tracker = tracker_factory(p)
@@ -125,6 +129,17 @@ class TrackerNode(Node):
             self.controller.request_init(initial, 'initial_bbox')
 
         self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair)
+        self._create_interfaces(p)
+        self._worker = NewestWorker(self._process, lambda: self.stats.count('dropped_pairs'),
+                                    self._on_worker_error, 'mmdff_tracker')
+        self.get_logger().info(
+            f'tracking on {self.device}, model {self.model}; inputs '
+            f'{"reliable" if p.reliable_qos else "best-effort (sensor data)"} QoS, sync '
+            f'queue {p.queue_size}, slop {p.slop} s; '
+            + (f'initial box {list(initial)}' if initial is not None
+               else 'waiting for a box on ' + self.resolve_topic_name(ROI_TOPIC)))
+
+    def _create_interfaces(self, p: Params) -> None:
         in_qos = (QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE) if p.reliable_qos
                   else qos_profile_sensor_data)
         for (msg_type, callback), topic in zip(((Image, self._on_color), (Image, self._on_depth),
@@ -142,15 +157,6 @@ class TrackerNode(Node):
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                      OUTPUT_QOS)
         self.create_timer(p.diagnostics_period, self._publish_diagnostics)
-
-        self._worker = NewestWorker(self._process, lambda: self.stats.count('dropped_pairs'),
-                                    self._on_worker_error, 'mmdff_tracker')
-        self.get_logger().info(
-            f'tracking on {self.device}, model {self.model}; inputs '
-            f'{"reliable" if p.reliable_qos else "best-effort (sensor data)"} QoS, sync '
-            f'queue {p.queue_size}, slop {p.slop} s; '
-            + (f'initial box {list(initial)}' if initial is not None
-               else 'waiting for a box on ' + self.resolve_topic_name(ROI_TOPIC)))
 
     def _initial_box(self) -> Optional[list]:
         box = list(self.params.initial_bbox)
