@@ -27,7 +27,7 @@ from geometry_msgs.msg import Point, Point32, PointStamped, PolygonStamped
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
@@ -264,15 +264,20 @@ class TrackerNode(Node):
 def main(args=None) -> int:
     rclpy.init(args=args)
     node = None
+    # The executor exists before the node: a Ctrl-C right after start-up must not interrupt
+    # the executor's own constructor (rclpy then prints a traceback from its __del__).
+    executor = SingleThreadedExecutor()
     try:
         node = TrackerNode()
-        rclpy.spin(node)
+        executor.add_node(node)
+        executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, ParameterException) as exc:  # NodeConfigError, ParamError, ...
         print(f'tracker: cannot start: {exc}', file=sys.stderr)
         return 1
     finally:
+        executor.shutdown(timeout_sec=1.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
