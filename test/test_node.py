@@ -438,21 +438,21 @@ def _run_main(*ros_args, until=None, timeout=60.0):
                              *ros_args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True, env=env)
     out = []
-    if until is not None:
-        deadline = time.monotonic() + timeout
-        with selectors.DefaultSelector() as sel:
-            sel.register(proc.stdout, selectors.EVENT_READ)
-            while time.monotonic() < deadline and not any(until in line for line in out):
-                if sel.select(timeout=1.0):
-                    line = proc.stdout.readline()
-                    if not line:
-                        break
-                    out.append(line)
-        assert any(until in line for line in out), ''.join(out)
-        proc.send_signal(signal.SIGINT)
     try:
+        if until is not None:
+            deadline = time.monotonic() + timeout
+            with selectors.DefaultSelector() as sel:
+                sel.register(proc.stdout, selectors.EVENT_READ)
+                while time.monotonic() < deadline and not any(until in line for line in out):
+                    if sel.select(timeout=1.0):
+                        line = proc.stdout.readline()
+                        if not line:
+                            break
+                        out.append(line)
+            assert any(until in line for line in out), ''.join(out)
+            proc.send_signal(signal.SIGINT)
         rest, _ = proc.communicate(timeout=timeout)
-    finally:
+    finally:  # never leave a node running behind a failed test
         proc.kill()
     return proc.returncode, ''.join(out) + rest
 
