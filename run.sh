@@ -4,6 +4,7 @@
 #   ./run.sh demo   - the tracker node tracks a generated RGB-D sequence over real ROS topics
 #   ./run.sh test   - the whole test suite
 #   ./run.sh report - docs/benchmark.md: MMDFF, its ablation, CSRT and KCF on the generated set
+#   ./run.sh benchmark-node - the tracker node in its own process fed by a 30 Hz camera process
 #   ./run.sh setup  - only the set-up
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -53,5 +54,7 @@ case "${1:-}" in
       echo "$peers_want" > "$PEERS/.mmdff-installed"
     fi
     shift; exec "$VENV/bin/python" -m mmdff_ros.eval.report --peers-python "$PEERS/bin/python" "$@" ;;
-  *) echo "usage: $0 demo|test|setup|report [args]" >&2; exit 2 ;;
+  benchmark-node)
+    setup; shift; exec "$VENV/bin/python" scripts/benchmark_node.py "$@" ;;
+  *) echo "usage: $0 demo|test|setup|report|benchmark-node [args]" >&2; exit 2 ;;
 esac
