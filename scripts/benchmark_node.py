@@ -30,9 +30,11 @@ ground truth valid on a long run. Figures (JSON with --json):
   success rate         PTB success (IoU > 0.5, absent rule) of the answered frames; and of every
                        frame sent holding the last box received (what a consumer has)
 
-  PYTHONPATH=. .venv/bin/python scripts/benchmark_node.py [--attribute camera_motion] \
-      [--rate 30] [--loops 1 | --duration 600] [--num-threads 1] [--json out.json]
-Use ROS_DOMAIN_ID to keep other ROS processes out (discovery is limited to this machine).
+  ./run.sh benchmark-node [--attribute camera_motion] [--rate 30] [--loops 1 | --duration 600] \
+      [--num-threads 1] [--json out.json] [--py-spy profile.txt]
+Use ROS_DOMAIN_ID to keep other ROS processes out (discovery is limited to this machine). The
+three processes share this environment, FASTRTPS_DEFAULT_PROFILES_FILE included: with Fast DDS's
+default profile most raw frames are lost between processes (config/fastdds_large_frames.xml).
 """
 from __future__ import annotations
 
@@ -207,7 +209,7 @@ def proc_sample(pid: int) -> dict[str, Any]:
 
 
 def thread_cpu(before: dict, after: dict, top: int = 8) -> list[dict[str, Any]]:
-    """The busiest threads between two samples: tid, name, % of one core."""
+    """List the busiest threads between two samples: tid, name, % of one core."""
     wall = after['wall'] - before['wall']
     rows = []
     for tid, (comm, cpu) in after['threads'].items():
@@ -218,7 +220,7 @@ def thread_cpu(before: dict, after: dict, top: int = 8) -> list[dict[str, Any]]:
 
 # ---------------------------------------------------------------------------- camera process
 def run_camera(args) -> int:
-    """The camera process: encode, wait for subscribers and 'go', send, write what was sent."""
+    """Run the camera: encode, wait for subscribers and 'go', send, write what was sent."""
     import rclpy
     from rclpy.qos import qos_profile_sensor_data, QoSProfile
     from rclpy.serialization import serialize_message
@@ -372,7 +374,7 @@ class Listener:
 
 # ---------------------------------------------------------------------------- orchestration
 def _node_counters(diagnostics: dict[str, str]) -> dict[str, float]:
-    """The node's drop / loss counters from its last /diagnostics message."""
+    """Pick the node's drop / loss counters from its last /diagnostics message."""
     out = {}
     for key, value in diagnostics.items():
         if any(word in key for word in ('dropped', 'lost', 'unmatched', 'discarded')):
@@ -422,7 +424,7 @@ def _sequence(args):
 
 
 def _image_box(box, width: int, height: int) -> list[int]:
-    """The integer [x, y, w, h] inside the image of a float box (initial_bbox, ~/init_roi)."""
+    """Round a float box to integer [x, y, w, h] inside the image (initial_bbox, init_roi)."""
     from mmdff_ros.frame import clip_box
     x, y, w, h = clip_box(box, width, height)
     return [int(round(x)), int(round(y)), max(1, int(round(w))), max(1, int(round(h)))]
@@ -469,7 +471,8 @@ def run(args) -> dict[str, Any]:
     log = lambda text: print(f'benchmark_node: {text}', flush=True)  # noqa: E731
     load_start = list(os.getloadavg())
     log(f'{seq.name}: {count} frames ({n} per pass) at {args.rate:g} Hz, init box {init_box} '
-        f'by {"initial_bbox" if args.init == "param" else "~/init_roi"}; load '
+        f'by {"initial_bbox" if args.init == "param" else "~/init_roi"}; Fast DDS profile '
+        f'{os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") or "default"}; load '
         f'{load_start[0]:.2f}')
 
     listener = Listener()
@@ -561,6 +564,7 @@ def run(args) -> dict[str, Any]:
         'sequence': seq.name, 'frames_per_pass': n, 'rate_hz': args.rate, 'init': args.init,
         'init_box': init_box, 'num_threads': args.num_threads, 'params': args.param,
         'node_command': node_cmd, 'load_avg_start': load_start,
+        'fastdds_profile': os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE'),
         **figures,
         'node_counters': _node_counters(diagnostics),
         'node_timings_ms': timings,
@@ -571,6 +575,9 @@ def run(args) -> dict[str, Any]:
                     'listener': cpu_percent(start['listener'], end['listener']),
                     'camera': camera_cpu},
         'tracker_threads': thread_cpu(start['tracker'], end['tracker']),
+        # Less sensitive to other load than results/s: what one result costs the node.
+        'tracker_cpu_ms_per_result': 1e3 * (end['tracker']['cpu'] - start['tracker']['cpu'])
+        / figures['answered'] if figures['answered'] else None,
         'tracker_rss_mb': {'ready': rss[0][1], 'first_result': rss_first, 'end': rss[-1][1],
                            'max': max(r for _, r in rss),
                            'series': [(round(t, 1), round(r, 1)) for t, r in rss[::20]]},
@@ -604,6 +611,9 @@ def print_report(r: dict[str, Any]) -> None:
           f'listener {_fmt(cpu["listener"])}; tracker threads: '
           + ', '.join(f'{t["name"]}[{t["tid"]}] {t["cpu_pct"]:.0f}'
                       for t in r['tracker_threads'][:5]))
+    print(f'tracker CPU per result {_fmt(r["tracker_cpu_ms_per_result"], 0)} ms; node timings '
+          '(~/status p50): ' + (', '.join(f'{k} {v["p50"]:.1f} ms'
+                                         for k, v in r['node_timings_ms'].items()) or 'n/a'))
     print(f'tracker RSS ready {_fmt(rss["ready"], 0)} MB, first result '
           f'{_fmt(rss["first_result"], 0)} MB, end {_fmt(rss["end"], 0)} MB (growth from the '
           f'first result {_fmt(rss.get("growth_from_first_result_pct"), 2)} %)')

@@ -75,7 +75,7 @@ def test_stream_figures_counts_from_the_first_result():
 def test_stream_figures_with_a_box_sent_on_the_topic_later():
     # Idle answers before the box (frame 10); the box applies to frame 11, answered first.
     answered = list(range(0, 11)) + list(range(11, 30, 3))
-    states = {k: 'idle' for k in range(11)}
+    states = dict.fromkeys(range(11), 'idle')
     sent, bboxes, st = _stream(30, answered, states=states)
     for k in range(11):
         bboxes[sent[k][1]] = (bboxes[sent[k][1]][0], None)  # idle: empty polygon
@@ -109,8 +109,8 @@ def test_accuracy_holds_the_last_box_for_unanswered_frames():
 
 def test_cpu_percent_and_thread_rows():
     before = {'wall': 10.0, 'cpu': 1.0, 'threads': {1: ('python', 0.5), 2: ('dds', 0.1)}}
-    after = {'wall': 12.0, 'cpu': 2.5, 'threads': {1: ('python', 1.5), 2: ('dds', 0.2),
-                                                     3: ('new', 0.3)}}
+    after = {'wall': 12.0, 'cpu': 2.5,
+             'threads': {1: ('python', 1.5), 2: ('dds', 0.2), 3: ('new', 0.3)}}
     assert bench.cpu_percent(before, after) == pytest.approx(75.0)
     rows = bench.thread_cpu(before, after)
     assert [(r['tid'], round(r['cpu_pct'])) for r in rows] == [(1, 50), (3, 15), (2, 5)]

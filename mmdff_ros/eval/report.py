@@ -221,6 +221,46 @@ def write_plots(done: dict, runs: dict, seqs: list[RGBDSequence], work: Path,
     return names
 
 
+# The node benchmark is a separate script (three processes, no evaluate run): described here
+# so the figures it prints have their definitions beside the offline ones.
+NODE_BENCHMARK = [
+    '## Live node: `scripts/benchmark_node.py`', '',
+    'What a user gets from the `tracker` node fed by a camera driver in another process '
+    '(`./run.sh benchmark-node --help`). Three processes: the node (`python -m '
+    'mmdff_ros.ros.node`, what the installed `tracker` runs, parameters on its command line); a '
+    'camera that publishes a generated sequence at `--rate` Hz (default 30) as a registered '
+    'RGB-D driver does (raw 640x480 rgb8, aligned 16UC1 depth, camera_info, sensor-data QoS, '
+    'each frame stamped with its capture time; every frame is serialized before the clock '
+    'starts and sending only patches the stamp, so the camera costs what a C++ driver costs); '
+    'and the listener (the script itself: `~/bbox`, `~/status`, `/diagnostics`, CPU and memory '
+    'of the others from /proc). The listener is not the camera process so that its callbacks '
+    'never delay the camera; it measures its own CPU (two small messages per answered frame).',
+    '',
+    '- **results/s**: answered frames per second of capture time, from the first result on; '
+    '**answered**: the fraction of the frames sent from then on that got a `~/bbox`;',
+    '- **latency**: capture stamp to `~/bbox` received, p50 / p95 / max;',
+    '- **dropped**: frames never answered, and the node\'s own counters from `/diagnostics` '
+    '(busy drops, samples the middleware reported lost);',
+    '- **first result**: initial box sent (`initial_bbox`, or `--init topic` for '
+    '`~/init_roi` sent `--init-after` s into the stream) to the first tracking result;',
+    '- **CPU %** of each process over the stream (100 % = one core) and of the tracker\'s busiest '
+    'threads; **RSS** of the tracker when ready, at the first result and at the end (`--duration '
+    '600` for the 10-minute check: passes alternate forwards and backwards, so the motion and '
+    'the ground truth stay valid);',
+    '- **success rate** (PTB, IoU > 0.5) of the answered frames, and of every frame holding the '
+    'last box received (what a consumer has);',
+    '- `--num-threads`, `--param NAME:=VALUE`, `--json FILE`; `--py-spy FILE` profiles the node '
+    'during the stream (every thread, idle ones too; `--py-spy-args=--gil` for the GIL holder).',
+    '',
+    'Transport: with rmw_fastrtps\'s default profile the writer\'s shared-memory segment '
+    '(512 KiB) is smaller than one colour frame, and at 30 Hz most frames are lost before the '
+    'node takes them (the node\'s `lost ...` counters). `config/fastdds_large_frames.xml` (32 MiB '
+    'segment) fixes that; it must be used by the driver\'s process: '
+    '`FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/config/fastdds_large_frames.xml` for the benchmark (it '
+    'passes its environment on) and for a real driver and node. The report names the profile.',
+    '']
+
+
 def render_markdown(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequence],
                     machine: dict, frames: int, command: str, plots: list[str],
                     elapsed_s: float) -> str:
@@ -288,7 +328,7 @@ def render_markdown(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequen
             lines.append(f'| {runs[k].label} | {PAPER_TABLE1[k] * 100:.0f} | '
                          f'{_f(o["success_rate"])} | {_f(o["auc"])} |')
     lines += ['', '## Plots', ''] + [f'![{p}]({p})' for p in plots]
-    lines += ['', '## Caveats', '']
+    lines += [''] + NODE_BENCHMARK + ['## Caveats', '']
     mmdff_sr = [done[k]['overall']['success_rate'] for k in done if runs[k].tracker == 'mmdff']
     if len(mmdff_sr) > 1 and min(v or 0 for v in mmdff_sr) > 0.95:
         lines.append('- **Ceiling:** every MMDFF configuration scores above 95 % SR here, so this '
