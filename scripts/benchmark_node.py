@@ -587,6 +587,10 @@ def run(args) -> dict[str, Any]:
     if rss_first:
         report['tracker_rss_mb']['growth_from_first_result_pct'] = \
             100.0 * (rss[-1][1] - rss_first) / rss_first
+    # The first result's RSS precedes the allocator's warm-up (buffers of the first frames);
+    # growth over the second half of a long run is what a leak would show.
+    half = next(r for t, r in rss if t >= rss[-1][0] / 2)
+    report['tracker_rss_mb']['growth_second_half_pct'] = 100.0 * (rss[-1][1] - half) / half
     sent_file.unlink(missing_ok=True)
     return report
 
@@ -615,8 +619,10 @@ def print_report(r: dict[str, Any]) -> None:
           '(~/status p50): ' + (', '.join(f'{k} {v["p50"]:.1f} ms'
                                          for k, v in r['node_timings_ms'].items()) or 'n/a'))
     print(f'tracker RSS ready {_fmt(rss["ready"], 0)} MB, first result '
-          f'{_fmt(rss["first_result"], 0)} MB, end {_fmt(rss["end"], 0)} MB (growth from the '
-          f'first result {_fmt(rss.get("growth_from_first_result_pct"), 2)} %)')
+          f'{_fmt(rss["first_result"], 0)} MB, end {_fmt(rss["end"], 0)} MB, max '
+          f'{_fmt(rss["max"], 0)} MB (growth from the first result '
+          f'{_fmt(rss.get("growth_from_first_result_pct"), 1)} %, over the second half '
+          f'{_fmt(rss["growth_second_half_pct"], 1)} %)')
     print(f'success rate: answered frames {_fmt(acc["success_answered"], 3)} '
           f'({acc["answered_frames"]}), every frame holding the last box '
           f'{_fmt(acc["success_all_frames_held"], 3)}')
