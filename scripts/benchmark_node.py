@@ -615,9 +615,9 @@ def print_report(r: dict[str, Any]) -> None:
           f'listener {_fmt(cpu["listener"])}; tracker threads: '
           + ', '.join(f'{t["name"]}[{t["tid"]}] {t["cpu_pct"]:.0f}'
                       for t in r['tracker_threads'][:5]))
+    stages = ', '.join(f'{k} {v["p50"]:.1f} ms' for k, v in r['node_timings_ms'].items())
     print(f'tracker CPU per result {_fmt(r["tracker_cpu_ms_per_result"], 0)} ms; node timings '
-          '(~/status p50): ' + (', '.join(f'{k} {v["p50"]:.1f} ms'
-                                         for k, v in r['node_timings_ms'].items()) or 'n/a'))
+          f'(~/status p50): {stages or "n/a"}')
     print(f'tracker RSS ready {_fmt(rss["ready"], 0)} MB, first result '
           f'{_fmt(rss["first_result"], 0)} MB, end {_fmt(rss["end"], 0)} MB, max '
           f'{_fmt(rss["max"], 0)} MB (growth from the first result '
