@@ -464,7 +464,8 @@ def run(args) -> dict[str, Any]:
     for item in args.param:
         node_cmd += ['-p', item]
     sent_file = Path(tempfile.mkstemp(prefix='sent-', suffix='.json', dir=out_dir)[1])
-    camera_cmd = [sys.executable, __file__, '--role', 'camera', '--sequence', str(seq.path),
+    camera_cmd = [sys.executable, os.path.abspath(__file__), '--role', 'camera',
+                  '--sequence', str(seq.path),
                   '--frames', str(n), '--rate', str(args.rate), '--count', str(count),
                   '--init-pos', str(init_pos if args.init == 'topic' else -1),
                   '--init-box', *map(str, init_box), '--sent-out', str(sent_file)]
