@@ -13,6 +13,7 @@
     debug_image: true            # allow ~/debug_image (computed only while someone subscribes)
     diagnostics_period: 1.0      # s between /diagnostics messages
     log_throttle: 5.0            # s between repeated log lines about the same bad input
+    worker_niceness: 5           # added to the tracking thread's nice value (its torch threads inherit it): on a busy CPU the driver and the middleware preempt tracking (0 = same priority)
 
     # ---------------------------------------------------------------- tracker (ROS-free)
     device: auto                 # auto (cuda if available, else cpu) | cpu | cuda | cuda:N

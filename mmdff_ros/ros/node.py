@@ -130,8 +130,10 @@ class TrackerNode(Node):
 
         self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair)
         self._create_interfaces(p)
-        self._worker = NewestWorker(self._process, lambda: self.stats.count('dropped_pairs'),
-                                    self._on_worker_error, 'mmdff_tracker')
+        self._worker = NewestWorker(
+            self._process, lambda: self.stats.count('dropped_pairs'), self._on_worker_error,
+            'mmdff_tracker', p.worker_niceness, lambda exc: self.problems.report(
+                'worker_niceness', 'refused', str(exc), 'tracking at normal priority'))
         self.get_logger().info(
             f'tracking on {self.device}, model {self.model}; inputs '
             f'{"reliable" if p.reliable_qos else "best-effort (sensor data)"} QoS, sync '

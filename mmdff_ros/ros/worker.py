@@ -6,6 +6,7 @@ worker takes the newest one when it is free, and an item replaced before it was 
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
 import threading
 import traceback
@@ -23,12 +24,18 @@ class NewestWorker:
     """Runs ``process(item)`` on a thread for the newest offered item.
 
     ``on_drop()``: an item was replaced before the worker took it. ``on_error(exc)``: ``process``
-    raised; the worker goes on with the next item.
+    raised; the worker goes on with the next item. ``niceness``: added to the thread's nice value
+    (Linux: per thread; thread pools it starts, such as torch's OpenMP team, inherit it), so that
+    on a busy CPU the camera driver, the middleware's receive threads and the executor preempt
+    the processing instead of waiting behind it. ``niceness_error(exc)``: the OS refused it.
     """
 
     def __init__(self, process: Callable[[Any], Any], on_drop: Callable[[], Any],
-                 on_error: Callable[[Exception], Any], name: str = 'worker'):
+                 on_error: Callable[[Exception], Any], name: str = 'worker',
+                 niceness: int = 0,
+                 niceness_error: Callable[[OSError], Any] = lambda exc: None):
         self._process, self._on_drop, self._on_error = process, on_drop, on_error
+        self._niceness, self._niceness_error = int(niceness), niceness_error
         self._cond = threading.Condition()
         self._slot: Optional[Any] = None
         self._stopping = False
@@ -44,6 +51,13 @@ class NewestWorker:
             self._cond.notify()
 
     def _run(self) -> None:
+        if self._niceness:
+            tid = threading.get_native_id()
+            try:
+                os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid)
+                               + self._niceness)
+            except OSError as exc:  # e.g. a negative value without the privilege
+                self._niceness_error(exc)
         while True:
             with self._cond:
                 while self._slot is None and not self._stopping:
