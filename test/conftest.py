@@ -4,6 +4,9 @@ At import (before any test module touches rclpy) discovery is limited to this pr
 (``ROS_AUTOMATIC_DISCOVERY_RANGE=OFF``, Jazzy) and a random ``ROS_DOMAIN_ID`` is chosen, so tests
 neither see nor disturb other ROS processes on the machine; nodes inside the process still match.
 
+The test-only interface packages built by scripts/build_test_interfaces.sh (vision_msgs) are
+made importable when they have been built (test/built_interfaces.py).
+
 Fixtures:
   ros_context   a fresh initialised ``rclpy.Context`` (shut down afterwards)
   ros_executor  a ``SingleThreadedExecutor`` on it; nodes added to it are destroyed afterwards
@@ -19,6 +22,9 @@ import time
 
 import pytest
 
+from built_interfaces import use_built_interfaces
+
+use_built_interfaces()
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'OFF'
 os.environ.setdefault('ROS_DOMAIN_ID', str(random.SystemRandom().randint(1, 100)))
 

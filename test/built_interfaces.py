@@ -1,0 +1,37 @@
+"""Make the test-only interface packages (scripts/build_test_interfaces.sh) importable.
+
+colcon installs them into build/test_interfaces/install. A sourced ``setup.sh`` would put its
+``lib`` on LD_LIBRARY_PATH before Python starts; here the process is already running, so the
+message libraries are loaded by path instead (RTLD_GLOBAL: the Python extension modules then
+find them by soname) and LD_LIBRARY_PATH is extended for the type-support lookup, which rclpy
+does by library name at run time, and for child processes.
+"""
+import ctypes
+import os
+import sys
+from pathlib import Path
+
+INSTALL = Path(__file__).resolve().parent.parent / 'build' / 'test_interfaces' / 'install'
+# Load order: each library after those it links to.
+_LIBRARIES = ('rosidl_generator_c', 'rosidl_typesupport_c', 'rosidl_typesupport_fastrtps_c',
+              'rosidl_typesupport_introspection_c', 'rosidl_typesupport_cpp',
+              'rosidl_typesupport_fastrtps_cpp', 'rosidl_typesupport_introspection_cpp',
+              'rosidl_generator_py')
+
+
+def use_built_interfaces(install: Path = INSTALL) -> list[str]:
+    """Add the built packages to this process; returns their names ([] when not built)."""
+    lib = install / 'lib'
+    site = lib / f'python{sys.version_info.major}.{sys.version_info.minor}' / 'site-packages'
+    if not (install / '.mmdff-built').is_file() or not site.is_dir():
+        return []
+    packages = sorted(p.name for p in site.iterdir() if (p / 'msg').is_dir())
+    paths = [p for p in os.environ.get('LD_LIBRARY_PATH', '').split(os.pathsep) if p]
+    if str(lib) not in paths:
+        os.environ['LD_LIBRARY_PATH'] = os.pathsep.join([str(lib)] + paths)
+    if str(site) not in sys.path:
+        sys.path.insert(0, str(site))
+    for package in packages:
+        for name in _LIBRARIES:
+            ctypes.CDLL(str(lib / f'lib{package}__{name}.so'), mode=ctypes.RTLD_GLOBAL)
+    return packages

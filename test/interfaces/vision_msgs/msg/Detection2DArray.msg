@@ -1,0 +1,3 @@
+# All detections of one image (header of that image).
+std_msgs/Header header
+Detection2D[] detections
