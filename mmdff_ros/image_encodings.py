@@ -46,7 +46,8 @@ class ImageConversionError(ValueError):
     """A message that cannot be converted; the text says what is wrong with it.
 
     ``problem`` is a short machine-readable kind (a /diagnostics counter name): encoding,
-    zero_size, step, data_size, shape, dtype (arrays), all_zero, invalid_k (camera_info).
+    zero_size, step, data_size, shape, dtype (arrays), all_zero, invalid_k (camera_info);
+    format, decode, config_header, rvl (CompressedImage, ``mmdff_ros.compressed``).
     """
 
     def __init__(self, message: str, problem: str):
