@@ -18,6 +18,7 @@ from typing import Callable, Iterator, Optional
 import cv2
 import numpy as np
 
+from ..compressed import compressed_depth_to_metres, compressed_to_rgb
 from ..frame import Frame, InputError, Intrinsics
 from ..image_encodings import (color_to_rgb, depth_to_metres, ImageConversionError,
                                millimetres_to_metres)
@@ -26,7 +27,13 @@ Box = tuple[float, float, float, float]
 
 VOT_FPS = 30.0  # VOT-RGBD folders carry no timestamps: stamps are i / VOT_FPS
 IMAGE_TYPE = 'sensor_msgs/msg/Image'
+COMPRESSED_TYPE = 'sensor_msgs/msg/CompressedImage'
 INFO_TYPE = 'sensor_msgs/msg/CameraInfo'
+# image_transport transports read for each stream, the preferred (lossless) first.
+COLOR_TRANSPORTS = ('raw', 'compressed')
+DEPTH_TRANSPORTS = ('raw', 'compressedDepth')
+# Depth streams registered to colour: RealSense (align_depth.enable), Azure Kinect, openni2.
+REGISTERED_DEPTH_STREAMS = ('aligned_depth_to_color', 'depth_to_rgb', 'depth_registered')
 
 
 class DatasetError(ValueError):
@@ -230,7 +237,8 @@ def _stamp(msg) -> float:
 
 
 def _bag_root(path: Path) -> Path:
-    return path.parent if path.is_file() else path
+    """What rosbags opens: the recording's folder, or a bare .mcap / .db3 (no metadata.yaml)."""
+    return path.parent if path.is_file() and (path.parent / 'metadata.yaml').is_file() else path
 
 
 def is_bag(path: str | Path) -> bool:
@@ -239,25 +247,102 @@ def is_bag(path: str | Path) -> bool:
     return (root / 'metadata.yaml').is_file() or path.suffix in ('.mcap', '.db3')
 
 
-def _pick_topic(topics: dict[str, str], wanted: Optional[str], kind: str, words: tuple[str, ...],
-                msgtype: str, root: Path) -> str:
+def _transport(topic: str, msgtype: str) -> tuple[str, str]:
+    """(base topic, transport) of an image topic, image_transport style: raw on the base name,
+    ``<base>/compressed`` and ``<base>/compressedDepth`` as CompressedImage."""
+    if msgtype == COMPRESSED_TYPE:
+        base, _, suffix = topic.rpartition('/')
+        return base, suffix
+    return topic, 'raw'
+
+
+def _stream_rank(base: str, kind: str) -> Optional[int]:
+    """How conventionally ``base`` names a ``kind`` stream (lower is better, None: it is not).
+
+    Colour: ``.../color/<image>`` (RealSense, Astra) or ``.../rgb/<image>`` (Azure Kinect,
+    openni2), else any other image topic whose name has no depth/infrared word (rank 1).
+    Depth: registered to colour first (``aligned_depth_to_color`` RealSense, ``depth_to_rgb``
+    Azure Kinect, ``depth_registered`` openni2), then ``.../depth/<image>`` (unregistered on
+    those drivers unless registration is on; seq2bag writes registered depth there).
+    """
+    parts = base.lower().strip('/').split('/')
+    stream = parts[-2] if len(parts) >= 2 else ''
+    if kind == 'colour':
+        if stream in ('color', 'rgb'):
+            return 0
+        if any(p.startswith(('depth', 'ir', 'infra', 'disparity', 'confidence')) for p in parts):
+            return None
+        return 1 if any(w in base.lower() for w in ('color', 'rgb', 'image')) else None
+    if stream in REGISTERED_DEPTH_STREAMS:
+        return 0
+    if stream == 'depth':
+        return 1
+    return 2 if 'depth' in base.lower() else None
+
+
+def _pick_topic(topics: dict[str, str], wanted: Optional[str], kind: str, root: Path) -> str:
+    """The colour or depth image topic of a bag: ``wanted``, or the most conventional name.
+
+    Raw ``Image`` topics and their image_transport ``CompressedImage`` topics (``/compressed``
+    for colour, ``/compressedDepth`` for depth) are candidates; for one base topic the raw one
+    is taken (lossless). Several equally conventional streams are an error that lists them.
+    """
+    transports = COLOR_TRANSPORTS if kind == 'colour' else DEPTH_TRANSPORTS
     if wanted:
-        if topics.get(wanted) != msgtype:
-            raise DatasetError(f'{root}: no {msgtype} topic {wanted!r} (topics: {sorted(topics)})')
+        if topics.get(wanted) not in (IMAGE_TYPE, COMPRESSED_TYPE) or \
+                _transport(wanted, topics[wanted])[1] not in transports:
+            raise DatasetError(f'{root}: no {IMAGE_TYPE} topic {wanted!r} (or its '
+                               f'{"/".join(transports[1:])} transport) for the {kind} stream '
+                               f'(topics: {sorted(topics)})')
         return wanted
-    found = [t for t, ty in topics.items() if ty == msgtype and any(w in t for w in words)]
-    if kind == 'colour':  # exclude depth topics from the colour candidates
-        found = [t for t in found if 'depth' not in t]
+    ranked: dict[str, tuple[int, int, str]] = {}  # base -> (rank, transport order, topic)
+    for topic, msgtype in topics.items():
+        if msgtype not in (IMAGE_TYPE, COMPRESSED_TYPE):
+            continue
+        base, transport = _transport(topic, msgtype)
+        rank = _stream_rank(base, kind)
+        if rank is None or transport not in transports:
+            continue
+        entry = (rank, transports.index(transport), topic)
+        ranked[base] = min(ranked.get(base, entry), entry)
+    best = min((rank for rank, _, _ in ranked.values()), default=None)
+    found = sorted(topic for rank, _, topic in ranked.values() if rank == best)
     if len(found) != 1:
-        raise DatasetError(f'{root}: cannot tell which {msgtype} topic is the {kind} stream '
+        raise DatasetError(f'{root}: cannot tell which {IMAGE_TYPE} topic is the {kind} stream '
                            f'(candidates: {found or sorted(topics)}); name it explicitly')
     return found[0]
+
+
+def _pick_info(topics: dict[str, str], wanted: Optional[str], color_topic: str,
+               root: Path) -> Optional[str]:
+    """The camera_info beside the colour image (``<ns>/color/camera_info``), else the only one."""
+    infos = sorted(t for t, ty in topics.items() if ty == INFO_TYPE)
+    if wanted:
+        if wanted not in infos:
+            raise DatasetError(f'{root}: no {INFO_TYPE} topic {wanted!r} (topics: {infos})')
+        return wanted
+    beside = _transport(color_topic, topics[color_topic])[0].rpartition('/')[0] + '/camera_info'
+    if beside in infos:
+        return beside
+    not_depth = [t for t in infos if 'depth' not in t]
+    return (not_depth or infos or [None])[0]
+
+
+def _decoder(msgtype: str, kind: str) -> Callable:
+    if msgtype == COMPRESSED_TYPE:
+        return compressed_to_rgb if kind == 'colour' else compressed_depth_to_metres
+    return color_to_rgb if kind == 'colour' else depth_to_metres
 
 
 def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional[str] = None,
              depth_topic: Optional[str] = None, info_topic: Optional[str] = None,
              slop: Optional[float] = None) -> RGBDSequence:
     """A rosbag2 recording (MCAP or sqlite3) + a GT file with one x,y,w,h row per paired frame.
+
+    Colour and depth may be raw Images or image_transport's compressed / compressedDepth
+    CompressedImages; without ``color_topic`` / ``depth_topic`` / ``info_topic`` they are picked
+    by the drivers' conventional names (RealSense, Azure Kinect, openni2, seq2bag: see
+    :func:`_stream_rank` and :func:`_pick_info`).
 
     Colour and depth are paired by header stamp (each colour image with the nearest unused depth
     image within ``slop`` s, default the node's ``slop`` parameter); unpaired colour images are
@@ -279,12 +364,9 @@ def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional
 
     with open_reader() as reader:
         topics = {c.topic: c.msgtype for c in reader.connections}
-        ct = _pick_topic(topics, color_topic, 'colour', ('color', 'rgb', 'image'), IMAGE_TYPE,
-                         root)
-        dt = _pick_topic(topics, depth_topic, 'depth', ('depth',), IMAGE_TYPE, root)
-        infos = [t for t, ty in topics.items() if ty == INFO_TYPE]
-        it = info_topic or next((t for t in infos if t.rsplit('/', 2)[0] == ct.rsplit('/', 2)[0]),
-                                infos[0] if infos else None)
+        ct = _pick_topic(topics, color_topic, 'colour', root)
+        dt = _pick_topic(topics, depth_topic, 'depth', root)
+        it = _pick_info(topics, info_topic, ct, root)
         # Pass 1: stamps only, to pair colour with depth.
         stamps: dict[str, list[float]] = {ct: [], dt: []}
         K = None
@@ -308,6 +390,7 @@ def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional
         raise DatasetError(f'{groundtruth}: {len(gt)} ground-truth rows for {len(pairs)} '
                            f'colour/depth pairs in {root}')
     depth_for = dict(pairs)
+    decode_color, decode_depth = _decoder(topics[ct], 'colour'), _decoder(topics[dt], 'depth')
 
     def frames() -> Iterator[Frame]:
         nonlocal K
@@ -325,9 +408,9 @@ def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional
                 try:
                     if conn.topic == ct and i in depth_for:
                         msg = store.deserialize_cdr(raw, conn.msgtype)
-                        colours[i] = (color_to_rgb(msg), _stamp(msg))
+                        colours[i] = (decode_color(msg), _stamp(msg))
                     elif conn.topic == dt and i in wanted_depth:
-                        depths[i] = depth_to_metres(store.deserialize_cdr(raw, conn.msgtype))
+                        depths[i] = decode_depth(store.deserialize_cdr(raw, conn.msgtype))
                 except ImageConversionError as exc:
                     raise DatasetError(f'{root}: {conn.topic} message {i}: {exc}') from None
                 while nxt is not None and nxt in colours and depth_for[nxt] in depths:

@@ -6,6 +6,11 @@ metres with NaN), a ``camera_info`` per frame with the same stamp, all in one op
 Topics are the tracker node's default subscriptions under ``--namespace``, so
 ``replay BAG`` (or ``ros2 bag play BAG``) feeds the node without remapping.
 
+With ``--compressed`` the images go as image_transport's compressed transports instead, as a
+RealSense recording of ``.../image_raw/compressed`` and ``.../compressedDepth`` holds them: JPEG
+colour (``"rgb8; jpeg compressed bgr8"``) and compressedDepth PNG depth (lossless for 16UC1;
+32FC1 is quantised as inverse depth), on ``<topic>/compressed`` and ``<topic>/compressedDepth``.
+
 Messages are serialised with rclpy (byte-identical to rosbags' CDR, ros2-facts section 10) and
 written by ``rosbags`` as MCAP (the rosbag2 Jazzy default, metadata version 9) or sqlite3.
 """
@@ -25,8 +30,10 @@ from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                 QosReliability, QosTime)
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
+from sensor_msgs.msg import CompressedImage
 from std_msgs.msg import Header
 
+from mmdff_ros.compressed import depth_to_compressed_depth, JPEG_QUALITY, rgb_to_compressed
 from mmdff_ros.frame import Frame, InputError
 from mmdff_ros.ros.image_conversion import (DEPTH_ENCODINGS, intrinsics_to_camera_info,
                                             numpy_to_image)
@@ -37,6 +44,10 @@ COLOR_TOPIC = 'color/image_raw'
 DEPTH_TOPIC = 'depth/image_raw'
 INFO_TOPIC = 'color/camera_info'
 IMAGE_TYPE = 'sensor_msgs/msg/Image'
+COMPRESSED_TYPE = 'sensor_msgs/msg/CompressedImage'
+# image_transport topic suffixes of the compressed colour and depth transports.
+COLOR_SUFFIX, DEPTH_SUFFIX = '/compressed', '/compressedDepth'
+PNG_LEVEL = 1  # fast: the level changes only the size, any decoder reads every level
 INFO_TYPE = 'sensor_msgs/msg/CameraInfo'
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 STAMP_MODES = ('auto', 'sequence', 'synthetic')
@@ -64,10 +75,12 @@ class BagSummary:
     end_ns: int
 
 
-def topic_names(namespace: str = '') -> dict[str, str]:
-    """Absolute topic names {'color', 'depth', 'info'} under ``namespace`` ('' or '/camera')."""
+def topic_names(namespace: str = '', compressed: bool = False) -> dict[str, str]:
+    """Absolute topic names {'color', 'depth', 'info'} under ``namespace`` ('' or '/camera');
+    with ``compressed`` the image_transport topics of the compressed transports."""
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
-    return {'color': f'{ns}/{COLOR_TOPIC}', 'depth': f'{ns}/{DEPTH_TOPIC}',
+    color, depth = (COLOR_SUFFIX, DEPTH_SUFFIX) if compressed else ('', '')
+    return {'color': f'{ns}/{COLOR_TOPIC}{color}', 'depth': f'{ns}/{DEPTH_TOPIC}{depth}',
             'info': f'{ns}/{INFO_TOPIC}'}
 
 
@@ -92,12 +105,22 @@ def encode_depth(depth_m: np.ndarray, encoding: str = '16UC1') -> np.ndarray:
 
 
 def frame_messages(frame: Frame, stamp_ns: int, frame_id: str = DEFAULT_FRAME_ID,
-                   depth_encoding: str = '16UC1'):
-    """(colour Image, depth Image, CameraInfo) of one frame, all with one header."""
+                   depth_encoding: str = '16UC1', compressed: bool = False,
+                   jpeg_quality: int = JPEG_QUALITY):
+    """(colour, depth, CameraInfo) of one frame, all with one header; the images are Images,
+    or CompressedImages (JPEG colour, compressedDepth PNG depth) with ``compressed``."""
     header = Header(frame_id=frame_id)
     header.stamp.sec, header.stamp.nanosec = divmod(int(stamp_ns), 10**9)
-    color = numpy_to_image(frame.color, 'rgb8', header)
-    depth = numpy_to_image(encode_depth(frame.depth, depth_encoding), depth_encoding, header)
+    pixels = encode_depth(frame.depth, depth_encoding)
+    if compressed:
+        fmt, data = rgb_to_compressed(frame.color, 'jpeg', jpeg_quality=jpeg_quality)
+        color = CompressedImage(header=header, format=fmt, data=data)
+        fmt, data = depth_to_compressed_depth(pixels, depth_encoding, 'png',
+                                              png_level=PNG_LEVEL)
+        depth = CompressedImage(header=header, format=fmt, data=data)
+    else:
+        color = numpy_to_image(frame.color, 'rgb8', header)
+        depth = numpy_to_image(pixels, depth_encoding, header)
     info = intrinsics_to_camera_info(frame.intrinsics, frame.width, frame.height, header)
     return color, depth, info
 
@@ -105,14 +128,17 @@ def frame_messages(frame: Frame, stamp_ns: int, frame_id: str = DEFAULT_FRAME_ID
 def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap',
               namespace: str = '', frame_id: str = DEFAULT_FRAME_ID,
               depth_encoding: str = '16UC1', stamps: str = 'auto', rate: float = 30.0,
-              start: float = 1.0) -> BagSummary:
+              start: float = 1.0, compressed: bool = False,
+              jpeg_quality: int = JPEG_QUALITY) -> BagSummary:
     """Write ``frames`` (streamed: any iterable) as a rosbag2 folder at ``path`` (must not exist).
 
     Header stamps: ``stamps='sequence'`` keeps the frames' timestamps (they must increase
     strictly), 'synthetic' uses ``start + i / rate`` seconds, 'auto' keeps them when the first
     is > 0 (a zero stamp means "not set" in ROS; VOT-RGBD and generated sequences start at 0)
-    and synthesises otherwise. Bag receive times equal the header stamps. Raises Seq2BagError
-    on bad options, an empty sequence or stamps going backwards (nothing is left at ``path``).
+    and synthesises otherwise. Bag receive times equal the header stamps. ``compressed``: the
+    images as image_transport's compressed / compressedDepth (see the module docstring).
+    Raises Seq2BagError on bad options, an empty sequence or stamps going backwards (nothing is
+    left at ``path``).
     """
     if storage not in STORAGES:
         raise Seq2BagError(f'storage must be one of {", ".join(STORAGES)}, got {storage!r}')
@@ -126,15 +152,18 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
     path = Path(path)
     if path.exists():
         raise Seq2BagError(f'{path} exists; rosbag2 writes a new folder')
-    topics = topic_names(namespace)
+    if not 1 <= jpeg_quality <= 100:
+        raise Seq2BagError(f'JPEG quality must be 1..100, got {jpeg_quality}')
+    topics = topic_names(namespace, compressed)
+    image_type = COMPRESSED_TYPE if compressed else IMAGE_TYPE
     typestore = get_typestore(Stores.ROS2_JAZZY)
     written: list[int] = []
     try:
         with Writer(path, version=9, storage_plugin=STORAGES[storage]) as writer:
             conns = {key: writer.add_connection(topics[key], msgtype, typestore=typestore,
                                                 offered_qos_profiles=[SENSOR_DATA_QOS])
-                     for key, msgtype in (('info', INFO_TYPE), ('color', IMAGE_TYPE),
-                                          ('depth', IMAGE_TYPE))}
+                     for key, msgtype in (('info', INFO_TYPE), ('color', image_type),
+                                          ('depth', image_type))}
             for i, frame in enumerate(frames):
                 if i == 0 and stamps == 'auto':
                     stamps = 'sequence' if frame.stamp > 0 else 'synthetic'
@@ -145,7 +174,8 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
                                            f'the previous one; use --stamps synthetic')
                 else:
                     t_ns = int(round(start * 1e9)) + int(round(i * 1e9 / rate))
-                color, depth, info = frame_messages(frame, t_ns, frame_id, depth_encoding)
+                color, depth, info = frame_messages(frame, t_ns, frame_id, depth_encoding,
+                                                    compressed, jpeg_quality)
                 # camera_info first: a node pairing colour + depth has it for the first frame.
                 for key, msg in (('info', info), ('color', color), ('depth', depth)):
                     writer.write(conns[key], t_ns, serialize_message(msg))
@@ -177,6 +207,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--stamps', choices=STAMP_MODES, default='auto',
                    help='header stamps: the sequence timestamps, synthetic start + i/rate, or '
                         'auto (sequence timestamps unless they start at 0)')
+    p.add_argument('--compressed', action='store_true',
+                   help='write the images as image_transport compressed (JPEG colour on '
+                        '<topic>/compressed) and compressedDepth (PNG depth on '
+                        '<topic>/compressedDepth), as camera recordings usually hold them')
+    p.add_argument('--jpeg-quality', type=int, default=JPEG_QUALITY, metavar='Q',
+                   help=f'JPEG quality 1..100 with --compressed (default {JPEG_QUALITY}, '
+                        "compressed_image_transport's)")
     p.add_argument('--rate', type=float, default=30.0, help='synthetic frame rate (Hz)')
     p.add_argument('--start-time', type=float, default=1.0, metavar='S',
                    help='first synthetic stamp (s)')
@@ -194,13 +231,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         summary = write_bag(frames, args.output, storage=args.storage,
                             namespace=args.namespace, frame_id=args.frame_id,
                             depth_encoding=args.depth_encoding, stamps=args.stamps,
-                            rate=args.rate, start=args.start_time)
+                            rate=args.rate, start=args.start_time,
+                            compressed=args.compressed, jpeg_quality=args.jpeg_quality)
     except (DatasetError, InputError, Seq2BagError) as exc:
         print(f'seq2bag: error: {exc}', file=sys.stderr)
         return 2
     gt_path = write_groundtruth(summary.path / 'groundtruth.txt', seq.groundtruth[:summary.frames])
     span = (summary.end_ns - summary.start_ns) / 1e9
-    print(f'{summary.path}: {summary.frames} frames ({args.storage}, {span:.2f} s, '
+    images = 'compressed' if args.compressed else 'raw'
+    print(f'{summary.path}: {summary.frames} frames ({args.storage}, {span:.2f} s, {images}, '
           f'depth {args.depth_encoding}) on {", ".join(summary.topics.values())}; '
           f'ground truth {gt_path}')
     return 0
