@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Build the test-only interface packages under test/interfaces (vision_msgs' Detection2DArray
-# family, which has no wheel) with colcon, into build/test_interfaces/install. The tests find
+# family and tf2_msgs' TFMessage, which have no wheel) with colcon, into
+# build/test_interfaces/install. The tests find
 # that install through test/conftest.py. Rebuilds only when the definitions or this script
 # change (a stamp in the install); about 90 s on 2 cores the first time.
 #   scripts/build_test_interfaces.sh [VENV]   (default: $MMDFF_VENV or .venv)

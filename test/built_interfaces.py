@@ -1,5 +1,8 @@
 """Make the test-only interface packages (scripts/build_test_interfaces.sh) importable.
 
+They are vision_msgs (the Detection2DArray family) and tf2_msgs (TFMessage), which have no
+wheel; each is used only where no real install of it is importable.
+
 colcon installs them into build/test_interfaces/install. A sourced ``setup.sh`` would put its
 ``lib`` on LD_LIBRARY_PATH before Python starts; here the process is already running, so the
 message libraries are loaded by path instead (RTLD_GLOBAL: the Python extension modules then
@@ -7,6 +10,7 @@ find them by soname) and LD_LIBRARY_PATH is extended for the type-support lookup
 does by library name at run time, and for child processes.
 """
 import ctypes
+import importlib.util
 import os
 import sys
 from pathlib import Path
@@ -25,12 +29,16 @@ def use_built_interfaces(install: Path = INSTALL) -> list[str]:
     site = lib / f'python{sys.version_info.major}.{sys.version_info.minor}' / 'site-packages'
     if not (install / '.mmdff-built').is_file() or not site.is_dir():
         return []
-    packages = sorted(p.name for p in site.iterdir() if (p / 'msg').is_dir())
+    # A package that is installed for real (a sourced ROS) wins: it is complete, ours are not.
+    packages = sorted(p.name for p in site.iterdir()
+                      if (p / 'msg').is_dir() and importlib.util.find_spec(p.name) is None)
+    if not packages:
+        return []
     paths = [p for p in os.environ.get('LD_LIBRARY_PATH', '').split(os.pathsep) if p]
     if str(lib) not in paths:
-        os.environ['LD_LIBRARY_PATH'] = os.pathsep.join([str(lib)] + paths)
+        os.environ['LD_LIBRARY_PATH'] = os.pathsep.join(paths + [str(lib)])
     if str(site) not in sys.path:
-        sys.path.insert(0, str(site))
+        sys.path.append(str(site))
     for package in packages:
         for name in _LIBRARIES:
             ctypes.CDLL(str(lib / f'lib{package}__{name}.so'), mode=ctypes.RTLD_GLOBAL)

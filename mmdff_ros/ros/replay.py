@@ -7,9 +7,16 @@ and ``/clock`` (rosgraph_msgs/Clock) carrying the bag time, so nodes started wit
 are (``Publisher.publish`` accepts serialised bytes), so headers and stamps are exactly the
 recorded ones; the message class is still resolved from the type name for the type support.
 
-QoS: sensor data (best effort) by default, which every subscriber can receive
-(ros2-facts section 4); ``--qos reliable``, or ``--qos recorded`` to re-offer the reliability
-and depth recorded in the bag (as ``ros2 bag play`` does).
+The bag is a rosbag2 folder or a bare ``.mcap`` / ``.db3`` file. Topics whose message type is
+not installed here are skipped with one warning that names them, and the rest plays (as
+``ros2 bag play`` does); naming such a topic in ``--topics`` is an error.
+
+QoS: sensor data (best effort) by default, which every subscriber can receive; ``--qos
+reliable``, or ``--qos recorded`` to re-offer the reliability, durability, history and depth
+recorded in the bag when all recorded offers of a topic agree (else a warning and the default,
+as ``ros2 bag play`` does). ``/tf_static`` is always re-offered reliable + transient-local with a
+depth of its message count, so a TF listener that starts later still gets every static
+transform (what tf2's static broadcaster offers).
 """
 from __future__ import annotations
 
@@ -26,14 +33,16 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
-from rclpy.qos import (HistoryPolicy, qos_profile_sensor_data, QoSProfile,
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
                        ReliabilityPolicy)
-from rosbags.interfaces import QosHistory, QosReliability
+from rosbags.interfaces import QosDurability, QosHistory, QosReliability
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 
 QOS_CHOICES = ('sensor', 'reliable', 'recorded')
 CLOCK_TOPIC = '/clock'
+TF_STATIC = '/tf_static'
+BAG_FILES = ('.mcap', '.db3')
 
 
 class ReplayError(ValueError):
@@ -63,28 +72,63 @@ def parse_remaps(items: Sequence[str]) -> dict[str, str]:
     return remaps
 
 
-def recorded_qos(connection) -> QoSProfile:
-    """The first recorded offer's reliability and depth (sensor data when nothing recorded)."""
+def recorded_qos(connection, warn: Optional[Callable[[str], None]] = None) -> QoSProfile:
+    """The recorded offer of ``connection``: reliability, durability, history and depth.
+
+    Several offers that disagree (publishers with different QoS), or none, give sensor data;
+    ``warn`` is told about the disagreement.
+    """
     offers = getattr(connection.ext, 'offered_qos_profiles', None) or []
     if not offers:
         return qos_profile_sensor_data
+    kinds = {(o.reliability, o.durability, o.history) for o in offers}
+    if len(kinds) > 1:
+        if warn is not None:
+            warn(f'{connection.topic}: the recorded publishers offered different QoS; '
+                 'replaying it with the sensor-data profile')
+        return qos_profile_sensor_data
     offer = offers[0]
-    reliable = offer.reliability == QosReliability.RELIABLE
     keep_all = offer.history == QosHistory.KEEP_ALL
     return QoSProfile(
         history=HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST,
-        depth=max(1, int(offer.depth) or 10),
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT)
+        depth=max(1, max(int(o.depth) for o in offers) or 10),
+        reliability=(ReliabilityPolicy.RELIABLE if offer.reliability == QosReliability.RELIABLE
+                     else ReliabilityPolicy.BEST_EFFORT),
+        durability=(DurabilityPolicy.TRANSIENT_LOCAL
+                    if offer.durability == QosDurability.TRANSIENT_LOCAL
+                    else DurabilityPolicy.VOLATILE))
 
 
-def publisher_qos(mode: str, connection) -> QoSProfile:
+def tf_static_qos(count: int) -> QoSProfile:
+    """/tf_static: reliable + transient-local, keeping all ``count`` recorded messages."""
+    return QoSProfile(depth=max(1, count), reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def publisher_qos(mode: str, connection, warn: Optional[Callable[[str], None]] = None
+                  ) -> QoSProfile:
+    """The QoS a topic is re-offered with under ``--qos mode`` (/tf_static: always latched)."""
+    if connection.topic == TF_STATIC:
+        return tf_static_qos(connection.msgcount)
     if mode == 'sensor':
         return qos_profile_sensor_data
     if mode == 'reliable':
         return QoSProfile(depth=10)
     if mode == 'recorded':
-        return recorded_qos(connection)
+        return recorded_qos(connection, warn)
     raise ReplayError(f'--qos must be one of {", ".join(QOS_CHOICES)}, got {mode!r}')
+
+
+def bag_path(bag: str | Path) -> Path:
+    """What to open: a rosbag2 folder, or a bare .mcap / .db3 file (one inside a folder with
+    metadata.yaml means that folder, as for ``ros2 bag play``)."""
+    bag = Path(bag)
+    if bag.is_file() and bag.suffix in BAG_FILES:
+        return bag.parent if (bag.parent / 'metadata.yaml').is_file() else bag
+    if (bag / 'metadata.yaml').is_file():
+        return bag
+    raise ReplayError(f'{bag} is not a rosbag2 recording (a folder with metadata.yaml, or a '
+                      '.mcap / .db3 file)')
 
 
 @dataclass
@@ -116,13 +160,12 @@ class BagPlayer:
             raise ReplayError(f'--start-offset must be >= 0 s, got {start_offset}')
         if clock and not clock_rate > 0:
             raise ReplayError(f'--clock-rate must be > 0 Hz, got {clock_rate}')
-        self.bag = Path(bag)
-        if not (self.bag / 'metadata.yaml').is_file():
-            raise ReplayError(f'{self.bag} is not a rosbag2 folder (no metadata.yaml)')
+        self.bag = bag_path(bag)
         self.node = node
         self.rate, self.loop, self.start_offset = rate, loop, start_offset
         self.clock_period = 1.0 / clock_rate if clock else None
         remap = dict(remap or {})
+        self.skipped: dict[str, str] = {}  # topic -> message type not installed here
         with Reader(self.bag) as reader:
             conns = list(reader.connections)
             self.start_ns, self.end_ns = reader.start_time, reader.end_time
@@ -135,11 +178,27 @@ class BagPlayer:
         unknown = set(remap) - {c.topic for c in conns}
         if unknown:
             raise ReplayError(f'remapped topics not in the bag: {", ".join(sorted(unknown))}')
+        classes, missing = {}, {}
+        for conn in conns:
+            try:
+                classes[conn.id] = message_class(conn.msgtype)
+            except ReplayError:
+                missing[conn.topic] = conn.msgtype
+        if missing and wanted is not None:
+            raise ReplayError('message types of the requested topics are not installed in this '
+                              'Python environment: ' + _listing(missing))
+        if missing:
+            self.skipped = missing
+            node.get_logger().warn('skipping topics whose message type is not installed: '
+                                   + _listing(missing))
+        conns = [c for c in conns if c.id in classes]
+        if not conns:
+            raise ReplayError(f'{self.bag}: no topic of an installed message type to play')
+        warn = node.get_logger().warn
         self._publishers = {}  # connection id -> (output topic, publisher)
         for conn in conns:
             out = remap.get(conn.topic, conn.topic)
-            pub = node.create_publisher(message_class(conn.msgtype), out,
-                                        publisher_qos(qos, conn))
+            pub = node.create_publisher(classes[conn.id], out, publisher_qos(qos, conn, warn))
             self._publishers[conn.id] = (out, pub)
         self._conns = conns
         self._clock_pub = node.create_publisher(Clock, CLOCK_TOPIC, QoSProfile(depth=1)) \
@@ -226,6 +285,10 @@ class BagPlayer:
                 self._publish_clock(first_ns + int(elapsed * 1e9))
 
 
+def _listing(topics: Mapping[str, str]) -> str:
+    return ', '.join(f'{topic} ({msgtype})' for topic, msgtype in sorted(topics.items()))
+
+
 def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
     """(own arguments, ``--ros-args ...``). Ours may contain ``old:=new``, which rcl would take
     for a (deprecated) remap rule of the node itself, so only the ROS part goes to rclpy."""
@@ -239,7 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog='replay', description=__doc__.split('\n\n')[0],
         epilog='Example: replay seq_bag --rate 0.5 '
                '--remap /camera/color/image_raw:=/color/image_raw')
-    p.add_argument('bag', help='rosbag2 folder (MCAP or sqlite3)')
+    p.add_argument('bag', help='rosbag2 folder (MCAP or sqlite3), or a bare .mcap / .db3 file')
     p.add_argument('--rate', type=float, default=1.0, help='playback speed factor (default 1)')
     p.add_argument('--loop', action='store_true', help='play again from the start until Ctrl-C')
     p.add_argument('--start-offset', type=float, default=0.0, metavar='S',
@@ -249,7 +312,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--topics', nargs='+', metavar='TOPIC', help='play only these topics')
     p.add_argument('--qos', choices=QOS_CHOICES, default='sensor',
                    help='publisher QoS: sensor data (best effort, default), reliable, or the '
-                        "bag's recorded offer")
+                        "bag's recorded offer (reliability, durability, depth); /tf_static is "
+                        'always reliable + transient-local')
     p.add_argument('--no-clock', action='store_true', help='do not publish /clock')
     p.add_argument('--clock-rate', type=float, default=100.0, metavar='HZ',
                    help='/clock ticks between messages (default 100 Hz)')
