@@ -160,7 +160,7 @@ def test_compressed_topics_play_and_decode(ros_context, ros_executor, bag):
         assert compressed_depth_to_metres(d)[5, 5] == pytest.approx((1000 + i) / 1000.0)
 
 
-@pytest.mark.skipif(not HAVE_TF2, reason='tf2_msgs not built: run scripts/build_test_interfaces.sh')
+@pytest.mark.skipif(not HAVE_TF2, reason='tf2_msgs not built (scripts/build_test_interfaces.sh)')
 def test_a_late_tf_listener_gets_every_static_transform(ros_context, ros_executor, spin_until,
                                                         bag):
     from tf2_msgs.msg import TFMessage
