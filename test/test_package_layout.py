@@ -31,6 +31,7 @@ def test_ament_index_marker_and_share(colcon_install):
     assert (prefix / 'share/ament_index/resource_index/packages/mmdff_ros').is_file()
     assert (prefix / 'share/mmdff_ros/package.xml').is_file()
     assert (prefix / 'share/mmdff_ros/config/tracker.yaml').is_file()
+    assert (prefix / 'share/mmdff_ros/launch/tracker.launch.py').is_file()
     # colcon only adds ament hooks for a package it recognised as ament_python.
     assert (prefix / 'share/mmdff_ros/package.dsv').is_file()
 
