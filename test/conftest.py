@@ -4,8 +4,8 @@ At import (before any test module touches rclpy) discovery is limited to this pr
 (``ROS_AUTOMATIC_DISCOVERY_RANGE=OFF``, Jazzy) and a random ``ROS_DOMAIN_ID`` is chosen, so tests
 neither see nor disturb other ROS processes on the machine; nodes inside the process still match.
 
-The test-only interface packages built by scripts/build_test_interfaces.sh (vision_msgs, tf2_msgs) are
-made importable when they have been built (test/built_interfaces.py).
+The test-only interface packages of scripts/build_test_interfaces.sh (vision_msgs, tf2_msgs)
+are made importable when they have been built (test/built_interfaces.py).
 
 Fixtures:
   ros_context   a fresh initialised ``rclpy.Context`` (shut down afterwards)

@@ -30,8 +30,8 @@ def _depends(tag):
 def test_every_import_is_declared_with_a_known_rosdep_key():
     imports = _imports()
     exec_depends = _depends('exec_depend')
-    ros = {n for n in imports if n in ROS_PACKAGES or n.endswith(('_msgs', '_srvs',
-                                                                   '_interfaces'))}
+    ros = {n for n in imports
+           if n in ROS_PACKAGES or n.endswith(('_msgs', '_srvs', '_interfaces'))}
     assert ros - exec_depends == set()
     third_party = imports - ros - set(sys.stdlib_module_names) - {'mmdff_ros'}
     assert third_party <= set(ROSDEP_KEYS), third_party - set(ROSDEP_KEYS)
