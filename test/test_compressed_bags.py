@@ -154,7 +154,8 @@ def test_bare_mcap_file_and_named_topics(tmp_path):
     (mcap,) = bag.glob('*.mcap')
     lone = mcap.rename(tmp_path / 'lone.mcap')  # a bare file, as `ros2 bag play` accepts
     assert D.is_bag(lone)
-    assert len(list(D.load_bag(lone, gt).frames())) == 3
+    seq = D.load_bag(lone, gt)
+    assert seq.name == 'lone' and len(list(seq.frames())) == 3
     mcap = lone.rename(mcap)
     seq = D.load_bag(mcap, gt, depth_topic='/camera/camera/depth/image_rect_raw/compressedDepth',
                      info_topic='/camera/camera/depth/camera_info')

@@ -422,7 +422,8 @@ def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional
                                       stacklevel=2)
                     yield _make_frame(color, depth, K, stamp, f'{root} frame {nxt}')
                     nxt = next(order, None)
-    return RGBDSequence(root.name, root, 'bag', gt, _first_box(root.name, gt), frames)
+    name = root.stem if root.is_file() else root.name  # a bare file: 'rec', not 'rec.mcap'
+    return RGBDSequence(name, root, 'bag', gt, _first_box(name, gt), frames)
 
 
 def _pair_by_stamp(color: list[float], depth: list[float], slop: float) -> list[tuple[int, int]]:
