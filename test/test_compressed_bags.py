@@ -188,3 +188,23 @@ def test_conventional_names_of_other_drivers():
     assert _pick(kinect_ros2, 'depth') == '/kinect/depth/image_raw'
     with pytest.raises(D.DatasetError, match='candidates'):  # two cameras: say which
         _pick(['/a/color/image_raw', '/b/color/image_raw', '/a/depth/image_raw'], 'colour')
+
+
+def test_evaluate_tracks_a_compressed_bag_like_the_raw_bag(tmp_path):
+    """The real tracker on a generated sequence written as a raw and as a compressed bag (JPEG
+    colour, compressedDepth PNG depth): the same success on both."""
+    from mmdff_ros.eval import evaluate as E
+    from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd
+    seq = D.load_sequence(write_vot_rgbd(generate_sequence('translation', n_frames=10,
+                                                           size=(320, 240)), tmp_path / 'vot'))
+    gt = D.write_groundtruth(tmp_path / 'gt.txt', seq.groundtruth)
+    results = {}
+    for name, compressed in (('raw', False), ('compressed', True)):
+        bag = tmp_path / name
+        write_bag(seq.frames(), bag, namespace='/camera/camera', compressed=compressed)
+        summary = E.evaluate([D.load_sequence(bag, gt)], tmp_path / f'out_{name}', 'mmdff',
+                             E.build_params(device='cpu'), progress=False, quiet=True)
+        results[name] = summary['sequences'][name]
+    assert results['raw']['frames'] == results['compressed']['frames'] == 10
+    assert results['raw']['success_rate'] > 0.9
+    assert results['compressed']['success_rate'] >= results['raw']['success_rate'] - 0.1
