@@ -1,17 +1,17 @@
 #!/usr/bin/env bash
 # Build the test-only interface packages under test/interfaces (vision_msgs' Detection2DArray
 # family and tf2_msgs' TFMessage, which have no wheel) with colcon, into
-# build/test_interfaces/install. The tests find
-# that install through test/conftest.py. Rebuilds only when the definitions or this script
-# change (a stamp in the install); about 90 s on 2 cores the first time.
+# build/test_interfaces/install, which test/conftest.py makes importable. Rebuilds only when
+# the definitions, requirements-test.txt or this script change (a stamp in the install); the
+# first build takes minutes (6.5 min for vision_msgs on a busy 2-core machine).
 #   scripts/build_test_interfaces.sh [VENV]   (default: $MMDFF_VENV or .venv)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VENV=$(cd "${1:-${MMDFF_VENV:-.venv}}" && pwd)
 OUT="$PWD/build/test_interfaces"
 stamp="$OUT/install/.mmdff-built"
-want=$( (find test/interfaces -type f | sort | xargs cat; cat "$0"; "$VENV/bin/python" -V) \
-        | sha256sum | cut -d' ' -f1)
+want=$( (find test/interfaces -type f | sort | xargs cat; cat "$0" requirements-test.txt
+         "$VENV/bin/python" -V) | sha256sum | cut -d' ' -f1)
 if [ "$(cat "$stamp" 2>/dev/null)" = "$want" ]; then
   exit 0
 fi
