@@ -33,6 +33,14 @@ case "${1:-}" in
   demo) setup; shift; exec "$VENV/bin/demo" "$@" ;;
   test)
     setup
+    # Test-only: the rosidl/ament tool chain, and the interface packages built with it
+    # (vision_msgs, tf2_msgs: no wheels).
+    test_want=$(sha256sum requirements-test.txt | cut -d' ' -f1)
+    if [ "$(cat "$VENV/.mmdff-test-installed" 2>/dev/null)" != "$test_want" ]; then
+      "$VENV/bin/python" -m pip install -q -r requirements-test.txt
+      echo "$test_want" > "$VENV/.mmdff-test-installed"
+    fi
+    scripts/build_test_interfaces.sh "$VENV"
     # Real RealSense frames for the HHA tests (Debian package; installed when we are root).
     if [ ! -d /usr/share/visp-images-data ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
       (apt-get update -qq && apt-get install -y -qq visp-images-data) >/dev/null 2>&1 \

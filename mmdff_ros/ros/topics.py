@@ -19,12 +19,18 @@ STATUS_TOPIC = '~/status'
 DEBUG_TOPIC = '~/debug_image'
 DIAGNOSTICS_TOPIC = '/diagnostics'
 RESET_SERVICE = '~/reset'
-# simulated time, published by replay
+# image_transport: the compressed transports publish under <base topic> + suffix
+COLOR_SUFFIX = '/compressed'
+DEPTH_SUFFIX = '/compressedDepth'
+# published by replay: simulated time, and the static transforms a recording carries
 CLOCK_TOPIC = '/clock'
+TF_STATIC = '/tf_static'
 
 
-def input_topics(namespace: str = '') -> dict[str, str]:
-    """Absolute input names {'color', 'depth', 'info'} under ``namespace`` ('' or '/camera')."""
+def input_topics(namespace: str = '', compressed: bool = False) -> dict[str, str]:
+    """Absolute input names {'color', 'depth', 'info'} under ``namespace`` ('' or '/camera');
+    with ``compressed`` the topics of the compressed transports."""
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
-    return {'color': f'{ns}/{COLOR_TOPIC}', 'depth': f'{ns}/{DEPTH_TOPIC}',
+    color, depth = (COLOR_SUFFIX, DEPTH_SUFFIX) if compressed else ('', '')
+    return {'color': f'{ns}/{COLOR_TOPIC}{color}', 'depth': f'{ns}/{DEPTH_TOPIC}{depth}',
             'info': f'{ns}/{INFO_TOPIC}'}
