@@ -10,8 +10,10 @@ import selectors
 import signal
 import subprocess
 import sys
+import threading
 import time
 
+import cv2
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PolygonStamped
 import numpy as np
@@ -22,6 +24,7 @@ from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
+import torch
 
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.frame import Frame, IDLE, Intrinsics, TRACKING, TrackResult
@@ -345,7 +348,15 @@ def test_debug_image_only_while_subscribed(harness):
     assert image.encoding == 'bgr8' and header_ns(image.header) == stamp
     assert (image.width, image.height) == (W + H // 2, H)  # frame + a column of two panels
     pixels = image_to_numpy(image)
-    assert pixels[:, W:].any()  # the panels are drawn
+    # The panels show the tracker's debug arrays, nearest-resized from 8 x 8 to side x side;
+    # their bottom rows lie below the label band (a black 'n/a' panel has only its label).
+    side, rows = H // 2, slice(H // 2 - 4, H // 2)
+    features, response = pixels[:side, W:], pixels[side:, W:]
+    assert (features[rows] == 100).all()  # the uniform grey features (BGR = RGB)
+    cells = np.arange(side) * 8 // side  # panel pixel -> array cell
+    levels = (np.arange(64) * 255 // 63).astype(np.uint8).reshape(8, 8)  # min-max to 0..255
+    jet = cv2.applyColorMap(levels, cv2.COLORMAP_JET)[np.ix_(cells, cells)]
+    assert np.abs(response[rows].astype(int) - jet[rows]).max() <= 8  # one JET level
     assert h.tracker.debug_calls[-1] is True
 
 
@@ -371,28 +382,55 @@ def test_qos_pairing(ros_context, ros_executor, spin_until, driver_qos, reliable
 # ---------------------------------------------------------------------- real-time behaviour
 
 
-class SlowTracker(IdentityTracker):
+class BlockingTracker(IdentityTracker):
+    """Stand-in whose ``track`` waits until the test sets ``release``: a tracker slower than
+    the camera, with no clock involved (the drops are then exact)."""
+
+    def __init__(self, params=None):
+        super().__init__(params)
+        self.busy, self.release = threading.Event(), threading.Event()
+
     def track(self, frame):
-        time.sleep(0.15)
+        self.busy.set()
+        if not self.release.wait(WAIT):
+            raise RuntimeError('BlockingTracker was never released')
         return super().track(frame)
 
 
-def test_slow_tracker_processes_the_newest_pair_and_counts_drops(harness):
-    h = harness(tracker_factory=SlowTracker, initial_bbox=[10, 10, 20, 20])
-    h.send()
-    stamps = []
-    for _ in range(12):  # ~100 Hz, far faster than the tracker
+def _flood_a_busy_tracker(h, n_busy=11):
+    """Initialise, let the tracker block on the next frame, publish ``n_busy`` frames meanwhile.
+
+    Returns every stamp sent. Each frame is published once the previous one was synchronized
+    (nothing is lost in the middleware), all of them while the tracker is blocked: the slot
+    takes the first and each later one replaces (drops) the one before.
+    """
+    synced = h.node.stats.rates['synced']
+    stamps = [h.send()]  # initialise (initialize does not block)
+
+    def publish():
+        before = synced.total
         stamps.append(h.next_stamp())
         h.driver.publish_frame(synthetic_frame(), stamps[-1])
-        h.spin_until(lambda: False, 0.01)
+        assert h.spin_until(lambda: synced.total > before, WAIT), 'pair not synchronized'
+    publish()
+    assert h.spin_until(h.tracker.busy.is_set, WAIT)
+    for _ in range(n_busy):
+        publish()
+    assert not h.driver.status_for(stamps[1])  # the callbacks never waited on the worker
+    h.tracker.release.set()
     assert h.spin_until(lambda: h.driver.status_for(stamps[-1]), WAIT)  # newest pair processed
-    # callbacks never waited on the worker
-    assert h.node.stats.rates['color'].total == 1 + len(stamps)
+    return stamps
+
+
+def test_slow_tracker_processes_the_newest_pair_and_counts_drops(harness):
+    h = harness(tracker_factory=BlockingTracker, initial_bbox=[10, 10, 20, 20])
+    stamps = _flood_a_busy_tracker(h, n_busy=11)
+    assert h.node.stats.rates['color'].total == len(stamps)
     processed = [s for s in stamps if h.driver.status_for(s)]
-    assert len(processed) < len(stamps)
-    values = h.diagnostics(lambda v: int(v['dropped_pairs']) > 0)
-    assert int(values['dropped_pairs']) + len(processed) <= len(stamps) + 1
-    assert int(values['processed']) >= len(processed)
+    assert processed == [stamps[0], stamps[1], stamps[-1]]  # init, the blocked one, the newest
+    assert h.tracker.tracked == 2
+    values = h.diagnostics(lambda v: v['processed'] == '3')
+    assert values['dropped_pairs'] == '10'  # 11 offered while busy, one kept
 
 
 def test_only_the_pairs_the_worker_takes_are_decoded(harness, monkeypatch):
@@ -406,13 +444,8 @@ def test_only_the_pairs_the_worker_takes_are_decoded(harness, monkeypatch):
         return wrapper
     monkeypatch.setattr(inputs, 'decode_color', counting('color', inputs.decode_color))
     monkeypatch.setattr(inputs, 'decode_depth', counting('depth', inputs.decode_depth))
-    h = harness(tracker_factory=SlowTracker, initial_bbox=[10, 10, 20, 20])
-    stamps = [h.send()]
-    for _ in range(12):  # ~100 Hz, far faster than the tracker
-        stamps.append(h.next_stamp())
-        h.driver.publish_frame(synthetic_frame(), stamps[-1])
-        h.spin_until(lambda: False, 0.01)
-    assert h.spin_until(lambda: h.driver.status_for(stamps[-1]), WAIT)
+    h = harness(tracker_factory=BlockingTracker, initial_bbox=[10, 10, 20, 20])
+    stamps = _flood_a_busy_tracker(h, n_busy=11)
     processed = [s for s in stamps if h.driver.status_for(s)]
     assert len(processed) < len(stamps)  # pairs were dropped ...
     assert decoded['color'] == decoded['depth'] == processed  # ... and never decoded
@@ -423,12 +456,23 @@ def test_diagnostics_report_rates_device_and_model(harness):
     for _ in range(3):
         h.send()
     values = h.diagnostics(lambda v: v['processed'] == '3')
-    assert values['device'] == load_params().device
     assert values['model'].startswith(load_params().features.backbone)
     for key in ('color_rate_hz', 'depth_rate_hz', 'synced_rate_hz', 'processed_rate_hz',
                 'dropped_pairs', 'sync_unmatched_color', 'errors_total', 'latency_mean_ms'):
         assert key in values
     assert values['errors_total'] == '0'
+
+
+def test_diagnostics_name_the_device_the_weights_are_on(harness):
+    """``device`` is the real one (tracker.yaml says ``auto``), read from the model's weights."""
+    h = harness(tracker_factory=None)
+    weights = next(h.tracker.features.net.parameters()).device
+    values = h.diagnostics()
+    device = torch.device(values['device'])  # raises for 'auto'
+    if device.type == 'cuda' and device.index is None:
+        device = torch.device('cuda', torch.cuda.current_device())
+    assert device == weights, (values['device'], weights)
+    assert h.driver.diagnostics[-1].status[0].hardware_id == values['device']
 
 
 def _run_main(*ros_args, until=None, timeout=60.0):
