@@ -1,5 +1,6 @@
 """demo: a generated sequence through the real tracker node over rclpy topics, in one process."""
 import json
+import threading
 import time
 
 import cv2
@@ -9,7 +10,8 @@ import pytest
 from mmdff_ros.eval import metrics
 from mmdff_ros.eval.datasets import read_groundtruth
 from mmdff_ros.frame import OCCLUDED, TRACKING, TrackResult
-from mmdff_ros.ros.demo import generated_sequence, main, run_demo
+from mmdff_ros.ros.demo import DemoCamera, generated_sequence, main, run_demo
+from mmdff_ros.ros.node import TrackerNode
 
 SIZE = (128, 96)
 
@@ -24,10 +26,11 @@ class OracleTracker:
     """Stand-in that reports the exact ground truth of each frame (looked up by its pixels),
     so any loss or mix-up between publishing, the node and the collected results shows."""
 
-    def __init__(self, seq, delay=0.0):
+    def __init__(self, seq, hold=None):
         self.gt = {f.color.tobytes(): b for f, b in zip(seq.frames(), seq.groundtruth)}
-        self.delay = delay
+        self.hold = hold  # called at initialisation: keeps the worker busy until it returns
         self.debug = False
+        self.calls = 0
 
     def __call__(self, params):
         return self
@@ -38,10 +41,13 @@ class OracleTracker:
                            timings={'total': 1.0})
 
     def initialize(self, frame, box):
+        self.calls += 1
+        if self.hold is not None:
+            self.hold()
         return self._result(frame)
 
     def track(self, frame):
-        time.sleep(self.delay)
+        self.calls += 1
         return self._result(frame)
 
     def reset(self):
@@ -73,15 +79,51 @@ def test_lock_step_delivers_every_frame_and_scores_it(tmp_path, seq):
         == SIZE
 
 
-def test_camera_pacing_counts_drops_and_holds_the_last_box(tmp_path, seq):
-    # 100 ms per frame against a 30 Hz stream: the node must drop frames.
-    result = run_demo(seq, tmp_path / 'out', rate=30.0, tracker_factory=OracleTracker(seq, 0.1),
-                      video=False, save_frames=True, frame_timeout=10.0, log=lambda _: None)
+def test_camera_pacing_counts_drops_and_holds_the_last_box(tmp_path, seq, monkeypatch):
+    """30 Hz pacing against a node kept busy (by events, no clock) with frame 0 until every
+    later frame was synchronized: frames 1 .. n-2 are dropped, n-1 (the newest) is processed."""
+    n, rate, wait = len(seq), 30.0, 60.0
+    synced = threading.Condition()
+    state = {'synced': 0, 'busy': False}
+    published = []  # time.monotonic() when the demo published frame i
+
+    def on_pair(node, color, depth):
+        original_on_pair(node, color, depth)
+        with synced:
+            state['synced'] += 1
+            synced.notify_all()
+
+    def publish_frame(camera, index, msgs):
+        # Never ahead of the node: the previous frames are synchronized and the node is busy,
+        # so the middleware loses nothing and every drop is the node's own.
+        with synced:
+            assert synced.wait_for(lambda: state['synced'] >= index and (
+                index == 0 or state['busy']), wait), f'frame {index - 1} never synchronized'
+        published.append(time.monotonic())
+        original_publish(camera, index, msgs)
+
+    def hold():  # initialising on frame 0 lasts until all n pairs were synchronized
+        with synced:
+            state['busy'] = True
+            synced.notify_all()
+            if not synced.wait_for(lambda: state['synced'] == n, wait):
+                raise RuntimeError('the demo never published every frame')
+
+    original_on_pair, original_publish = TrackerNode._on_pair, DemoCamera.publish_frame
+    monkeypatch.setattr(TrackerNode, '_on_pair', on_pair)
+    monkeypatch.setattr(DemoCamera, 'publish_frame', publish_frame)
+    oracle = OracleTracker(seq, hold)
+    result = run_demo(seq, tmp_path / 'out', rate=rate, tracker_factory=oracle, video=False,
+                      save_frames=True, frame_timeout=wait, log=lambda _: None)
     s = result.summary
-    assert s['pacing'] == '30 Hz' and s['published'] == len(seq)
-    assert s['dropped_by_node'] > 0 and s['processed'] < len(seq)
-    assert s['processed'] + s['dropped_by_node'] + s['lost_or_unanswered'] == len(seq)
-    assert result.processed[-1]  # the newest pair is always processed
+    assert s['pacing'] == '30 Hz' and s['published'] == n
+    # Paced by the camera clock: frame i leaves no earlier than i / rate after frame 0 (half a
+    # period of slack for frame 0's own start); load can only delay it.
+    assert all(t - published[0] >= (i - 0.5) / rate for i, t in enumerate(published)), \
+        np.diff(published)
+    assert (s['processed'], s['dropped_by_node'], s['lost_or_unanswered']) == (2, n - 2, 0)
+    assert result.processed == [True] + [False] * (n - 2) + [True]
+    assert oracle.calls == 2  # the node's counts match what the tracker really saw
     for i, done in enumerate(result.processed):
         if done:
             assert result.predictions[i] == pytest.approx(seq.groundtruth[i], abs=1e-3) \
