@@ -23,8 +23,10 @@ def seq(tmp_path_factory):
 
 
 class OracleTracker:
-    """Stand-in that reports the exact ground truth of each frame (looked up by its pixels),
-    so any loss or mix-up between publishing, the node and the collected results shows."""
+    """Stand-in that reports the exact ground truth of each frame (looked up by its pixels).
+
+    Any loss or mix-up between publishing, the node and the collected results shows.
+    """
 
     def __init__(self, seq, hold=None):
         self.gt = {f.color.tobytes(): b for f, b in zip(seq.frames(), seq.groundtruth)}
@@ -80,8 +82,10 @@ def test_lock_step_delivers_every_frame_and_scores_it(tmp_path, seq):
 
 
 def test_camera_pacing_counts_drops_and_holds_the_last_box(tmp_path, seq, monkeypatch):
-    """30 Hz pacing against a node kept busy (by events, no clock) with frame 0 until every
-    later frame was synchronized: frames 1 .. n-2 are dropped, n-1 (the newest) is processed."""
+    """30 Hz pacing against a node that is busy with frame 0 until all frames are synchronized.
+
+    Events, no clock, keep it busy: frames 1 .. n-2 are dropped, n-1 (the newest) is processed.
+    """
     n, rate, wait = len(seq), 30.0, 60.0
     synced = threading.Condition()
     state = {'synced': 0, 'busy': False}

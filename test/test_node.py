@@ -383,8 +383,10 @@ def test_qos_pairing(ros_context, ros_executor, spin_until, driver_qos, reliable
 
 
 class BlockingTracker(IdentityTracker):
-    """Stand-in whose ``track`` waits until the test sets ``release``: a tracker slower than
-    the camera, with no clock involved (the drops are then exact)."""
+    """Stand-in whose ``track`` waits until the test sets ``release``.
+
+    A tracker slower than the camera with no clock involved, so the drops are exact.
+    """
 
     def __init__(self, params=None):
         super().__init__(params)
@@ -525,7 +527,8 @@ def _track(h, frames):
     """Publish each frame and wait for its result (lock-step: no drops).
 
     Returns (stamp, box from ~/bbox, ~/status values) per frame; ``bbox_for(stamp)`` only
-    accepts outputs whose header carries that frame's stamp."""
+    accepts outputs whose header carries that frame's stamp.
+    """
     out = []
     for frame in frames:
         stamp = h.send(frame, timeout=60.0)
