@@ -13,7 +13,7 @@ from mmdff_ros.ccot.interpolation import cubic_kernel_fourier, interpolation_coe
 from mmdff_ros.ccot.label import gaussian_label
 from mmdff_ros.ccot.localization import optimize_scores, score_peaks
 from mmdff_ros.ccot.regularization import regularization_kernel, RegularizationOperator
-from mmdff_ros.ccot.sample_memory import SampleMemory
+from mmdff_ros.ccot.sample_memory import GaussianMixtureMemory, SampleMemory
 
 
 pytestmark = pytest.mark.usefixtures('one_torch_thread')
@@ -254,3 +254,88 @@ def test_cg_matches_dense_solve():
     h_cg = ConjugateGradient(1.0).solve(apply_a, b, x0, [torch.ones(x.shape) for x in b], 300)
     for hc, hd in zip(h_cg, h_dense):
         np.testing.assert_allclose(hc.numpy(), hd.numpy(), atol=2e-3 * float(hd.abs().max()))
+
+
+def random_half(rng, *shape):
+    """Half spectrum of a random real map (..., n, n) of odd n."""
+    n = shape[-1]
+    return HalfSpectrum(n, n)(torch.from_numpy(rng.standard_normal(shape)).double())
+
+
+class DirectMixture:
+    """ECO's sample space model with explicit means and distances (no Gram matrix).
+
+    A sample is a list of blocks; distances sum the squared full-spectrum norms of the blocks.
+    """
+
+    def __init__(self, size, lr):
+        self.size, self.lr, self.means, self.w = size, lr, [], np.zeros(size)
+        self.branches = set()
+
+    @staticmethod
+    def dist(a, b):
+        return sum(float((full_from_half(u - v).abs() ** 2).sum()) for u, v in zip(a, b))
+
+    @staticmethod
+    def mix(wa, a, wb, b):
+        return [(wa * u + wb * v) / (wa + wb) for u, v in zip(a, b)]
+
+    def insert(self, x):
+        lr, n = self.lr, len(self.means)
+        if n < self.size:
+            self.w *= 1 - lr
+            self.w[n] = 1.0 if n == 0 else lr
+            self.means.append(x)
+            self.branches.add('fill')
+            return
+        low = int(np.argmin(self.w))
+        if self.w[low] < lr * (1 - lr) ** (2 * self.size):
+            self.w[low] = 0
+            self.w *= (1 - lr) / self.w.sum()
+            self.w[low] = lr
+            self.means[low] = x
+            self.branches.add('replace')
+            return
+        to_new = [self.dist(m, x) for m in self.means]
+        pairs = {(i, j): self.dist(self.means[i], self.means[j])
+                 for i in range(n) for j in range(n) if i != j}
+        (i, j), d_pair = min(pairs.items(), key=lambda kv: kv[1])
+        self.w *= 1 - lr
+        k = int(np.argmin(to_new))
+        if to_new[k] < d_pair:
+            self.means[k] = self.mix(self.w[k], self.means[k], lr, x)
+            self.w[k] += lr
+            self.branches.add('merge new')
+        else:
+            if self.w[j] > self.w[i]:
+                i, j = j, i
+            self.means[i] = self.mix(self.w[i], self.means[i], self.w[j], self.means[j])
+            self.w[i] += self.w[j]
+            self.w[j] = lr
+            self.means[j] = x
+            self.branches.add('merge pair')
+
+
+def test_gaussian_mixture_memory_matches_direct_computation():
+    rng = np.random.default_rng(4)
+    size, lr = 5, 0.15
+    shapes = [(2, 5, 3), (3, 3, 2)]                      # (C, H, Wh) per block
+    mem = GaussianMixtureMemory(size, shapes, lr)
+    direct = DirectMixture(size, lr)
+    centres = [[random_half(rng, c, h, h) for c, h, _ in shapes] for _ in range(3)]
+    for t in range(80):
+        # mostly noisy copies of three centres (merges), sometimes an outlier (replacement)
+        base = (centres[rng.integers(3)] if t % 7 else
+                [4 * random_half(rng, c, h, h) for c, h, _ in shapes])
+        x = [(b + 0.3 * random_half(rng, c, h, h)).to(torch.complex64)
+             for b, (c, h, _) in zip(base, shapes)]
+        mem.insert(x)
+        direct.insert([b.to(torch.complex128) for b in x])
+        np.testing.assert_allclose(mem.weights.numpy(), direct.w, rtol=1e-6, atol=1e-12)
+        assert mem.weights.sum() == pytest.approx(1.0)
+        assert mem.used() == len(direct.means)
+        for slot, mean in enumerate(direct.means):
+            for store, (c, h, w), m in zip(mem.samples, shapes, mean):
+                np.testing.assert_allclose(store[:, :, slot].T.reshape(c, h, w).numpy(),
+                                           m.numpy(), atol=1e-4)
+    assert direct.branches == {'fill', 'replace', 'merge new', 'merge pair'}
