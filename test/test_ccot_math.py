@@ -12,6 +12,7 @@ from mmdff_ros.ccot.fourier import (frequencies, HalfSpectrum, inner_product,
 from mmdff_ros.ccot.interpolation import cubic_kernel_fourier, interpolation_coefficients
 from mmdff_ros.ccot.label import gaussian_label
 from mmdff_ros.ccot.localization import optimize_scores, score_peaks
+from mmdff_ros.ccot.projection import FactorizedProblem, pca_projection, project
 from mmdff_ros.ccot.regularization import regularization_kernel, RegularizationOperator
 from mmdff_ros.ccot.sample_memory import GaussianMixtureMemory, SampleMemory
 
@@ -260,6 +261,71 @@ def random_half(rng, *shape):
     """Half spectrum of a random real map (..., n, n) of odd n."""
     n = shape[-1]
     return HalfSpectrum(n, n)(torch.from_numpy(rng.standard_normal(shape)).double())
+
+
+def full_ip(a, b):
+    """Real inner product over the full centred spectra (plain sum over every frequency)."""
+    return float(torch.vdot(full_from_half(a).reshape(-1), full_from_half(b).reshape(-1)).real)
+
+
+def test_factorized_problem_is_the_gauss_newton_system_of_eco_eq10():
+    """J against the derivative of the bilinear score, (J^H J + reg) and the rhs against J."""
+    rng = np.random.default_rng(11)
+    chans, dims, sizes, offsets = [4, 6], [2, 3], [7, 3], [0, 2]
+    xf = [random_half(rng, c, n, n) for c, n in zip(chans, sizes)]
+    label = random_half(rng, 7, 7)
+    yf = [label, label[2:5, :2]]                          # block 2's label: the centre crop
+    reg = RegularizationOperator(regularization_kernel(40, (9.0, 9.0), 10e-3, 1e-4, 2, 0.05))
+
+    def sum_blocks(per_block):
+        total = per_block[0].clone()
+        total[..., 2:5, :2] += per_block[1]
+        return total
+
+    def score(f, p):  # the score of eq. (10) directly: sum_b sum_d (P_b^T x_b)^d f_b^d
+        per = [torch.einsum('chw,cd,dhw->hw', x, q.to(x.dtype), h) for x, q, h in zip(xf, p, f)]
+        return sum_blocks(per)
+
+    lam = 0.3
+    prob = FactorizedProblem(xf, yf, reg, lam, sum_blocks, offsets)
+    f0 = [random_half(rng, d, n, n) for d, n in zip(dims, sizes)]
+    p0 = [torch.from_numpy(rng.standard_normal((c, d))) for c, d in zip(chans, dims)]
+    prob.linearize(f0, p0)
+
+    def rand_v():
+        return ([random_half(rng, d, n, n) for d, n in zip(dims, sizes)]
+                + [torch.from_numpy(rng.standard_normal((c, d))) for c, d in zip(chans, dims)])
+    u, v = rand_v(), rand_v()
+    # J (df, dP) = d/de score(f0 + e df, P0 + e dP) at e = 0 (central difference: bilinear)
+    e = 1e-3
+    plus = score([a + e * b for a, b in zip(f0, v[:2])], [a + e * b for a, b in zip(p0, v[2:])])
+    minus = score([a - e * b for a, b in zip(f0, v[:2])], [a - e * b for a, b in zip(p0, v[2:])])
+    np.testing.assert_allclose(prob.jacobian(v).numpy(), ((plus - minus) / (2 * e)).numpy(),
+                               rtol=1e-9, atol=1e-9)
+    assert float(prob.jacobian(v).abs().max()) > 1.0
+    # <u, (J^H J + R) v> = <J u, J v> + <u_f, W^H W v_f> + lambda <u_P, v_P> (full spectrum)
+    lhs = prob.ip(u, prob(v))
+    ju, jv = prob.jacobian(u), prob.jacobian(v)
+    direct = (full_ip(ju, jv) + sum(full_ip(a, reg(b)) for a, b in zip(u[:2], v[:2]))
+              + lam * sum(float((a * b).sum()) for a, b in zip(u[2:], v[2:])))
+    assert lhs == pytest.approx(direct, rel=1e-4)
+    assert prob.ip(v, prob(u)) == pytest.approx(lhs, rel=1e-4)        # symmetric
+    # rhs: <u, b> = <J u, y> - lambda <u_P, P0>, with y the label on block 1's grid
+    assert prob.ip(u, prob.rhs()) == pytest.approx(
+        full_ip(ju, label) - lam * sum(float((a * b).sum()) for a, b in zip(u[2:], p0)), rel=1e-4)
+
+
+def test_projection_is_pca_and_commutes_with_the_fourier_transform():
+    rng = np.random.default_rng(2)
+    basis = np.linalg.qr(rng.standard_normal((6, 6)))[0]
+    coeff = rng.standard_normal((6, 9 * 9)) * np.array([5.0, 3.0, 1.0, 0.1, 0.05, 0.01])[:, None]
+    x = torch.from_numpy(basis @ coeff).reshape(6, 9, 9)
+    p = pca_projection(x, 2)
+    assert p.shape == (6, 2)
+    np.testing.assert_allclose(np.abs(p.numpy().T @ basis[:, :2]), np.eye(2), atol=0.05)
+    spectrum = HalfSpectrum(9, 9)
+    np.testing.assert_allclose(spectrum(project(x, p)).numpy(), project(spectrum(x), p).numpy(),
+                               atol=1e-9)
 
 
 class DirectMixture:

@@ -23,9 +23,14 @@ def blocks_ip(a: Blocks, b: Blocks) -> float:
 
 
 class ConjugateGradient:
-    def __init__(self, forgetting_factor: float):
-        """forgetting_factor = (1 - lr)^CG_forgetting_rate (rho is divided by it each frame)."""
+    def __init__(self, forgetting_factor: float,
+                 ip: Callable[[Blocks, Blocks], float] = blocks_ip):
+        """forgetting_factor = (1 - lr)^CG_forgetting_rate (rho is divided by it each frame).
+
+        ip: the inner product of the unknowns (default: half spectra; the joint filter and
+        projection problem of ECO adds a real matrix part)."""
         self.forgetting_factor = float(forgetting_factor)
+        self.ip = ip
         self.p: Optional[Blocks] = None
         self.rho: Optional[float] = None
 
@@ -40,7 +45,7 @@ class ConjugateGradient:
         r = [bb - aa for bb, aa in zip(b, ax)]
         for _ in range(iterations):
             z = [rr / m for rr, m in zip(r, precond)]
-            rho_prev, rho = self.rho, blocks_ip(r, z)
+            rho_prev, rho = self.rho, self.ip(r, z)
             if not 0.0 < rho < math.inf:
                 break
             if self.p is None or rho_prev is None:
@@ -52,7 +57,7 @@ class ConjugateGradient:
                 self.p = [zz + beta * pp for zz, pp in zip(z, self.p)]
             self.rho = rho
             q = apply_a(self.p)
-            pq = blocks_ip(self.p, q)
+            pq = self.ip(self.p, q)
             if not 0.0 < pq < math.inf:
                 break
             alpha = rho / pq
