@@ -1,5 +1,6 @@
 """C-COT tracking with the fake features on sequences with exact ground truth."""
 import math
+from pathlib import Path
 
 import cv2
 from fakes import FakeFeatures
@@ -11,7 +12,7 @@ from mmdff_ros.ccot.ccot import CCOT, CCOTError
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.eval.metrics import centre_errors, overlaps
 from mmdff_ros.frame import Frame, InputError, Intrinsics
-from mmdff_ros.params import load_params
+from mmdff_ros.params import load_params, read_params_file
 
 
 pytestmark = pytest.mark.usefixtures('one_torch_thread')
@@ -104,11 +105,40 @@ def test_scale_change_rendered_patch():
     assert tracker.scale == pytest.approx(w / gt[0][2], rel=1e-6)
 
 
+# The paper's C-COT (no ECO efficiency options) and ECO's projection to fewer channels than the
+# fake features have (the default compressed_dim exceeds them: P is then a learned rotation).
+CCOT_PAPER = read_params_file(Path(__file__).resolve().parents[1] / 'config' / 'ccot_paper.yaml')
+COMPRESSED = {'ccot.compressed_dim': [3, 4]}
+
+
+@pytest.mark.parametrize('config', [{}, CCOT_PAPER, COMPRESSED], ids=['eco', 'ccot', 'compressed'])
 @pytest.mark.parametrize('attribute', ['translation', 'fast_motion'])
-def test_generated_sequences(attribute):
+def test_generated_sequences(attribute, config):
     seq = generate_sequence(attribute, n_frames=40, seed=0, size=(320, 240))
-    pred, _, _ = run(seq.frames, seq.boxes)
+    pred, _, tracker = run(seq.frames, seq.boxes, config)
     assert_tracked(pred, seq.boxes)
+    if config is COMPRESSED:
+        assert [h.shape[0] for h in tracker.hf] == [3, 4]
+        assert [tuple(q.shape) for q in tracker.projection] == [(5, 3), (6, 4)]
+
+
+def test_sparse_updates_train_every_n_s_frames_and_remember_every_frame():
+    n = 14
+    path = [(100 + 2.0 * i, 90 + 1.0 * i) for i in range(n)]
+    frames, gt = render_patch_sequence(path, [(40, 48)] * n)
+    params = load_params({'ccot.train_skipping': 3, 'ccot.skip_after_frame': 4})
+    tracker = CCOT(params, FakeFeatures())
+    tracker.initialize(frames[0], gt[0])
+    trained = []
+    for i in range(1, n):
+        before = [h.clone() for h in tracker.hf]
+        det = tracker.detect(frames[i], frames[i - 1])
+        tracker.commit(det)
+        tracker.update(frames[i], frames[i - 1], det)
+        trained.append(any(not torch.equal(a, b) for a, b in zip(before, tracker.hf)))
+        assert tracker.memory.count == i + 1
+    # frames 2, 3 (before skip_after_frame 4), then every third update: frames 6, 9, 12
+    assert trained == [i in (2, 3, 6, 9, 12) for i in range(2, n + 1)]
 
 
 def test_detect_is_pure_and_batches_regions():

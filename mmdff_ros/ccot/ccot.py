@@ -13,6 +13,25 @@ filter, the direction and rho (``cg.py``); half-spectrum storage with the matchi
 Fourier series (``localization.py``), over a batch of scales evaluated in one extract call.
 
 Deviations from the reference (for speed on a 2-core CPU, or by design of the API):
+- ECO's efficiency (Danelljan et al. CVPR 2017), each a ccot.* parameter; the paper's C-COT is
+  ``projection: false, train_skipping: 1, sample_space: lowest_prior, init_cg_iter: 100``:
+  - ``projection`` (factorized convolution, ``projection.py``): a per-block matrix P maps the
+    fused channels to ``compressed_dim`` (default 16 of 32 and 32 of 96 for MobileNetV2), PCA
+    initialised and learned with the filter in frame 1 by Gauss-Newton + CG with ECO's ||P||^2
+    regularisation; then fixed, samples are projected before the DFT, so detection, the memory
+    and the CG all work on the compressed channels.
+  - ``init_gn_iter`` x ``init_cg_iter`` (bounded first frame): 5 GN steps of 5 CG iterations
+    instead of C-COT's 100 CG iterations. Unlike ECO, one CG direction carries over between the
+    GN steps: restarting CG at each step (ECO) left the objective at twice the value on the test
+    features for the same 25 iterations.
+  - ``train_skipping`` (sparse updates, ECO's N_s): the filter is trained on every N_s-th update
+    (and every update before ``skip_after_frame``); every update still enters the memory. The
+    CG's rho forgetting acts per training, not per frame.
+  - ``sample_space: gmm`` (``sample_memory.GaussianMixtureMemory``): ECO's compact generative
+    sample space, ``n_samples`` components merged by the nearest-component rule, instead of the
+    lowest-prior replacement of n_samples samples.
+  Measured effect (real MobileNetV2 features, generated sequences, 1 torch thread): see
+  docs/eco.md.
 - ``reuse_detection_sample`` (default on, ECO's trick): the update trains on the detection sample
   at the chosen scale, shifted in the Fourier domain to the new position, instead of extracting
   features again at the new position (which would cost a second CNN pass per frame). The shift is
@@ -55,10 +74,14 @@ from .fourier import cosine_window, HalfSpectrum, odd_size, shift_sample
 from .interpolation import interpolation_coefficients
 from .label import gaussian_label
 from .localization import optimize_scores, score_peaks
+from .projection import FactorizedProblem, pca_projection, project
 from .regularization import regularization_kernel, RegularizationOperator
-from .sample_memory import SampleMemory
+from .sample_memory import GaussianMixtureMemory, SampleMemory
 from ..features.base import FeatureModel
 from ..frame import Frame, elapsed_ms, validate_box
+
+
+SAMPLE_SPACES = ('gmm', 'lowest_prior')
 
 
 class CCOTError(ValueError):
@@ -102,6 +125,22 @@ class CCOT:
         if not strides or list(strides) != sorted(strides):
             raise CCOTError(f'feature model strides must be finest first, got {strides}')
         self.scale_factors = self._scale_set(p.number_of_scales, p.scale_step)
+        if p.sample_space not in SAMPLE_SPACES:
+            raise CCOTError(f'ccot.sample_space must be one of {sorted(SAMPLE_SPACES)}, '
+                            f'got {p.sample_space!r}')
+        if p.train_skipping < 1:
+            raise CCOTError(f'ccot.train_skipping must be >= 1, got {p.train_skipping}')
+        if p.projection:
+            dims = list(p.compressed_dim)
+            if len(dims) != len(strides) or min(dims) < 1:
+                raise CCOTError(f'ccot.compressed_dim needs one dimension >= 1 per feature block '
+                                f'({len(strides)}), got {dims}')
+            if p.init_gn_iter < 1:
+                raise CCOTError(f'ccot.init_gn_iter must be >= 1, got {p.init_gn_iter}')
+            # more than the block has: no compression, P is a learned rotation of all channels
+            self.dims = [min(d, c) for d, c in zip(dims, feature_model.channels)]
+        else:
+            self.dims = list(feature_model.channels)
         self._initialized = False
 
     # ------------------------------------------------------------------ public state
@@ -197,19 +236,26 @@ class CCOT:
         self.freq_index = [((torch.arange(n)[:, None] + off) * half1
                             + torch.arange(n // 2 + 1)[None, :]).reshape(-1).to(dev)
                            for n, off in zip(self.filter_sz, self.row_offset)]
-        shapes = [(c, n, n // 2 + 1) for c, n in zip(self.model.channels, self.filter_sz)]
-        self.memory = SampleMemory(p.n_samples, shapes, p.learning_rate, dev)
+        shapes = [(c, n, n // 2 + 1) for c, n in zip(self.dims, self.filter_sz)]
+        memory = GaussianMixtureMemory if p.sample_space == 'gmm' else SampleMemory
+        self.memory = memory(p.n_samples, shapes, p.learning_rate, dev)
         self.hf = [torch.zeros(s, dtype=torch.complex64, device=dev) for s in shapes]
         self.cg = ConjugateGradient((1.0 - p.learning_rate) ** p.cg_forgetting_rate)
         self.sample_energy: Optional[list[torch.Tensor]] = None
+        self.projection: Optional[list[torch.Tensor]] = None
+        self._frame = 1               # update() calls so far + 1 (the first frame)
+        self._since_train = 0         # update() calls since the filter was last trained
         self._initialized = True
 
         sample = self.model.extract(frame, prev_frame, [self._region(self._pos, 1.0)],
                                     self.input_size)
         t1 = time.perf_counter()
         self._check_blocks(sample.blocks, 1)
-        xf = [b[0] for b in self._transform(sample.blocks)]
-        self._train(xf, p.init_cg_iter)
+        if p.projection:
+            self._train_joint(sample.blocks)
+        else:
+            self._remember([b[0] for b in self._transform(sample.blocks)])
+            self._solve(p.init_cg_iter)
         timings = dict(sample.timings)
         timings['ccot_update'] = elapsed_ms(t1)
         return timings
@@ -298,8 +344,15 @@ class CCOT:
             self._check_blocks(sample.blocks, 1)
             xf = [b[0] for b in self._transform(sample.blocks)]
             timings.update(sample.timings)
-        self.cg.new_frame()
-        self._train(xf, self.p.cg_iter)
+        self._remember(xf)
+        # Sparse updates (ECO): the memory takes every sample, the filter is trained only every
+        # train_skipping-th update (and on every update of the first skip_after_frame frames).
+        self._frame += 1
+        self._since_train += 1
+        if self._since_train >= self.p.train_skipping or self._frame < self.p.skip_after_frame:
+            self.cg.new_frame()
+            self._solve(self.p.cg_iter)
+            self._since_train = 0
         timings['ccot_update'] = elapsed_ms(t0)
         return timings
 
@@ -338,18 +391,34 @@ class CCOT:
         if got != want:
             raise CCOTError(f'feature model returned blocks {got}, expected {want}')
 
-    def _transform(self, blocks: list[torch.Tensor]) -> list[torch.Tensor]:
-        """Power normalisation, cosine window, centred half DFT, interpolation (eq. 3)."""
+    def _normalized(self, blocks: list[torch.Tensor]) -> list[torch.Tensor]:
+        """Per block x <- x (H W C / sum |x|^2)^(1/2), mean square 1 (extract_features)."""
         out = []
-        for x, window, spectrum, interp in zip(blocks, self.windows, self.spectra, self.interp):
+        for x in blocks:
             # A feature model fed a bad frame must not turn the filter into NaN: zero such values.
             x = torch.nan_to_num(x.to(torch.float32), nan=0.0, posinf=0.0, neginf=0.0)
-            s, c, h, w = x.shape
-            # x <- x (H W C / sum |x|^2)^(1/2): mean square 1 per block, sample (extract_features)
+            _, c, h, w = x.shape
             energy = x.square().sum(dim=(1, 2, 3), keepdim=True)
-            x = x * torch.sqrt(h * w * c / (energy + 1e-12)) * window
-            out.append(spectrum(x) * interp)
+            out.append(x * torch.sqrt(h * w * c / (energy + 1e-12)))
         return out
+
+    def _fourier(self, blocks: list[torch.Tensor], projected: bool = True) -> list[torch.Tensor]:
+        """Projection (once learned), cosine window, centred half DFT, interpolation (eq. 3).
+
+        P acts on channels and the later steps on every channel alike, so projecting first (fewer
+        DFTs) equals projecting the interpolated spectra.
+        """
+        out = []
+        parts = zip(blocks, self.windows, self.spectra, self.interp)
+        for b, (x, window, spectrum, interp) in enumerate(parts):
+            if projected and self.projection is not None:
+                x = project(x, self.projection[b])
+            out.append(spectrum(x * window) * interp)
+        return out
+
+    def _transform(self, blocks: list[torch.Tensor]) -> list[torch.Tensor]:
+        """Feature blocks (S, C, H, W) -> the samples' half spectra (S, D, N, Nh) per block."""
+        return self._fourier(self._normalized(blocks))
 
     def _sum_blocks(self, per_block: list[torch.Tensor]) -> torch.Tensor:
         """Add each block's (..., N_b, Nh_b) into the centre rows / first columns of block 1."""
@@ -393,7 +462,8 @@ class CCOT:
         return [(1 - reg) * (data * e + (1 - data) * e.mean(dim=0, keepdim=True))
                 + reg * self.reg.energy for e in self.sample_energy]
 
-    def _train(self, xf: list[torch.Tensor], iterations: int) -> None:
+    def _remember(self, xf: list[torch.Tensor]) -> None:
+        """Put a sample into the memory and the running sample energy (preconditioner)."""
         self.memory.insert(xf)
         energy = [x.real.square() + x.imag.square() for x in xf]
         if self.sample_energy is None:
@@ -402,8 +472,45 @@ class CCOT:
             lr = self.p.learning_rate
             self.sample_energy = [(1 - lr) * e + lr * n
                                   for e, n in zip(self.sample_energy, energy)]
+
+    def _solve(self, iterations: int) -> None:
+        """PCG on the filter over the whole memory (the projection, if any, stays fixed)."""
         self.hf = self.cg.solve(self._lhs, self._rhs(), self.hf, self._preconditioner(),
                                 iterations)
+        self._symmetrize()
+
+    def _symmetrize(self) -> None:
         for h in self.hf:  # symmetrize_filter.m: the DC column of a real filter is Hermitian
             dc = h[..., 0]
             h[..., 0] = 0.5 * (dc + torch.conj(torch.flip(dc, dims=(-1,))))
+
+    def _train_joint(self, blocks: list[torch.Tensor]) -> None:
+        """First frame with projection: PCA init of P, then Gauss-Newton on (filter, P) (ECO).
+
+        init_gn_iter GN steps of ceil(init_cg_iter / init_gn_iter) CG iterations each (the filter
+        warm-started, dP from 0); then P is fixed and the projected sample enters the memory.
+        """
+        p = self.p
+        normalized = self._normalized(blocks)
+        self.projection = [pca_projection(x[0], d) for x, d in zip(normalized, self.dims)]
+        xf = [x[0] for x in self._fourier(normalized, projected=False)]
+        problem = FactorizedProblem(xf, self.yf, self.reg, p.projection_reg, self._sum_blocks,
+                                    self.row_offset)
+        # ECO: the filter part of the preconditioner uses the sample projected by the initial P.
+        self.sample_energy = [z.real.square() + z.imag.square()
+                              for z in (project(x, q) for x, q in zip(xf, self.projection))]
+        precond = (self._preconditioner()
+                   + problem.projection_preconditioner(p.precond_proj_param))
+        cg_iter = math.ceil(p.init_cg_iter / p.init_gn_iter)
+        # One CG whose direction carries over between the GN steps (P changes little per step):
+        # a fresh CG per step, as ECO runs it, needs ~3x the iterations for the same objective.
+        cg = ConjugateGradient(1.0, problem.ip)
+        nb = len(xf)
+        for _ in range(p.init_gn_iter):
+            problem.linearize(self.hf, self.projection)
+            unknowns = self.hf + [torch.zeros_like(q) for q in self.projection]
+            solved = cg.solve(problem, problem.rhs(), unknowns, precond, cg_iter)
+            self.hf = solved[:nb]
+            self.projection = [q + d for q, d in zip(self.projection, solved[nb:])]
+        self._symmetrize()
+        self.memory.insert([project(x, q) for x, q in zip(xf, self.projection)])

@@ -28,7 +28,8 @@ class ConjugateGradient:
         """forgetting_factor = (1 - lr)^CG_forgetting_rate (rho is divided by it each frame).
 
         ip: the inner product of the unknowns (default: half spectra; the joint filter and
-        projection problem of ECO adds a real matrix part)."""
+        projection problem of ECO adds a real matrix part).
+        """
         self.forgetting_factor = float(forgetting_factor)
         self.ip = ip
         self.p: Optional[Blocks] = None

@@ -111,7 +111,7 @@ class FactorizedProblem:
         return out_f + out_p
 
     def projection_preconditioner(self, precond_proj_param: float) -> Blocks:
-        """ECO's diagonal for the P part: param * (2 ||y_b||^2 / C_b + lambda), per block."""
+        """Diagonal of the P part (ECO): param * (2 ||y_b||^2 / C_b + lambda), per block."""
         return [torch.tensor(precond_proj_param * (2.0 * float(inner_product(y, y)) / x.shape[0]
                                                    + self.lam), device=x.device)
                 for x, y in zip(self.xf, self.yf)]

@@ -87,7 +87,7 @@ class GaussianMixtureMemory(SampleMemory):
         self.dc = [torch.arange(h * w, device=device).reshape(h, w)[:, 0] for _, h, w in shapes]
 
     def _gram_vector(self, new: list[torch.Tensor]) -> torch.Tensor:
-        """<new, component_l> for every slot (full-spectrum real inner product)."""
+        """Return <new, component_l> of every slot (full-spectrum real inner product)."""
         g = 0.0
         for store, x, dc in zip(self.samples, new, self.dc):
             full = torch.conj(x.reshape(-1)) @ store.reshape(-1, store.shape[-1])
