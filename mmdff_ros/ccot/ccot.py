@@ -22,8 +22,8 @@ Deviations from the reference (for speed on a 2-core CPU, or by design of the AP
     and the CG all work on the compressed channels.
   - ``init_gn_iter`` x ``init_cg_iter`` (bounded first frame): 5 GN steps of 5 CG iterations
     instead of C-COT's 100 CG iterations. Unlike ECO, one CG direction carries over between the
-    GN steps: restarting CG at each step (ECO) left the objective at twice the value on the test
-    features for the same 25 iterations.
+    GN steps: restarting CG at each step (ECO) left a 1.4x higher objective (1.7x the data term)
+    on the test features for the same 25 iterations, and lost the fast-motion test sequence.
   - ``train_skipping`` (sparse updates, ECO's N_s): the filter is trained on every N_s-th update
     (and every update before ``skip_after_frame``); every update still enters the memory. The
     CG's rho forgetting acts per training, not per frame.
