@@ -1,10 +1,19 @@
-"""ROS-free data types shared by the tracker, the node, the evaluator and the tests."""
+"""ROS-free data types and conventions shared by the tracker, the node, the evaluator and tests.
+
+One home each for: the box <-> centre convention (:func:`box_center`, :func:`box_from_center`),
+the box and depth-image checks (:func:`validate_box`, :func:`check_depth`), the scale pyramid
+(:func:`scale_pyramid`) and the tracker contract (:class:`Tracker`, :class:`TrackResult`).
+
+Pixel convention: pixel i covers [i - 0.5, i + 0.5] around its integer centre, so a box
+(x, y, w, h) (top-left x, y) covers [x - 0.5, x + w - 0.5] and has its centre at
+(x + (w - 1) / 2, y + (h - 1) / 2).
+"""
 from __future__ import annotations
 
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Optional, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -82,19 +91,57 @@ class Frame:
         return self.color.shape[1]
 
 
-def validate_box(box, width: int, height: int) -> tuple[float, float, float, float]:
-    """Check an [x, y, w, h] box (top-left, pixels) against an image; returns it as floats."""
+def validate_box(box, width: Optional[int] = None, height: Optional[int] = None,
+                 min_size: float = 2.0) -> tuple[float, float, float, float]:
+    """Check an [x, y, w, h] box (top-left, pixels); returns it as floats.
+
+    ``min_size``: the smallest width and height (px); 0 accepts any positive size. With
+    ``width`` and ``height`` the box must lie inside that image.
+    """
     try:
         x, y, w, h = (float(v) for v in box)
     except (TypeError, ValueError):
         raise InputError(f'box must be 4 numbers [x, y, w, h], got {box!r}') from None
     if not all(math.isfinite(v) for v in (x, y, w, h)):
         raise InputError(f'box {box!r} has non-finite values')
-    if w < 2 or h < 2:
-        raise InputError(f'box {box!r} is degenerate: width and height must be >= 2 px')
-    if x < 0 or y < 0 or x + w > width or y + h > height:
+    if w < min_size or h < min_size or w <= 0 or h <= 0:
+        need = f'>= {min_size:g} px' if min_size > 0 else 'positive'
+        raise InputError(f'box {box!r} is degenerate: width and height must be {need}')
+    if width is not None and height is not None and (x < 0 or y < 0 or x + w > width
+                                                     or y + h > height):
         raise InputError(f'box {box!r} is not inside the {width}x{height} image')
     return x, y, w, h
+
+
+def check_depth(depth_m, name: str = 'depth') -> np.ndarray:
+    """Check a depth image: a non-empty H x W floating-point array in metres (NaN invalid)."""
+    if (not isinstance(depth_m, np.ndarray) or depth_m.ndim != 2 or depth_m.size == 0
+            or not np.issubdtype(depth_m.dtype, np.floating)):
+        kind = getattr(depth_m, 'dtype', type(depth_m))
+        raise InputError(f'{name} must be a non-empty H x W float array in metres, got '
+                         f'{getattr(depth_m, "shape", None)} {kind}')
+    return depth_m
+
+
+def box_center(box) -> tuple[float, float]:
+    """Centre (cx, cy) of box (x, y, w, h) in the pixel convention of this module."""
+    x, y, w, h = box
+    return x + (w - 1) / 2.0, y + (h - 1) / 2.0
+
+
+def box_from_center(center, size) -> tuple[float, float, float, float]:
+    """Box (x, y, w, h) of size (w, h) centred on (cx, cy); the inverse of :func:`box_center`."""
+    (cx, cy), (w, h) = center, size
+    return cx - (w - 1) / 2.0, cy - (h - 1) / 2.0, w, h
+
+
+def scale_pyramid(n: int, step: float) -> list[float]:
+    """The n relative scale factors step^e searched around a scale, e = -floor((n-1)/2) ..
+    ceil((n-1)/2) (C-COT's scale set; with an even n the extra factor is the larger one)."""
+    if n < 1 or not step > 1.0:
+        raise ValueError(f'a scale pyramid needs n >= 1 scales and a step > 1, got {n}, {step}')
+    low = (n - 1) // 2
+    return [step ** e for e in range(-low, n - low)]
 
 
 def clip_box(box, width: int, height: int) -> Optional[tuple[float, float, float, float]]:
@@ -130,3 +177,22 @@ class TrackResult:
     target_depth: Optional[float] = None
     timings: dict[str, float] = field(default_factory=dict)
     debug: Optional[dict[str, np.ndarray]] = None
+
+
+@runtime_checkable
+class Tracker(Protocol):
+    """The tracker contract: every tracker (MMDFF, the OpenCV peers, test stand-ins) offers it.
+
+    ``initialize`` learns the target in ``box`` (x, y, w, h, colour px, top-left) and
+    returns the first result; ``track`` locates it in the next frame; ``reset`` forgets it
+    (``track`` then needs a new ``initialize``).
+    """
+
+    def initialize(self, frame: Frame, box) -> TrackResult:
+        """Learn the target in ``box`` of ``frame``."""
+
+    def track(self, frame: Frame) -> TrackResult:
+        """Locate the target in ``frame``."""
+
+    def reset(self) -> None:
+        """Forget the target."""

@@ -170,3 +170,8 @@ def load_params(overrides: Mapping[str, Any] | None = None,
     """Defaults from tracker.yaml, then ``overrides`` (flat dotted names)."""
     defaults = read_params_file(path or default_config_path())
     return Params(defaults).with_overrides(overrides)
+
+
+def params_or_default(params: Params | None) -> Params:
+    """``params``, or the defaults of tracker.yaml when it is None (every ``params=None`` API)."""
+    return load_params() if params is None else params

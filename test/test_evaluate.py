@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from mmdff_ros.eval import baselines, evaluate as E, metrics
+from mmdff_ros.eval import baselines, evaluate as E, metrics, trackers
 from mmdff_ros.eval.datasets import load_sequence
 from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd
 from mmdff_ros.frame import LOST, TRACKING, InputError, TrackResult
@@ -103,7 +103,7 @@ def test_bad_frames_max_frames_and_video(seq_dir, tmp_path):
     assert (video.is_file() and video.stat().st_size > 0) or len(list((tmp_path / 'v').glob('*.jpg'))) == 5
 
 
-def test_cli_errors(tmp_path, capsys):
+def test_cli_errors(seq_dir, tmp_path, capsys):
     assert E.main([str(tmp_path / 'missing'), '--output', str(tmp_path / 'o')]) == 2
     assert 'does not exist' in capsys.readouterr().err
     (tmp_path / 'bad.yaml').write_text('ccot:\n  no_such_parameter: 1\n')
@@ -113,14 +113,35 @@ def test_cli_errors(tmp_path, capsys):
     assert E.main([str(tmp_path), str(tmp_path), '--output', str(tmp_path / 'o'),
                    '--groundtruth', 'gt.txt']) == 2
     assert 'exactly one sequence' in capsys.readouterr().err
+    with pytest.raises(trackers.UnknownTracker, match='unknown tracker'):
+        trackers.create_tracker('siamese', E.build_params())
     with pytest.raises(E.EvaluationError, match='unknown tracker'):
-        E.make_tracker('siamese', E.build_params())
+        E.evaluate(E.resolve_sequences([str(seq_dir)]), tmp_path / 'o', 'siamese', E.build_params())
+
+
+def test_one_registry_builds_every_tracker_behind_the_contract():
+    """evaluate's choices are the registry's names; each available tracker implements the
+    Tracker contract; the core imports nothing from the evaluation layer."""
+    import ast
+    from pathlib import Path
+    from mmdff_ros.frame import Tracker
+    assert set(trackers.TRACKERS) == {'mmdff', *baselines.BASELINES}
+    for name in trackers.TRACKERS:
+        if trackers.available(name):
+            assert isinstance(trackers.create_tracker(name), Tracker), name
+    package = Path(E.__file__).resolve().parents[1]
+    for path in [*package.glob('*.py'), *(package / 'occlusion').glob('*.py'),
+                 *(package / 'ccot').glob('*.py'), *(package / 'features').glob('*.py')]:
+        tree = ast.parse(path.read_text())
+        imported = [n.module or '' for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)]
+        imported += [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
+        assert not any('eval' in m.split('.') for m in imported), path
 
 
 def test_baselines_unavailable_or_tracking(seq_dir, tmp_path, capsys):
     if not baselines.available('kcf'):
         with pytest.raises(baselines.BaselineUnavailable, match='peers'):
-            baselines.create_baseline('kcf')
+            trackers.create_tracker('kcf')
         assert E.main([str(seq_dir / 'translation'), '--output', str(tmp_path), '--tracker', 'kcf',
                        '--no-progress']) == 3
         assert 'opencv-contrib' in capsys.readouterr().err

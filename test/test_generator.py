@@ -4,9 +4,12 @@ import pytest
 
 from mmdff_ros.eval import generator
 from mmdff_ros.eval.generator import (ATTRIBUTES, GeneratorError, generate_sequence,
-                                      kinect_noise_sigma_m, motion_blur_kernel, sensor_depth,
-                                      write_vot_rgbd)
+                                      motion_blur_kernel, sensor_depth, write_vot_rgbd)
 from mmdff_ros.frame import Frame
+from mmdff_ros.occlusion import depth_noise_std
+from mmdff_ros.params import load_params
+
+NOISE = load_params().occlusion.noise_model     # the tracker's sigma(z), also the generator's
 
 SIZE = (320, 240)
 
@@ -188,18 +191,35 @@ def test_out_of_view_the_target_leaves_the_image_unoccluded(sequences):
 def test_kinect_like_depth():
     z = np.full((200, 200), 1.0, np.float32)
     z[:, 100:] = 3.0
-    d = sensor_depth(z, np.random.default_rng(0))
+    d = sensor_depth(z, np.random.default_rng(0), NOISE)
     assert np.allclose(d[np.isfinite(d)] * 1000, np.round(d[np.isfinite(d)] * 1000), atol=1e-3)
     near, far = d[:, 10:90], d[:, 115:190]
-    assert np.nanstd(far) / np.nanstd(near) == pytest.approx(
-        kinect_noise_sigma_m(3.0) / kinect_noise_sigma_m(1.0), rel=0.15)
-    assert kinect_noise_sigma_m(3.0) == pytest.approx((2.3 + 0.00055 * 3000 + 2.35e-6 * 3000 ** 2) / 1000)
+    sigma_near, sigma_far = depth_noise_std(np.array([1.0, 3.0]), NOISE)
+    assert np.nanstd(near) == pytest.approx(sigma_near, rel=0.15)
+    assert np.nanstd(far) == pytest.approx(sigma_far, rel=0.15)
     assert np.isnan(d[:, 98:102]).mean() > 0.5          # hole at the depth edge
-    shadowed = sensor_depth(z[:, ::-1].copy(), np.random.default_rng(0))  # near surface right
+    shadowed = sensor_depth(z[:, ::-1].copy(), np.random.default_rng(0), NOISE)  # near right
     assert np.isnan(shadowed[:, 94:100]).mean() > 0.9     # projector shadow left of it
     assert np.isnan(near).mean() < 0.02
-    out = sensor_depth(np.array([[0.2, 2.0, 9.0]] * 3, np.float32), np.random.default_rng(0))
+    out = sensor_depth(np.array([[0.2, 2.0, 9.0]] * 3, np.float32), np.random.default_rng(0),
+                       NOISE)
     assert np.isnan(out[1, 0]) and np.isnan(out[1, 2])  # too near / too far
+
+
+def test_depth_noise_comes_from_the_parameters():
+    """The generator's sigma(z) is the parameters' occlusion.noise_model: 3x the coefficients,
+    3x the noise on a flat wall."""
+    loud = load_params({'occlusion.noise_model': [3 * c for c in NOISE]})
+    quiet = generate_sequence('translation', n_frames=1, size=(160, 120))
+    noisy = generate_sequence('translation', n_frames=1, size=(160, 120), params=loud)
+    same = generate_sequence('translation', n_frames=1, size=(160, 120), params=load_params())
+    assert np.array_equal(quiet.frames[0].depth, same.frames[0].depth, equal_nan=True)
+    wall = (slice(10, 30), slice(60, 100))            # back wall, above the target
+
+    def roughness(seq):
+        d = seq.frames[0].depth[wall].astype(np.float64)
+        return np.nanstd(np.diff(d, axis=1))          # pixel-to-pixel: noise, not the slope
+    assert roughness(noisy) == pytest.approx(3 * roughness(quiet), rel=0.2)
 
 
 def test_bad_arguments():

@@ -1,13 +1,16 @@
-"""Target depth model, occlusion state machine and depth-aided scale (mmdff_ros.occlusion)."""
+"""Target depth model, state machine, depth-aided scale, re-detection and their façade
+(mmdff_ros.occlusion)."""
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from mmdff_ros.frame import LOST, OCCLUDED, TRACKING, InputError
+from mmdff_ros.ccot.ccot import Detection
+from mmdff_ros.frame import LOST, OCCLUDED, TRACKING, Frame, InputError, Intrinsics, box_center
 from mmdff_ros.occlusion import (DepthAssessment, DepthScale, OcclusionHandler,
-                                 OcclusionStateMachine, TargetDepthModel, depth_noise_std,
-                                 depth_scale_factor, scale_search_factors, segment_depth)
+                                 OcclusionStateMachine, ReDetector, TargetDepthModel,
+                                 depth_noise_std, depth_scale_factor, segment_depth)
 from mmdff_ros.params import load_params
 from visp import castel_depth_files, read_visp_depth
 
@@ -40,9 +43,33 @@ def occlude(d, depth=1.0, fraction=0.6, from_left=True):
     return d
 
 
+def frame_of(depth, stamp=0.0):
+    """A frame with this depth image (the handler reads depth and stamp only)."""
+    h, w = depth.shape
+    return Frame(np.zeros((h, w, 3), np.uint8), depth.astype(np.float32),
+                 Intrinsics.default_for(w, h), stamp)
+
+
+def step(handler, frame, box, score, scale=1.0):
+    """One frame through the façade as the tracker drives it: plan with the tracker at ``box``,
+    then judge a detection (a single candidate) at ``box`` with ``score``."""
+    handler.plan(frame, SimpleNamespace(pos=box_center(box), scale=scale,
+                                        target_size=(float(box[2]), float(box[3]))))
+    det = Detection(center=box_center(box), size=(float(box[2]), float(box[3])), scale=scale,
+                    score=score, response=np.zeros((1, 1)))
+    chosen, decision = handler.judge(frame, det)
+    assert chosen is det
+    return decision
+
+
 def test_noise_model_matches_ds_kcf_formula():
     # sigma(2000 mm) = 2.3 + 1.1 + 9.4 mm
     assert depth_noise_std(2.0, [2.3, 0.00055, 2.35e-6]) == pytest.approx(0.0128)
+    # float32 in, float32 out (the generator's noise); the default model is the yaml's
+    z = np.array([1.0, 3.0], np.float32)
+    sigma = depth_noise_std(z, load_params().occlusion.noise_model)
+    assert sigma.dtype == np.float32
+    assert sigma[1] == pytest.approx((2.3 + 0.00055 * 3000 + 2.35e-6 * 3000 ** 2) / 1000)
 
 
 def test_segmentation_separates_two_surfaces():
@@ -175,9 +202,12 @@ def test_box_outside_image_and_bad_input(params):
 def A(p=0.0, found=True, evidence=True, depth=2.0, nearest=None, hole=0.0, inside=1.0):
     """A scripted assessment of the candidate box."""
     nearest = depth if nearest is None else nearest
-    return DepthAssessment(evidence, depth, 0.05, found and evidence, found and evidence,
-                           0.6 if found else 0.0, p, 1.0 if evidence else 0.0, hole, inside,
-                           nearest if evidence else float('nan'), 0.05)
+    return DepthAssessment(
+        evidence=evidence, target_depth=depth, target_std=0.05,
+        target_found=found and evidence, consistent=found and evidence,
+        target_fraction=0.6 if found else 0.0, occluder_fraction=p,
+        valid_fraction=1.0 if evidence else 0.0, hole_fraction=hole, inside_fraction=inside,
+        nearest_depth=nearest if evidence else float('nan'), nearest_std=0.05)
 
 
 def run(machine, script):
@@ -353,12 +383,24 @@ def test_depth_scale_smoothing_converges_and_damps_noise():
     assert np.std(np.log(smooth)) < 0.6 * np.std(np.log(raw))
 
 
-def test_scale_search_factors():
-    assert scale_search_factors(None, 1.0, 'combine', 1.02, 3) is None
-    assert scale_search_factors(1.2, 1.0, 'off', 1.02, 3) is None
-    assert scale_search_factors(1.2, 0.8, 'replace', 1.02, 3) == [pytest.approx(1.5)]
-    f = scale_search_factors(1.2, 1.0, 'combine', 1.02, 3)
+def _depth_scale(params, mode, factor=1.2, n=3):
+    ds = DepthScale(params.with_overrides({'depth_scale.mode': mode, 'ccot.scale_step': 1.02,
+                                           'ccot.number_of_scales': n}))
+    ds.set_reference(2.0, 1.0)
+    ds.factor = factor
+    return ds
+
+
+def test_depth_scale_search_factors(params):
+    unseeded = DepthScale(params.with_overrides({'depth_scale.mode': 'combine'}))
+    assert unseeded.search_factors(1.0) is None          # no depth yet: C-COT's own scales
+    assert _depth_scale(params, 'off').search_factors(1.0) is None
+    assert _depth_scale(params, 'replace').search_factors(0.8) == [pytest.approx(1.5)]
+    f = _depth_scale(params, 'combine').search_factors(1.0)
     assert f == pytest.approx([1.2 / 1.02, 1.2, 1.2 * 1.02])
+    # an even number of scales: C-COT's pyramid (the extra factor above), re-centred
+    f = _depth_scale(params, 'combine', n=4).search_factors(1.0)
+    assert f == pytest.approx([1.2 / 1.02, 1.2, 1.2 * 1.02, 1.2 * 1.02 ** 2])
 
 
 def test_depth_scale_mode_is_checked(params):
@@ -366,68 +408,94 @@ def test_depth_scale_mode_is_checked(params):
         DepthScale(params.with_overrides({'depth_scale.mode': 'sometimes'}))
 
 
+# ----------------------------------------------------------------------- re-detection
+
+def test_hidden_time_slack_is_capped(params):
+    r = ReDetector(params)
+    assert r.depth_slack(1.0) == pytest.approx(params.occlusion.depth_drift_speed)
+    assert r.depth_slack(1e6) == pytest.approx(params.occlusion.depth_drift_max)
+    assert r.depth_slack(-3.0) == 0.0        # a stamp that jumped back: no slack
+
+
+def test_redetection_tiles_cover_the_enlarged_area_in_turn(params):
+    """While hidden, every frame searches the last position, the predicted one and the next
+    tiles_per_frame tiles; after enough frames every tile of the enlarged area was searched."""
+    h = OcclusionHandler(params)
+    h.initialize(frame_of(scene()), BOX)
+    for i in range(5):
+        step(h, frame_of(scene(seed=i), i / 30), BOX, 0.6)
+    d = step(h, frame_of(occlude(scene(), 1.0, 1.0), 5 / 30), BOX, 0.05)
+    assert d.state == OCCLUDED and d.search_factor == params.occlusion.occluded_search_factor
+    ccot = SimpleNamespace(pos=box_center(BOX), scale=1.0, target_size=(100.0, 120.0))
+    tiles = h.redetector.tiles(W, H, ccot.target_size, ccot.pos)
+    k = params.redetection.tiles_per_frame
+    seen = set()
+    for i in range(math.ceil(len(tiles) / k)):
+        plan = h.plan(frame_of(occlude(scene(), 1.0, 1.0), (6 + i) / 30), ccot)
+        assert plan.centers[0] == ccot.pos and len(plan.centers) <= 2 + k
+        assert plan.peaks == params.occlusion.peaks
+        assert plan.scale_factors is None or len(plan.scale_factors) == 1   # one scale per tile
+        seen.update(plan.centers[1:])
+    assert set(tiles) <= seen
+    step(h, frame_of(scene(), 1.0), BOX, 0.6)       # back: the normal search again
+    assert h.plan(frame_of(scene(), 1.1), ccot).centers is None
+
+
 # ----------------------------------------------------------------------- handler
 
 def test_handler_tracks_depth_scale_and_freezes_on_occlusion(params):
     h = OcclusionHandler(params.with_overrides({'depth_scale.smoothing': 1.0,
                                                 'depth_scale.mode': 'combine'}))
-    h.initialize(scene(target=2.0), BOX, scale=1.0)
+    h.initialize(frame_of(scene(target=2.0)), BOX, scale=1.0)
     for i, z in enumerate(np.linspace(2.0, 1.6, 9)):        # approaching: 50 mm per frame
-        d = h.step(scene(target=float(z), seed=i), BOX, 0.6, scale=1.0)
+        d = step(h, frame_of(scene(target=float(z), seed=i)), BOX, 0.6)
         assert d.state == TRACKING and d.update_model
     assert d.depth_scale == pytest.approx(2.0 / 1.6, rel=0.02)
     assert d.target_depth == pytest.approx(1.6, abs=0.02)
-    assert h.scale_factors(1.0) == pytest.approx([1.25 / 1.02, 1.25, 1.25 * 1.02], rel=0.02)
-    d = h.step(occlude(scene(target=1.6), 0.8, 1.0), BOX, 0.1)
+    plan = h.plan(frame_of(scene(target=1.6)), SimpleNamespace(pos=box_center(BOX), scale=1.0,
+                                                               target_size=(100.0, 120.0)))
+    assert plan.scale_factors == pytest.approx([1.25 / 1.02, 1.25, 1.25 * 1.02], rel=0.02)
+    assert plan.centers is None
+    d = step(h, frame_of(occlude(scene(target=1.6), 0.8, 1.0)), BOX, 0.1)
     assert d.state == OCCLUDED and not d.report_box and d.target_depth is None
     assert h.depth_model.depth == pytest.approx(1.6, abs=0.02)   # not learned from the occluder
 
 
-@pytest.mark.parametrize('hidden_s', [0.0, 1.5])
+@pytest.mark.parametrize('hidden_s', [1 / 30, 1.5])
 def test_target_back_at_another_depth_after_a_gap(params, hidden_s):
-    """Hidden for a while, the target may come back 0.3 m farther: with the time it was hidden
-    (set_hidden_time) the depth match widens and, once re-detected, the model adopts the new
-    depth; without it, the target is not recognised at the new depth."""
+    """Hidden for a while, the target may come back 0.3 m farther: the depth match widens with
+    the time since it was last seen and, once re-detected, the model adopts the new depth; a
+    frame later it would not be recognised at the new depth."""
     h = OcclusionHandler(params)
-    h.initialize(scene(target=2.0), BOX, scale=1.0)
+    h.initialize(frame_of(scene(target=2.0)), BOX, scale=1.0)
     for i in range(10):
-        h.step(scene(target=2.0, seed=i), BOX, 0.6)
-    d = h.step(occlude(scene(target=2.0), 0.8, 1.0), BOX, 0.1)
+        step(h, frame_of(scene(target=2.0, seed=i), (i + 1) / 30), BOX, 0.6)
+    seen = 10 / 30
+    d = step(h, frame_of(occlude(scene(target=2.0), 0.8, 1.0), seen + 1 / 30), BOX, 0.1)
     assert d.state == OCCLUDED
-    h.set_hidden_time(hidden_s)
-    d = h.step(scene(target=2.25, seed=11), BOX, 0.6)
-    if hidden_s == 0.0:
+    d = step(h, frame_of(scene(target=2.25, seed=11), seen + hidden_s), BOX, 0.6)
+    if hidden_s < 0.1:
         assert d.state == OCCLUDED and not d.report_box
         assert h.depth_model.depth == pytest.approx(2.0, abs=0.02)
         return
     assert d.state == TRACKING and d.target_depth == pytest.approx(2.25, abs=0.03)
     assert h.depth_model.depth == pytest.approx(2.25, abs=0.03) and h.depth_model.velocity == 0
-    h.set_hidden_time(0.0)
-    d = h.step(scene(target=2.25, seed=12), BOX, 0.6)
+    d = step(h, frame_of(scene(target=2.25, seed=12), seen + hidden_s + 1 / 30), BOX, 0.6)
+    assert h.redetector.slack == 0.0                 # seen again: no slack
     assert d.state == TRACKING and d.update_model and d.assessment.consistent
-
-
-def test_hidden_time_slack_is_capped(params):
-    h = OcclusionHandler(params)
-    h.set_hidden_time(1.0)
-    assert h.depth_model.slack == pytest.approx(params.occlusion.depth_drift_speed)
-    h.set_hidden_time(1e6)
-    assert h.depth_model.slack == pytest.approx(params.occlusion.depth_drift_max)
-    h.set_hidden_time(-3.0)                  # a stamp that jumped back: no slack
-    assert h.depth_model.slack == 0.0
 
 
 def test_handler_seeds_depth_late_and_disabled_mode(params):
     h = OcclusionHandler(params)
-    h.initialize(np.full((H, W), np.nan, np.float32), BOX, scale=1.0)
+    h.initialize(frame_of(np.full((H, W), np.nan, np.float32)), BOX, scale=1.0)
     assert not h.depth_model.has_depth
-    d = h.step(scene(), BOX, 0.6, scale=1.3)
+    d = step(h, frame_of(scene()), BOX, 0.6, scale=1.3)
     assert h.depth_model.depth == pytest.approx(2.0, abs=0.02)
     assert d.depth_scale == pytest.approx(1.3)          # reference taken at the seeding frame
     off = OcclusionHandler(params.with_overrides({'occlusion.enabled': False,
                                                   'depth_scale.mode': 'off'}))
-    off.initialize(scene(), BOX)
-    d = off.step(occlude(scene(), 1.0, 1.0), BOX, 0.01)
+    off.initialize(frame_of(scene()), BOX)
+    d = step(off, frame_of(occlude(scene(), 1.0, 1.0)), BOX, 0.01)
     assert d.state == TRACKING and d.report_box and d.update_model and d.assessment is None
 
 
@@ -442,11 +510,11 @@ def test_generated_full_occlusion_is_flagged(params):
     seq = generate_sequence('full_occlusion', n_frames=40, seed=0, size=(256, 192))
     h = OcclusionHandler(params)
     box = seq.boxes[0]
-    h.initialize(seq.frames[0].depth, box)
+    h.initialize(seq.frames[0], box)
     decisions = []
     for frame, gt, vis in zip(seq.frames[1:], seq.boxes[1:], seq.visible_fraction[1:]):
         box = gt if gt is not None else box
-        decisions.append(h.step(frame.depth, box, 0.6 * vis))
+        decisions.append(step(h, frame, box, 0.6 * vis))
     gts = seq.boxes[1:]
     absent = [gt is None for gt in gts]
     assert sum(absent) >= 6
@@ -467,8 +535,8 @@ def test_generated_partial_occlusion_keeps_reporting_the_target(params):
     seq = generate_sequence('partial_occlusion', n_frames=40, seed=0, size=(160, 120))
     assert all(b is not None for b in seq.boxes) and min(seq.visible_fraction) < 0.5
     h = OcclusionHandler(params)
-    h.initialize(seq.frames[0].depth, seq.boxes[0])
-    decisions = [h.step(f.depth, b, 0.6 * v) for f, b, v
+    h.initialize(seq.frames[0], seq.boxes[0])
+    decisions = [step(h, f, b, 0.6 * v) for f, b, v
                  in zip(seq.frames[1:], seq.boxes[1:], seq.visible_fraction[1:])]
     assert all(d.report_box for d in decisions)
     # training is frozen while the crossing box covers much of the target
@@ -483,14 +551,14 @@ def test_real_sr300_depth_stable_then_synthetic_occluder(params):
     files = castel_depth_files()
     box = (250, 100, 120, 140)
     h = OcclusionHandler(params)
-    h.initialize(read_visp_depth(files[0]), box)
+    h.initialize(frame_of(read_visp_depth(files[0])), box)
     assert h.depth_model.depth == pytest.approx(0.25, abs=0.02)
     for f in files[1:]:
-        d = h.step(read_visp_depth(f), box, 0.6)
+        d = step(h, frame_of(read_visp_depth(f)), box, 0.6)
         assert d.state == TRACKING and d.update_model and d.assessment.occluder_fraction < 0.1
     depth = read_visp_depth(files[-1])
     x, y, w, hh = box
     depth[:, :x + int(0.6 * w)] = 0.15 + np.random.default_rng(0).normal(0, 0.002, (480, x + int(0.6 * w)))
-    d = h.step(depth, box, 0.1)
+    d = step(h, frame_of(depth), box, 0.1)
     assert d.assessment.occluder_fraction == pytest.approx(0.6, abs=0.08)
     assert d.state == OCCLUDED and not d.update_model

@@ -5,9 +5,10 @@ import pytest
 from fakes import FakeFeatures
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.eval.metrics import iou
-from mmdff_ros.frame import IDLE, OCCLUDED, LOST, TRACKING, Frame, InputError, clip_box
+from mmdff_ros.frame import (IDLE, OCCLUDED, LOST, TRACKING, Frame, InputError, Tracker,
+                             clip_box)
 from mmdff_ros.params import load_params
-from mmdff_ros.tracker import MMDFFTracker, TrackerError, create_tracker
+from mmdff_ros.tracker import MMDFFTracker, TrackerError
 
 SIZE = (320, 240)
 
@@ -63,6 +64,26 @@ def test_plain_ccot_without_occlusion_handling_never_reports_absent(occlusion):
     assert all(r.box is not None and r.state == TRACKING for r in results)
 
 
+def test_one_frame_plans_then_judges(occlusion):
+    """track() asks the occlusion package exactly twice per frame, plan then judge, also
+    while the target is hidden."""
+    tracker = fake_tracker()
+    handler, calls = tracker.occlusion, []
+
+    class Recorder:
+        def __getattr__(self, name):
+            calls.append(name)
+            return getattr(handler, name)
+    tracker.initialize(occlusion.frames[0], occlusion.boxes[0])
+    tracker.occlusion = Recorder()
+    states = []
+    for frame in occlusion.frames[1:]:
+        calls.clear()
+        states.append(tracker.track(frame).state)
+        assert calls == ['plan', 'judge']
+    assert OCCLUDED in states or LOST in states
+
+
 def test_api_order_and_bad_input(translation):
     tracker = fake_tracker()
     frame = translation.frames[0]
@@ -92,7 +113,8 @@ def test_debug_panels_only_on_request(translation):
 
 def test_real_mmdff_features_track_the_target(translation):
     """The default tracker (MMDFF four-stream features, real weights) on a short sequence."""
-    tracker = create_tracker()
+    tracker = MMDFFTracker(load_params())
+    assert isinstance(tracker, Tracker)
     first, results = run(tracker, translation)
     gt = translation.boxes[first + 1:]
     ious = [iou(r.box, g) if r.box is not None and g is not None else 0.0
@@ -105,13 +127,15 @@ def test_redetection_search_follows_the_last_motion(translation):
     """While re-detecting, samples cover the last position and where the last velocity leads."""
     tracker = fake_tracker(**{'redetection.motion_prediction_frames': 3})
     first, results = run(tracker, translation)
-    vx, vy = tracker._velocity
+    redetector = tracker.occlusion.redetector
+    vx, vy = redetector.velocity
     gt = translation.boxes[-11:]
     recent_v = (gt[-1][0] + gt[-1][2] / 2 - gt[0][0] - gt[0][2] / 2) / 10  # GT centre px/frame
     assert abs(recent_v) > 0.5 and vx * recent_v > 0 and abs(recent_v) / 3 < abs(vx) < 3 * abs(recent_v)
-    tracker._search_factor, tracker._hidden = 2.0, 10
+    redetector.search_factor, redetector.hidden_frames = 2.0, 10
     x, y = tracker.ccot.pos
-    centers = tracker._search_centers(translation.frames[-1])
+    plan = tracker.occlusion.plan(translation.frames[-1], tracker.ccot)
+    centers = plan.centers
     w, h = translation.frames[-1].width, translation.frames[-1].height
     predicted = (min(max(x + 3 * vx, 0), w - 1), min(max(y + 3 * vy, 0), h - 1))
     assert centers[0] == (x, y) and centers[1] == pytest.approx(predicted)  # capped at 3 frames
@@ -123,7 +147,7 @@ def test_real_sr300_frames_hold_the_target():
     round plate of the tower, whose centre in image_0029 is at (520, 152) (checked by eye)."""
     from visp import castel_frames
     frames = castel_frames()
-    tracker = create_tracker()
+    tracker = MMDFFTracker()
     tracker.initialize(frames[0], (460, 110, 90, 90))
     results = [tracker.track(f) for f in frames[1:]]
     assert all(r.box is not None and r.state == TRACKING for r in results)

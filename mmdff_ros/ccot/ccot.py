@@ -58,7 +58,7 @@ from .localization import optimize_scores, score_peaks
 from .regularization import regularization_kernel, RegularizationOperator
 from .sample_memory import SampleMemory
 from ..features.base import FeatureModel
-from ..frame import Frame, elapsed_ms, validate_box
+from ..frame import Frame, box_center, box_from_center, elapsed_ms, scale_pyramid, validate_box
 
 
 class CCOTError(ValueError):
@@ -101,7 +101,10 @@ class CCOT:
         strides = tuple(feature_model.strides)
         if not strides or list(strides) != sorted(strides):
             raise CCOTError(f'feature model strides must be finest first, got {strides}')
-        self.scale_factors = self._scale_set(p.number_of_scales, p.scale_step)
+        try:
+            self.scale_factors = scale_pyramid(p.number_of_scales, p.scale_step)
+        except ValueError as exc:
+            raise CCOTError(f'ccot.number_of_scales, ccot.scale_step: {exc}') from None
         self._initialized = False
 
     # ------------------------------------------------------------------ public state
@@ -127,9 +130,7 @@ class CCOT:
     @property
     def box(self) -> tuple[float, float, float, float]:
         """(x, y, w, h), top-left corner."""
-        w, h = self.target_size
-        cx, cy = self.pos
-        return cx - (w - 1) / 2.0, cy - (h - 1) / 2.0, w, h
+        return box_from_center(self.pos, self.target_size)
 
     def set_scale(self, scale: float) -> None:
         """Set the scale (relative to the initial box), clamped to the reference's bounds."""
@@ -150,7 +151,7 @@ class CCOT:
         x, y, w, h = validate_box(box, frame.width, frame.height)
         self.model.reset()
         self.image_size = (frame.height, frame.width)
-        self._pos = (x + (w - 1) / 2.0, y + (h - 1) / 2.0)
+        self._pos = box_center((x, y, w, h))
         target_sz = np.array([h, w], dtype=np.float64)
         # Scale normalisation: the search area lies within [min, max]_image_sample_size.
         search_area = float(np.prod(target_sz * p.search_area_scale))
@@ -307,13 +308,6 @@ class CCOT:
     def _check(self) -> None:
         if not self._initialized:
             raise CCOTError('C-COT is not initialised: call initialize(frame, box) first')
-
-    @staticmethod
-    def _scale_set(n: int, step: float) -> list[float]:
-        if n < 1 or step <= 1.0:
-            raise CCOTError(f'ccot.number_of_scales must be >= 1 and ccot.scale_step > 1, '
-                            f'got {n}, {step}')
-        return [step ** e for e in range(-((n - 1) // 2), (n - 1) - (n - 1) // 2 + 1)]
 
     def _clamp_scale(self, s: float) -> float:
         return min(max(s, self._min_scale), self._max_scale)

@@ -50,7 +50,7 @@ def available(name: str) -> bool:
 
 
 class OpenCVTracker:
-    """cv2.TrackerCSRT / TrackerKCF with ``initialize`` / ``track`` / ``reset`` like MMDFFTracker.
+    """cv2.TrackerCSRT / TrackerKCF behind the :class:`~mmdff_ros.frame.Tracker` contract.
 
     OpenCV gives no usable confidence, so ``score`` is 1.0 when it reports the target and 0.0
     (with ``box=None``, state lost) when its update fails. Depth is ignored."""
@@ -84,9 +84,3 @@ class OpenCVTracker:
         if box is None:
             return TrackResult(box=None, score=0.0, state=LOST, timings=timings)
         return TrackResult(box=box, score=1.0, state=TRACKING, timings=timings)
-
-
-def create_baseline(name: str, params=None) -> OpenCVTracker:
-    """The OpenCV peer ``name`` (csrt | kcf); ``params`` is accepted for symmetry and unused
-    (the peers run with OpenCV's default settings)."""
-    return OpenCVTracker(name)

@@ -27,8 +27,7 @@ from . import metrics
 from .baselines import BaselineUnavailable
 from .datasets import (DatasetError, RGBDSequence, find_sequences, is_bag, load_sequence,
                        write_groundtruth)
-
-TRACKERS = ('mmdff', 'csrt', 'kcf')
+from .trackers import TRACKERS, UnknownTracker, create_tracker
 STAGES = ('flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'total')
 METRIC_KEYS = ('frames', 'success_rate', 'auc', 'precision_20px', 'f_score', 'fps')
 
@@ -51,17 +50,6 @@ class SequenceResult:
 
     def summary(self) -> dict:
         return metrics.summarize(self.boxes, self.groundtruth, self.scores, self.seconds)
-
-
-def make_tracker(name: str, params: Params):
-    """The tracker ``name``; the baselines are built without importing torch (peers venv)."""
-    if name not in TRACKERS:
-        raise EvaluationError(f'unknown tracker {name!r}; choose from {", ".join(TRACKERS)}')
-    if name == 'mmdff':
-        from ..tracker import create_tracker
-        return create_tracker(params, name)
-    from .baselines import create_baseline
-    return create_baseline(name, params)
 
 
 def run_sequence(tracker, seq: RGBDSequence, max_frames: Optional[int] = None,
@@ -243,7 +231,10 @@ def evaluate(sequences: Sequence[RGBDSequence], output: str | Path, tracker_name
         raise EvaluationError('no sequences to evaluate')
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
-    tracker = (tracker_factory or make_tracker)(tracker_name, params)
+    try:
+        tracker = (tracker_factory or create_tracker)(tracker_name, params)
+    except UnknownTracker as exc:
+        raise EvaluationError(str(exc)) from None
     results = []
     for seq in sequences:
         folder = output / seq.name
@@ -290,7 +281,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('sequences', nargs='+', metavar='SEQ',
                     help='sequence folder, folder of sequences, or rosbag2 recording')
     ap.add_argument('--output', '-o', required=True, help='output folder')
-    ap.add_argument('--tracker', default='mmdff', choices=TRACKERS)
+    ap.add_argument('--tracker', default='mmdff', choices=list(TRACKERS))
     ap.add_argument('--modalities', help='comma-separated streams, e.g. rgb,depth (Table 1 '
                     'ablation); default: features.modalities of the config')
     ap.add_argument('--config', help='parameters YAML (config/tracker.yaml format, any subset)')

@@ -5,8 +5,8 @@ into a closed room (floor, ceiling, three walls: gravity and height are meaningf
 static clutter boxes. The target is a textured cuboid moving in 3-D; every surface is ray-cast per
 pixel, so colour and depth agree exactly. Each attribute is one named scenario (``ATTRIBUTES``).
 
-Depth is made Kinect-like: Gaussian noise with the DS-KCF noise model
-sigma(z) = 2.3 + 0.00055 z + 2.35e-6 z^2 (mm, z in mm; tracker-facts section 7), holes at depth
+Depth is made Kinect-like: Gaussian noise with the DS-KCF noise model sigma(z) of the parameters
+(``occlusion.noise_model``, the model the tracker's depth segmentation assumes), holes at depth
 discontinuities and in the projector shadow left of near objects, random dropouts, NaN outside the
 valid range [0.5, 4.5] m, and quantisation to millimetres.
 
@@ -28,6 +28,8 @@ import cv2
 import numpy as np
 
 from ..frame import Frame, Intrinsics
+from ..occlusion.depth import depth_noise_std
+from ..params import Params, params_or_default
 from .datasets import write_groundtruth
 
 ATTRIBUTES = ('translation', 'full_occlusion', 'partial_occlusion', 'fast_motion',
@@ -328,16 +330,12 @@ class Renderer:
         return silhouettes
 
 
-def kinect_noise_sigma_m(z_m: np.ndarray) -> np.ndarray:
-    """DS-KCF depth noise model sigma(z) (tracker-facts section 7), metres in and out."""
-    z_mm = z_m * 1000.0
-    return (2.3 + 0.00055 * z_mm + 2.35e-6 * z_mm ** 2) / 1000.0
-
-
-def sensor_depth(z: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Kinect-like measured depth (float32 m, NaN invalid) from the exact camera-z image."""
+def sensor_depth(z: np.ndarray, rng: np.random.Generator, noise_model) -> np.ndarray:
+    """Kinect-like measured depth (float32 m, NaN invalid) from the exact camera-z image;
+    ``noise_model``: the sigma(z) coefficients (occlusion.noise_model)."""
     z = z.astype(np.float32)
-    measured = z + rng.standard_normal(z.shape).astype(np.float32) * kinect_noise_sigma_m(z)
+    sigma = depth_noise_std(z, noise_model)
+    measured = z + rng.standard_normal(z.shape).astype(np.float32) * sigma
     kernel = np.ones((3, 3), np.uint8)
     spread = cv2.dilate(z, kernel) - cv2.erode(z, kernel)
     holes = (spread > 0.04 * z) & (rng.random(z.shape) < 0.7)   # flying pixels at edges
@@ -568,12 +566,15 @@ def default_intrinsics(width: int, height: int) -> Intrinsics:
 
 
 def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
-                      size: tuple[int, int] = (640, 480),
-                      return_masks: bool = False) -> GeneratedSequence:
-    """Render one scenario; deterministic for (attribute, n_frames, seed, size).
+                      size: tuple[int, int] = (640, 480), return_masks: bool = False,
+                      params: Optional[Params] = None) -> GeneratedSequence:
+    """Render one scenario; deterministic for (attribute, n_frames, seed, size, params).
 
-    Motion is defined in seconds (30 Hz stamps; ``handheld`` skips some); scheduled events (occluder passes, dimming, the
-    depth sweep) in fractions of the sequence, so short sequences still contain them."""
+    ``params`` (default: config/tracker.yaml) give the depth noise model.
+
+    Motion is defined in seconds (30 Hz stamps; ``handheld`` skips some); scheduled events
+    (occluder passes, dimming, the depth sweep) in fractions of the sequence, so short sequences
+    still contain them."""
     if attribute not in ATTRIBUTES:
         raise GeneratorError(f'unknown attribute {attribute!r}; '
                              f'choose from {", ".join(ATTRIBUTES)}')
@@ -582,6 +583,7 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
     width, height = (int(v) for v in size)
     if width < 64 or height < 48:
         raise GeneratorError(f'image size {width}x{height} is too small (min 64x48)')
+    noise_model = tuple(float(v) for v in params_or_default(params).occlusion.noise_model)
     rng = np.random.default_rng([seed, ATTRIBUTES.index(attribute)])
     K = default_intrinsics(width, height)
     renderer = Renderer(width, height, K, _room_textures(rng))
@@ -594,7 +596,7 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
         colour, depth, ids, silhouettes = renderer.render(scene)
         visible_px = int(np.count_nonzero(ids == 0))
         box, fraction = ground_truth(silhouettes[0], visible_px, width, height)
-        measured = sensor_depth(depth, noise)
+        measured = sensor_depth(depth, noise, noise_model)
         measured[:, :scene.invalid_band] = np.nan
         frames.append(Frame(sensor_colour(colour, noise, scene.blur), measured, K, i / FPS))
         boxes.append(box)

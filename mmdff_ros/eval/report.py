@@ -28,14 +28,15 @@ from typing import Optional, Sequence
 import numpy as np
 
 from . import metrics
-from .baselines import available as baseline_available
 from .datasets import RGBDSequence, find_sequences, load_sequence
 from .evaluate import STAGES, build_params, evaluate
 from .generator import ATTRIBUTES, generate_sequence, write_vot_rgbd
+from .trackers import TRACKERS, available
 
 REPO = Path(__file__).resolve().parents[2]
+# PTB success rates of the paper's Table 1
 PAPER_TABLE1 = {'ablation-rgb': 0.73, 'ablation-rgb-depth': 0.77,
-                'ablation-rgb-depth-correlated': 0.79, 'mmdff': 0.84}  # PTB SR, NOTES.md
+                'ablation-rgb-depth-correlated': 0.79, 'mmdff': 0.84}
 
 
 @dataclass
@@ -383,16 +384,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 done[key] = previous
             elif args.max_minutes and time.time() - t_start > 60 * args.max_minutes:
                 skipped[key] = f'time budget of {args.max_minutes:g} min used up'
-            elif run.tracker == 'mmdff':
+            elif available(run.tracker):
                 params = build_params(device=args.device, overrides=run.overrides)
-                done[key] = evaluate(seqs, out, 'mmdff', params, max_frames=frames)
-            elif baseline_available(run.tracker):
-                done[key] = evaluate(seqs, out, run.tracker, build_params(), max_frames=frames)
-            elif peers is not None:
+                done[key] = evaluate(seqs, out, run.tracker, params, max_frames=frames)
+            elif TRACKERS[run.tracker].environment == 'peers' and peers is not None:
                 done[key] = run_peers(run, seq_paths, out, frames, peers)
             else:
-                skipped[key] = ('opencv-contrib not available (./run.sh report builds '
-                                '.venv-peers with it)')
+                entry = TRACKERS[run.tracker]
+                skipped[key] = f'{entry.needs} not available' + (
+                    ' (./run.sh report builds .venv-peers with it)'
+                    if entry.environment == 'peers' else '')
         except Exception as exc:  # one failing tracker must not lose the other rows
             skipped[key] = f'{type(exc).__name__}: {exc}'.replace('|', '/')[:300]
             print(f'{key} failed: {skipped[key]}', file=sys.stderr, flush=True)

@@ -200,7 +200,7 @@ class TrackerNode(Node):
                 self.problems.report('parameters', 'unknown', f'{name!r} is not a parameter '
                                      'of this node (see config/tracker.yaml)', 'ignored')
         if tracker_factory is None:
-            from mmdff_ros.tracker import create_tracker as tracker_factory
+            from mmdff_ros.tracker import MMDFFTracker as tracker_factory
         self.tracker = tracker_factory(p)
         # Build the feature model now (the MMDFF tracker does it lazily): loading weights takes
         # seconds that would otherwise delay the first frame, and bad settings surface here.

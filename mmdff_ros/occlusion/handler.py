@@ -1,0 +1,150 @@
+"""The tracker's one entry point to occlusion handling: ``plan`` then ``judge``, once per frame."""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Optional
+
+import numpy as np
+
+from ..frame import TRACKING, Frame, box_from_center
+from ..params import Params, params_or_default
+from .depth import DepthAssessment, TargetDepthModel
+from .redetect import Point, ReDetector
+from .scale import DepthScale
+from .state import Decision, OcclusionStateMachine
+
+if TYPE_CHECKING:  # the C-COT types only annotate here (importing them loads torch)
+    from ..ccot.ccot import CCOT, Detection
+
+
+@dataclass(frozen=True)
+class SearchPlan:
+    """Where ``ccot.detect`` looks this frame.
+
+    scale_factors: multipliers of C-COT's scale (None: C-COT's own scale pyramid); centers:
+    sample centres (None: the tracker's position); peaks: response peaks kept per sample.
+    """
+
+    scale_factors: Optional[list[float]]
+    centers: Optional[list[Point]]
+    peaks: int
+
+
+class OcclusionHandler:
+    """Depth model + state machine + depth-aided scale + re-detection, behind two calls.
+
+    ``initialize(frame, box, scale)`` on the first frame; then per frame ``plan(frame, ccot)``
+    before ``ccot.detect`` and ``judge(frame, detection)`` after it. With ``occlusion.enabled``
+    false every frame is TRACKING, reported and trained (paper C-COT); the depth model still runs
+    when depth scale is on.
+    """
+
+    def __init__(self, params: Optional[Params] = None):
+        params = params_or_default(params)
+        self.enabled = bool(params.occlusion.enabled)
+        self.peaks = int(params.occlusion.peaks)
+        self.peak_score_ratio = float(params.occlusion.peak_score_ratio)
+        self.depth_model = TargetDepthModel(params)
+        self.machine = OcclusionStateMachine(params)
+        self.depth_scale = DepthScale(params)
+        self.redetector = ReDetector(params)
+
+    @property
+    def state(self) -> str:
+        return self.machine.state
+
+    def reset(self) -> None:
+        self.depth_model.reset()
+        self.machine.reset()
+        self.depth_scale.reset()
+        self.redetector.reset()
+
+    def initialize(self, frame: Frame, box, scale: float = 1.0) -> DepthAssessment:
+        """Learn the target's depth in ``box`` of the first frame (C-COT's ``scale``)."""
+        self.reset()
+        self.redetector.reset(frame.stamp)
+        return self._seed(frame.depth, box, scale)
+
+    def plan(self, frame: Frame, ccot: CCOT) -> SearchPlan:
+        """The search for this frame: depth-predicted scales, enlarged area while hidden."""
+        self.redetector.begin(frame.stamp, ccot.pos)
+        factors = self.depth_scale.search_factors(ccot.scale)
+        centers = self.redetector.centers(frame.width, frame.height, ccot.target_size)
+        if centers is not None:   # one scale per tile: the middle one
+            factors = [factors[len(factors) // 2]] if factors else [1.0]
+        return SearchPlan(scale_factors=factors, centers=centers, peaks=self.peaks)
+
+    def judge(self, frame: Frame, detection: Detection) -> tuple[Detection, Decision]:
+        """The candidate to use among the detection's peaks, and what to do with it."""
+        chosen, assessment = self._rank_by_depth(frame.depth, detection)
+        decision = self._decide(frame.depth, chosen, assessment)
+        self.redetector.observe(decision, chosen.center, frame.stamp)
+        return chosen, decision
+
+    def _rank_by_depth(self, depth_m: np.ndarray, detection: Detection
+                       ) -> tuple[Detection, Optional[DepthAssessment]]:
+        """DS-KCF's multi-peak check: the best-scoring candidate whose box shows the target's
+        depth unoccluded, among those scoring at least occlusion.peak_score_ratio x the best
+        (a look-alike or occluder may hold the highest peak); else the best candidate. No depth
+        model (or occlusion handling off): the best candidate, unassessed."""
+        if not self.enabled or not self.depth_model.has_depth:
+            return detection, None
+        floor = self.peak_score_ratio * detection.score
+        best_assessment = None
+        for cand in detection.candidates or [detection]:
+            if cand.score < floor:
+                break
+            assessment = self._assess(depth_m, cand)
+            if self.machine.depth_agrees(assessment):
+                return cand, assessment
+            if cand is detection:
+                best_assessment = assessment
+        return detection, best_assessment
+
+    def _assess(self, depth_m: np.ndarray, det: Detection) -> DepthAssessment:
+        box = box_from_center(det.center, det.size)
+        return self.depth_model.assess(depth_m, box, self.redetector.slack)
+
+    def _decide(self, depth_m: np.ndarray, det: Detection,
+                assessment: Optional[DepthAssessment]) -> Decision:
+        """Step the state machine on the chosen candidate; keep the depth model and the depth
+        scale in line with the decision."""
+        a = assessment
+        if a is None and (self.enabled or self.depth_scale.mode != 'off'):
+            a = self._assess(depth_m, det)
+        was_hidden = self.machine.state != TRACKING
+        if self.enabled:
+            d = self.machine.step(det.score, a)
+        else:
+            d = Decision(state=TRACKING, report_box=True, commit=True, update_model=True,
+                         redetect=False, search_factor=1.0, reference_score=float(det.score),
+                         reason='occlusion handling disabled')
+        if a is not None:
+            a = self._learn_depth(depth_m, det, d, a,
+                                  resumed=self.enabled and was_hidden and d.state == TRACKING)
+        return replace(d, depth_scale=self.depth_scale.scale, assessment=a)
+
+    def _learn_depth(self, depth_m: np.ndarray, det: Detection, d: Decision,
+                     a: DepthAssessment, resumed: bool) -> DepthAssessment:
+        """Re-seed, adopt or update the depth model as the decision allows; returns the
+        assessment of the box (the new seed's when re-seeded)."""
+        if d.reseed_depth:
+            return self._seed(depth_m, box_from_center(det.center, det.size), det.scale)
+        if resumed:
+            self.depth_model.adopt(a)
+            if self.depth_model.has_depth:
+                self.depth_scale.observe(self.depth_model.depth)
+        elif d.update_model or not self.enabled:
+            had_depth = self.depth_model.has_depth
+            if self.depth_model.update(a):
+                if had_depth:
+                    self.depth_scale.observe(self.depth_model.depth)
+                else:  # depth appeared only now: reference for the scale is this frame
+                    self.depth_scale.set_reference(self.depth_model.depth, det.scale)
+        return a
+
+    def _seed(self, depth_m: np.ndarray, box, scale: float) -> DepthAssessment:
+        a = self.depth_model.initialize(depth_m, box)
+        if self.depth_model.has_depth:
+            self.depth_scale.set_reference(self.depth_model.depth, scale)
+        return a

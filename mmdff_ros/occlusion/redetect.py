@@ -1,0 +1,111 @@
+"""Re-detection: every piece of state the tracker needs while the target is hidden.
+
+While OCCLUDED or LOST the search area grows (``occlusion.*_search_factor`` x the search region)
+and is tiled by samples at ``redetection.tile_spacing`` x the region side. Each frame searches
+the last position, the position the target's last motion predicts, and the next
+``tiles_per_frame`` tiles in turn, so the cost per frame stays bounded while the whole area is
+covered every few frames. The depth tolerances widen with the time since the target was last
+seen (the depth slack): it may have moved in depth while hidden.
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+from ..params import Params, params_or_default
+from .state import Decision
+
+Point = tuple[float, float]
+
+
+class ReDetector:
+    """Search centre, velocity, tiles and tile cursor, hidden frames, last-seen stamp, search
+    factor and depth slack.
+
+    Per frame: :meth:`begin` (before detection), :meth:`centers` (the samples to search, None
+    while the target is seen), :meth:`observe` (the state machine's decision).
+    """
+
+    def __init__(self, params: Optional[Params] = None):
+        params = params_or_default(params)
+        p = params.redetection
+        self.tile_spacing = float(p.tile_spacing)
+        self.tiles_per_frame = int(p.tiles_per_frame)
+        self.motion_prediction_frames = int(p.motion_prediction_frames)
+        self.velocity_smoothing = float(p.velocity_smoothing)
+        self.search_area_scale = float(params.ccot.search_area_scale)
+        self.depth_drift_speed = float(params.occlusion.depth_drift_speed)
+        self.depth_drift_max = float(params.occlusion.depth_drift_max)
+        self.reset()
+
+    def reset(self, stamp: float = 0.0) -> None:
+        """The target was just confirmed at ``stamp`` (s): nothing hidden, normal search."""
+        self.hidden = False            # the last decision asked for re-detection
+        self.search_factor = 1.0       # search area relative to the normal one
+        self.hidden_frames = 0         # frames searched since the target was last confirmed
+        self.seen_stamp = stamp        # stamp (s) of the last frame the target was confirmed on
+        self.tile_cursor = 0
+        self.velocity = (0.0, 0.0)     # px per processed frame, from confident frames
+        self.center: Optional[Point] = None   # the tracker's position this frame was searched at
+        self.slack = 0.0               # m added to every depth tolerance this frame
+
+    def begin(self, stamp: float, center: Point) -> None:
+        """A new frame at ``stamp``, searched around the tracker's position ``center``."""
+        self.center = center
+        self.slack = self.depth_slack(stamp - self.seen_stamp if self.hidden else 0.0)
+
+    def depth_slack(self, hidden_s: float) -> float:
+        """Depth tolerance (m) for a target hidden ``hidden_s`` seconds: depth_drift_speed x
+        that time, at most depth_drift_max (a walking person or a moving hand-held camera)."""
+        return min(max(hidden_s, 0.0) * self.depth_drift_speed, self.depth_drift_max)
+
+    def centers(self, width: int, height: int,
+                target_size: tuple[float, float]) -> Optional[list[Point]]:
+        """The sample centres of this frame's enlarged search, None for the normal search.
+
+        The last position, the position the target's last motion predicts, and the next tiles
+        (in turn) of the enlarged search area around the prediction.
+        """
+        if self.search_factor <= 1.0:
+            return None
+        last = self.center
+        steps = min(self.hidden_frames, self.motion_prediction_frames)
+        cx = min(max(last[0] + self.velocity[0] * steps, 0.0), width - 1.0)
+        cy = min(max(last[1] + self.velocity[1] * steps, 0.0), height - 1.0)
+        tiles = self.tiles(width, height, target_size, (cx, cy))
+        k = min(self.tiles_per_frame, len(tiles))
+        chosen = [tiles[(self.tile_cursor + i) % len(tiles)] for i in range(k)]
+        self.tile_cursor = (self.tile_cursor + k) % max(len(tiles), 1)
+        return list(dict.fromkeys([last, (cx, cy)] + chosen))
+
+    def tiles(self, width: int, height: int, target_size: tuple[float, float],
+              around: Point) -> list[Point]:
+        """Tile centres at ``tile_spacing`` x the search-region side covering ``search_factor``
+        times the search region around ``around``, nearest first, clipped to the image."""
+        cx, cy = around
+        w, h = target_size
+        side = math.sqrt(w * h) * self.search_area_scale
+        step = self.tile_spacing * side
+        reach = (self.search_factor - 1.0) * side / 2.0
+        n = int(reach // step)
+        offsets = np.arange(-n, n + 1) * step
+        tiles = {(min(max(cx + ox, 0.0), width - 1.0), min(max(cy + oy, 0.0), height - 1.0))
+                 for oy in offsets for ox in offsets if ox or oy}
+        tiles.discard((cx, cy))
+        return sorted(tiles, key=lambda c: ((c[0] - cx) ** 2 + (c[1] - cy) ** 2, c))
+
+    def observe(self, decision: Decision, chosen: Point, stamp: float) -> None:
+        """The decision on this frame's candidate at ``chosen`` (its centre)."""
+        if decision.update_model:   # trained implies committed: the tracker moved to ``chosen``
+            a = self.velocity_smoothing
+            self.velocity = tuple((1 - a) * v + a * (float(p) - q)
+                                  for v, p, q in zip(self.velocity, chosen, self.center))
+        if decision.redetect:
+            self.hidden_frames += 1
+        else:
+            self.tile_cursor = self.hidden_frames = 0
+            self.seen_stamp = stamp
+        self.hidden = decision.redetect
+        self.search_factor = decision.search_factor if decision.redetect else 1.0
