@@ -102,7 +102,7 @@
       occluded_search_factor: 2.0  # search area multiplier while OCCLUDED (re-detection)
       lost_search_factor: 3.0    # search area multiplier while LOST
 
-    # Re-detection while OCCLUDED / LOST (mmdff_ros.tracker): the enlarged search area
+    # Re-detection while OCCLUDED / LOST (mmdff_ros.occlusion.redetect): the enlarged search area
     # (occlusion.*_search_factor x the search region) is tiled by samples at half-sample spacing;
     # each frame evaluates the tile at the last position plus the next few tiles in turn, so the
     # cost per frame stays bounded while the whole area is covered every few frames.

@@ -8,6 +8,8 @@
 - :mod:`.redetect`: :class:`ReDetector`, all state of the search while the target is hidden.
 - :mod:`.handler`: :class:`OcclusionHandler`, the tracker's façade: ``plan(frame, ccot)`` before
   C-COT's detection and ``judge(frame, detection)`` after it.
+
+docs/design.md (section "Occlusion handling") states the model and its parameters.
 """
 from .depth import (DepthAssessment, DepthClusters, TargetDepthModel, depth_noise_std,
                     segment_depth)

@@ -248,19 +248,7 @@ class TargetDepthModel:
         nearest = int(sig[np.argmin(clusters.centres[sig])])
         nearest_depth = float(clusters.centres[nearest])
         nearest_std = self._cluster_std(clusters, nearest)
-        target: Optional[int]
-        if not self.has_depth:
-            target, consistent = nearest, True
-        else:
-            consistent = (float(self._distance(nearest_depth))
-                          < self._tolerance(self.update_std, slack))
-            if consistent:
-                target = nearest
-            else:  # occluder in front, or the target moved: the cluster closest to the old depth
-                closest = int(sig[np.argmin(self._distance(clusters.centres[sig]))])
-                near_old = (float(self._distance(clusters.centres[closest]))
-                            < self._tolerance(self.match_std, slack))
-                target = closest if near_old else None
+        target, consistent = self._target_cluster(clusters, sig, nearest, slack)
         if target is None:
             t_depth, t_std, t_frac = self.depth, self.std, 0.0
             outside_target = np.ones(len(z), bool)
@@ -275,6 +263,21 @@ class TargetDepthModel:
             target_found=target is not None, consistent=consistent, target_fraction=t_frac,
             occluder_fraction=p / n_samples, valid_fraction=valid_fraction, hole_fraction=hole,
             inside_fraction=inside, nearest_depth=nearest_depth, nearest_std=nearest_std)
+
+    def _target_cluster(self, clusters: DepthClusters, sig: np.ndarray, nearest: int,
+                        slack: float) -> tuple[Optional[int], bool]:
+        """The target's cluster among the significant ones (None: not found) and whether it
+        is the nearest (``consistent``; always so without a stored depth)."""
+        if not self.has_depth:
+            return nearest, True
+        update_tolerance = self._tolerance(self.update_std, slack)
+        if float(self._distance(clusters.centres[nearest])) < update_tolerance:
+            return nearest, True
+        # occluder in front, or the target moved: the cluster closest to the old depth
+        closest = int(sig[np.argmin(self._distance(clusters.centres[sig]))])
+        near_old = (float(self._distance(clusters.centres[closest]))
+                    < self._tolerance(self.match_std, slack))
+        return (closest if near_old else None), False
 
     def initialize(self, depth_m, box) -> DepthAssessment:
         """Forget the model and take the nearest significant cluster of ``box``."""
