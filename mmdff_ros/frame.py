@@ -136,8 +136,11 @@ def box_from_center(center, size) -> tuple[float, float, float, float]:
 
 
 def scale_pyramid(n: int, step: float) -> list[float]:
-    """The n relative scale factors step^e searched around a scale, e = -floor((n-1)/2) ..
-    ceil((n-1)/2) (C-COT's scale set; with an even n the extra factor is the larger one)."""
+    """The n relative scale factors step^e searched around a scale.
+
+    e = -floor((n-1)/2) .. ceil((n-1)/2): C-COT's scale set; with an even n the extra factor is
+    the larger one.
+    """
     if n < 1 or not step > 1.0:
         raise ValueError(f'a scale pyramid needs n >= 1 scales and a step > 1, got {n}, {step}')
     low = (n - 1) // 2

@@ -83,10 +83,13 @@ class OcclusionHandler:
 
     def _rank_by_depth(self, depth_m: np.ndarray, detection: Detection
                        ) -> tuple[Detection, Optional[DepthAssessment]]:
-        """DS-KCF's multi-peak check: the best-scoring candidate whose box shows the target's
-        depth unoccluded, among those scoring at least occlusion.peak_score_ratio x the best
-        (a look-alike or occluder may hold the highest peak); else the best candidate. No depth
-        model (or occlusion handling off): the best candidate, unassessed."""
+        """Rank the peaks by depth (DS-KCF's multi-peak check).
+
+        The best-scoring candidate whose box shows the target's depth unoccluded, among those
+        scoring at least occlusion.peak_score_ratio x the best (a look-alike or occluder may
+        hold the highest peak); else the best candidate. No depth model (or occlusion handling
+        off): the best candidate, unassessed.
+        """
         if not self.enabled or not self.depth_model.has_depth:
             return detection, None
         floor = self.peak_score_ratio * detection.score
@@ -107,8 +110,10 @@ class OcclusionHandler:
 
     def _decide(self, depth_m: np.ndarray, det: Detection,
                 assessment: Optional[DepthAssessment]) -> Decision:
-        """Step the state machine on the chosen candidate; keep the depth model and the depth
-        scale in line with the decision."""
+        """Step the state machine on the chosen candidate.
+
+        The depth model and the depth scale then follow the decision.
+        """
         a = assessment
         if a is None and (self.enabled or self.depth_scale.mode != 'off'):
             a = self._assess(depth_m, det)
@@ -126,8 +131,10 @@ class OcclusionHandler:
 
     def _learn_depth(self, depth_m: np.ndarray, det: Detection, d: Decision,
                      a: DepthAssessment, resumed: bool) -> DepthAssessment:
-        """Re-seed, adopt or update the depth model as the decision allows; returns the
-        assessment of the box (the new seed's when re-seeded)."""
+        """Re-seed, adopt or update the depth model as the decision allows.
+
+        Returns the assessment of the box (the new seed's when re-seeded).
+        """
         if d.reseed_depth:
             return self._seed(depth_m, box_from_center(det.center, det.size), det.scale)
         if resumed:

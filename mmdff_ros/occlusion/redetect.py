@@ -21,11 +21,12 @@ Point = tuple[float, float]
 
 
 class ReDetector:
-    """Search centre, velocity, tiles and tile cursor, hidden frames, last-seen stamp, search
-    factor and depth slack.
+    """The hidden-time state of the tracker.
 
-    Per frame: :meth:`begin` (before detection), :meth:`centers` (the samples to search, None
-    while the target is seen), :meth:`observe` (the state machine's decision).
+    Search centre, velocity, tiles and tile cursor, hidden frames, last-seen stamp, search
+    factor and depth slack. Per frame: :meth:`begin` (before detection), :meth:`centers` (the
+    samples to search, None while the target is seen), :meth:`observe` (the state machine's
+    decision).
     """
 
     def __init__(self, params: Optional[Params] = None):
@@ -57,8 +58,11 @@ class ReDetector:
         self.slack = self.depth_slack(stamp - self.seen_stamp if self.hidden else 0.0)
 
     def depth_slack(self, hidden_s: float) -> float:
-        """Depth tolerance (m) for a target hidden ``hidden_s`` seconds: depth_drift_speed x
-        that time, at most depth_drift_max (a walking person or a moving hand-held camera)."""
+        """Depth tolerance (m) for a target hidden ``hidden_s`` seconds.
+
+        depth_drift_speed x that time, at most depth_drift_max (a walking person or a moving
+        hand-held camera changes the target's depth while it is hidden).
+        """
         return min(max(hidden_s, 0.0) * self.depth_drift_speed, self.depth_drift_max)
 
     def centers(self, width: int, height: int,
@@ -82,8 +86,11 @@ class ReDetector:
 
     def tiles(self, width: int, height: int, target_size: tuple[float, float],
               around: Point) -> list[Point]:
-        """Tile centres at ``tile_spacing`` x the search-region side covering ``search_factor``
-        times the search region around ``around``, nearest first, clipped to the image."""
+        """Tile centres of the enlarged search area around ``around``, nearest first.
+
+        Spaced ``tile_spacing`` x the search-region side, covering ``search_factor`` times the
+        search region, clipped to the image.
+        """
         cx, cy = around
         w, h = target_size
         side = math.sqrt(w * h) * self.search_area_scale
