@@ -1,6 +1,6 @@
 """C-COT: continuous convolution operators (Danelljan et al. ECCV 2016) on FeatureModel blocks.
 
-A port of martin-danelljan/Continuous-ConvOp ``tracker.m`` (see shared/reference/tracker-facts.md
+A port of martin-danelljan/Continuous-ConvOp ``tracker.m`` (see docs/design.md
 section 1) to torch with native complex tensors and ``torch.fft``, CPU or CUDA:
 scale normalisation and a square sample grown until the deepest map is odd ('odd_cells'); a
 hann(N+2) cosine window; per-block power normalisation; implicit interpolation with the cubic
@@ -78,7 +78,7 @@ from .projection import FactorizedProblem, pca_projection, project
 from .regularization import regularization_kernel, RegularizationOperator
 from .sample_memory import GaussianMixtureMemory, SampleMemory
 from ..features.base import FeatureModel
-from ..frame import Frame, elapsed_ms, validate_box
+from ..frame import Frame, box_center, box_from_center, elapsed_ms, scale_pyramid, validate_box
 
 
 SAMPLE_SPACES = ('gmm', 'lowest_prior')
@@ -124,7 +124,10 @@ class CCOT:
         strides = tuple(feature_model.strides)
         if not strides or list(strides) != sorted(strides):
             raise CCOTError(f'feature model strides must be finest first, got {strides}')
-        self.scale_factors = self._scale_set(p.number_of_scales, p.scale_step)
+        try:
+            self.scale_factors = scale_pyramid(p.number_of_scales, p.scale_step)
+        except ValueError as exc:
+            raise CCOTError(f'ccot.number_of_scales, ccot.scale_step: {exc}') from None
         if p.sample_space not in SAMPLE_SPACES:
             raise CCOTError(f'ccot.sample_space must be one of {sorted(SAMPLE_SPACES)}, '
                             f'got {p.sample_space!r}')
@@ -166,9 +169,7 @@ class CCOT:
     @property
     def box(self) -> tuple[float, float, float, float]:
         """(x, y, w, h), top-left corner."""
-        w, h = self.target_size
-        cx, cy = self.pos
-        return cx - (w - 1) / 2.0, cy - (h - 1) / 2.0, w, h
+        return box_from_center(self.pos, self.target_size)
 
     def set_scale(self, scale: float) -> None:
         """Set the scale (relative to the initial box), clamped to the reference's bounds."""
@@ -189,7 +190,7 @@ class CCOT:
         x, y, w, h = validate_box(box, frame.width, frame.height)
         self.model.reset()
         self.image_size = (frame.height, frame.width)
-        self._pos = (x + (w - 1) / 2.0, y + (h - 1) / 2.0)
+        self._pos = box_center((x, y, w, h))
         target_sz = np.array([h, w], dtype=np.float64)
         # Scale normalisation: the search area lies within [min, max]_image_sample_size.
         search_area = float(np.prod(target_sz * p.search_area_scale))
@@ -360,13 +361,6 @@ class CCOT:
     def _check(self) -> None:
         if not self._initialized:
             raise CCOTError('C-COT is not initialised: call initialize(frame, box) first')
-
-    @staticmethod
-    def _scale_set(n: int, step: float) -> list[float]:
-        if n < 1 or step <= 1.0:
-            raise CCOTError(f'ccot.number_of_scales must be >= 1 and ccot.scale_step > 1, '
-                            f'got {n}, {step}')
-        return [step ** e for e in range(-((n - 1) // 2), (n - 1) - (n - 1) // 2 + 1)]
 
     def _clamp_scale(self, s: float) -> float:
         return min(max(s, self._min_scale), self._max_scale)
