@@ -1,7 +1,7 @@
 """C-COT: continuous convolution operators (Danelljan et al. ECCV 2016) on FeatureModel blocks.
 
-A port of martin-danelljan/Continuous-ConvOp ``tracker.m`` (see docs/design.md
-section 1) to torch with native complex tensors and ``torch.fft``, CPU or CUDA:
+A port of martin-danelljan/Continuous-ConvOp ``tracker.m`` (see docs/design.md,
+'C-COT') to torch with native complex tensors and ``torch.fft``, CPU or CUDA:
 scale normalisation and a square sample grown until the deepest map is odd ('odd_cells'); a
 hann(N+2) cosine window; per-block power normalisation; implicit interpolation with the cubic
 kernel (eq. 3, ``interpolation.py``); the Gaussian label by Poisson summation (eq. 7,
