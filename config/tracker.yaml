@@ -50,7 +50,7 @@
       projection_reg: 0.0000001  # lambda of ||P||^2 in the first-frame joint optimisation (ECO 1e-7)
       precond_proj_param: 35.0   # preconditioner weight of the projection part (ECO 35)
       init_gn_iter: 5            # projection: Gauss-Newton steps in frame 1, each ceil(init_cg_iter / this) CG iterations (ECO 10)
-      init_cg_iter: 25           # CG iterations in frame 1, in total over the GN steps (C-COT reference 100; ECO 100-200)
+      init_cg_iter: 50           # CG iterations in frame 1, in total over the GN steps (C-COT reference 100; ECO 100-200; 25 left the filter too weak on test/fakes features to follow a fast target)
       cg_iter: 5                 # CG iterations per later frame (reference 5)
       cg_forgetting_rate: 5.0    # rho /= (1 - lr)^this before each frame (CNN_HOG 5, ECCV2016 10)
       precond_data_param: 0.7    # preconditioner: weight of per-channel vs channel-mean energy (CNN_HOG 0.7)
