@@ -11,6 +11,10 @@ the mean of the RGB and depth trunk maps), so they add up to more than the batch
 
     python scripts/benchmark_features.py [--backbones mobilenet_v2 vgg16] [--sizes 176 208]
         [--frames 100] [--vgg-frames 20] [--modalities rgb depth correlated motion] [--threads 1]
+        [--engines torch onnxruntime]
+
+The machine may be shared: besides the wall-clock medians it prints the process CPU time of the
+whole extract() (``total_cpu``), which other processes inflate less, and the load average.
 """
 from __future__ import annotations
 
@@ -36,7 +40,7 @@ def _ms(fn):
 
 def stream_alone_ms(model: MMDFFFeatures) -> dict[str, float]:
     """Each enabled stream run by itself on the last extracted region's inputs."""
-    net, pre = model.net, model.preprocess
+    net, pre = model.engine, model.preprocess
     times, trunks = {}, {}
     with torch.inference_mode():
         for mod in ('rgb', 'depth', 'motion'):
@@ -46,7 +50,7 @@ def stream_alone_ms(model: MMDFFFeatures) -> dict[str, float]:
             x = img.permute(2, 0, 1)[None].to(model.device)
 
             def run(x=x):
-                inp = pre.apply(x, model.dtype).contiguous(memory_format=torch.channels_last)
+                inp = pre.apply(x, model.dtype).contiguous(memory_format=net.memory_format)
                 c2 = net.trunk(inp)
                 net.rest(c2)
                 return c2
@@ -66,11 +70,14 @@ def benchmark(params, size: int, sequence, warmup: int = 3) -> dict[str, float]:
             continue
         x, y, w, h = box
         region = (x + w / 2, y + h / 2, math.sqrt(w * scale * h * scale))
+        c0 = time.process_time()
         sample, total = _ms(lambda: model.extract(frame, prev, [region], size))
+        cpu = 1e3 * (time.process_time() - c0)
         prev = frame
         if i < warmup:
             continue
-        for key, value in {**sample.timings, **stream_alone_ms(model), 'total': total}.items():
+        for key, value in {**sample.timings, **stream_alone_ms(model), 'total': total,
+                           'total_cpu': cpu}.items():
             rows.setdefault(key, []).append(value)
     return {k: float(np.median(v)) for k, v in rows.items()} | {'n': len(rows['total'])}
 
@@ -84,6 +91,8 @@ def main(argv=None) -> int:
                         help='frames for vgg16 (default: --frames; it is ~50x slower)')
     parser.add_argument('--modalities', nargs='+', default=list(MODALITIES))
     parser.add_argument('--attribute', default='translation', help='generated sequence type')
+    parser.add_argument('--engines', nargs='+', default=None,
+                        help='features.engine values to compare (default: the config\'s)')
     parser.add_argument('--threads', type=int, default=None,
                         help='override num_threads (torch intra-op threads; 0 = all cores)')
     args = parser.parse_args(argv)
@@ -93,20 +102,25 @@ def main(argv=None) -> int:
           f'torch {torch.__version__}, {base.num_threads or os.cpu_count()} threads, device {base.device}, '
           f'modalities {args.modalities}\n')
     cols = ['flow', 'hha', *[m for m in MODALITIES if m in args.modalities], 'streams', 'fusion',
-            'total']
-    print('| backbone | input px | frames | ' + ' | '.join(cols) + ' |')
-    print('|---|---|---|' + '---|' * len(cols))
+            'total', 'total_cpu']
+    print('| backbone | engine | input px | frames | ' + ' | '.join(cols) + ' |')
+    print('|---|---|---|---|' + '---|' * len(cols))
+    engines = args.engines or [base.features.engine]
     for backbone in args.backbones:
         frames = args.vgg_frames if backbone == 'vgg16' and args.vgg_frames else args.frames
         sequence = generate_sequence(args.attribute, n_frames=frames + 3)
         for size in args.sizes:
-            params = base.with_overrides({'features.backbone': backbone,
-                                          'features.modalities': args.modalities})
-            med = benchmark(params, size, sequence)
-            cells = [f'{med[c]:.1f}' if c in med else '-' for c in cols]
-            print(f'| {backbone} | {size} | {med["n"]} | ' + ' | '.join(cells) + ' |', flush=True)
+            for engine in engines:
+                params = base.with_overrides({'features.backbone': backbone,
+                                              'features.modalities': args.modalities,
+                                              'features.engine': engine})
+                med = benchmark(params, size, sequence)
+                cells = [f'{med[c]:.1f}' if c in med else '-' for c in cols]
+                print(f'| {backbone} | {engine} | {size} | {med["n"]} | ' + ' | '.join(cells)
+                      + ' |', flush=True)
     print('\nmedian milliseconds per frame (one region); streams = the batched forward of all '
-          'enabled streams; per-stream columns = that stream run alone')
+          'enabled streams; per-stream columns = that stream run alone; total_cpu = process CPU '
+          f'time of extract(); load average {os.getloadavg()[0]:.1f}')
     return 0
 
 

@@ -83,9 +83,9 @@ def frames():
     return prev, Frame(rgb, depth.copy(), K, 1 / 30)
 
 
-def model(modalities=ALL, backbone='mobilenet_v2', hha=None, motion=None):
+def model(modalities=ALL, backbone='mobilenet_v2', hha=None, motion=None, engine=None):
     p = load_params({'features.modalities': list(modalities), 'features.backbone': backbone,
-                     'device': 'cpu'})
+                     'device': 'cpu', **({'features.engine': engine} if engine else {})})
     return MMDFFFeatures(p, hha or FakeHHA(), motion or FakeMotion())
 
 
@@ -140,10 +140,13 @@ def test_bad_device_rejected():
 
 # ------------------------------------------------------------------ outputs
 
-@pytest.mark.parametrize('mods', [['rgb'], ['rgb', 'depth'], ['rgb', 'depth', 'correlated'], ALL])
-def test_matches_stream_by_stream_reference(mods):
+@pytest.mark.parametrize('mods, engine', [(['rgb'], None), (['rgb', 'depth'], None),
+                                          (['rgb', 'depth', 'correlated'], None),
+                                          (ALL, 'torch'), (ALL, 'onnxruntime')])
+def test_matches_stream_by_stream_reference(mods, engine):
+    """The configured engine (default) and both engines explicitly, against torch unbatched."""
     prev, frame = frames()
-    m = model(mods)
+    m = model(mods, engine=engine)
     regions = [(320.0, 220.0, 210.0), (150.5, 300.25, 120.0)]
     n = 64
     out = m.extract(frame, prev, regions, n)

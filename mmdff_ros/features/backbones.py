@@ -33,6 +33,7 @@ class Backbone(nn.Module):
     channels: tuple[int, int]
     trunk_stride = 4
     trunk_channels: int
+    memory_format = torch.channels_last   # of the inputs: depthwise convolutions are slow in NCHW
 
     def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
         return self.rest(self.trunk(x))

@@ -38,11 +38,14 @@ def encode_flow(flow: np.ndarray) -> np.ndarray:
             or not np.issubdtype(flow.dtype, np.floating)):
         raise InputError(f'flow must be an H x W x 2 float array, got '
                          f'{getattr(flow, "shape", None)} {getattr(flow, "dtype", type(flow))}')
-    flow = np.nan_to_num(flow.astype(np.float32, copy=False), nan=0.0, posinf=0.0, neginf=0.0)
-    u, v = flow[..., 0], flow[..., 1]
+    flow = flow.astype(np.float32, copy=False)
+    if not np.isfinite(flow).all():   # DIS/Farneback give finite flow: skip the copy then
+        flow = np.nan_to_num(flow, nan=0.0, posinf=0.0, neginf=0.0)
+    u, v = cv2.split(flow)
     motion = cv2.merge([u, v, cv2.magnitude(u, v)])
-    motion = motion * np.float32(FLOW_SCALE) + np.float32(FLOW_OFFSET)
-    return np.clip(np.rint(motion, out=motion), 0, 255, out=motion).astype(np.uint8)
+    # One saturating pass: uint8(16 x + 128), rounded half to even like np.rint (half the cost
+    # of the numpy scale / rint / clip / astype chain on a 208 px crop).
+    return cv2.addWeighted(motion, FLOW_SCALE, motion, 0.0, FLOW_OFFSET, dtype=cv2.CV_8U)
 
 
 def _check_crop(image, name: str) -> np.ndarray:

@@ -20,7 +20,8 @@ position and channel with eq. (1)-(2) (``fusion.fuse``).
 
 Speed: one batched forward per call — the rgb/hha/motion crops of all regions go through the
 trunk together, then the correlated inputs join that batch for conv3 onwards; BatchNorm is folded
-into the convolutions, inputs are channels-last, and disabled modalities cost nothing.
+into the convolutions, and disabled modalities cost nothing. On CPU the forward runs on ONNX
+Runtime by default (``features.engine``, ``runtime.py``); the torch path uses channels-last.
 """
 from __future__ import annotations
 
@@ -34,6 +35,7 @@ import torch
 from ..frame import Frame, InputError, elapsed_ms
 from .base import FeatureSample, Region
 from .fusion import fuse
+from .runtime import build_engine
 from .sampling import sample_patch
 from .weights import load_backbone
 
@@ -89,16 +91,16 @@ class MMDFFFeatures:
         f = params.features
         self.modalities = check_modalities(f.modalities)
         self.device = resolve_device(params.device)
-        if self.device.type == 'cpu':
-            threads = int(params.num_threads) or os.cpu_count() or 1
-            if threads != torch.get_num_threads():
-                torch.set_num_threads(threads)   # process-wide (torch has no per-module setting)
+        threads = int(params.num_threads) or os.cpu_count() or 1
+        if self.device.type == 'cpu' and threads != torch.get_num_threads():
+            torch.set_num_threads(threads)   # process-wide (torch has no per-module setting)
         self.dtype = (torch.float16 if self.device.type == 'cuda' and f.half_precision
                       else torch.float32)
         net, self.preprocess, self.weights_origin = load_backbone(
             f.backbone, f.weights_path, f.weights_cache)
-        self.net = net.fuse_batchnorm().to(self.device, self.dtype,
-                                           memory_format=torch.channels_last)
+        net = net.fuse_batchnorm().to(self.device, self.dtype, memory_format=torch.channels_last)
+        self.net = net
+        self.engine = build_engine(net, str(f.engine), self.device, threads)
         self.backbone = net.name
         self.strides = tuple(net.strides)
         self.channels = tuple(net.channels)
@@ -128,7 +130,7 @@ class MMDFFFeatures:
         if key not in self._buffers:
             images = np.empty((batch, n, n, 3), np.uint8)
             net_in = torch.empty((batch, 3, n, n), dtype=self.dtype, device=self.device,
-                                 memory_format=torch.channels_last)
+                                 memory_format=self.engine.memory_format)
             self._buffers = {key: (images, net_in)}   # one shape at a time: no unbounded growth
         return self._buffers[key]
 
@@ -176,12 +178,12 @@ class MMDFFFeatures:
         with torch.inference_mode():
             self.preprocess.apply(torch.from_numpy(images).to(self.device).permute(0, 3, 1, 2),
                                   out=net_in)
-            x = self.net.trunk(net_in)
+            x = self.engine.trunk(net_in)
             if 'correlated' in self.modalities:   # RGB-Depth stream: mean of the two conv2 maps
                 rgb_c2 = x[slots['rgb']:slots['rgb'] + S]
                 depth_c2 = x[slots['depth']:slots['depth'] + S]
                 x = torch.cat([x, (rgb_c2 + depth_c2) * 0.5])
-            taps = self.net.rest(x)
+            taps = self.engine.rest(x)
             if self.device.type == 'cuda':
                 torch.cuda.synchronize(self.device)
         timings['streams'] += elapsed_ms(t0)
@@ -192,10 +194,13 @@ class MMDFFFeatures:
         J = len(self.modalities)
         with torch.no_grad():
             blocks = []
-            for tap in taps:   # channels-last: fuse as (J, S, H, W, C) views, no copy (faster)
+            for tap in taps:   # fuse (J, S, ...) views of either layout, no copy (faster)
                 _, C, H, W = tap.shape
-                fused = fuse(tap.float().permute(0, 2, 3, 1).reshape(J, S, H, W, C))
-                fused = fused.permute(0, 3, 1, 2)
+                if tap.is_contiguous():   # NCHW (onnxruntime)
+                    fused = fuse(tap.float().reshape(J, S, C, H, W))
+                else:                     # channels-last (torch)
+                    fused = fuse(tap.float().permute(0, 2, 3, 1).reshape(J, S, H, W, C))
+                    fused = fused.permute(0, 3, 1, 2)
                 blocks.append(fused.clone(memory_format=torch.contiguous_format)
                               if fused.is_inference() or not fused.is_contiguous() else fused)
         if self.device.type == 'cuda':

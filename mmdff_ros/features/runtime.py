@@ -1,0 +1,100 @@
+"""Inference engines for a backbone's ``trunk`` / ``rest`` split (``features.engine``).
+
+- ``torch``: the module itself, eager, channels-last (the exact reference path; CUDA uses it).
+- ``onnxruntime``: the BatchNorm-folded trunk and rest exported once to ONNX (in memory, at
+  start-up) and run by ONNX Runtime's CPU provider. Its fused conv + clip kernels and NCHWc
+  layout roughly halve the CPU cost of a MobileNetV2 stream against torch eager (measured with
+  ``scripts/benchmark_features.py``); the features equal the torch path's to float32 rounding
+  (``test/test_runtime.py``). One export serves every input size and batch (dynamic axes).
+
+Both take and return float32 torch tensors: trunk(x) -> conv2-stage map, rest(x) -> the taps.
+"""
+from __future__ import annotations
+
+import io
+import warnings
+
+import torch
+from torch import nn
+
+from .backbones import Backbone
+
+ENGINES = ('torch', 'onnxruntime')
+
+
+class EngineError(ValueError):
+    """features.engine invalid or not available here."""
+
+
+class _Part(nn.Module):
+    """One half of the split as a module, so that the exporter sees the backbone's weights."""
+
+    def __init__(self, net: Backbone, part: str):
+        super().__init__()
+        self.net, self.part = net, part
+
+    def forward(self, x: torch.Tensor):
+        return self.net.trunk(x) if self.part == 'trunk' else tuple(self.net.rest(x))
+
+
+class OnnxRuntimeBackbone:
+    """``trunk`` / ``rest`` of a backbone as two ONNX Runtime sessions (CPU, float32, NCHW)."""
+
+    memory_format = torch.contiguous_format   # ONNX inputs are plain NCHW arrays
+
+    def __init__(self, net: Backbone, threads: int):
+        try:
+            import onnx  # noqa: F401  (torch's exporter needs it)
+            import onnxruntime as ort
+        except ImportError as e:
+            raise EngineError(f'features.engine onnxruntime: package {e.name} is not installed '
+                              '(pip install -r requirements.txt), or set features.engine: '
+                              'torch') from None
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = threads
+        options.inter_op_num_threads = 1
+        options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+        net = net.float().eval()
+        example = torch.zeros(1, 3, 64, 64)
+        with torch.no_grad():
+            conv2 = net.trunk(example)
+        self._trunk = ort.InferenceSession(_export(_Part(net, 'trunk'), example, 1), options,
+                                           providers=['CPUExecutionProvider'])
+        self._rest = ort.InferenceSession(_export(_Part(net, 'rest'), conv2, len(net.strides)),
+                                          options, providers=['CPUExecutionProvider'])
+
+    def trunk(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.from_numpy(self._trunk.run(None, {'x': _array(x)})[0])
+
+    def rest(self, x: torch.Tensor) -> list[torch.Tensor]:
+        return [torch.from_numpy(t) for t in self._rest.run(None, {'x': _array(x)})]
+
+
+def _array(x: torch.Tensor):
+    return x.detach().to(torch.float32).contiguous().numpy()
+
+
+def _export(module: nn.Module, example: torch.Tensor, n_outputs: int) -> bytes:
+    """ONNX bytes of ``module`` with dynamic batch and spatial axes on the input and outputs."""
+    outputs = [f'y{i}' for i in range(n_outputs)]
+    axes = {name: {0: 'batch', 2: 'height', 3: 'width'} for name in ['x', *outputs]}
+    buffer = io.BytesIO()
+    with warnings.catch_warnings():
+        # torch 2.13 (pinned) still ships the TorchScript exporter, which needs no onnxscript;
+        # its deprecation notice is not actionable for a user of the tracker.
+        warnings.simplefilter('ignore')
+        torch.onnx.export(module, (example,), buffer, dynamo=False, input_names=['x'],
+                          output_names=outputs, dynamic_axes=axes)
+    return buffer.getvalue()
+
+
+def build_engine(net: Backbone, engine: str, device: torch.device, threads: int):
+    """An object with ``trunk``, ``rest`` and ``memory_format`` running ``net`` on ``engine``.
+
+    ``onnxruntime`` applies on CPU only; on CUDA the torch module is used whatever the setting.
+    """
+    if engine not in ENGINES:
+        raise EngineError(f'features.engine {engine!r}: expected one of {list(ENGINES)}')
+    if engine == 'onnxruntime' and device.type == 'cpu':
+        return OnnxRuntimeBackbone(net, threads)
+    return net
