@@ -64,9 +64,11 @@ class OnnxRuntimeBackbone:
                                           options, providers=['CPUExecutionProvider'])
 
     def trunk(self, x: torch.Tensor) -> torch.Tensor:
+        """Input -> end of the conv2 stage, as ``Backbone.trunk``."""
         return torch.from_numpy(self._trunk.run(None, {'x': _array(x)})[0])
 
     def rest(self, x: torch.Tensor) -> list[torch.Tensor]:
+        """conv3 onwards -> the tapped maps, finest first, as ``Backbone.rest``."""
         return [torch.from_numpy(t) for t in self._rest.run(None, {'x': _array(x)})]
 
 
@@ -89,7 +91,7 @@ def _export(module: nn.Module, example: torch.Tensor, n_outputs: int) -> bytes:
 
 
 def build_engine(net: Backbone, engine: str, device: torch.device, threads: int):
-    """An object with ``trunk``, ``rest`` and ``memory_format`` running ``net`` on ``engine``.
+    """Return an object with ``trunk``, ``rest`` and ``memory_format`` running ``net``.
 
     ``onnxruntime`` applies on CPU only; on CUDA the torch module is used whatever the setting.
     """
