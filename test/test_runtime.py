@@ -34,7 +34,7 @@ def test_onnxruntime_matches_torch(fused, batch, n):
         got = engine.rest(got_c2)
     torch.testing.assert_close(got_c2, want_c2, rtol=1e-4, atol=1e-4)
     assert [t.shape for t in got] == [t.shape for t in want]
-    for g, w in zip(got, want):   # taps reach ~10-30; float32 reassociation stays ~1e-5 of it
+    for g, w in zip(got, want):   # measured: max |diff| ~5e-6 on taps up to ~5 (reassociation)
         torch.testing.assert_close(g, w, rtol=1e-4, atol=1e-4 * float(w.abs().max()))
 
 
