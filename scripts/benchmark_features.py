@@ -92,7 +92,7 @@ def main(argv=None) -> int:
     parser.add_argument('--modalities', nargs='+', default=list(MODALITIES))
     parser.add_argument('--attribute', default='translation', help='generated sequence type')
     parser.add_argument('--engines', nargs='+', default=None,
-                        help='features.engine values to compare (default: the config\'s)')
+                        help="features.engine values to compare (default: the config's)")
     parser.add_argument('--threads', type=int, default=None,
                         help='override num_threads (torch intra-op threads; 0 = all cores)')
     args = parser.parse_args(argv)
