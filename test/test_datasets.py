@@ -74,8 +74,16 @@ def test_vot_round_trip_with_generator(tmp_path):
         assert np.array_equal(frame.color, orig.color)
         assert np.allclose(frame.depth, orig.depth, equal_nan=True, atol=1e-6)
         assert frame.intrinsics.fx == pytest.approx(orig.intrinsics.fx)
+        assert frame.stamp == orig.stamp
         assert (box is None) == (gt is None)
     assert D.find_sequences(tmp_path) == [folder]
+    # The people scenes' 15 fps stamps survive the VOT layout (timestamps.txt).
+    people = write_vot_rgbd(generate_sequence('person_walk_in', n_frames=3, size=(160, 120)),
+                            tmp_path / 'walk')
+    assert [f.stamp for f, _ in D.load_sequence(people)] == [0.0, 1 / 15, 2 / 15]
+    (people / 'timestamps.txt').write_text('0.0\n0.1\n')
+    with pytest.raises(D.DatasetError, match='2 stamps for 3 frames'):
+        D.load_vot(people)
 
 
 def _vot_fixture(folder, n=3, gt_lines=None, intrinsics=True):

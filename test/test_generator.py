@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from mmdff_ros.eval import generator
-from mmdff_ros.eval.generator import (ATTRIBUTES, GeneratorError, generate_sequence,
-                                      kinect_noise_sigma_m, motion_blur_kernel, sensor_depth,
-                                      write_vot_rgbd)
+from mmdff_ros.eval.generator import (ATTRIBUTES, PEOPLE_ATTRIBUTES, GeneratorError,
+                                      generate_sequence, kinect_noise_sigma_m,
+                                      motion_blur_kernel, sensor_depth, write_vot_rgbd)
 from mmdff_ros.frame import Frame
 
 SIZE = (320, 240)
@@ -30,7 +30,7 @@ def test_every_attribute_renders_valid_frames_and_boxes(sequences):
                 x, y, w, h = box
                 assert 0 <= x and 0 <= y and x + w <= 320 and y + h <= 240 and w > 2 and h > 2
         assert seq.boxes[0] is not None, attribute  # initialisable
-        steps = np.diff([f.stamp for f in seq.frames]) * 30
+        steps = np.diff([f.stamp for f in seq.frames]) * generator.SCENE_FPS.get(attribute, 30)
         assert np.allclose(steps, np.round(steps)) and steps.min() == pytest.approx(1)
         if attribute != 'handheld':   # only the hand-held recording drops frames
             assert np.allclose(steps, 1)
@@ -226,3 +226,73 @@ def test_write_vot_rgbd_and_cli(tmp_path):
     generator.main(['--output', str(tmp_path / 'set'), '--attributes', 'small_target',
                     '--frames', '2', '--size', '160x120'])
     assert len(list((tmp_path / 'set' / 'small_target' / 'color').glob('*.png'))) == 2
+
+
+def inside(box, margin=1):
+    """The box does not touch the image border."""
+    x, y, w, h = box
+    return x >= margin and y >= margin and x + w <= SIZE[0] - margin and y + h <= SIZE[1] - margin
+
+
+def test_people_scenes_come_at_15_to_20_fps_from_a_high_tilted_camera(sequences):
+    for attribute in PEOPLE_ATTRIBUTES:
+        seq = sequences[attribute]
+        steps = np.diff([f.stamp for f in seq.frames])
+        assert 1 / 20 - 1e-9 <= steps.min() and steps.max() <= 1 / 15 + 1e-9
+        assert np.allclose(steps, steps[0])
+        # Floor and back wall in depth: valid depth from the bottom rows (floor, camera z
+        # ~2.7 m) up to the top rows (the back wall, farther).
+        depth = seq.frames[-1].depth
+        bottom = np.nanmedian(depth[-5:])
+        assert 2.2 < bottom < 3.2 and np.nanmedian(depth[:5]) > bottom + 0.4
+        # The person is tall and thin in the image while fully in view.
+        full = [b for b in seq.boxes if b is not None and inside(b)]
+        assert full and all(b[3] > 1.3 * b[2] for b in full)
+
+
+def test_person_walks_in_at_the_bottom_edge_grows_into_view_and_leaves_at_a_corner(sequences):
+    seq = sequences['person_walk_in']
+    x, y, w, h = seq.boxes[0]
+    assert y + h == SIZE[1] and y > SIZE[1] / 2          # head and shoulders at the bottom edge
+    heights = [b[3] for b in seq.boxes if b is not None]
+    assert h < 0.6 * max(heights)
+    assert seq.boxes[3][3] > 1.3 * h                     # the target grows into view
+    runs = absent_runs(seq)
+    assert runs and runs[-1][1] == len(seq.boxes) - 1    # gone at the end ...
+    last = seq.boxes[runs[-1][0] - 1]                    # ... through the bottom-left corner
+    assert last[0] == 0 and last[1] + last[3] == SIZE[1]
+    # It crosses people at other depths: partly hidden by a nearer one while in view.
+    def nearer_inside_box(k):
+        x, y, w, h = (int(v) for v in seq.boxes[k])
+        region = seq.frames[k].depth[y:y + h, x:x + w][~seq.masks[k][y:y + h, x:x + w]]
+        target_z = np.nanmedian(seq.frames[k].depth[seq.masks[k]])
+        with np.errstate(invalid='ignore'):
+            return np.count_nonzero(region < target_z - 0.3) / (w * h)
+    assert max(nearer_inside_box(k) for k, b in enumerate(seq.boxes) if b is not None) > 0.05
+
+
+def test_person_turning_changes_the_aspect_ratio_2x(sequences):
+    seq = sequences['person_turning']
+    aspect = [b[2] / b[3] for b in seq.boxes if b is not None and inside(b)]
+    assert len(aspect) > len(seq.boxes) // 2 and max(aspect) / min(aspect) > 1.8
+
+
+def test_people_touch_at_equal_depth(sequences):
+    """Some frames show another person touching the target at its depth: the pixels right
+    around the target's mask (upper body rows) are at the target's depth, not background."""
+    seq = sequences['people_touching']
+    touching = []
+    for frame, box, mask in zip(seq.frames, seq.boxes, seq.masks):
+        if box is None:
+            touching.append(0)
+            continue
+        ring = cv2.dilate(mask.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool) & ~mask
+        x, y, w, h = (int(v) for v in box)
+        ring[y + int(0.6 * h):] = False                  # not the floor around the feet
+        target_z = np.nanmedian(frame.depth[mask])
+        with np.errstate(invalid='ignore'):
+            touching.append(np.count_nonzero(ring & (np.abs(frame.depth - target_z) < 0.15)))
+    touching = np.array(touching)
+    assert (touching > 40).sum() >= 3
+    # ... and not all the time: at first the target walks alone.
+    assert touching[0] < 10

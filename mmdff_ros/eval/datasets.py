@@ -142,7 +142,8 @@ def _numbered(folder: Path, exts: tuple[str, ...]) -> list[Path]:
 
 def load_vot(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSequence:
     """VOT-RGBD: color/00000001.jpg|png, depth/00000001.png (uint16 mm, 0 invalid),
-    groundtruth.txt, optional intrinsics.txt 'fx fy cx cy' (else Kinect-v1 defaults)."""
+    groundtruth.txt, optional intrinsics.txt 'fx fy cx cy' (else Kinect-v1 defaults), optional
+    timestamps.txt, one stamp (s) per line (not VOT's; the generator writes it; else i / 30)."""
     path = Path(path)
     colors = _numbered(path / 'color', ('.jpg', '.jpeg', '.png'))
     depths = _numbered(path / 'depth', ('.png',))
@@ -167,10 +168,19 @@ def load_vot(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSeq
         warnings.warn(f'{path}: no intrinsics.txt; using Kinect-v1 defaults fx=fy={K.fx} '
                       f'cx={K.cx} cy={K.cy}', stacklevel=2)
 
+    stamps = [i / VOT_FPS for i in range(len(colors))]
+    stamp_file = path / 'timestamps.txt'
+    if stamp_file.is_file():
+        try:
+            stamps = [float(v) for v in stamp_file.read_text().split()]
+        except ValueError as exc:
+            raise DatasetError(f'{stamp_file}: expected one stamp (s) per line: {exc}') from None
+        if len(stamps) != len(colors):
+            raise DatasetError(f'{stamp_file}: {len(stamps)} stamps for {len(colors)} frames')
+
     def frames() -> Iterator[Frame]:
-        for i, (c, d) in enumerate(zip(colors, depths)):
-            yield _make_frame(_read_color(c), millimetres_to_metres(_read_depth_png(d)), K,
-                              i / VOT_FPS, c)
+        for c, d, t in zip(colors, depths, stamps):
+            yield _make_frame(_read_color(c), millimetres_to_metres(_read_depth_png(d)), K, t, c)
     return RGBDSequence(path.name, path, 'vot', gt, _first_box(path.name, gt), frames)
 
 

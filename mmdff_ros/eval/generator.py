@@ -15,6 +15,12 @@ the target's full projected silhouette (convex hull of its 8 projected corners, 
 cuboid), clipped to the image, in the (x, y, w, h) top-left convention where pixel (i, j) spans
 [i, i+1) x [j, j+1). It is ``None`` while less than ``MIN_VISIBLE_FRACTION`` of the silhouette area
 is visible in the image (fully occluded or out of view).
+
+The people scenes (``PEOPLE_ATTRIBUTES``) differ: a static camera 2.4 m high, pitched 30 degrees
+down (floor and back wall in view), 15-20 fps stamps (``SCENE_FPS``), and an articulated walker
+as the target (torso, head, swinging legs and arms: six cuboids, ``person_parts``). Their ground
+truth is the target's visible extent: the box of its visible pixels (what a person annotating a
+partly hidden person draws), None below ``MIN_VISIBLE_FRACTION`` of its full silhouette.
 """
 from __future__ import annotations
 
@@ -36,9 +42,16 @@ ATTRIBUTES = ('translation', 'full_occlusion', 'partial_occlusion', 'fast_motion
               # walking between it and the target; a hand-held camera (shake, motion blur, frame
               # drops, RealSense's invalid depth band); a look-alike crossing in front; the
               # camera panning away from the target and back.
-              'person_crossing', 'handheld', 'distractor_crossing', 'out_of_view')
+              'person_crossing', 'handheld', 'distractor_crossing', 'out_of_view',
+              # people as the target (issue 11), seen by a static high-mounted structured-light
+              # camera at 15-20 fps: an articulated walker entering at the bottom edge, turning,
+              # crossing and touching others, leaving at a corner (``_people_scenario``).
+              'person_walk_in', 'people_touching', 'person_turning')
+PEOPLE_ATTRIBUTES = ATTRIBUTES[-3:]
 
 FPS = 30.0                    # frame rate of the generated stream (stamps are i / FPS)
+# The people scenes come at the lower rates of such installations (stamps i / their rate).
+SCENE_FPS = {'person_walk_in': 15.0, 'people_touching': 20.0, 'person_turning': 18.0}
 FOCAL_640 = 550.0             # focal length (px) at 640 px width; scales with the image width
 CAMERA_HEIGHT = 1.3           # m above the floor
 CAMERA_PITCH = math.radians(12.0)  # downward tilt
@@ -76,9 +89,10 @@ class Cuboid:
     half: np.ndarray
     yaw: float
     texture: np.ndarray
+    tilt: float = 0.0  # rad about the box's own x axis after the yaw (a swinging limb)
 
     def rotation(self) -> np.ndarray:
-        return _rot_y(self.yaw)
+        return _rot_y(self.yaw) @ _rot_x(self.tilt) if self.tilt else _rot_y(self.yaw)
 
     def corners(self) -> np.ndarray:
         signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)],
@@ -88,8 +102,9 @@ class Cuboid:
 
 @dataclass
 class Scene:
-    """What one frame shows: camera pose, lighting, moving objects (index 0 is the target) and
-    static clutter (rendered once with the room while the camera stands still)."""
+    """What one frame shows: camera pose, lighting, moving objects (the first ``target_parts``
+    are the target) and static clutter (rendered once with the room while the camera stands
+    still)."""
     cam_pos: np.ndarray
     cam_rot: np.ndarray        # R_wc: camera (x right, y down, z forward) -> world (y up)
     objects: list[Cuboid]
@@ -99,6 +114,7 @@ class Scene:
     light_dir: np.ndarray = field(default_factory=lambda: LIGHT_DIR / np.linalg.norm(LIGHT_DIR))
     blur: tuple[float, float] = (0.0, 0.0)  # px the image moves during the exposure (camera shake)
     invalid_band: int = 0      # px of invalid depth at the left edge (RealSense D4xx stereo)
+    target_parts: int = 1      # leading objects that make up the target (an articulated person)
 
 
 def _rot_x(a: float) -> np.ndarray:
@@ -561,6 +577,159 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
     return at
 
 
+# ----------------------------------------------------------------------------- people scenes
+
+HIGH_CAMERA = dict(pos=(0.0, 2.4, 0.6), pitch=math.radians(30.0))  # wall-mounted, tilted down
+# Body of a 1.75 m walker (m, body frame: x right, y up, z forward): half extents and joints.
+BODY = dict(leg=(0.075, 0.44, 0.085), hip=(0.10, 0.88), torso=(0.19, 0.30, 0.12), torso_y=1.16,
+            head=(0.095, 0.15, 0.11), head_y=1.60, arm=(0.055, 0.32, 0.06), shoulder=(0.24, 1.43))
+STRIDE = 1.4          # m walked per leg cycle (two steps)
+LEG_SWING = 0.42      # rad: leg amplitude at walking speed (the arms swing 0.7 x, opposite)
+WALK_SPEED = 1.2      # m/s: full swing at this speed and above, proportionally less below
+
+
+@dataclass
+class Walker:
+    """A person following keyframes (sequence fraction u, x, z, heading rad; heading 0 = away
+    from the camera, pi / 2 = to the right); absent outside [first u, last u]."""
+    keys: Sequence[tuple[float, float, float, float]]
+    clothes: tuple[np.ndarray, np.ndarray, np.ndarray]   # shirt, trousers, head textures
+    phase: float = 0.0
+
+    def pose(self, u: float, span_s: float):
+        """(x, z, heading, leg swing angle) at u, None when absent; ``span_s``: the seconds
+        the whole sequence lasts (walking speed -> swing amplitude)."""
+        keys = np.asarray(self.keys, float)
+        if not keys[0, 0] <= u <= keys[-1, 0]:
+            return None
+        x, z, heading = (float(np.interp(u, keys[:, 0], keys[:, k])) for k in (1, 2, 3))
+        # Distance walked so far (piecewise linear path) sets the gait phase.
+        steps = np.hypot(np.diff(keys[:, 1]), np.diff(keys[:, 2]))
+        done = np.clip((u - keys[:-1, 0]) / np.maximum(np.diff(keys[:, 0]), 1e-9), 0, 1)
+        walked = float(steps @ done)
+        seg = min(int(np.searchsorted(keys[:, 0], u, side='right')) - 1, len(steps) - 1)
+        speed = steps[seg] / max((keys[seg + 1, 0] - keys[seg, 0]) * span_s, 1e-9)
+        swing = LEG_SWING * min(speed / WALK_SPEED, 1.0) * math.sin(
+            2 * math.pi * walked / STRIDE + self.phase)
+        return x, z, heading, swing
+
+
+def person_parts(x: float, z: float, heading: float, swing: float,
+                 clothes: tuple[np.ndarray, np.ndarray, np.ndarray]) -> list[Cuboid]:
+    """Torso, head, two legs and two arms of a walker standing on the floor at (x, z); legs swing
+    by +-``swing`` about the hips, arms by 0.7 x that, opposite, about the shoulders."""
+    shirt, trousers, head_tex = clothes
+    rot = _rot_y(heading)
+    base = np.array([x, 0.0, z])
+
+    def limb(half, joint, angle, tex):
+        # A box hanging from ``joint`` (body frame), rotated by ``angle`` about the body x axis.
+        centre = np.array(joint) + _rot_x(angle) @ np.array([0.0, -half[1], 0.0])
+        return Cuboid(base + rot @ centre, np.array(half), heading, tex, angle)
+
+    hx, hy = BODY['hip']
+    sx, sy = BODY['shoulder']
+    return [Cuboid(base + np.array([0.0, BODY['torso_y'], 0.0]), np.array(BODY['torso']),
+                   heading, shirt),
+            Cuboid(base + np.array([0.0, BODY['head_y'], 0.0]), np.array(BODY['head']),
+                   heading, head_tex),
+            limb(BODY['leg'], (-hx, hy, 0.0), swing, trousers),
+            limb(BODY['leg'], (hx, hy, 0.0), -swing, trousers),
+            limb(BODY['arm'], (-sx, sy, 0.0), -0.7 * swing, shirt),
+            limb(BODY['arm'], (sx, sy, 0.0), 0.7 * swing, shirt)]
+
+
+N_PARTS = 6  # objects per person_parts()
+
+
+def _clothes(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Shirt (a patterned texture), darker trousers, and a head: skin below, hair on top."""
+    shirt = make_texture(rng, _palette(rng))
+    trousers = (make_texture(rng, _palette(rng)) * rng.uniform(0.35, 0.6)).astype(np.uint8)
+    skin = np.array([rng.uniform(150, 230), rng.uniform(110, 170), rng.uniform(80, 140)])
+    head = np.clip(skin + rng.normal(0, 6, (TEXTURE_SIZE, TEXTURE_SIZE, 3)), 0, 255)
+    head[int(0.65 * TEXTURE_SIZE):] = rng.uniform(20, 70, 3)   # texture rows grow upwards
+    return shirt, trousers, head.astype(np.uint8)
+
+
+def _people_scenario(attribute: str, rng: np.random.Generator, n: int):
+    """Frame index -> Scene for the people scenes: the target (walkers[0]) and others walk
+    through the room under a static high camera. Paths are keyframed in sequence fractions."""
+    fps = SCENE_FPS[attribute]
+    span_s = max(n - 1, 1) / fps
+    others = [_clothes(rng) for _ in range(3)]
+    target = _clothes(rng)
+    phases = rng.uniform(0, 2 * math.pi, 4)
+    pi = math.pi
+    if attribute == 'person_walk_in':
+        # Enters from under the camera at the bottom edge (head and shoulders first), walks
+        # into the room, turns right, then walks towards the camera and out at the bottom-left
+        # corner; one person passes behind it, one crosses in front (both at other depths).
+        keys = [[(0.0, 0.25, 1.25, 0.0), (0.38, 0.25, 3.2, 0.0), (0.5, 1.1, 3.45, 0.5 * pi),
+                 (0.56, 1.2, 3.3, 0.85 * pi), (1.0, -1.95, 0.9, 1.25 * pi)],
+                [(0.1, -2.3, 3.9, 0.5 * pi), (0.55, 2.3, 3.9, 0.5 * pi)],
+                [(0.55, 2.4, 1.9, -0.5 * pi), (0.9, -2.4, 1.9, -0.5 * pi)]]
+    elif attribute == 'people_touching':
+        # The target and another walk towards each other at the same depth, stand touching,
+        # then the target walks off towards the camera, crossing in front of the other, who
+        # walks away; a third person crosses in front of the target earlier.
+        keys = [[(0.0, -1.15, 2.7, 0.5 * pi), (0.3, -0.115, 2.7, 0.5 * pi),
+                 (0.5, -0.115, 2.7, 0.5 * pi), (0.56, -0.1, 2.65, 0.85 * pi),
+                 (1.0, 1.0, 1.6, 0.85 * pi)],
+                [(0.05, 1.9, 2.7, -0.5 * pi), (0.3, 0.115, 2.7, -0.5 * pi),
+                 (0.5, 0.115, 2.7, -0.5 * pi), (0.56, 0.2, 2.8, 0.0),
+                 (0.8, 0.6, 3.9, -0.3 * pi), (1.0, -1.0, 3.9, -0.5 * pi)],
+                [(0.08, -2.2, 1.7, 0.5 * pi), (0.3, 2.2, 1.7, 0.5 * pi)]]
+    else:  # person_turning: a loop in the middle of the room, side-on then facing the camera
+        keys = [[(0.0, -0.9, 3.3, 0.5 * pi), (0.2, 0.7, 3.3, 0.5 * pi),
+                 (0.28, 0.8, 3.15, pi), (0.45, 0.8, 2.5, pi), (0.52, 0.7, 2.45, 1.5 * pi),
+                 (0.72, -0.9, 2.5, 1.5 * pi), (0.8, -1.0, 2.65, 2.0 * pi),
+                 (1.0, -1.0, 3.4, 2.0 * pi)],
+                [(0.3, 2.3, 3.85, -0.5 * pi), (0.9, -2.3, 3.85, -0.5 * pi)]]
+    walkers = [Walker(k, c, float(p)) for k, c, p in zip(keys, [target] + others, phases)]
+    cabinet = Cuboid(np.array([-2.25, 0.55, 3.5]), np.array([0.3, 0.55, 0.35]), 0.0,
+                     make_texture(rng, _palette(rng)))
+    cam_pos = np.array(HIGH_CAMERA['pos'])
+    cam_rot = camera_rotation(0.0, HIGH_CAMERA['pitch'])
+    span = max(n - 1, 1)
+
+    def at(i: int) -> Scene:
+        u = i / span
+        objects: list[Cuboid] = []
+        for k, walker in enumerate(walkers):
+            pose = walker.pose(u, span_s)
+            if pose is not None:
+                objects += person_parts(*pose, walker.clothes)
+            elif k == 0:   # keep the target's slots: it is parts 0 .. N_PARTS - 1 or absent
+                return Scene(cam_pos, cam_rot, [], [cabinet], target_parts=0)
+        return Scene(cam_pos, cam_rot, objects, [cabinet], target_parts=N_PARTS)
+
+    return at
+
+
+def visible_extent(target: np.ndarray, silhouettes: Sequence[Optional[np.ndarray]],
+                   width: int, height: int) -> tuple[Optional[Box], float]:
+    """People scenes' ground truth: the box of the target's visible pixels (``target``, H x W
+    bool) and the visible fraction of its full silhouette (union of the parts' projected hulls,
+    also outside the image); None below MIN_VISIBLE_FRACTION."""
+    hulls = [cv2.convexHull(s.astype(np.float32)) for s in silhouettes if s is not None]
+    if not hulls:
+        return None, 0.0
+    pts = np.concatenate(hulls)[:, 0]
+    lo = np.floor(pts.min(axis=0)).astype(int)
+    size = np.ceil(pts.max(axis=0)).astype(int) - lo + 1
+    canvas = np.zeros((size[1], size[0]), np.uint8)
+    for hull in hulls:
+        cv2.fillConvexPoly(canvas, np.round(hull[:, 0] - lo).astype(np.int32), 1)
+    area = int(np.count_nonzero(canvas))
+    ys, xs = np.nonzero(target)
+    fraction = min(len(xs) / area, 1.0) if area else 0.0
+    if fraction < MIN_VISIBLE_FRACTION or len(xs) == 0:
+        return None, fraction
+    x0, y0 = int(xs.min()), int(ys.min())
+    return (float(x0), float(y0), float(xs.max() + 1 - x0), float(ys.max() + 1 - y0)), fraction
+
+
 def default_intrinsics(width: int, height: int) -> Intrinsics:
     """The generator's camera: 550 px focal at 640 px width, principal point at the centre."""
     f = FOCAL_640 * width / 640.0
@@ -572,8 +741,9 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
                       return_masks: bool = False) -> GeneratedSequence:
     """Render one scenario; deterministic for (attribute, n_frames, seed, size).
 
-    Motion is defined in seconds (30 Hz stamps; ``handheld`` skips some); scheduled events (occluder passes, dimming, the
-    depth sweep) in fractions of the sequence, so short sequences still contain them."""
+    Motion is defined in seconds (30 Hz stamps; ``handheld`` skips some; the people scenes at
+    SCENE_FPS); scheduled events (occluder passes, dimming, the depth sweep, the people's paths)
+    in fractions of the sequence, so short sequences still contain them."""
     if attribute not in ATTRIBUTES:
         raise GeneratorError(f'unknown attribute {attribute!r}; '
                              f'choose from {", ".join(ATTRIBUTES)}')
@@ -586,21 +756,30 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
     K = default_intrinsics(width, height)
     renderer = Renderer(width, height, K, _room_textures(rng))
     times = frame_times(attribute, rng, n_frames)
-    scene_at = _scenario(attribute, rng, int(times[-1]) + 1, K.fx)
+    if attribute in PEOPLE_ATTRIBUTES:
+        scene_at = _people_scenario(attribute, rng, int(times[-1]) + 1)
+    else:
+        scene_at = _scenario(attribute, rng, int(times[-1]) + 1, K.fx)
+    fps = SCENE_FPS.get(attribute, FPS)
     frames, boxes, fractions, masks = [], [], [], []
     for i in times:
         noise = np.random.default_rng([seed, ATTRIBUTES.index(attribute), int(i)])
         scene = scene_at(int(i))
         colour, depth, ids, silhouettes = renderer.render(scene)
-        visible_px = int(np.count_nonzero(ids == 0))
-        box, fraction = ground_truth(silhouettes[0], visible_px, width, height)
+        target = (ids >= 0) & (ids < scene.target_parts)
+        if attribute in PEOPLE_ATTRIBUTES:
+            box, fraction = visible_extent(target, silhouettes[:scene.target_parts], width,
+                                           height)
+        else:
+            box, fraction = ground_truth(silhouettes[0], int(np.count_nonzero(target)), width,
+                                         height)
         measured = sensor_depth(depth, noise)
         measured[:, :scene.invalid_band] = np.nan
-        frames.append(Frame(sensor_colour(colour, noise, scene.blur), measured, K, i / FPS))
+        frames.append(Frame(sensor_colour(colour, noise, scene.blur), measured, K, i / fps))
         boxes.append(box)
         fractions.append(fraction)
         if return_masks:
-            masks.append(ids == 0)
+            masks.append(target)
     name = attribute if seed == 0 else f'{attribute}_seed{seed}'
     return GeneratedSequence(name, frames, boxes, (attribute,), fractions,
                              masks if return_masks else None)
@@ -608,7 +787,8 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
 
 def write_vot_rgbd(seq: GeneratedSequence, folder: str | Path) -> Path:
     """Write ``seq`` in the VOT-RGBD layout (lossless PNG colour, uint16 mm depth with 0 invalid,
-    groundtruth.txt with nan rows, intrinsics.txt 'fx fy cx cy'); returns the folder."""
+    groundtruth.txt with nan rows, intrinsics.txt 'fx fy cx cy', timestamps.txt: one stamp (s)
+    per frame, which VOT lacks and ``load_vot`` reads); returns the folder."""
     folder = Path(folder)
     (folder / 'color').mkdir(parents=True, exist_ok=True)
     (folder / 'depth').mkdir(parents=True, exist_ok=True)
@@ -621,6 +801,7 @@ def write_vot_rgbd(seq: GeneratedSequence, folder: str | Path) -> Path:
     write_groundtruth(folder / 'groundtruth.txt', seq.boxes)
     K = seq.frames[0].intrinsics
     (folder / 'intrinsics.txt').write_text(f'{K.fx} {K.fy} {K.cx} {K.cy}\n')
+    (folder / 'timestamps.txt').write_text(''.join(f'{float(f.stamp)!r}\n' for f in seq.frames))
     for attribute in seq.attributes:  # VOT-style per-frame tag: 1 where the attribute applies
         (folder / f'{attribute}.tag').write_text('1\n' * len(seq.frames))
     return folder
