@@ -118,3 +118,22 @@
       smoothing: 0.7             # weight of the new z_ref/z in the log-domain running average (1 = no smoothing)
       min_factor: 0.2            # scale factor relative to the reference frame clamped to [min_factor, max_factor] (ref levels 0.4:0.1:2.2, for KCF templates)
       max_factor: 5.0            # upper clamp of that factor
+
+    # Depth segmentation of the target region (mmdff_ros.segmentation; DS-KCF depth segmentation,
+    # CSR-DCF-RGBD++ / OTR depth masks): the connected region at the target depth around the
+    # predicted box, bounded by depth jumps, the floor plane and the image border.
+    segmentation:
+      roi_margin: 0.5            # the region searched: the predicted box grown by this fraction of its size on each side
+      work_pixels: 40000         # the region is subsampled (nearest, integer step) to about this many cells (cost)
+      band_std: 4.0              # depth band around the model depth: +- max(this x model std, band_min)
+      band_min: 1.0              # m: floor of that band (a standing person seen by a camera pitched 30 deg spans 1.75 m x sin 30 deg in camera z, plus its stride)
+      jump_relative: 0.06        # a depth step between neighbour cells above this x z breaks the region
+      jump_min: 0.2              # m: floor of that step (an arm in front of the torso is a smaller step; people 0.3 m apart in depth are separated)
+      floor_margin: 0.03         # m: cells lower than this above the floor plane (median-filtered depth) are floor
+      min_floor_support: 0.05    # the floor plane is used only if this fraction of the valid frame lies on it
+      growth: 0.3                # a region outgrowing the predicted box by more than this fraction of its size per side is cut there (touching neighbour)
+      cut_closeness: 0.5         # cut cost per box length of distance from the box edge (vs. the weakest line's fill)
+      min_std: 0.1               # m: floor of the depth std in the depth agreement exp(-d^2 / 2 s^2)
+      min_confidence: 0.3        # segments with a lower depth x extent agreement are implausible (filter box kept)
+      min_fill: 0.1              # segments covering less than this fraction of the predicted box are implausible
+      blend_weight: 0.8          # weight of the segment's extent in the reported box at full agreement

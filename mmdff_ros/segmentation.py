@@ -1,0 +1,311 @@
+"""Depth segmentation of the target region (ROS-free).
+
+The target is the connected region of its depth around the predicted position (DS-KCF's depth
+segmentation, Camplani et al. BMVC 2015; the depth masks of CSR-DCF-RGBD++ and OTR, Kart et
+al. 2018 / 2019), bounded by
+
+- depth discontinuities (neighbours whose depth differs by more than a jump that grows with z;
+  small holes, which structured light leaves along every edge, are bridged first),
+- a depth band around the target depth model (its depth and std),
+- the floor plane (gravity and floor height as HHA estimates them, ``features.hha``), and
+- the image border.
+
+:meth:`DepthSegmenter.segment` returns the mask, its box and a confidence (agreement of the
+mask's depth with the depth model and of its extent with a reference box);
+:meth:`DepthSegmenter.blend` mixes the mask's extent into the filter's box, width and height
+independently, falling back to the filter box when depth is missing or the segment implausible.
+Two regions that touch at the same depth (people side by side) form one component; it is cut
+along the weakest column / row near the predicted box where it outgrows that box by more than a
+frame's growth (:func:`cut_to_box`).
+
+Work is done on the region of interest subsampled (nearest neighbour: no mixing across edges) to
+about ``segmentation.work_pixels``; boxes are therefore accurate to about that step.
+Boxes are (x, y, w, h), pixel i spanning [i, i + 1), as everywhere in the package.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import cv2
+import numpy as np
+
+from .features.hha import _ray_dot, estimate_gravity, gravity_prior
+from .frame import InputError, Intrinsics
+
+Box = tuple[float, float, float, float]
+
+
+def _params_or_default(params):
+    if params is None:
+        from .params import load_params
+        params = load_params()
+    return params
+
+
+@dataclass(frozen=True)
+class FloorPlane:
+    """The floor in the camera frame: points P with -P . gravity == height (m) (HHA's axis;
+    ``hha.GravityEstimate``); support: fraction of valid depth pixels on it."""
+    gravity: np.ndarray
+    height: float
+    support: float
+
+
+def estimate_floor(depth_m: np.ndarray, intrinsics: Intrinsics,
+                   params=None) -> Optional[FloorPlane]:
+    """Floor plane of a full frame, None when too little of the view lies on one.
+
+    Gravity comes from HHA's estimate (getYDir.m, with ``features.hha_*`` settings); the floor
+    height is then refined to the mode of the low heights (the percentile HHA uses sits a few
+    noise sigmas below a far, noisy floor), and its support counted within
+    ``segmentation.floor_margin``.
+    """
+    params = _params_or_default(params)
+    f, s = params.features, params.segmentation
+    est = estimate_gravity(depth_m, intrinsics, work_width=int(f.hha_gravity_width),
+                           floor_percentile=float(f.hha_floor_percentile),
+                           initial=gravity_prior(float(f.hha_gravity_prior_pitch)))
+    step = max(1, math.ceil(depth_m.shape[1] / int(f.hha_gravity_width)))
+    z = depth_m[::step, ::step]
+    K = intrinsics.crop_resize(0.0, 0.0, 1.0 / step)
+    with np.errstate(invalid='ignore'):
+        valid = np.isfinite(z) & (z > 0)
+    heights = -(z * _ray_dot(z.shape, K, est.direction))[valid]
+    if heights.size == 0:
+        return None
+    bin_m = 0.02
+    low = heights[(heights >= est.floor - 0.1) & (heights < est.floor + 0.5)]
+    if low.size == 0:
+        return None
+    hist = np.bincount(((low - low.min()) / bin_m).astype(np.int64))
+    mode = low.min() + (np.argmax(hist) + 0.5) * bin_m
+    near = low[np.abs(low - mode) < 2 * bin_m]
+    floor = float(np.median(near))
+    support = float(np.count_nonzero(np.abs(heights - floor) < float(s.floor_margin))
+                    / heights.size)
+    if support < float(s.min_floor_support):
+        return None
+    return FloorPlane(np.asarray(est.direction, float), floor, support)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """The target's depth segment in one frame.
+
+    mask: bool array over the region of interest subsampled by ``step`` (``origin``: its
+      full-frame pixel (x, y) of cell (0, 0)); None when there was no segment.
+    box: the mask's extent (full-frame (x, y, w, h)), extended down to the floor contact when
+      the region stands on the floor; None with mask None.
+    depth: median depth of the mask (m). depth_agreement: exp(-d^2 / 2 s^2) of its distance d to
+      the model depth, s = max(model std, segmentation.min_std). width_agreement /
+      height_agreement: 1-D IoU of the box's x / y interval with the reference box's.
+    confidence: depth_agreement x sqrt(width_agreement x height_agreement).
+    plausible: confidence >= segmentation.min_confidence and the mask has enough pixels.
+    split: the component was cut where it outgrew the predicted box (a touching neighbour).
+    reason: why there is no plausible segment ('' when there is).
+    """
+    mask: Optional[np.ndarray]
+    origin: tuple[int, int]
+    step: int
+    box: Optional[Box]
+    depth: float
+    depth_agreement: float
+    width_agreement: float
+    height_agreement: float
+    confidence: float
+    plausible: bool
+    split: bool
+    reason: str = ''
+
+
+def _interval_iou(a0: float, a1: float, b0: float, b1: float) -> float:
+    inter = max(0.0, min(a1, b1) - max(a0, b0))
+    union = max(a1, b1) - min(a0, b0)
+    return inter / union if union > 0 else 0.0
+
+
+def cut_to_box(mask: np.ndarray, lo: float, hi: float, axis: int, growth: float,
+               closeness: float) -> bool:
+    """Cut ``mask`` (in place) where it extends beyond [lo, hi) (cell units along ``axis``: 1 =
+    columns, 0 = rows) by more than ``growth`` cells: at the weakest line (fewest mask cells)
+    within ``growth`` of the box edge, ties broken towards the edge by ``closeness`` (cost per
+    box length of distance). Returns True if it cut."""
+    profile = mask.sum(axis=1 - axis).astype(np.float64)
+    idx = np.flatnonzero(profile)
+    if idx.size == 0:
+        return False
+    length = max(hi - lo, 1.0)
+    inside = profile[max(int(lo), 0):max(int(math.ceil(hi)), int(lo) + 1)]
+    scale = max(float(np.median(inside)) if inside.size else 1.0, 1.0)
+    cut = False
+    for edge, sign in ((hi, 1), (lo, -1)):
+        beyond = (idx[-1] + 1 - edge) if sign > 0 else (edge - idx[0])
+        if beyond <= growth:
+            continue
+        a = int(max(math.floor(edge - growth), 0))
+        b = int(min(math.ceil(edge + growth), len(profile) - 1))
+        k = np.arange(a, b + 1)
+        cost = profile[k] / scale + closeness * np.abs(k - edge) / length
+        c = int(k[np.argmin(cost)])
+        sl = [slice(None), slice(None)]
+        sl[axis] = slice(c, None) if sign > 0 else slice(0, c + 1)
+        mask[tuple(sl)] = False
+        cut = True
+    return cut
+
+
+class DepthSegmenter:
+    """Segments the target from the depth image (see the module doc); parameters in
+    ``segmentation.*``. Stateless: the tracker passes the prediction, depth model and floor."""
+
+    def __init__(self, params=None):
+        params = _params_or_default(params)
+        p = params.segmentation
+        self.roi_margin = float(p.roi_margin)
+        self.work_pixels = int(p.work_pixels)
+        self.band_std = float(p.band_std)
+        self.band_min = float(p.band_min)
+        self.jump_relative = float(p.jump_relative)
+        self.jump_min = float(p.jump_min)
+        self.floor_margin = float(p.floor_margin)
+        self.growth = float(p.growth)
+        self.cut_closeness = float(p.cut_closeness)
+        self.min_std = float(p.min_std)
+        self.min_confidence = float(p.min_confidence)
+        self.min_fill = float(p.min_fill)
+        self.blend_weight = float(p.blend_weight)
+        self.depth_min = float(params.occlusion.depth_min)
+        self.depth_max = float(params.occlusion.depth_max)
+        if self.work_pixels < 100 or self.roi_margin < 0 or not 0 <= self.blend_weight <= 1:
+            raise InputError('segmentation: need work_pixels >= 100, roi_margin >= 0 and '
+                             f'0 <= blend_weight <= 1; got {self.work_pixels}, '
+                             f'{self.roi_margin}, {self.blend_weight}')
+
+    def _none(self, origin, step, reason: str) -> Segment:
+        nan = float('nan')
+        return Segment(None, origin, step, None, nan, 0.0, 0.0, 0.0, 0.0, False, False, reason)
+
+    def segment(self, depth_m: np.ndarray, intrinsics: Intrinsics, box,
+                target_depth: float, target_std: float,
+                floor: Optional[FloorPlane] = None, reference=None) -> Segment:
+        """The target's connected depth region around ``box`` (the predicted / filter box).
+
+        target_depth, target_std (m): the depth model (NaN std: band_min alone).
+        floor: the floor plane (None: no floor removal). reference: the box the extent should
+        agree with (the previous reported box; default ``box``).
+        """
+        if not isinstance(depth_m, np.ndarray) or depth_m.ndim != 2 or depth_m.size == 0:
+            raise InputError('depth must be a non-empty H x W array in metres')
+        x, y, w, h = (float(v) for v in box)
+        if not all(map(math.isfinite, (x, y, w, h))) or w <= 0 or h <= 0:
+            raise InputError(f'box {box!r} must be finite with positive width and height')
+        H, W = depth_m.shape
+        mx, my = self.roi_margin * w, self.roi_margin * h
+        x0, y0 = max(0, int(math.floor(x - mx))), max(0, int(math.floor(y - my)))
+        x1, y1 = min(W, int(math.ceil(x + w + mx))), min(H, int(math.ceil(y + h + my)))
+        if x1 - x0 < 2 or y1 - y0 < 2:
+            return self._none((x0, y0), 1, 'outside the image')
+        step = max(1, int(math.ceil(math.sqrt((x1 - x0) * (y1 - y0) / self.work_pixels))))
+        if not math.isfinite(target_depth):
+            return self._none((x0, y0), step, 'no target depth')
+        z = np.asarray(depth_m[y0:y1:step, x0:x1:step], np.float32)
+        with np.errstate(invalid='ignore'):
+            valid = np.isfinite(z) & (z >= self.depth_min) & (z <= self.depth_max)
+        z = np.where(valid, z, np.float32(0))
+        # Structured-light holes along edges (also inside the target: an arm in front of the
+        # torso) would cut the region: small holes take their farthest valid neighbour.
+        holes = ~valid
+        z = np.where(holes, cv2.dilate(z, np.ones((5, 5), np.uint8)), z)
+        valid = z > 0
+        std = target_std if math.isfinite(target_std) else 0.0
+        band = max(self.band_std * std, self.band_min)
+        candidate = valid & (np.abs(z - np.float32(target_depth)) <= band)
+        # Depth discontinuities: a 4-neighbour farther than the jump breaks the region.
+        jump = np.maximum(self.jump_relative * z, self.jump_min).astype(np.float32)
+        edge = np.zeros(z.shape, bool)
+        dx = np.abs(np.diff(z, axis=1)) > jump[:, 1:]
+        dy = np.abs(np.diff(z, axis=0)) > jump[1:, :]
+        edge[:, 1:] |= dx
+        edge[:, :-1] |= dx
+        edge[1:, :] |= dy
+        edge[:-1, :] |= dy
+        if floor is not None:
+            # Height above the floor from a median-filtered depth (noise would eat the feet).
+            smooth = cv2.medianBlur(z, 5)
+            K = intrinsics.crop_resize(x0, y0, 1.0 / step)
+            height = -smooth * _ray_dot(z.shape, K, floor.gravity) - np.float32(floor.height)
+            candidate &= ~((smooth > 0) & (height < self.floor_margin))
+        core = (candidate & ~edge).astype(np.uint8)
+        n, labels = cv2.connectedComponents(core, connectivity=4)
+        # The component with the most cells inside the predicted box is the target.
+        bx0, by0 = (x - x0) / step, (y - y0) / step
+        bx1, by1 = bx0 + w / step, by0 + h / step
+        inner = labels[max(int(by0), 0):int(math.ceil(by1)), max(int(bx0), 0):int(math.ceil(bx1))]
+        counts = np.bincount(inner.ravel(), minlength=n)
+        counts[0] = 0
+        if n < 2 or counts.max() == 0:
+            return self._none((x0, y0), step, 'no region at the target depth')
+        mask = labels == int(np.argmax(counts))
+        split = cut_to_box(mask, bx0, bx1, 1, self.growth * w / step, self.cut_closeness)
+        split |= cut_to_box(mask, by0, by1, 0, self.growth * h / step, self.cut_closeness)
+        # Give back the ring of edge cells the discontinuity test took off (and holes there).
+        ring = cv2.dilate(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+        mask |= ring & ((edge & candidate) | holes)
+        if np.count_nonzero(mask) < self.min_fill * (w / step) * (h / step):
+            return self._none((x0, y0), step, 'region too small')
+        rows = np.flatnonzero(mask.any(axis=1))
+        cols = np.flatnonzero(mask.any(axis=0))
+        sx0, sx1 = x0 + cols[0] * step, min(x0 + (cols[-1] + 1) * step, x1)
+        sy0, sy1 = y0 + rows[0] * step, min(y0 + (rows[-1] + 1) * step, y1)
+        if floor is not None:
+            sy1 = self._floor_contact(z, mask, rows[-1], x0, y0, step, intrinsics, floor, sy1, H)
+        seg_box = (float(sx0), float(sy0), float(sx1 - sx0), float(sy1 - sy0))
+        measured = mask & ~holes
+        d = float(np.median(z[measured])) if measured.any() else float('nan')
+        s = max(std, self.min_std)
+        a_d = math.exp(-0.5 * ((d - target_depth) / s) ** 2) if math.isfinite(d) else 0.0
+        rx, ry, rw, rh = (float(v) for v in (reference if reference is not None else box))
+        a_w = _interval_iou(sx0, sx1, rx, rx + rw)
+        a_h = _interval_iou(sy0, sy1, ry, ry + rh)
+        conf = a_d * math.sqrt(a_w * a_h)
+        plausible = conf >= self.min_confidence
+        return Segment(mask, (x0, y0), step, seg_box, d, a_d, a_w, a_h, conf, plausible, split,
+                       '' if plausible else 'disagrees with the depth model or the box')
+
+    def _floor_contact(self, z, mask, last_row, x0, y0, step, intrinsics, floor, bottom, H):
+        """Box bottom moved down over what the floor test removed: a target standing on the
+        floor loses its lowest floor_margin, so its lowest cells, if they are within
+        2 x floor_margin of the floor, are lowered by up to floor_margin and projected."""
+        cols = np.flatnonzero(mask[last_row] & (z[last_row] > 0))
+        if cols.size == 0:
+            return bottom
+        u = x0 + cols * step          # the cells are the full-frame pixels sampled
+        v = y0 + last_row * step
+        d = z[last_row, cols].astype(np.float64)
+        P = np.stack([(u - intrinsics.cx) / intrinsics.fx * d,
+                      np.full_like(d, (v - intrinsics.cy) / intrinsics.fy) * d, d], axis=1)
+        g = floor.gravity
+        above = -(P @ g) - floor.height
+        if float(np.median(above)) > 2 * self.floor_margin:
+            return bottom
+        low = P + np.clip(above, 0.0, self.floor_margin)[:, None] * g[None, :]
+        v_floor = intrinsics.fy * low[:, 1] / low[:, 2] + intrinsics.cy
+        return min(max(bottom, float(np.median(v_floor)) + 0.5), float(H))
+
+    def blend(self, filter_box, segment: Segment) -> Box:
+        """Reported box: each of the x and y intervals is the filter's moved towards the
+        segment's by blend_weight x depth agreement x that interval's agreement; the filter box
+        itself when the segment is implausible or missing."""
+        fx, fy, fw, fh = (float(v) for v in filter_box)
+        if segment.box is None or not segment.plausible:
+            return fx, fy, fw, fh
+        sx, sy, sw, sh = segment.box
+        aw = self.blend_weight * segment.depth_agreement * segment.width_agreement
+        ah = self.blend_weight * segment.depth_agreement * segment.height_agreement
+        x0 = (1 - aw) * fx + aw * sx
+        x1 = (1 - aw) * (fx + fw) + aw * (sx + sw)
+        y0 = (1 - ah) * fy + ah * sy
+        y1 = (1 - ah) * (fy + fh) + ah * (sy + sh)
+        return x0, y0, x1 - x0, y1 - y0
