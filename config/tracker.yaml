@@ -124,7 +124,7 @@
     # predicted box, bounded by depth jumps, the floor plane and the image border.
     segmentation:
       roi_margin: 0.5            # the region searched: the predicted box grown by this fraction of its size on each side
-      work_pixels: 40000         # the region is subsampled (nearest, integer step) to about this many cells (cost)
+      work_pixels: 25000         # the region is subsampled (nearest, integer step) to about this many cells (cost: ~3 ms at 640x480 for a person)
       band_std: 4.0              # depth band around the model depth: +- max(this x model std, band_min)
       band_min: 1.0              # m: floor of that band (a standing person seen by a camera pitched 30 deg spans 1.75 m x sin 30 deg in camera z, plus its stride)
       jump_relative: 0.06        # a depth step between neighbour cells above this x z breaks the region

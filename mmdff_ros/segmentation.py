@@ -222,15 +222,10 @@ class DepthSegmenter:
         std = target_std if math.isfinite(target_std) else 0.0
         band = max(self.band_std * std, self.band_min)
         candidate = valid & (np.abs(z - np.float32(target_depth)) <= band)
-        # Depth discontinuities: a 4-neighbour farther than the jump breaks the region.
-        jump = np.maximum(self.jump_relative * z, self.jump_min).astype(np.float32)
-        edge = np.zeros(z.shape, bool)
-        dx = np.abs(np.diff(z, axis=1)) > jump[:, 1:]
-        dy = np.abs(np.diff(z, axis=0)) > jump[1:, :]
-        edge[:, 1:] |= dx
-        edge[:, :-1] |= dx
-        edge[1:, :] |= dy
-        edge[:-1, :] |= dy
+        # Depth discontinuities: the depth range over the 4-neighbourhood exceeds the jump.
+        cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+        spread = cv2.dilate(z, cross) - cv2.erode(z, cross)
+        edge = spread > np.maximum(np.float32(self.jump_relative) * z, np.float32(self.jump_min))
         if floor is not None:
             # Height above the floor from a median-filtered depth (noise would eat the feet).
             smooth = cv2.medianBlur(z, 5)
