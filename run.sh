@@ -8,6 +8,11 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 VENV="${MMDFF_VENV:-.venv}"
+# The venv's own pip decides how `pip install -e .` works: pip < 23.1 (Debian's python3.11 brings
+# 23.0.1) falls back to `setup.py develop`, which honours setup.cfg's [develop] script_dir (meant
+# for colcon) and puts no console script in $VENV/bin. A pinned pip makes it PEP 660 everywhere;
+# the commands below still run modules with `python -m`, so they never depend on where scripts went.
+PIP=pip==26.3.1
 
 setup() {
   if [ ! -x "$VENV/bin/python" ]; then
@@ -18,25 +23,23 @@ setup() {
   # Reinstall only when the requirements or the package metadata changed.
   local stamp="$VENV/.mmdff-installed"
   local want
-  want=$(cat requirements.txt setup.py setup.cfg package.xml | sha256sum | cut -d' ' -f1)
+  want=$( (echo "$PIP"; cat requirements.txt setup.py setup.cfg package.xml) | sha256sum | cut -d' ' -f1)
   if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+    "$VENV/bin/python" -m pip install -q "$PIP"
     "$VENV/bin/python" -m pip install -q -r requirements.txt
     "$VENV/bin/python" -m pip install -q --no-deps --no-build-isolation -e .
     echo "$want" > "$stamp"
   fi
-  "$VENV/bin/fetch_weights"
+  "$VENV/bin/python" -m mmdff_ros.features.weights
 }
 
 case "${1:-}" in
   setup) setup ;;
-  demo) setup; shift; exec "$VENV/bin/demo" "$@" ;;
+  demo) setup; shift; exec "$VENV/bin/python" -m mmdff_ros.ros.demo "$@" ;;
   test)
     setup
-    # Real RealSense frames for the HHA tests (Debian package; installed when we are root).
-    if [ ! -d /usr/share/visp-images-data ] && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-      (apt-get update -qq && apt-get install -y -qq visp-images-data) >/dev/null 2>&1 \
-        || echo "note: could not install visp-images-data; real-depth tests will be skipped"
-    fi
+    # Real RGB-D frames (Debian visp-images-data, unpacked into a cache; no root needed).
+    "$VENV/bin/python" test/visp.py
     shift; exec "$VENV/bin/python" -m pytest test "$@" ;;
   report)
     # docs/benchmark.md (benchmark_report --help for options). CSRT/KCF come from
@@ -44,9 +47,10 @@ case "${1:-}" in
     # they get their own light environment (no torch), never the runtime one.
     setup
     PEERS="${MMDFF_PEERS_VENV:-.venv-peers}"
-    peers_want=$(cat requirements.txt setup.py | sha256sum | cut -d' ' -f1)
+    peers_want=$( (echo "$PIP"; cat requirements.txt setup.py) | sha256sum | cut -d' ' -f1)
     if [ "$(cat "$PEERS/.mmdff-installed" 2>/dev/null)" != "$peers_want" ]; then
       [ -x "$PEERS/bin/python" ] || "$(command -v python3.11 || command -v python3)" -m venv "$PEERS"
+      "$PEERS/bin/python" -m pip install -q "$PIP"
       grep -E '^(numpy|PyYAML|tqdm|matplotlib|rosbags)==' requirements.txt > "$PEERS/requirements.txt"
       "$PEERS/bin/python" -m pip install -q -r "$PEERS/requirements.txt"
       "$PEERS/bin/python" -m pip install -q -e '.[peers]'   # + opencv-contrib-python-headless

@@ -1,4 +1,3 @@
-import importlib.util
 import json
 
 import numpy as np
@@ -131,8 +130,6 @@ def test_baselines_unavailable_or_tracking(seq_dir, tmp_path, capsys):
     assert summary['sequences']['translation']['success_rate'] > 0.8
 
 
-@pytest.mark.skipif(importlib.util.find_spec('mmdff_ros.tracker') is None,
-                    reason='mmdff_ros.tracker (lead) not there yet')
 def test_real_tracker_on_a_short_generated_sequence(tmp_path):
     seq_path = write_vot_rgbd(generate_sequence('translation', n_frames=10, size=(320, 240)), tmp_path / 'translation')
     params = E.build_params(device='cpu')

@@ -5,7 +5,6 @@ their own modules), so these tests check the CNN side: each output equals the st
 one region and one modality at a time with an independently loaded backbone, fused by eq. (1)-(2).
 """
 import functools
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -19,9 +18,9 @@ from mmdff_ros.features.streams import (FeatureConfigError, MMDFFFeatures, check
 from mmdff_ros.features.weights import fetch, load_backbone
 from mmdff_ros.frame import Frame, InputError, Intrinsics
 from mmdff_ros.params import load_params
+from visp import visp_path
 
-SOLVAY = Path('/usr/share/visp-images-data/ViSP-images/Solvay/'
-              'Solvay_conference_1927_Version2_640x440.png')
+SOLVAY = 'Solvay/Solvay_conference_1927_Version2_640x440.png'  # visp-images-data (test/visp.py)
 ALL = ['rgb', 'depth', 'correlated', 'motion']
 
 
@@ -71,9 +70,7 @@ class Forbidden:
 
 
 def frames():
-    if not SOLVAY.is_file():
-        pytest.skip('visp-images-data missing')
-    rgb = np.ascontiguousarray(cv2.imread(str(SOLVAY))[:, :, ::-1])
+    rgb = np.ascontiguousarray(cv2.imread(str(visp_path(SOLVAY)))[:, :, ::-1])
     h, w = rgb.shape[:2]
     ys, xs = np.mgrid[0:h, 0:w]
     depth = (1.5 + 0.002 * xs + 0.001 * ys).astype(np.float32)
@@ -227,8 +224,6 @@ def test_bad_inputs_raise_input_error():
 
 
 def test_real_hha_and_motion_end_to_end():
-    pytest.importorskip('mmdff_ros.features.hha')
-    pytest.importorskip('mmdff_ros.features.motion')
     prev, frame = frames()
     m = create_feature_model(load_params({'device': 'cpu'}))
     assert m.modalities == tuple(ALL)

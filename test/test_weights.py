@@ -5,7 +5,6 @@ are cached; otherwise ~70 MB from PyPI once).
 """
 import zipfile
 from dataclasses import replace
-from pathlib import Path
 
 import cv2
 import h5py
@@ -16,10 +15,10 @@ import torch
 from mmdff_ros.features import weights as W
 from mmdff_ros.features.sampling import sample_patch
 from mmdff_ros.params import load_params
+from visp import visp_path
 
-PHOTOS = Path('/usr/share/visp-images-data/ViSP-images')
-SOLVAY = PHOTOS / 'Solvay' / 'Solvay_conference_1927_Version2_640x440.png'
-KLIMT = PHOTOS / 'Klimt' / 'Klimt.png'
+SOLVAY = 'Solvay/Solvay_conference_1927_Version2_640x440.png'  # visp-images-data (test/visp.py)
+KLIMT = 'Klimt/Klimt.png'
 
 
 @pytest.fixture(scope='session')
@@ -30,10 +29,8 @@ def cache():
     return folder
 
 
-def read_rgb(path):
-    if not path.is_file():
-        pytest.skip(f'{path} missing (Debian package visp-images-data)')
-    return np.ascontiguousarray(cv2.imread(str(path))[:, :, ::-1])
+def read_rgb(name):
+    return np.ascontiguousarray(cv2.imread(str(visp_path(name)))[:, :, ::-1])
 
 
 # ------------------------------------------------------------------ checksums
