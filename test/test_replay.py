@@ -5,12 +5,14 @@ import subprocess
 import sys
 import threading
 import time
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PolygonStamped
 from rclpy.parameter import Parameter
@@ -18,6 +20,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
 
 from mmdff_ros.frame import Frame, Intrinsics, TRACKING, TrackResult
+from mmdff_ros.ros import replay
 from mmdff_ros.ros.node import TrackerNode
 from mmdff_ros.ros.replay import BagPlayer, message_class, parse_remaps, ReplayError
 from mmdff_ros.ros.seq2bag import write_bag
@@ -113,19 +116,68 @@ def test_replay_with_remap_clock_and_recorded_stamps(ros_context, ros_executor, 
     assert set(player.publishers) == {'/cam2/rgb', '/camera/depth/image_raw',
                                       '/camera/color/camera_info', '/clock'}
     listener = Listener(ros_context, '/cam2/rgb', '/camera/color/camera_info', RELIABLE)
-    t0 = time.monotonic()
     stats = _play(ros_executor, player, listener, '/cam2/rgb')
-    elapsed = time.monotonic() - t0
     want = [5 * 10**9 + round(i * 1e9 / RATE) for i in range(N)]
     assert stats.published == {'/cam2/rgb': N, '/camera/depth/image_raw': N,
                                '/camera/color/camera_info': N}
     assert listener.color == want  # recorded stamps, in order, none lost
     assert listener.info == want
-    # Recorded timing at --rate 2: the last frame cannot go out before (N-1)/30/2 s.
-    assert elapsed >= (N - 1) / RATE / 2.0
     # /clock: bag time, never backwards within one pass, reaching the last stamp.
     assert listener.clock and listener.clock == sorted(listener.clock)
     assert listener.clock[0] == want[0] and listener.clock[-1] == want[-1]
+
+
+class FakeClock:
+    """The player's monotonic clock; it only moves when the player waits (``Stop.wait``)."""
+
+    def __init__(self, now=1000.0):
+        self.now = now
+        self.monotonic = lambda: self.now
+
+
+class Stop(threading.Event):
+    """A stop event whose wait(timeout) advances the fake clock instead of sleeping."""
+
+    def __init__(self, clock):
+        super().__init__()
+        self.clock = clock
+
+    def wait(self, timeout=None):
+        self.clock.now += timeout
+        return self.is_set()
+
+
+@pytest.mark.parametrize('rate', [0.5, 2.0])
+def test_rate_paces_messages_and_clock_on_a_fake_clock(ros_context, bag, rate, monkeypatch):
+    """Each message goes out at (recorded time - first) / rate after the start, /clock runs at
+    rate x wall time between messages, ticking at --clock-rate (no wall-clock sleeps)."""
+    path, _ = bag
+    clock = FakeClock()
+    monkeypatch.setattr(replay, 'time', SimpleNamespace(monotonic=clock.monotonic))
+    player = BagPlayer(Node('replay', context=ros_context), path, rate=rate, clock_rate=100.0)
+    sent = []  # (output topic, fake time, message)
+    for topic, pub in player.publishers.items():
+        def record(msg, topic=topic, publish=pub.publish):
+            sent.append((topic, clock.now, msg))
+            publish(msg)
+        pub.publish = record
+    start = clock.now
+    stats = player.play(Stop(clock))
+    assert stats.total == 3 * N and stats.max_late_s == 0.0
+    data = [(t, deserialize_message(m, Image if 'image' in topic else CameraInfo).header.stamp)
+            for topic, t, m in sent if topic != '/clock']
+    assert len(data) == 3 * N
+    for t, stamp in data:
+        bag_s = stamp.sec + stamp.nanosec * 1e-9 - 5.0  # recorded at the stamp, from 5 s
+        assert t - start == pytest.approx(bag_s / rate, abs=1e-9)
+    assert clock.now - start == pytest.approx((N - 1) / RATE / rate, abs=1e-9)
+    ticks = [(t, m.clock.sec * 10**9 + m.clock.nanosec) for topic, t, m in sent
+             if topic == '/clock']
+    for t, bag_ns in ticks:  # bag time = first stamp + rate x elapsed wall time
+        assert bag_ns == pytest.approx(5e9 + (t - start) * rate * 1e9, abs=2)
+    gaps = np.diff([t for t, _ in ticks])
+    assert ticks[-1][1] == 5 * 10**9 + round((N - 1) * 1e9 / RATE)
+    assert gaps.max() <= 0.01 + 1e-9 and len(ticks) >= (N - 1) / RATE / rate / 0.01
 
 
 def test_start_offset_and_topic_selection(ros_context, ros_executor, bag):
