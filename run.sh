@@ -10,8 +10,8 @@ cd "$(dirname "$0")"
 VENV="${MMDFF_VENV:-.venv}"
 # The venv's own pip decides how `pip install -e .` works: pip < 23.1 (Debian's python3.11 brings
 # 23.0.1) falls back to `setup.py develop`, which honours setup.cfg's [develop] script_dir (meant
-# for colcon) and puts no console script in $VENV/bin. A pinned pip makes it PEP 660 everywhere;
-# the commands below still run modules with `python -m`, so they never depend on where scripts went.
+# for colcon) and puts no console script in $VENV/bin. A pinned pip makes it PEP 660 everywhere,
+# and the commands below run modules with `python -m`: they never depend on where scripts went.
 PIP=pip==26.3.1
 
 setup() {
@@ -23,7 +23,8 @@ setup() {
   # Reinstall only when the requirements or the package metadata changed.
   local stamp="$VENV/.mmdff-installed"
   local want
-  want=$( (echo "$PIP"; cat requirements.txt setup.py setup.cfg package.xml) | sha256sum | cut -d' ' -f1)
+  want=$( (echo "$PIP"; cat requirements.txt setup.py setup.cfg package.xml) | sha256sum)
+  want=${want%% *}
   if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
     "$VENV/bin/python" -m pip install -q "$PIP"
     "$VENV/bin/python" -m pip install -q -r requirements.txt

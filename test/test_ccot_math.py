@@ -1,11 +1,14 @@
 """C-COT building blocks against slow direct formulas."""
 import math
 
+import cv2
 import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
 
+from fakes import FakeFeatures
+from mmdff_ros.ccot.ccot import CCOT
 from mmdff_ros.ccot.cg import blocks_ip, ConjugateGradient
 from mmdff_ros.ccot.fourier import (frequencies, HalfSpectrum, inner_product,
                                     sample_fourier_series, shift_sample)
@@ -14,6 +17,8 @@ from mmdff_ros.ccot.label import gaussian_label
 from mmdff_ros.ccot.localization import optimize_scores, score_peaks
 from mmdff_ros.ccot.regularization import regularization_kernel, RegularizationOperator
 from mmdff_ros.ccot.sample_memory import SampleMemory
+from mmdff_ros.frame import Frame, Intrinsics
+from mmdff_ros.params import load_params
 
 
 pytestmark = pytest.mark.usefixtures('one_torch_thread')
@@ -254,3 +259,104 @@ def test_cg_matches_dense_solve():
     h_cg = ConjugateGradient(1.0).solve(apply_a, b, x0, [torch.ones(x.shape) for x in b], 300)
     for hc, hd in zip(h_cg, h_dense):
         np.testing.assert_allclose(hc.numpy(), hd.numpy(), atol=2e-3 * float(hd.abs().max()))
+
+
+class Small(FakeFeatures):
+    """The fake feature model with fewer channels: the dense system stays a few hundred wide."""
+
+    channels = (2, 3)
+
+
+def test_ccot_normal_equations_match_the_dense_system_of_eq_5_6():
+    """CCOT._lhs / _rhs (two blocks of different sizes and channels, a filled sample memory)
+    against the normal equations of eq. (5)/(6) built densely on the full spectra:
+    E(f) = sum_j alpha_j ||sum_b,d P_b (x_j^bd . f^bd) - y||^2 + sum_b,d ||w^ * f^bd||^2,
+    P_b placing block b's frequencies on block 1's centre ones, w^ * a full 2-D convolution;
+    then PCG on the class's own operator reaches the dense solution."""
+    p = load_params({'ccot.min_image_sample_size': 38 ** 2, 'ccot.max_image_sample_size': 42 ** 2,
+                     'ccot.n_samples': 3, 'ccot.learning_rate': 0.3}).ccot
+    rng = np.random.default_rng(11)
+    frames = [Frame(cv2.GaussianBlur(rng.integers(0, 256, (60, 80, 3), np.uint8), (0, 0), 2.0),
+                    np.full((60, 80), 2.0, np.float32), Intrinsics.default_for(80, 60))
+              for _ in range(5)]
+    tracker = CCOT(p, Small())
+    tracker.initialize(frames[0], (36, 26, 8, 8))
+    for prev, frame in zip(frames, frames[1:]):  # 4 more samples: one replaces the lowest weight
+        tracker.update(frame, prev)
+    sizes = tracker.filter_sz
+    assert len(sizes) == 2 and sizes[0] > sizes[1] and tracker.model.channels == (2, 3)
+    m = tracker.memory.used()
+    alpha = tracker.memory.weights[:m].numpy()
+    assert m == 3 and len(set(np.round(alpha, 9))) == 3
+    # Full spectra (m, C_b, N_b, N_b) of the stored samples and the label on block 1's grid.
+    xs = [full_from_half(x.permute(2, 1, 0).reshape(m, c, n, n // 2 + 1)).numpy()
+          .astype(np.complex128) for x, c, n in zip(tracker.memory.matrices(), (2, 3), sizes)]
+    y = full_from_half(tracker.yf[0]).numpy().astype(np.complex128).reshape(-1)
+    kernel = regularization_kernel(tracker.input_size, tuple(tracker.base_target_sz),
+                                   p.reg_window_edge, p.reg_window_min, p.reg_window_power,
+                                   p.reg_sparsity_threshold)
+    n1, (kh, kw) = sizes[0], kernel.shape
+    unknowns = [(b, d) for b, c in enumerate((2, 3)) for d in range(c)]
+    offsets = np.cumsum([0] + [sizes[b] ** 2 for b, _ in unknowns])
+    total = int(offsets[-1])
+
+    def place(b):  # P_b: block b's (N_b x N_b) frequencies -> block 1's centre ones
+        n, o = sizes[b], (n1 - sizes[b]) // 2
+        P = np.zeros((n1 * n1, n * n))
+        for i in range(n):
+            for j in range(n):
+                P[(i + o) * n1 + j + o, i * n + j] = 1.0
+        return P
+
+    def full_conv(n):  # W: f (n x n) -> w^ * f, full 2-D convolution ((n+kh-1) x (n+kw-1))
+        W = np.zeros(((n + kh - 1) * (n + kw - 1), n * n))
+        for i in range(n):
+            for j in range(n):
+                for a in range(kh):
+                    for c in range(kw):
+                        W[(i + a) * (n + kw - 1) + j + c, i * n + j] += kernel[a, c]
+        return W
+    places, convs = [place(b) for b in (0, 1)], [full_conv(n) for n in sizes]
+    lhs = np.zeros((total, total), complex)
+    rhs = np.zeros(total, complex)
+    for j in range(m):
+        A = np.zeros((n1 * n1, total), complex)
+        for u, (b, d) in enumerate(unknowns):
+            A[:, offsets[u]:offsets[u + 1]] = places[b] * xs[b][j, d].reshape(-1)
+        lhs += alpha[j] * A.conj().T @ A
+        rhs += alpha[j] * A.conj().T @ y
+    for u, (b, _) in enumerate(unknowns):
+        sl = slice(offsets[u], offsets[u + 1])
+        lhs[sl, sl] += convs[b].T @ convs[b]
+
+    def to_full(hf):
+        return np.concatenate([full_from_half(h).numpy().astype(complex).reshape(h.shape[0], -1)
+                               .reshape(-1) for h in hf])
+
+    def to_half(v):
+        out = []
+        for b, c in enumerate((2, 3)):
+            n = sizes[b]
+            start = offsets[unknowns.index((b, 0))]
+            f = v[start:start + c * n * n].reshape(c, n, n)
+            out.append(f[..., n // 2:])
+        return out
+
+    for got, want in zip(tracker._rhs(), to_half(rhs)):
+        np.testing.assert_allclose(got.numpy(), want, atol=1e-5 * np.abs(want).max())
+    # A random filter of real maps (Hermitian spectra, the only kind CG ever sees).
+    h = [HalfSpectrum(n, n)(torch.from_numpy(rng.standard_normal((c, n, n)).astype(np.float32)))
+         for c, n in zip((2, 3), sizes)]
+    for got, want in zip(tracker._lhs(h), to_half(lhs @ to_full(h))):
+        np.testing.assert_allclose(got.numpy(), want, atol=1e-4 * np.abs(want).max())
+    # The dense solution is Hermitian (a real filter) and PCG on _lhs / _rhs converges to it.
+    f = np.linalg.solve(lhs, rhs)
+    half = to_half(f)
+    np.testing.assert_allclose(to_full([torch.from_numpy(x) for x in half]), f,
+                               atol=1e-9 * np.abs(f).max())
+    x0 = [torch.zeros_like(x) for x in tracker.hf]
+    solved = ConjugateGradient(1.0).solve(tracker._lhs, tracker._rhs(), x0,
+                                          tracker._preconditioner(), 400)
+    for got, want in zip(solved, half):
+        np.testing.assert_allclose(got.numpy(), want, atol=2e-3 * np.abs(want).max())
+
