@@ -75,13 +75,13 @@ def test_setup_with_the_system_python_puts_the_console_scripts_in_the_venv(fresh
     rc, out = run_as(user, ['./run.sh', 'setup'], clone, env, SETUP_TIMEOUT_S)
     assert rc == 0, out[-3000:]
     venv = clone / '.venv'
+    assert len(SCRIPTS) >= 8, SCRIPTS
+    missing = [s for s in SCRIPTS if not os.access(venv / 'bin' / s, os.X_OK)]
+    assert not missing, f'console scripts missing from {venv}/bin: {missing}'
     rc, version = run_as(user, [str(venv / 'bin/python'), '-c',
                                 'import sys, pip; print(sys.base_prefix, pip.__version__)'],
                          clone, env, 60)
     assert rc == 0 and version.split() == ['/usr', PINNED_PIP], version
-    assert len(SCRIPTS) >= 8, SCRIPTS
-    missing = [s for s in SCRIPTS if not os.access(venv / 'bin' / s, os.X_OK)]
-    assert not missing, f'console scripts missing from {venv}/bin: {missing}'
     # The scripts run (as the user): fetch_weights finds the weights the set-up fetched.
     rc, out = run_as(user, [str(venv / 'bin/fetch_weights')], clone, env, 300)
     assert rc == 0, out
