@@ -342,8 +342,9 @@ def test_reset_and_reinit_start_the_real_tracker_afresh(camera):
     gives exactly the outputs of a new node started on that target: nothing of the previous
     target (C-COT sample memory and filter, depth model, velocity) carries over."""
     first = generate_sequence('translation', n_frames=24, size=(160, 120), seed=1)
-    second = generate_sequence('fast_motion', n_frames=24, size=(160, 120), seed=2)
-    a_frames, b_frames = first.frames[::3], second.frames[::3]
+    # The new target is hidden for two frames: re-detection searches along its velocity.
+    second = generate_sequence('full_occlusion', n_frames=16, size=(160, 120), seed=2)
+    a_frames, b_frames = first.frames[::3], second.frames
     b_box = [int(round(v)) for v in second.boxes[0]]
     k = second.frames[0].intrinsics
 
@@ -351,8 +352,8 @@ def test_reset_and_reinit_start_the_real_tracker_afresh(camera):
     fresh.camera_info(k, 160, 120)
     want = _track(fresh, b_frames, 10**12)
     fresh.close()
-    assert sum(b is not None and iou(b, g) > 0.5 for (b, _, _), g in
-               zip(want, second.boxes[::3])) >= 5  # a real track, not a degenerate one
+    visible = [(b, g) for (b, _, _), g in zip(want, second.boxes) if g is not None]
+    assert sum(b is not None and iou(b, g) > 0.5 for b, g in visible) >= 0.75 * len(visible)
 
     cam = camera(tracker_factory=None, node_name='reused',
                  initial_bbox=[int(round(v)) for v in first.boxes[0]])
