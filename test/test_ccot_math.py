@@ -359,4 +359,3 @@ def test_ccot_normal_equations_match_the_dense_system_of_eq_5_6():
                                           tracker._preconditioner(), 400)
     for got, want in zip(solved, half):
         np.testing.assert_allclose(got.numpy(), want, atol=2e-3 * np.abs(want).max())
-

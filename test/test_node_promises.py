@@ -16,10 +16,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.frame import Intrinsics, TRACKING
-from mmdff_ros.ros.image_conversion import image_to_numpy, intrinsics_to_camera_info
+from mmdff_ros.ros.image_conversion import image_to_numpy
 from mmdff_ros.ros.node import TrackerNode
-from test_node import (color_msg, depth_msg, Driver, H, header_ns, IdentityTracker, INTRINSICS,
-                       iou, make_header, polygon_box, status_values, synthetic_frame, W, WAIT)
+from test_node import (color_msg, depth_msg, Driver, H, Harness, header_ns, IdentityTracker,
+                       INTRINSICS, iou, polygon_box, status_values, synthetic_frame, W, WAIT)
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 REAL_WAIT = 120.0  # s: one frame of the real tracker on a busy 2-core machine, at worst
@@ -43,9 +43,11 @@ class Camera:
         ros_executor.add_node(self.driver)
         d = self.driver
         pubs = [d.pub_color, d.pub_depth, d.pub_info, d.pub_roi]
-        assert spin_until(lambda: all(p.get_subscription_count() > 0 for p in pubs)
-                          and all(s.get_publisher_count() > 0 for s in d.subscriptions),
-                          WAIT), 'discovery failed'
+
+        def matched():
+            return (all(p.get_subscription_count() > 0 for p in pubs) and
+                    all(s.get_publisher_count() > 0 for s in d.subscriptions))
+        assert spin_until(matched, WAIT), 'discovery failed'
         self.stamp = 1_000_000_000_000
 
     def close(self):
@@ -100,13 +102,7 @@ class Camera:
         self.driver.send_roi(box)
         self.diagnostics(lambda v: int(v['init_roi_total']) > before)
 
-    def reset(self):
-        from std_srvs.srv import Trigger
-        client = self.driver.reset_client
-        assert self.spin_until(client.service_is_ready, WAIT)
-        future = client.call_async(Trigger.Request())
-        assert self.spin_until(future.done, WAIT)
-        return future.result()
+    reset = Harness.reset  # the ~/reset service call (uses only driver and spin_until)
 
 
 def values(status):
