@@ -17,7 +17,8 @@ import tempfile
 import numpy as np
 
 PACKAGE = 'visp-images-data'
-SYSTEM = Path('/usr/share/visp-images-data')
+DATA = Path('usr/share/visp-images-data')  # the package's data folder, relative to /
+SYSTEM = '/' / DATA
 SR300_DEPTH_SCALE = 0.000124986647  # m per unit (ViSP testGenericTrackerDepth.cpp, "SR300")
 HOW = (f'the tests need the Debian package {PACKAGE}: run `python test/visp.py` (apt-get '
        f'download + dpkg -x into the cache, no root needed; ./run.sh test does it) or '
@@ -34,7 +35,7 @@ def data_root() -> Path:
     """The package's data folder: installed, else unpacked in the cache (may not exist)."""
     if (SYSTEM / 'ViSP-images').is_dir():
         return SYSTEM
-    return cache_root() / SYSTEM.relative_to('/')
+    return cache_root() / DATA
 
 
 def visp_path(relative: str) -> Path:
@@ -48,7 +49,7 @@ def visp_path(relative: str) -> Path:
 
 def fetch(dest: Path) -> Path:
     """``apt-get download`` the package and ``dpkg -x`` it into ``dest`` (no root needed)."""
-    target = dest / SYSTEM.relative_to('/')
+    target = dest / DATA
     if (target / 'ViSP-images').is_dir():
         return target
     dest.mkdir(parents=True, exist_ok=True)
