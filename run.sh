@@ -39,8 +39,9 @@ case "${1:-}" in
   demo) setup; shift; exec "$VENV/bin/python" -m mmdff_ros.ros.demo "$@" ;;
   test)
     setup
-    # Real RGB-D frames (Debian visp-images-data, unpacked into a cache; no root needed).
-    "$VENV/bin/python" test/visp.py
+    # Real RGB-D frames (Debian visp-images-data, unpacked into a cache; no root needed). When
+    # they cannot be had, the tests that need them fail and say so; the others still run.
+    "$VENV/bin/python" test/visp.py || true
     shift; exec "$VENV/bin/python" -m pytest test "$@" ;;
   report)
     # docs/benchmark.md (benchmark_report --help for options). CSRT/KCF come from
