@@ -6,10 +6,12 @@
 /**:
   ros__parameters:
     # ---------------------------------------------------------------- node (ROS plumbing)
+    image_transport: raw         # colour input: raw (sensor_msgs/Image on color/image_raw) | compressed (CompressedImage on <remapped color/image_raw>/compressed, JPEG/PNG)
+    depth_image_transport: raw   # depth input: raw (Image on depth/image_raw) | compressedDepth (CompressedImage on <remapped depth/image_raw>/compressedDepth, PNG or RVL)
     reliable_qos: false          # inputs: RELIABLE instead of sensor-data (BEST_EFFORT) QoS
     queue_size: 10               # ApproximateTime: queue length per input topic
     slop: 0.02                   # ApproximateTime: max colour/depth stamp difference (s)
-    initial_bbox: [0, 0, 0, 0]   # [x, y, w, h] colour px, top-left corner; w or h = 0: wait for ~/init_roi
+    initial_bbox: [0, 0, 0, 0]   # [x, y, w, h] colour px, top-left corner, for the first frame (and after a stamp jump); w or h = 0: wait for ~/init_roi (use it to give a box while running)
     debug_image: true            # allow ~/debug_image (computed only while someone subscribes)
     diagnostics_period: 1.0      # s between /diagnostics messages
     log_throttle: 5.0            # s between repeated log lines about the same bad input

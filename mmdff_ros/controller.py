@@ -6,6 +6,9 @@ any time and apply to the next frame :meth:`TrackingController.step` is given; p
 controller decides: reset if asked, initialise if a box is pending, else track, or stay idle
 (no target). A command bumps the epoch: a result computed while a newer command arrived is
 discarded, since the command already made it obsolete. It also gives the 3-D target point.
+
+New parameters (:meth:`TrackingController.update_params`, e.g. from ``ros2 param set``) are
+handed to the tracker between two frames by :func:`reconfigure`.
 """
 from __future__ import annotations
 
@@ -20,6 +23,7 @@ import warnings
 import numpy as np
 
 from .frame import Frame, IDLE, InputError, Intrinsics, TrackResult, validate_box
+from .params import Params
 
 # report(source, kind, detail, action): ProblemLog.report's signature
 Report = Callable[[str, str, str, str], Any]
@@ -48,6 +52,46 @@ def target_point(box, depth_m: float, intrinsics: Intrinsics) -> tuple[float, fl
     u, v = x + w / 2.0 - 0.5, y + h / 2.0 - 0.5
     return ((u - intrinsics.cx) * depth_m / intrinsics.fx,
             (v - intrinsics.cy) * depth_m / intrinsics.fy, float(depth_m))
+
+
+def _copy_settings(live, new, leaves: set[str]) -> None:
+    """Copy the settings of component ``new`` onto ``live`` (an attribute named after a
+    parameter, e.g. ``occluder_threshold``), then of the parts they hold (``depth_model``)."""
+    for name, value in vars(new).items():
+        if name in leaves:
+            setattr(live, name, value)
+        elif type(value).__module__.startswith('mmdff_ros.occlusion'):
+            part = getattr(live, name, None)
+            if type(part) is type(value) and hasattr(part, '__dict__'):
+                _copy_settings(part, value, leaves)
+
+
+def reconfigure(tracker, params: Params) -> Callable[[], None]:
+    """Check ``params`` for ``tracker`` now; return what applies them (call it between frames).
+
+    The seam between run-time parameters and a tracker. A tracker with
+    ``update_params(params)`` applies them itself (and may raise ValueError to refuse them).
+    Otherwise: ``tracker.params`` is replaced (the MMDFF tracker builds C-COT from it at each
+    initialisation and reads a few values from it per frame), and the ``occlusion`` handler's
+    settings, copied from the parameters when it was built, are replaced by those of a handler
+    built from ``params`` (its constructor validates them) while its state (depth model, score
+    history, state machine) is kept: each setting is an attribute named after its parameter.
+    Raises ValueError (from the components' checks) when ``params`` are unusable.
+    """
+    update = getattr(tracker, 'update_params', None)
+    if callable(update):
+        return lambda: update(params)
+    handler = getattr(tracker, 'occlusion', None)
+    fresh = type(handler)(params) if handler is not None else None
+
+    leaves = {name.rsplit('.', 1)[-1] for name in params.flat()}
+
+    def apply() -> None:
+        if hasattr(tracker, 'params'):
+            tracker.params = params
+        if handler is not None:
+            _copy_settings(handler, fresh, leaves)
+    return apply
 
 
 @dataclass
@@ -107,6 +151,7 @@ class TrackingController:
         self._request: Optional[_Request] = None
         self._epoch = 0
         self._image_size: Optional[tuple[int, int]] = None  # (width, height) of the last frame
+        self._reconfigure: Optional[Callable[[], None]] = None  # new parameters, not applied yet
 
     # ------------------------------------------------------------------ commands
     def request_init(self, box, source: str) -> bool:
@@ -124,6 +169,15 @@ class TrackingController:
     def request_reset(self, box=None, source: str = '') -> None:
         """Forget the target at the next frame; then initialise on ``box`` if one is given."""
         self._command(reset=True, request=None if box is None else _Request(box, source))
+
+    def update_params(self, params: Params) -> None:
+        """Give the tracker ``params`` before the next frame (any thread).
+
+        Raises ValueError at once when the tracker cannot use them (see :func:`reconfigure`).
+        """
+        apply = reconfigure(self.tracker, params)
+        with self._lock:
+            self._reconfigure = apply
 
     def _command(self, reset: bool, request: Optional[_Request]) -> None:
         with self._lock:
@@ -152,6 +206,9 @@ class TrackingController:
             reset, self._reset = self._reset, False
             request, self._request = self._request, None
             epoch = self._epoch
+            apply, self._reconfigure = self._reconfigure, None
+        if apply is not None:
+            apply()
         self._image_size = (frame.width, frame.height)
         if reset:
             self.tracker.reset()

@@ -6,6 +6,8 @@ default changed in the YAML changes everywhere. Overrides are flat dotted names
 """
 from __future__ import annotations
 
+from fnmatch import fnmatchcase
+import math
 import re
 import sys
 from pathlib import Path
@@ -18,6 +20,53 @@ PACKAGE = 'mmdff_ros'
 
 class ParamError(ValueError):
     """An unknown parameter name or a value of the wrong type."""
+
+
+# When a changed value takes effect in the running node (fnmatch patterns; first match wins).
+# RESTART: what start-up builds from it (subscriptions, transports, QoS, the worker thread, the
+# feature model and its weights, the score history's length) cannot change later, so ROS
+# declares these read-only. NEXT_INIT: C-COT is built from ccot.* at each (re-)initialisation.
+# Every other parameter applies from the next frame.
+RESTART = ('image_transport', 'depth_image_transport', 'reliable_qos', 'queue_size',
+           'initial_bbox', 'worker_niceness', 'device', 'num_threads', 'features.*',
+           'occlusion.score_window')
+NEXT_INIT = ('ccot.*',)
+# Numbers that may be negative; every other number must be >= 0 (finite).
+SIGNED = ('ccot.interpolation_bicubic_a', 'features.hha_gravity_prior_pitch')
+
+
+def applies(name: str) -> str:
+    """When a new value of parameter ``name`` takes effect: restart, next init or next frame."""
+    if any(fnmatchcase(name, pattern) for pattern in RESTART):
+        return 'restart'
+    if any(fnmatchcase(name, pattern) for pattern in NEXT_INIT):
+        return 'next init'
+    return 'next frame'
+
+
+def check_ranges(params: 'Params') -> None:
+    """Reject values no component can use (ParamError naming the parameter).
+
+    Numbers must be finite and >= 0 (except SIGNED); fractions, smoothing weights and the
+    learning rate lie in [0, 1]; ratios, spacings and factors that divide must be > 0.
+    """
+    for name, value in params.flat().items():
+        values = value if isinstance(value, list) else [value]
+        for v in values:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                continue
+            if not math.isfinite(v):
+                raise ParamError(f'{name} must be finite, got {v!r}')
+            if v < 0 and name not in SIGNED:
+                raise ParamError(f'{name} must be >= 0, got {v!r}')
+            leaf = name.rsplit('.', 1)[-1]
+            if (leaf.endswith(('_fraction', 'smoothing')) or leaf == 'learning_rate') and v > 1:
+                raise ParamError(f'{name} is a fraction: it must lie in [0, 1], got {v!r}')
+            if leaf in ('tile_spacing', 'scale_step', 'min_factor', 'max_factor') and v <= 0:
+                raise ParamError(f'{name} must be > 0, got {v!r}')
+    scale = params.flat()
+    if scale.get('depth_scale.min_factor', 0) > scale.get('depth_scale.max_factor', math.inf):
+        raise ParamError('depth_scale.min_factor must not exceed depth_scale.max_factor')
 
 
 def default_config_path() -> Path:

@@ -1,13 +1,17 @@
 """Print the markdown table of every parameter of config/tracker.yaml (for the README)."""
-from mmdff_ros.params import load_params, parameter_descriptions
+from mmdff_ros.params import applies, load_params, parameter_descriptions
+
+# mmdff_ros.params.applies -> the README's wording
+CHANGE = {'restart': 'read-only', 'next init': 'next init', 'next frame': 'next frame'}
 
 
 def params_table() -> str:
     docs = parameter_descriptions()
-    rows = ['| parameter | default | meaning |', '|---|---|---|']
+    rows = ['| parameter | default | change at run time | meaning |', '|---|---|---|---|']
     for name, value in load_params().flat().items():
         shown = ('`' + repr(value) + '`') if value != '' else "`''`"
-        rows.append(f'| `{name}` | {shown} | {docs.get(name, "").replace("|", "/")} |')
+        rows.append(f'| `{name}` | {shown} | {CHANGE[applies(name)]} | '
+                    f'{docs.get(name, "").replace("|", "/")} |')
     return '\n'.join(rows)
 
 

@@ -43,3 +43,12 @@ def use_built_interfaces(install: Path = INSTALL) -> list[str]:
         for name in _LIBRARIES:
             ctypes.CDLL(str(lib / f'lib{package}__{name}.so'), mode=ctypes.RTLD_GLOBAL)
     return packages
+
+
+def require(package: str) -> None:
+    """Fail (not skip) the calling test module when ``package`` cannot be imported: the
+    test environment must have it (``./run.sh test`` builds it)."""
+    if importlib.util.find_spec(package) is None:
+        import pytest
+        pytest.fail(f'{package} is not importable: run scripts/build_test_interfaces.sh '
+                    '(./run.sh test does) to build the test interface packages', pytrace=False)

@@ -21,7 +21,8 @@ VISION_MSGS_4_1_1 = {
 def _built_hash(package, name):
     path = INSTALL / 'share' / package / 'msg' / f'{name}.json'
     if not path.is_file():
-        pytest.skip(f'{package} not built: run scripts/build_test_interfaces.sh')
+        pytest.fail(f'{package} not built: run scripts/build_test_interfaces.sh (./run.sh test '
+                    'does)', pytrace=False)
     hashes = json.loads(path.read_text())['type_hashes']
     return next(h['hash_string'] for h in hashes if h['type_name'] == f'{package}/msg/{name}')
 

@@ -11,8 +11,10 @@ from std_msgs.msg import Header
 from mmdff_ros.ros import detections
 from mmdff_ros.ros.detections import DetectionBuilder, hypothesis_score
 
-vision_msgs = pytest.importorskip(
-    'vision_msgs.msg', reason='vision_msgs not built: run scripts/build_test_interfaces.sh')
+from built_interfaces import require  # noqa: I100
+
+require('vision_msgs')
+from vision_msgs import msg as vision_msgs  # noqa: E402, I100
 
 
 def _header(sec=12, nanosec=345, frame_id='camera_color_optical_frame'):

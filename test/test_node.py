@@ -271,8 +271,11 @@ def test_every_yaml_parameter_is_declared_and_overrides_reach_the_tracker(harnes
     assert h.tracker.params.slop == 0.05 and h.tracker.params.ccot.search_area_scale == 3.5
     assert h.tracker.params.features.modalities == load_params().features.modalities
     assert h.node.sync.slop_ns == 50_000_000
+    queue = h.node.describe_parameter('queue_size')  # the yaml comment, and when it applies
+    assert queue.read_only and 'ApproximateTime' in queue.description
+    assert 'read-only: needs a restart' in queue.description
     slop = h.node.describe_parameter('slop')
-    assert slop.read_only and 'ApproximateTime' in slop.description  # the yaml comment
+    assert not slop.read_only and 'applies from the next frame' in slop.description
 
 
 def test_unknown_parameter_names_are_reported(harness):

@@ -48,3 +48,24 @@ def test_every_parameter_is_documented_in_the_yaml_and_the_readme():
     from params_table import params_table
     assert params_table() in (root / 'README.md').read_text(), \
         'README parameter table is stale: paste the output of scripts/params_table.py'
+
+
+def test_when_a_change_applies_and_range_checks():
+    from fnmatch import fnmatchcase
+    from mmdff_ros.params import applies, check_ranges, NEXT_INIT, RESTART, SIGNED
+    names = list(load_params().flat())
+    for pattern in RESTART + NEXT_INIT + SIGNED:  # no stale name
+        assert any(fnmatchcase(n, pattern) for n in names), pattern
+    assert applies('features.backbone') == applies('queue_size') == 'restart'
+    assert applies('ccot.learning_rate') == 'next init'
+    assert applies('occlusion.occluder_threshold') == applies('log_throttle') == 'next frame'
+    check_ranges(load_params())  # the defaults pass
+    check_ranges(load_params({'ccot.interpolation_bicubic_a': -0.5}))
+    for overrides, match in (({'occlusion.depth_max': -1.0}, 'depth_max must be >= 0'),
+                             ({'slop': float('nan')}, 'slop must be finite'),
+                             ({'ccot.learning_rate': 1.5}, r'must lie in \[0, 1\]'),
+                             ({'occlusion.noise_model': [2.3, -1.0, 0.0]}, 'must be >= 0'),
+                             ({'redetection.tile_spacing': 0.0}, 'must be > 0'),
+                             ({'depth_scale.min_factor': 6.0}, 'must not exceed')):
+        with pytest.raises(ParamError, match=match):
+            check_ranges(load_params(overrides))

@@ -1,5 +1,4 @@
 """replay on a camera-like recording: /tf_static, compressed images, a type not installed here."""
-import importlib.util
 import time
 from types import SimpleNamespace
 
@@ -16,12 +15,13 @@ from sensor_msgs.msg import CompressedImage
 from mmdff_ros.compressed import (compressed_depth_to_metres, compressed_to_rgb,
                                   depth_to_compressed_depth, rgb_to_compressed)
 from mmdff_ros.ros.replay import BagPlayer, publisher_qos, ReplayError
+from built_interfaces import require  # noqa: I100
 from test_replay import _play
 
+require('tf2_msgs')  # a camera recording's /tf_static: the test environment must have it
 N = 4
 COLOR = '/camera/color/image_raw/compressed'
 DEPTH = '/camera/depth/image_raw/compressedDepth'
-HAVE_TF2 = importlib.util.find_spec('tf2_msgs') is not None
 _ZERO = QosTime(0, 0)
 
 
@@ -83,11 +83,8 @@ def bag(tmp_path):
 
 def test_unknown_types_are_skipped_with_one_warning(ros_context, bag, capfd):
     player = BagPlayer(Node('replay', context=ros_context), bag, clock=False)
-    expected = {'/odd': 'unknown_msgs/msg/Thing'}
-    if not HAVE_TF2:
-        expected['/tf_static'] = 'tf2_msgs/msg/TFMessage'
-    assert player.skipped == expected
-    assert set(player.publishers) == {COLOR, DEPTH} | ({'/tf_static'} if HAVE_TF2 else set())
+    assert player.skipped == {'/odd': 'unknown_msgs/msg/Thing'}
+    assert set(player.publishers) == {COLOR, DEPTH, '/tf_static'}
     err = capfd.readouterr().err
     assert err.count('skipping topics whose message type is not installed') == 1
     assert '/odd (unknown_msgs/msg/Thing)' in err
@@ -103,7 +100,7 @@ def test_bare_mcap_file_is_accepted(ros_context, bag, tmp_path):
     player = BagPlayer(Node('b', context=ros_context), lone, clock=False)
     assert player.bag == lone and {COLOR, DEPTH} <= set(player.publishers)
     assert player.start_ns == folder.start_ns == 10**9  # the first /tf_static message
-    assert sum(1 for _ in player._messages()) == 2 * N + (2 if HAVE_TF2 else 0)
+    assert sum(1 for _ in player._messages()) == 2 * N + 2
     with pytest.raises(ReplayError, match='not a rosbag2 recording'):
         BagPlayer(Node('c', context=ros_context), tmp_path / 'nothing.txt')
 
@@ -118,10 +115,9 @@ def test_qos_recorded_re_offers_durability_and_tf_static_is_latched(ros_context,
             assert color.reliability == ReliabilityPolicy.RELIABLE
         else:
             assert color.durability == DurabilityPolicy.VOLATILE
-        if HAVE_TF2:
-            tf = player.publishers['/tf_static'].qos_profile
-            assert tf.durability == DurabilityPolicy.TRANSIENT_LOCAL, mode
-            assert tf.reliability == ReliabilityPolicy.RELIABLE and tf.depth == 2, mode
+        tf = player.publishers['/tf_static'].qos_profile
+        assert tf.durability == DurabilityPolicy.TRANSIENT_LOCAL, mode
+        assert tf.reliability == ReliabilityPolicy.RELIABLE and tf.depth == 2, mode
 
 
 def test_tf_static_qos_without_tf2_msgs_installed():
@@ -160,7 +156,6 @@ def test_compressed_topics_play_and_decode(ros_context, ros_executor, bag):
         assert compressed_depth_to_metres(d)[5, 5] == pytest.approx((1000 + i) / 1000.0)
 
 
-@pytest.mark.skipif(not HAVE_TF2, reason='tf2_msgs not built (scripts/build_test_interfaces.sh)')
 def test_a_late_tf_listener_gets_every_static_transform(ros_context, ros_executor, spin_until,
                                                         bag):
     from tf2_msgs.msg import TFMessage

@@ -3,8 +3,8 @@
 Callbacks keep each message with its stamp and feed the synchronizer; only the pair the worker
 takes is decoded (:func:`pair_to_frame`), so pairs dropped while the tracker is busy cost no
 pixel work. One decoder per input, each ``message -> numpy`` raising ImageConversionError with a
-problem kind: :func:`decode_color`, :func:`decode_depth` (another transport's decoder, e.g.
-compressed images, slots in beside them).
+problem kind: :func:`decode_color`, :func:`decode_depth`; each takes a raw sensor_msgs/Image or
+a CompressedImage (image_transport's compressed / compressedDepth, ``mmdff_ros.compressed``).
 """
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ import numpy as np
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import QoSPolicyKind
 
+from mmdff_ros.compressed import compressed_depth_to_metres, compressed_to_rgb
 from mmdff_ros.frame import Frame, InputError, Intrinsics
 from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
                                             depth_to_metres, ImageConversionError)
@@ -29,14 +30,19 @@ def stamp_ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
+def _compressed(msg) -> bool:
+    return hasattr(msg, 'format')  # CompressedImage; a raw Image has encoding, step instead
+
+
 def decode_color(msg) -> np.ndarray:
-    """Decode a colour Image to H x W x 3 uint8 RGB."""
-    return color_to_rgb(msg)
+    """Decode a colour Image or CompressedImage to H x W x 3 uint8 RGB."""
+    return compressed_to_rgb(msg) if _compressed(msg) else color_to_rgb(msg)
 
 
 def decode_depth(msg) -> np.ndarray:
-    """Decode a depth Image to H x W float32 metres (NaN invalid); one pixel must be valid."""
-    depth = depth_to_metres(msg)
+    """Decode a depth Image or compressedDepth CompressedImage to H x W float32 metres (NaN
+    invalid); one pixel must be valid."""
+    depth = compressed_depth_to_metres(msg) if _compressed(msg) else depth_to_metres(msg)
     if not np.isfinite(depth).any():
         raise ImageConversionError('every depth pixel is invalid (0, NaN or inf)', 'all_invalid')
     return depth
@@ -81,15 +87,19 @@ class Pair:
     synced_at: float  # time.perf_counter() when the pair was formed
 
 
-def pair_to_frame(pair: Pair, camera: Optional[CameraModel], report: Report) -> Optional[Frame]:
-    """Decode and check a pair; None (reported) when it is unusable."""
+def pair_to_frame(pair: Pair, camera: Optional[CameraModel], report: Report,
+                  topics: tuple[str, str] = (COLOR_TOPIC, DEPTH_TOPIC)) -> Optional[Frame]:
+    """Decode and check a pair; None (reported) when it is unusable.
+
+    ``topics``: the colour and depth topics as problem reports name them.
+    """
     if camera is None:
         report(INFO_TOPIC, 'missing', 'no valid camera_info received yet (is the driver'
                f"'s camera_info remapped to {INFO_TOPIC}?)", 'frame dropped')
         return None
     decoded = []
-    for topic, decode, msg in ((COLOR_TOPIC, decode_color, pair.color),
-                               (DEPTH_TOPIC, decode_depth, pair.depth)):
+    for topic, decode, msg in ((topics[0], decode_color, pair.color),
+                               (topics[1], decode_depth, pair.depth)):
         try:
             decoded.append(decode(msg))
         except ImageConversionError as exc:

@@ -2,8 +2,11 @@
 
 Topics (relative, remap per driver; see the README):
   in   color/image_raw (rgb8 | bgr8 | rgba8 | bgra8 | mono8), depth/image_raw (16UC1 mm or 32FC1 m,
-       registered to colour), color/camera_info (latest kept), ~/init_roi (RegionOfInterest)
-  out  ~/bbox (PolygonStamped), ~/target (PointStamped), ~/status (DiagnosticArray per frame),
+       registered to colour), color/camera_info (latest kept), ~/init_roi (RegionOfInterest);
+       with image_transport compressed / depth_image_transport compressedDepth, CompressedImage
+       on <remapped base name>/compressed and /compressedDepth (image_transport's names)
+  out  ~/detections (vision_msgs/Detection2DArray, when vision_msgs is installed), ~/bbox
+       (PolygonStamped, pixels), ~/target (PointStamped), ~/status (DiagnosticArray per frame),
        ~/debug_image (bgr8, only while subscribed), /diagnostics (every diagnostics_period s)
   srv  ~/reset (std_srvs/Trigger)
 
@@ -13,7 +16,9 @@ dropped and counted, never decoded), decodes it into a Frame (``ros.inputs``) an
 ``TrackingController``, which decides reset / initialise / track; the node publishes the outcome.
 The executor stays responsive when tracking is slower than the camera (the camera_calibration
 design). Every parameter of config/tracker.yaml is declared here; the tracker gets them through
-``mmdff_ros.params``.
+``mmdff_ros.params``. Parameters that need a restart (``params.RESTART``) are read-only; a
+change of any other (``ros2 param set``) is validated and handed to the controller, which
+gives it to the tracker before the next frame.
 """
 from __future__ import annotations
 
@@ -24,31 +29,41 @@ from typing import Any, Callable, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, Point32, PointStamped, PolygonStamped
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from sensor_msgs.msg import CameraInfo, CompressedImage, Image, RegionOfInterest
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 from mmdff_ros.controller import Step, TrackingController
-from mmdff_ros.params import load_params, parameter_descriptions, Params
+from mmdff_ros.params import (applies, check_ranges, load_params, parameter_descriptions,
+                              ParamError, Params)
+from mmdff_ros.ros import detections
 from mmdff_ros.ros.diagnostics import (frame_status, make_array, NodeStats, ProblemLog,
                                        summary_status)
 from mmdff_ros.ros.image_conversion import ImageConversionError, numpy_to_image
 from mmdff_ros.ros.inputs import CameraModel, input_events, Pair, pair_to_frame, stamp_ns
-from mmdff_ros.ros.topics import (BBOX_TOPIC, COLOR_TOPIC, DEBUG_TOPIC, DEPTH_TOPIC,
-                                  DIAGNOSTICS_TOPIC, INFO_TOPIC, RESET_SERVICE, ROI_TOPIC,
-                                  STATUS_TOPIC, TARGET_TOPIC)
+from mmdff_ros.ros.topics import (BBOX_TOPIC, COLOR_SUFFIX, COLOR_TOPIC, DEBUG_TOPIC,
+                                  DEPTH_SUFFIX, DEPTH_TOPIC, DETECTIONS_TOPIC, DIAGNOSTICS_TOPIC,
+                                  INFO_TOPIC, RESET_SERVICE, ROI_TOPIC, STATUS_TOPIC,
+                                  TARGET_TOPIC)
 from mmdff_ros.ros.worker import describe_exception, NewestWorker
 from mmdff_ros.sync import ApproximateTimeSync
 from mmdff_ros.viz import render_debug
 
-INPUTS = (COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC)
 OUTPUT_QOS = QoSProfile(depth=10)  # reliable: results must not be lost
+# image_transport parameter value -> (message type, suffix of the base topic name)
+COLOR_TRANSPORTS = {'raw': (Image, ''), 'compressed': (CompressedImage, COLOR_SUFFIX)}
+DEPTH_TRANSPORTS = {'raw': (Image, ''), 'compressedDepth': (CompressedImage, DEPTH_SUFFIX)}
+WHEN = {'restart': 'read-only: needs a restart', 'next init': 'writable at run time; applies '
+        'at the next (re-)initialisation', 'next frame': 'writable at run time; applies from '
+        'the next frame'}
 
 
 class NodeConfigError(ValueError):
@@ -65,14 +80,20 @@ def declare_all_parameters(node: Node) -> Params:
     defaults = load_params().flat()
     comments = parameter_descriptions()
     for name, value in defaults.items():
+        when = applies(name)
         descriptor = ParameterDescriptor(
-            description=comments.get(name, '') + ' (tracker.yaml; read once at start-up)',
-            read_only=True, dynamic_typing=isinstance(value, list) and not value)
+            description=f'{comments.get(name, "")} ({WHEN[when]})',
+            read_only=when == 'restart', dynamic_typing=isinstance(value, list) and not value)
         node.declare_parameter(name, value, descriptor)
     return load_params({name: _plain(node.get_parameter(name).value) for name in defaults})
 
 
 def _check_node_params(p: Params) -> None:
+    for name, choices in (('image_transport', COLOR_TRANSPORTS),
+                          ('depth_image_transport', DEPTH_TRANSPORTS)):
+        if p[name] not in choices:
+            raise NodeConfigError(f'{name} must be one of {" | ".join(choices)}, got '
+                                  f'{p[name]!r}')
     if p.queue_size < 1:
         raise NodeConfigError(f'queue_size must be >= 1, got {p.queue_size}')
     if not p.slop >= 0:
@@ -83,14 +104,20 @@ def _check_node_params(p: Params) -> None:
         raise NodeConfigError(f'log_throttle must be >= 0 s, got {p.log_throttle}')
     if len(p.initial_bbox) != 4:
         raise NodeConfigError(f'initial_bbox must be [x, y, w, h], got {p.initial_bbox}')
+    check_ranges(p)
 
 
-def _report_unknown_overrides(node: Node, p: Params, problems: ProblemLog) -> None:
-    """Report overrides of undeclared names: rclpy ignores them silently, hiding a typo."""
-    for name in sorted(set(getattr(node, '_parameter_overrides', {})) - set(p.flat())):
-        if name != 'use_sim_time' and not name.startswith('qos_overrides.'):
+def _report_unknown_overrides(node: Node, problems: ProblemLog) -> None:
+    """Report overrides of undeclared names: rclpy ignores them silently, hiding a typo.
+
+    Run once every interface exists: qos_overrides.<input topic>.subscription.* are declared
+    with the subscriptions (any other qos_overrides name is unknown).
+    """
+    for name in sorted(getattr(node, '_parameter_overrides', {})):
+        if not node.has_parameter(name):
             problems.report('parameters', 'unknown', f'{name!r} is not a parameter of this node '
-                            '(see config/tracker.yaml)', 'ignored')
+                            '(see config/tracker.yaml; qos_overrides exist for the input '
+                            'subscriptions only)', 'ignored')
 
 
 def box_corners(box) -> list[Point32]:
@@ -109,7 +136,6 @@ class TrackerNode(Node):
         self.params = p = declare_all_parameters(self)
         _check_node_params(p)
         self.problems = ProblemLog(self.get_logger().warning, p.log_throttle)
-        _report_unknown_overrides(self, p, self.problems)
         if tracker_factory is None:
             from mmdff_ros.tracker import MMDFFTracker as tracker_factory
         self.tracker = tracker_factory(p)
@@ -120,8 +146,21 @@ class TrackerNode(Node):
         self.model = f'{p.features.backbone} [{", ".join(p.features.modalities)}]'
         self.controller = TrackingController(self.tracker, self.problems.report,
                                              self.get_logger().info)
+        color_type, color_suffix = COLOR_TRANSPORTS[p.image_transport]
+        depth_type, depth_suffix = DEPTH_TRANSPORTS[p.depth_image_transport]
+        # (message type, topic as named in problem reports, topic subscribed to): the suffix
+        # goes after the remapped base name, as image_transport's subscribers do
+        self._inputs = [
+            (color_type, COLOR_TOPIC + color_suffix, self._transport_topic(COLOR_TOPIC,
+                                                                          color_suffix),
+             self._on_color),
+            (depth_type, DEPTH_TOPIC + depth_suffix, self._transport_topic(DEPTH_TOPIC,
+                                                                          depth_suffix),
+             self._on_depth),
+            (CameraInfo, INFO_TOPIC, INFO_TOPIC, self._on_camera_info)]
+        self._labels = (self._inputs[0][1], self._inputs[1][1])
         self.stats = NodeStats(['dropped_pairs', 'processed'] + [
-            f'lost {topic}' for topic in INPUTS])  # lost: reported missing by the middleware
+            f'lost {label}' for _, label, _, _ in self._inputs])  # lost: reported by the DDS
         self._camera: Optional[CameraModel] = None  # latest valid camera_info
         self._last_color_stamp: Optional[int] = None
         initial = self._initial_box()
@@ -129,7 +168,10 @@ class TrackerNode(Node):
             self.controller.request_init(initial, 'initial_bbox')
 
         self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair)
+        self._detections = detections.DetectionBuilder() if detections.AVAILABLE else None
         self._create_interfaces(p)
+        _report_unknown_overrides(self, self.problems)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self._worker = NewestWorker(
             self._process, lambda: self.stats.count('dropped_pairs'), self._on_worker_error,
             'mmdff_tracker', p.worker_niceness, lambda exc: self.problems.report(
@@ -137,28 +179,42 @@ class TrackerNode(Node):
         self.get_logger().info(
             f'tracking on {self.device}, model {self.model}; inputs '
             f'{"reliable" if p.reliable_qos else "best-effort (sensor data)"} QoS, sync '
-            f'queue {p.queue_size}, slop {p.slop} s; '
+            f'queue {p.queue_size}, slop {p.slop} s; subscribed to '
+            + ', '.join(topic for _, _, topic, _ in self._inputs[:2]) + '; '
             + (f'initial box {list(initial)}' if initial is not None
                else 'waiting for a box on ' + self.resolve_topic_name(ROI_TOPIC)))
 
     def _create_interfaces(self, p: Params) -> None:
         in_qos = (QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE) if p.reliable_qos
                   else qos_profile_sensor_data)
-        for (msg_type, callback), topic in zip(((Image, self._on_color), (Image, self._on_depth),
-                                                (CameraInfo, self._on_camera_info)), INPUTS):
-            self.create_subscription(msg_type, topic, callback, in_qos,
-                                     event_callbacks=input_events(
-                                         topic, self.stats.count, self.problems.report,
-                                         p.reliable_qos))
+        for msg_type, label, topic, callback in self._inputs:
+            self.create_subscription(
+                msg_type, topic, callback, in_qos,
+                event_callbacks=input_events(label, self.stats.count, self.problems.report,
+                                             p.reliable_qos),
+                qos_overriding_options=QoSOverridingOptions.with_default_policies())
         self.create_subscription(RegionOfInterest, ROI_TOPIC, self._on_init_roi, OUTPUT_QOS)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
+        self.pub_detections = None
+        if self._detections is not None:
+            self.pub_detections = self.create_publisher(detections.Detection2DArray,
+                                                        DETECTIONS_TOPIC, OUTPUT_QOS)
+        else:
+            self.get_logger().warning(
+                f'vision_msgs is not installed: {DETECTIONS_TOPIC} is not published '
+                '(install ros-jazzy-vision-msgs); ~/bbox and ~/target are')
         self.pub_bbox = self.create_publisher(PolygonStamped, BBOX_TOPIC, OUTPUT_QOS)
         self.pub_target = self.create_publisher(PointStamped, TARGET_TOPIC, OUTPUT_QOS)
         self.pub_status = self.create_publisher(DiagnosticArray, STATUS_TOPIC, OUTPUT_QOS)
         self.pub_debug = self.create_publisher(Image, DEBUG_TOPIC, QoSProfile(depth=1))
         self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                      OUTPUT_QOS)
-        self.create_timer(p.diagnostics_period, self._publish_diagnostics)
+        self._diagnostics_timer = self.create_timer(p.diagnostics_period,
+                                                    self._publish_diagnostics)
+
+    def _transport_topic(self, base: str, suffix: str) -> str:
+        """``base`` itself (raw), else the remapped, fully qualified ``base`` + ``suffix``."""
+        return base + suffix if not suffix else self.resolve_topic_name(base) + suffix
 
     def _initial_box(self) -> Optional[list]:
         box = list(self.params.initial_bbox)
@@ -166,16 +222,16 @@ class TrackerNode(Node):
 
     # ------------------------------------------------------------------ callbacks
     # They keep messages undecoded: only the pair the worker takes is converted (inputs.py).
-    def _on_color(self, msg: Image) -> None:
+    def _on_color(self, msg) -> None:  # Image or CompressedImage
         self.stats.rates['color'].tick()
         stamp = stamp_ns(msg.header.stamp)
         if stamp == 0:
-            self.problems.report(COLOR_TOPIC, 'zero_stamp', 'header stamp is zero, so it cannot '
+            self.problems.report(self._labels[0], 'zero_stamp', 'header stamp is zero, so it cannot '
                                  'be matched with depth (driver bug?)', 'frame kept')
         else:
             last, self._last_color_stamp = self._last_color_stamp, stamp
             if last is not None and stamp < last:
-                self.problems.report(COLOR_TOPIC, 'stamp_backwards',
+                self.problems.report(self._labels[0], 'stamp_backwards',
                                      f'stamp jumped back by {(last - stamp) / 1e9:.3f} s (bag '
                                      'loop or restarted source)',
                                      'synchronizer and tracker reset')
@@ -183,7 +239,7 @@ class TrackerNode(Node):
                 self.controller.request_reset(self._initial_box(), 'initial_bbox')
         self.sync.add(0, stamp, msg)
 
-    def _on_depth(self, msg: Image) -> None:
+    def _on_depth(self, msg) -> None:
         self.stats.rates['depth'].tick()
         self.sync.add(1, stamp_ns(msg.header.stamp), msg)
 
@@ -195,7 +251,7 @@ class TrackerNode(Node):
             self.problems.report(INFO_TOPIC, exc.problem, str(exc),
                                  'message ignored (the last valid camera_info stays in use)')
 
-    def _on_pair(self, color: Image, depth: Image) -> None:
+    def _on_pair(self, color, depth) -> None:
         self.stats.rates['synced'].tick()
         self._worker.offer(Pair(color, depth, time.perf_counter()))
 
@@ -212,13 +268,40 @@ class TrackerNode(Node):
         response.message = f'target forgotten; send a box on {ROI_TOPIC} to track again'
         return response
 
+    # ------------------------------------------------------------------ parameters
+    def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
+        """Validate run-time changes; apply the node's own now, the tracker's at the next frame.
+
+        rclpy itself refuses read-only parameters and wrong types before this is called.
+        """
+        overrides = {c.name: _plain(c.value) for c in changes if c.name in self.params.flat()}
+        if not overrides:  # use_sim_time, qos_overrides.*: rclpy's own
+            return SetParametersResult(successful=True)
+        try:
+            new = self.params.with_overrides(overrides)
+            _check_node_params(new)
+            self.controller.update_params(new)
+        except (ValueError, ParamError) as exc:  # NodeConfigError, a component's own check
+            return SetParametersResult(successful=False, reason=str(exc))
+        # The node's settings: the synchronizer and the timer run in this executor thread;
+        # the worker reads debug_image from self.params, replaced as a whole.
+        self.sync.slop_ns = int(round(new.slop * 1e9))
+        self.problems.throttle_s = float(new.log_throttle)
+        if new.diagnostics_period != self.params.diagnostics_period:
+            self._diagnostics_timer.timer_period_ns = int(new.diagnostics_period * 1e9)
+        self.params = new
+        self.get_logger().info('parameters set: ' + ', '.join(
+            f'{k} = {v!r} ({applies(k).replace("next", "from the next")})'
+            for k, v in overrides.items()))
+        return SetParametersResult(successful=True)
+
     # ------------------------------------------------------------------ worker
     def _on_worker_error(self, exc: Exception) -> None:  # the node survives what tracking raises
         self.problems.report('tracker', 'exception', describe_exception(exc), 'frame dropped')
 
     def _process(self, pair: Pair) -> None:
         started = time.perf_counter()
-        frame = pair_to_frame(pair, self._camera, self.problems.report)
+        frame = pair_to_frame(pair, self._camera, self.problems.report, self._labels)
         if frame is None:
             return
         decoded = time.perf_counter()
@@ -238,9 +321,15 @@ class TrackerNode(Node):
             polygon.polygon.points = box_corners(result.box)
         latency_ms = (self.get_clock().now().nanoseconds - stamp_ns(header.stamp)) / 1e6
         self.pub_bbox.publish(polygon)
-        if step.target is not None:
-            x, y, z = step.target
-            self.pub_target.publish(PointStamped(header=header, point=Point(x=x, y=y, z=z)))
+        point = None if step.target is None else Point(
+            x=step.target[0], y=step.target[1], z=step.target[2])
+        if point is not None:
+            self.pub_target.publish(PointStamped(header=header, point=point))
+        if self._detections is not None:
+            if step.initialized:
+                self._detections.new_target()
+            self.pub_detections.publish(
+                self._detections.build(header, result.box, result.score, point))
         if want_debug:
             self.pub_debug.publish(numpy_to_image(render_debug(step.frame.color, result),
                                                   'bgr8', header))

@@ -13,6 +13,7 @@ INFO_TOPIC = 'color/camera_info'
 ROI_TOPIC = '~/init_roi'
 PAIR = f'{COLOR_TOPIC} + {DEPTH_TOPIC}'  # names problems of a colour/depth pair
 # outputs
+DETECTIONS_TOPIC = '~/detections'
 BBOX_TOPIC = '~/bbox'
 TARGET_TOPIC = '~/target'
 STATUS_TOPIC = '~/status'
