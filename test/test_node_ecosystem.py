@@ -112,18 +112,20 @@ def test_compressed_colour_and_depth_in_tracking_out(compressed):
         assert float(values['target_depth_m']) == pytest.approx(2.0)
     got = h.tracker.frames[-1]
     np.testing.assert_array_equal(got.color, frame.color)  # PNG: lossless, RGB order kept
-    np.testing.assert_array_equal(got.depth, frame.depth)
+    np.testing.assert_allclose(got.depth, frame.depth, rtol=1e-6)
     assert h.node.problems.snapshot() == {}
 
 
 def test_jpeg_colour_and_rvl_depth_are_decoded(compressed):
     h = compressed(tracker_factory=Recorder, initial_bbox=BOX)
     frame = synthetic_frame(depth_m=1.5)
+    ys, xs = np.mgrid[0:frame.height, 0:frame.width]
+    frame.color[...] = np.stack([xs * 4, ys * 5, np.full_like(xs, 60)], axis=2)  # smooth: JPEG
     h.send(frame, codec='jpeg', depth_codec='rvl')
     got = h.tracker.frames[-1]
-    np.testing.assert_array_equal(got.depth, frame.depth)
-    # JPEG is lossy; a swapped channel order would be off by ~100 on random pixels
-    assert np.abs(got.color.astype(int) - frame.color).mean() < 30
+    np.testing.assert_allclose(got.depth, frame.depth, rtol=1e-6)  # mm * 0.001 in float32
+    # JPEG is lossy; swapped red and blue would be off by ~70 on average
+    assert np.abs(got.color.astype(int) - frame.color).mean() < 5
 
 
 def test_suffix_follows_the_remapped_base_name(compressed):

@@ -23,6 +23,7 @@ gives it to the tracker before the next frame.
 from __future__ import annotations
 
 import array
+import copy
 import sys
 import time
 from typing import Any, Callable, Optional
@@ -188,8 +189,8 @@ class TrackerNode(Node):
         in_qos = (QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE) if p.reliable_qos
                   else qos_profile_sensor_data)
         for msg_type, label, topic, callback in self._inputs:
-            self.create_subscription(
-                msg_type, topic, callback, in_qos,
+            self.create_subscription(  # a copy each: rclpy writes the qos_overrides into it
+                msg_type, topic, callback, copy.copy(in_qos),
                 event_callbacks=input_events(label, self.stats.count, self.problems.report,
                                              p.reliable_qos),
                 qos_overriding_options=QoSOverridingOptions.with_default_policies())
