@@ -55,8 +55,11 @@ def target_point(box, depth_m: float, intrinsics: Intrinsics) -> tuple[float, fl
 
 
 def _copy_settings(live, new, leaves: set[str]) -> None:
-    """Copy the settings of component ``new`` onto ``live`` (an attribute named after a
-    parameter, e.g. ``occluder_threshold``), then of the parts they hold (``depth_model``)."""
+    """Copy the settings of component ``new`` onto ``live``, then of the parts they hold.
+
+    A setting is an attribute named after a parameter (``occluder_threshold``); a part is an
+    attribute of an ``mmdff_ros.occlusion`` type (``depth_model``).
+    """
     for name, value in vars(new).items():
         if name in leaves:
             setattr(live, name, value)

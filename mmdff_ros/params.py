@@ -24,9 +24,10 @@ class ParamError(ValueError):
 
 # When a changed value takes effect in the running node (fnmatch patterns; first match wins).
 # RESTART: what start-up builds from it (subscriptions, transports, QoS, the worker thread, the
-# feature model and its weights, the score history's length) cannot change later, so ROS
-# declares these read-only. NEXT_INIT: C-COT is built from ccot.* at each (re-)initialisation.
-# Every other parameter applies from the next frame.
+# feature model and its weights, the score history's length; the start-up box, ~/init_roi
+# gives one at run time) cannot change later, so ROS declares these read-only. NEXT_INIT:
+# C-COT is built from ccot.* at each (re-)initialisation. Every other parameter applies from the
+# next frame.
 RESTART = ('image_transport', 'depth_image_transport', 'reliable_qos', 'queue_size',
            'initial_bbox', 'worker_niceness', 'device', 'num_threads', 'features.*',
            'occlusion.score_window')

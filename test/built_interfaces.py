@@ -46,8 +46,10 @@ def use_built_interfaces(install: Path = INSTALL) -> list[str]:
 
 
 def require(package: str) -> None:
-    """Fail (not skip) the calling test module when ``package`` cannot be imported: the
-    test environment must have it (``./run.sh test`` builds it)."""
+    """Fail (not skip) the calling test module when ``package`` cannot be imported.
+
+    The test environment must have it (``./run.sh test`` builds it).
+    """
     if importlib.util.find_spec(package) is None:
         import pytest
         pytest.fail(f'{package} is not importable: run scripts/build_test_interfaces.sh '

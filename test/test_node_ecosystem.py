@@ -1,5 +1,8 @@
-"""The node in a ROS graph, through real rclpy: compressed transports, ~/detections, run-time
-parameters (SetParameters, as ``ros2 param set`` calls it) and qos_overrides."""
+"""The node in a ROS graph, through real rclpy.
+
+Compressed transports, ~/detections, run-time parameters (SetParameters, as ``ros2 param set``
+calls it) and qos_overrides.
+"""
 import math
 
 import numpy as np
@@ -45,7 +48,7 @@ class Recorder(IdentityTracker):
 
 
 def compressed_pair(frame, stamp_ns, codec='png', depth_codec='png'):
-    """The frame as compressed_image_transport / compressed_depth_image_transport publish it."""
+    """Encode the frame as compressed_image_transport / compressed_depth_image_transport do."""
     color = CompressedImage(header=make_header(stamp_ns))
     color.format, color.data = rgb_to_compressed(frame.color, codec)
     mm = np.where(np.isfinite(frame.depth), np.round(frame.depth * 1000), 0).astype(np.uint16)
@@ -219,7 +222,7 @@ def test_without_vision_msgs_the_node_says_so_once(ros_context, monkeypatch):
 
 
 def _set(h, **values):
-    """SetParameters on /tracker, as ``ros2 param set`` calls it; returns the results."""
+    """Call SetParameters on /tracker as ``ros2 param set`` does; return the results."""
     client = AsyncParameterClient(h.driver, '/tracker')
     assert h.spin_until(lambda: client.services_are_ready(), WAIT)
     future = client.set_parameters([Parameter(k, value=v) for k, v in values.items()])
@@ -302,8 +305,10 @@ def test_qos_overrides_of_the_inputs_work_and_others_are_unknown(ros_context, ro
 
 
 def test_writable_parameters_keep_the_tracker_state():
-    """ROS-free: the controller's seam replaces the settings of a tracking MMDFF tracker and
-    keeps its state (the occlusion state machine, the depth model)."""
+    """Replace the settings of a tracking MMDFF tracker, keep its state (ROS-free).
+
+    The controller's seam: the occlusion state machine and the depth model carry on.
+    """
     from mmdff_ros.controller import TrackingController
     from mmdff_ros.params import load_params
     seq = generate_sequence('translation', n_frames=4, size=(160, 120))

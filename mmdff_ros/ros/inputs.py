@@ -40,8 +40,10 @@ def decode_color(msg) -> np.ndarray:
 
 
 def decode_depth(msg) -> np.ndarray:
-    """Decode a depth Image or compressedDepth CompressedImage to H x W float32 metres (NaN
-    invalid); one pixel must be valid."""
+    """Decode a depth Image or compressedDepth CompressedImage to H x W float32 metres.
+
+    NaN marks invalid pixels; at least one pixel must be valid.
+    """
     depth = compressed_depth_to_metres(msg) if _compressed(msg) else depth_to_metres(msg)
     if not np.isfinite(depth).any():
         raise ImageConversionError('every depth pixel is invalid (0, NaN or inf)', 'all_invalid')

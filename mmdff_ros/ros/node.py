@@ -152,12 +152,10 @@ class TrackerNode(Node):
         # (message type, topic as named in problem reports, topic subscribed to): the suffix
         # goes after the remapped base name, as image_transport's subscribers do
         self._inputs = [
-            (color_type, COLOR_TOPIC + color_suffix, self._transport_topic(COLOR_TOPIC,
-                                                                          color_suffix),
-             self._on_color),
-            (depth_type, DEPTH_TOPIC + depth_suffix, self._transport_topic(DEPTH_TOPIC,
-                                                                          depth_suffix),
-             self._on_depth),
+            (color_type, COLOR_TOPIC + color_suffix,
+             self._transport_topic(COLOR_TOPIC, color_suffix), self._on_color),
+            (depth_type, DEPTH_TOPIC + depth_suffix,
+             self._transport_topic(DEPTH_TOPIC, depth_suffix), self._on_depth),
             (CameraInfo, INFO_TOPIC, INFO_TOPIC, self._on_camera_info)]
         self._labels = (self._inputs[0][1], self._inputs[1][1])
         self.stats = NodeStats(['dropped_pairs', 'processed'] + [
@@ -214,7 +212,7 @@ class TrackerNode(Node):
                                                     self._publish_diagnostics)
 
     def _transport_topic(self, base: str, suffix: str) -> str:
-        """``base`` itself (raw), else the remapped, fully qualified ``base`` + ``suffix``."""
+        """Name ``base`` (raw), else the remapped, fully qualified ``base`` + ``suffix``."""
         return base + suffix if not suffix else self.resolve_topic_name(base) + suffix
 
     def _initial_box(self) -> Optional[list]:
@@ -227,8 +225,8 @@ class TrackerNode(Node):
         self.stats.rates['color'].tick()
         stamp = stamp_ns(msg.header.stamp)
         if stamp == 0:
-            self.problems.report(self._labels[0], 'zero_stamp', 'header stamp is zero, so it cannot '
-                                 'be matched with depth (driver bug?)', 'frame kept')
+            self.problems.report(self._labels[0], 'zero_stamp', 'header stamp is zero, so it '
+                                 'cannot be matched with depth (driver bug?)', 'frame kept')
         else:
             last, self._last_color_stamp = self._last_color_stamp, stamp
             if last is not None and stamp < last:
