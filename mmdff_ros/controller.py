@@ -73,8 +73,8 @@ def reconfigure(tracker, params: Params) -> Callable[[], None]:
     """Check ``params`` for ``tracker`` now; return what applies them (call it between frames).
 
     The seam between run-time parameters and a tracker. A tracker with
-    ``update_params(params)`` applies them itself (and may raise ValueError to refuse them).
-    Otherwise: ``tracker.params`` is replaced (the MMDFF tracker builds C-COT from it at each
+    ``update_params(params)`` gets them through it between frames (checking them is then its
+    own business). Otherwise: ``tracker.params`` is replaced (the MMDFF tracker builds C-COT from it at each
     initialisation and reads a few values from it per frame), and the ``occlusion`` handler's
     settings, copied from the parameters when it was built, are replaced by those of a handler
     built from ``params`` (its constructor validates them) while its state (depth model, score
@@ -86,7 +86,6 @@ def reconfigure(tracker, params: Params) -> Callable[[], None]:
         return lambda: update(params)
     handler = getattr(tracker, 'occlusion', None)
     fresh = type(handler)(params) if handler is not None else None
-
     leaves = {name.rsplit('.', 1)[-1] for name in params.flat()}
 
     def apply() -> None:
