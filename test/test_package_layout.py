@@ -1,4 +1,4 @@
-"""`colcon build` of a copy of the package gives the layout `ros2 run` needs (ros2-facts §6)."""
+"""`colcon build` of a package copy gives the layout `ros2 run` needs (docs/reference.md)."""
 import os
 import shutil
 import subprocess

@@ -63,7 +63,7 @@ class RGBDSequence:
 
 def ptb_depth_to_metres(raw: np.ndarray) -> np.ndarray:
     """PTB depth PNG -> metres: undo the 3-bit circular shift, d = (d >> 3) | (d << 13)
-    (16-bit rotation, tracker-facts section 7), giving millimetres with 0 invalid."""
+    (16-bit rotation, docs/reference.md 'PTB'), giving millimetres with 0 invalid."""
     raw = raw.astype(np.uint16)
     return millimetres_to_metres((raw >> 3) | (raw << 13))
 

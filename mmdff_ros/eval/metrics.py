@@ -1,4 +1,4 @@
-"""Tracking metrics (ROS-free), see tracker-facts section 8.
+"""Tracking metrics (ROS-free), see docs/reference.md, 'Metrics'.
 
 Boxes are (x, y, w, h) with the top-left corner, in continuous pixel coordinates (area w * h,
 no "+1 pixel" convention: the boxes here are float). A box sequence is a list of boxes or None

@@ -1,6 +1,6 @@
 """seq2bag: write an RGB-D sequence (PTB or VOT-RGBD folder) as a rosbag2 recording.
 
-The bag looks like a registered RGB-D driver recording (REP 118, ros2-facts section 1): colour
+The bag looks like a registered RGB-D driver recording (REP 118; docs/reference.md): colour
 ``rgb8``, depth registered to colour as ``16UC1`` millimetres with 0 = invalid (or ``32FC1``
 metres with NaN), a ``camera_info`` per frame with the same stamp, all in one optical frame.
 Topics are the tracker node's default subscriptions under ``--namespace``, so
@@ -11,7 +11,7 @@ RealSense recording of ``.../image_raw/compressed`` and ``.../compressedDepth`` 
 colour (``"rgb8; jpeg compressed bgr8"``) and compressedDepth PNG depth (lossless for 16UC1;
 32FC1 is quantised as inverse depth), on ``<topic>/compressed`` and ``<topic>/compressedDepth``.
 
-Messages are serialised with rclpy (byte-identical to rosbags' CDR, ros2-facts section 10) and
+Messages are serialised with rclpy (byte-identical to rosbags' CDR; docs/reference.md) and
 written by ``rosbags`` as MCAP (the rosbag2 Jazzy default, metadata version 9) or sqlite3.
 """
 from __future__ import annotations
@@ -50,7 +50,7 @@ MAX_16UC1_M = 65.535  # largest distance a 16UC1 millimetre pixel can hold
 
 _ZERO = QosTime(0, 0)
 # What a sensor-data publisher offers (rclpy qos_profile_sensor_data), recorded per topic so
-# `ros2 bag play` re-offers it (ros2-facts section 10).
+# `ros2 bag play` re-offers it (docs/reference.md, 'rosbag2').
 SENSOR_DATA_QOS = Qos(QosHistory.KEEP_LAST, 5, QosReliability.BEST_EFFORT,
                       QosDurability.VOLATILE, _ZERO, _ZERO, QosLiveliness.AUTOMATIC, _ZERO,
                       False)
