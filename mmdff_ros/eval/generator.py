@@ -36,7 +36,11 @@ ATTRIBUTES = ('translation', 'full_occlusion', 'partial_occlusion', 'fast_motion
               # walking between it and the target; a hand-held camera (shake, motion blur, frame
               # drops, RealSense's invalid depth band); a look-alike crossing in front; the
               # camera panning away from the target and back.
-              'person_crossing', 'handheld', 'distractor_crossing', 'out_of_view')
+              'person_crossing', 'handheld', 'distractor_crossing', 'out_of_view',
+              # scenes where colour is weak and depth or motion should carry the target: dim
+              # light with high-gain sensor noise; a target in front of a backdrop printed with
+              # look-alike texture; a fast target smeared by its own motion blur (static camera).
+              'dim_light', 'camouflage', 'motion_blur')
 
 FPS = 30.0                    # frame rate of the generated stream (stamps are i / FPS)
 FOCAL_640 = 550.0             # focal length (px) at 640 px width; scales with the image width
@@ -50,6 +54,8 @@ MIN_VISIBLE_FRACTION = 0.1    # GT absent below this visible fraction of the sil
 EXPOSURE = 0.5 / FPS          # s: motion blur integrates the image motion over this time
 LIGHT_DIR = np.array([-0.35, 0.85, -0.4])  # towards the light (world), normalised below
 TEXTURE_SIZE = 128            # object texture side (px)
+OBJECT_BLUR_EXPOSURE = 0.8    # frames: exposure of the motion_blur scene (a slow shutter)
+OBJECT_BLUR_STEPS = 6         # renders averaged over that exposure
 
 Box = tuple[float, float, float, float]
 
@@ -99,6 +105,7 @@ class Scene:
     light_dir: np.ndarray = field(default_factory=lambda: LIGHT_DIR / np.linalg.norm(LIGHT_DIR))
     blur: tuple[float, float] = (0.0, 0.0)  # px the image moves during the exposure (camera shake)
     invalid_band: int = 0      # px of invalid depth at the left edge (RealSense D4xx stereo)
+    noise: float = 2.0         # colour sensor noise std (8-bit levels); high gain in dim light
 
 
 def _rot_x(a: float) -> np.ndarray:
@@ -366,15 +373,15 @@ def motion_blur_kernel(dx: float, dy: float) -> Optional[np.ndarray]:
 
 
 def sensor_colour(colour: np.ndarray, rng: np.random.Generator,
-                  blur: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+                  blur: tuple[float, float] = (0.0, 0.0), noise: float = 2.0) -> np.ndarray:
     """Motion blur of ``blur`` px (image motion during the exposure), slight optical blur and
-    sensor noise, uint8 RGB."""
+    sensor noise of std ``noise``, uint8 RGB."""
     colour = colour.astype(np.float32)
     kernel = motion_blur_kernel(*blur)
     if kernel is not None:
         colour = cv2.filter2D(colour, -1, kernel, borderType=cv2.BORDER_REPLICATE)
     blurred = cv2.GaussianBlur(colour, (0, 0), 0.6)
-    noisy = blurred + rng.normal(0, 2.0, colour.shape).astype(np.float32)
+    noisy = blurred + rng.normal(0, noise, colour.shape).astype(np.float32)
     return np.clip(np.round(noisy), 0, 255).astype(np.uint8)
 
 
@@ -463,6 +470,11 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
     people = [make_texture(rng, _palette(rng)) for _ in range(3)]
     shake_phase = rng.uniform(0, 2 * math.pi, 12)
     span = max(n - 1, 1)
+    backdrop = None
+    if attribute == 'camouflage':  # drawn last: the other scenes' random streams are unchanged
+        # 4 x 4 tiles of the target's palette at the target's texel scale (0.3 m per tile).
+        backdrop = Cuboid(np.array([0.0, 1.0, 2.95]), np.array([0.6, 0.6, 0.02]), 0.0,
+                          np.tile(make_texture(rng, target_palette), (4, 4, 1)))
 
     def camera(s: float, u: float):
         """Camera position and R_wc at time s (sequence fraction u)."""
@@ -553,10 +565,20 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
                                 distractor_tex))
         elif attribute == 'out_of_view':
             x, z = -0.2 + 0.1 * math.sin(2 * math.pi * s / 4.0 + phase[0]), 2.2
+        elif attribute == 'dim_light':  # 12 % of the light throughout, noise of a high gain
+            gain = 0.12
+        elif attribute == 'camouflage':  # 0.5-0.75 m in front of the look-alike backdrop
+            x = 0.3 * math.sin(2 * math.pi * s / 4.0 + phase[0])
+            z, row = 2.3 + 0.1 * math.sin(2 * math.pi * s / 5.0 + phase[1]), 0.0
+            extra.append(backdrop)
+        elif attribute == 'motion_blur':  # up to ~25 px/frame, smeared over the exposure
+            x = 0.6 * math.sin(2 * math.pi * s / 1.2 + phase[0])
+            row = 0.1 * math.sin(2 * math.pi * s / 1.6 + phase[2])
         target = Cuboid(np.array([x, _height_for_row(z, row), z]), half, yaw, target_tex)
         return Scene(cam_pos, cam_rot, [target] + extra, clutter, gain, tint,
                      light / np.linalg.norm(light), blur(s, u, cam_pos, cam_rot),
-                     invalid_band=round(40 * fx / FOCAL_640) if attribute == 'handheld' else 0)
+                     invalid_band=round(40 * fx / FOCAL_640) if attribute == 'handheld' else 0,
+                     noise=8.0 if attribute == 'dim_light' else 2.0)
 
     return at
 
@@ -592,11 +614,16 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
         noise = np.random.default_rng([seed, ATTRIBUTES.index(attribute), int(i)])
         scene = scene_at(int(i))
         colour, depth, ids, silhouettes = renderer.render(scene)
+        if attribute == 'motion_blur':   # object motion blur: average over the exposure
+            colour = np.mean([colour] + [renderer.render(scene_at(i - k / OBJECT_BLUR_STEPS
+                                                                  * OBJECT_BLUR_EXPOSURE))[0]
+                                         for k in range(1, OBJECT_BLUR_STEPS)], axis=0)
         visible_px = int(np.count_nonzero(ids == 0))
         box, fraction = ground_truth(silhouettes[0], visible_px, width, height)
         measured = sensor_depth(depth, noise)
         measured[:, :scene.invalid_band] = np.nan
-        frames.append(Frame(sensor_colour(colour, noise, scene.blur), measured, K, i / FPS))
+        frames.append(Frame(sensor_colour(colour, noise, scene.blur, scene.noise), measured, K,
+                            i / FPS))
         boxes.append(box)
         fractions.append(fraction)
         if return_masks:
