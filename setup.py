@@ -8,6 +8,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*']),
+    # The distilled depth/motion stream trunks (train_streams) and their sha256 side file.
+    package_data={package_name: ['data/*.pt', 'data/*.sha256']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -18,7 +20,7 @@ setup(
         # OpenCV's CSRT/KCF for side-by-side runs; replaces opencv-python-headless (same cv2 module).
         'peers': ['opencv-contrib-python-headless==5.1.0.95'],
     },
-    zip_safe=True,
+    zip_safe=False,   # the weight file in mmdff_ros/data/ is read by path
     maintainer='mmdff_ros maintainers',
     maintainer_email='maintainers@mmdff-ros.dev',
     description='MMDFF RGB-D tracker (multimodal deep feature fusion + C-COT) as a ROS 2 node',
@@ -33,6 +35,7 @@ setup(
             'benchmark_report = mmdff_ros.eval.report:main',
             'generate_sequences = mmdff_ros.eval.generator:main',
             'fetch_weights = mmdff_ros.features.weights:main',
+            'train_streams = mmdff_ros.features.distill:main',
         ],
     },
 )

@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-EXECUTABLES = ('tracker', 'replay', 'seq2bag', 'demo', 'evaluate', 'fetch_weights')
+EXECUTABLES = ('tracker', 'replay', 'seq2bag', 'demo', 'evaluate', 'fetch_weights',
+               'train_streams')
 
 
 @pytest.fixture(scope='module')
@@ -57,3 +58,16 @@ def test_installed_package_finds_its_config(colcon_install):
                          capture_output=True, text=True, check=True).stdout.split()
     assert out[0].startswith(str(colcon_install))
     assert out[1] == str(colcon_install / 'mmdff_ros/share/mmdff_ros/config/tracker.yaml')
+
+
+def test_installed_package_carries_the_distilled_trunks(colcon_install):
+    """The shipped distilled stream weights (package data) are found, checksum-verified, from the
+    installed library."""
+    script = ('source "$1/setup.bash" && cd / && python -c "from mmdff_ros.features import '
+              'weights as w; p = w.packaged_distilled_path(\'mobilenet_v2\'); print(p); '
+              'print(sorted(w.read_distilled(\'mobilenet_v2\')[\'streams\']))"')
+    env = dict(os.environ, PATH=f'{Path(sys.executable).parent}{os.pathsep}{os.environ["PATH"]}')
+    out = subprocess.run(['bash', '-c', script, '_', str(colcon_install)], env=env,
+                         capture_output=True, text=True, check=True).stdout.splitlines()
+    assert out[0].startswith(str(colcon_install))
+    assert out[1] == "['depth', 'motion']"

@@ -15,6 +15,9 @@ Streams, all on the same square search region of each sample (see ``features/bas
 
 All streams use the same ImageNet-derived backbone weights (``weights.py``): the paper's
 motion-specific net (UCF101 flow net) and an HHA-finetuned depth net are not available offline.
+The streams in ``features.distilled_streams`` (depth, motion) instead run their own trunk (stem ..
+stride 4), trained by cross-modal distillation from the RGB stream (``train_streams``,
+``features/distill.py``); conv3 onwards is shared.
 Each tapped level (backbone ``strides``, finest first) of the enabled streams is fused per
 position and channel with eq. (1)-(2) (``fusion.fuse``).
 
@@ -35,7 +38,7 @@ from ..frame import Frame, InputError, elapsed_ms
 from .base import FeatureSample, Region
 from .fusion import fuse
 from .sampling import sample_patch
-from .weights import load_backbone
+from .weights import DISTILLED_STREAMS, load_backbone, stream_backbones
 
 MODALITIES = ('rgb', 'depth', 'correlated', 'motion')
 CROP_STREAMS = ('rgb', 'depth', 'motion')   # streams that start from an image crop (the trunk)
@@ -97,6 +100,16 @@ class MMDFFFeatures:
                       else torch.float32)
         net, self.preprocess, self.weights_origin = load_backbone(
             f.backbone, f.weights_path, f.weights_cache)
+        distilled = list(f.distilled_streams)
+        if any(m not in DISTILLED_STREAMS for m in distilled):
+            raise FeatureConfigError(f'features.distilled_streams {distilled!r}: choose from '
+                                     f'{list(DISTILLED_STREAMS)}')
+        # Stream-specific trunks (only of enabled streams); the others share the RGB weights.
+        self.stream_nets = {m: n.fuse_batchnorm().to(self.device, self.dtype,
+                                                     memory_format=torch.channels_last)
+                            for m, n in stream_backbones(
+                                net, [m for m in distilled if m in self.modalities],
+                                f.distilled_path).items()}
         self.net = net.fuse_batchnorm().to(self.device, self.dtype,
                                            memory_format=torch.channels_last)
         self.backbone = net.name
@@ -176,7 +189,11 @@ class MMDFFFeatures:
         with torch.inference_mode():
             self.preprocess.apply(torch.from_numpy(images).to(self.device).permute(0, 3, 1, 2),
                                   out=net_in)
-            x = self.net.trunk(net_in)
+            if self.stream_nets:   # distilled trunks: one trunk call per crop stream
+                x = torch.cat([self.stream_nets.get(m, self.net).trunk(net_in[k:k + S])
+                               for m, k in slots.items()])
+            else:
+                x = self.net.trunk(net_in)
             if 'correlated' in self.modalities:   # RGB-Depth stream: mean of the two conv2 maps
                 rgb_c2 = x[slots['rgb']:slots['rgb'] + S]
                 depth_c2 = x[slots['depth']:slots['depth'] + S]

@@ -15,10 +15,16 @@ Lookup order for a backbone: ``features.weights_path`` (a file in any supported 
 the converted file in ``features.weights_cache`` (default ``~/.cache/mmdff_ros``) -> torchvision's
 own file in the torch hub cache (``vgg16-397923af.pth``, ``mobilenet_v2-b0353104.pth``; ImageNet
 RGB preprocessing). Nothing found -> :class:`WeightsNotFoundError` (never random weights).
+
+Distilled stream trunks (``features.distilled_streams``): the depth and motion streams may replace
+the backbone's trunk (``Backbone.trunk``) by one trained with ``train_streams``
+(``features/distill.py``). The file ships with the package (``mmdff_ros/data/``, next to its
+sha256 side file) or is named by ``features.distilled_path``; its sha256 is checked at every load.
 """
 from __future__ import annotations
 
 import argparse
+import copy
 import hashlib
 import os
 import subprocess
@@ -34,6 +40,8 @@ import torch
 from .backbones import BACKBONES, Backbone, build_backbone
 
 FORMAT = 'mmdff_ros-weights-1'
+DISTILLED_FORMAT = 'mmdff_ros-distilled-1'
+DISTILLED_STREAMS = ('depth', 'motion')
 
 
 class WeightsError(RuntimeError):
@@ -336,6 +344,62 @@ def load_backbone(backbone: str, weights_path: str = '',
     net = build_backbone(backbone)
     net.load_state_dict(loaded.state_dict, strict=True)
     return net.eval(), loaded.preprocess, loaded.origin
+
+
+# ------------------------------------------------------------------ distilled stream trunks
+
+def packaged_distilled_path(backbone: str) -> Path:
+    """The distilled trunks shipped with the package (``train_streams`` writes them there)."""
+    return Path(__file__).resolve().parent.parent / 'data' / f'distilled_{backbone}.pt'
+
+
+def trunk_state_dict(net: Backbone, trunk: torch.nn.Module) -> dict[str, torch.Tensor]:
+    """``trunk``'s state dict under the backbone's key names (``features.0`` ..)."""
+    return {f'features.{k}': v.detach().clone() for k, v in trunk.state_dict().items()}
+
+
+def read_distilled(backbone: str, path: str | Path = '') -> dict:
+    """The distilled-trunk file (``path`` or the packaged one), checked against its sha256
+    side file."""
+    path = Path(path).expanduser() if path else packaged_distilled_path(backbone)
+    if not path.is_file():
+        raise WeightsNotFoundError(
+            f'no distilled stream weights for {backbone}: {path} does not exist. Make them with '
+            '`train_streams`, or set features.distilled_streams to [] (ImageNet-only streams).')
+    side = _checksum_file(path)
+    if not side.is_file():
+        raise ChecksumError(f'{path}: checksum file {side.name} missing (train_streams writes it)')
+    actual, expected = sha256_file(path), side.read_text().split()[0]
+    if actual != expected:
+        raise ChecksumError(f'distilled stream weights {path}: sha256 {actual} != {expected} '
+                            'in its side file (corrupted copy; restore it or re-run train_streams)')
+    obj = torch.load(path, map_location='cpu', weights_only=True)
+    if not isinstance(obj, dict) or obj.get('format') != DISTILLED_FORMAT:
+        raise WeightsError(f'{path}: not a {DISTILLED_FORMAT} file')
+    if obj['backbone'] != backbone:
+        raise WeightsError(f'{path} holds {obj["backbone"]} trunks, not {backbone}')
+    return obj
+
+
+def stream_backbones(net: Backbone, streams, path: str | Path = '') -> dict[str, Backbone]:
+    """Per stream in ``streams``: a copy of the eval-mode ``net`` whose trunk carries the
+    distilled weights (the layers after the trunk are the RGB stream's)."""
+    if not streams:
+        return {}
+    obj = read_distilled(net.name, path)
+    trunk_keys = set(trunk_state_dict(net, net.features[:net._split]))
+    out = {}
+    for stream in streams:
+        if stream not in obj['streams']:
+            raise WeightsError(f'distilled weights hold no {stream} stream '
+                               f'(only {sorted(obj["streams"])})')
+        sd = obj['streams'][stream]
+        if set(sd) != trunk_keys:
+            raise WeightsError(f'distilled {stream} weights do not match the {net.name} trunk')
+        copy_ = copy.deepcopy(net)
+        copy_.load_state_dict(sd, strict=False)
+        out[stream] = copy_.eval()
+    return out
 
 
 def main(argv: Optional[list[str]] = None) -> int:
