@@ -103,8 +103,10 @@ def _sequence_pairs(job) -> dict:
 def make_pairs(attributes: Sequence[str], seeds: Sequence[int], frames: int, size, crop: int,
                regions_per_frame: int, seed: int, workers: int = 1,
                progress: bool = True) -> dict:
-    """Paired uint8 crops (N, crop, crop, 3): ``rgb``, ``hha``, ``motion``, ``motion_target``;
-    the same for any number of ``workers`` (processes rendering sequences)."""
+    """Paired uint8 crops (N, crop, crop, 3): ``rgb``, ``hha``, ``motion``, ``motion_target``.
+
+    The result is the same for any number of ``workers`` (processes rendering sequences).
+    """
     from multiprocessing import get_context
 
     from tqdm import tqdm
@@ -144,17 +146,21 @@ class Distiller:
         self.optimizer = torch.optim.Adam(self.trunk.parameters(), lr=lr)
 
     def inputs(self, images: np.ndarray) -> torch.Tensor:
+        """(N, n, n, 3) uint8 -> normalised network input."""
         return self.preprocess.apply(torch.from_numpy(images).permute(0, 3, 1, 2))
 
     @torch.no_grad()
     def targets(self, images: np.ndarray) -> list[torch.Tensor]:
+        """The teacher's levels on the target images (no gradient)."""
         return levels(self.teacher, self.inputs(images))
 
     def loss(self, images: np.ndarray, target, scales) -> torch.Tensor:
+        """Distillation loss of the student on ``images`` against the teacher's ``target``."""
         return distillation_loss(levels(self.teacher, self.inputs(images), self.trunk),
                                  target, scales)
 
     def step(self, images: np.ndarray, target, scales) -> float:
+        """One Adam step on a batch; returns its loss."""
         self.optimizer.zero_grad(set_to_none=True)
         loss = self.loss(images, target, scales)
         loss.backward()
@@ -279,13 +285,13 @@ def main(argv: Optional[list[str]] = None) -> int:
     ap = argparse.ArgumentParser(
         prog='train_streams',
         description='Cross-modal distillation (Gupta et al. 2016) of the depth and motion '
-                    'streams\' trunks from the frozen RGB stream, on generated RGB-D pairs.')
+                    'stream trunks from the frozen RGB stream, on generated RGB-D pairs.')
     ap.add_argument('--backbone', default='mobilenet_v2', choices=('mobilenet_v2',))
     ap.add_argument('--streams', default=','.join(DISTILLED_STREAMS),
                     help='comma-separated subset of ' + ', '.join(DISTILLED_STREAMS))
     ap.add_argument('--output', default=str(packaged_distilled_path('mobilenet_v2')),
                     help='weight file (a .sha256 side file is written next to it)')
-    ap.add_argument('--plot', default='docs/distillation_loss.png', help="loss plot ('': none)")
+    ap.add_argument('--plot', default='docs/distillation_loss.png', help='loss plot (empty: none)')
     ap.add_argument('--seeds', default='1,2', help='generator seeds of the training sequences')
     ap.add_argument('--frames', type=int, default=12, help='frames per training sequence')
     ap.add_argument('--width', type=int, default=320)
@@ -297,8 +303,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     ap.add_argument('--lr', type=float, default=1e-3, help='Adam learning rate')
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--workers', type=int, default=2, help='processes rendering the pairs')
-    ap.add_argument('--threads', type=int, default=1, help='torch threads (results depend on it '
-                                                             'in the last bits)')
+    ap.add_argument('--threads', type=int, default=1,
+                    help='torch threads (the result depends on it in the last bits)')
     args = ap.parse_args(argv)
     args.streams = [s.strip() for s in args.streams.split(',') if s.strip()]
     if not args.streams or any(s not in DISTILLED_STREAMS for s in args.streams):
