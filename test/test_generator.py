@@ -226,3 +226,33 @@ def test_write_vot_rgbd_and_cli(tmp_path):
     generator.main(['--output', str(tmp_path / 'set'), '--attributes', 'small_target',
                     '--frames', '2', '--size', '160x120'])
     assert len(list((tmp_path / 'set' / 'small_target' / 'color').glob('*.png'))) == 2
+
+
+def _ring(mask, width=6):
+    """Pixels within ``width`` px outside the mask (the target's immediate background)."""
+    grown = cv2.dilate(mask.astype(np.uint8), np.ones((2 * width + 1,) * 2, np.uint8)) > 0
+    return grown & ~mask
+
+
+def test_colour_weak_scenes(sequences):
+    """dim_light is dark and noisy; the camouflaged target matches its background in colour but
+    not in depth; motion_blur smears the target (no sharp edges) while the camera stands still."""
+    k = 12
+    bright = sequences['translation'].frames[k].color.astype(float)
+    dim = sequences['dim_light'].frames[k].color.astype(float)
+    assert dim.mean() < 0.2 * bright.mean()
+    frame, mask = sequences['camouflage'].frames[k], sequences['camouflage'].masks[k]
+    ring = _ring(mask)
+    colour_gap = np.abs(frame.color[mask].mean(0) - frame.color[ring].mean(0)).max()
+    plain = sequences['translation']
+    plain_gap = np.abs(plain.frames[k].color[plain.masks[k]].mean(0)
+                       - plain.frames[k].color[_ring(plain.masks[k])].mean(0)).max()
+    assert colour_gap < 0.5 * plain_gap
+    depth_gap = np.nanmedian(frame.depth[ring]) - np.nanmedian(frame.depth[mask])
+    assert depth_gap > 0.3      # m: the backdrop stands behind the target
+
+    def edge_energy(seq):
+        grey = [cv2.cvtColor(f.color, cv2.COLOR_RGB2GRAY).astype(float) for f in seq.frames]
+        return np.mean([np.abs(np.diff(g, axis=1))[m[:, 1:]].mean()
+                        for g, m in zip(grey, seq.masks)])
+    assert edge_energy(sequences['motion_blur']) < 0.7 * edge_energy(sequences['fast_motion'])
