@@ -396,9 +396,12 @@ def stream_backbones(net: Backbone, streams, path: str | Path = '') -> dict[str,
         sd = obj['streams'][stream]
         if set(sd) != trunk_keys:
             raise WeightsError(f'distilled {stream} weights do not match the {net.name} trunk')
-        copy_ = copy.deepcopy(net)
-        copy_.load_state_dict(sd, strict=False)
-        out[stream] = copy_.eval()
+        stream_net = copy.deepcopy(net)
+        try:
+            stream_net.load_state_dict(sd, strict=False)
+        except RuntimeError as exc:   # same keys, other shapes
+            raise WeightsError(f'distilled {stream} weights do not fit {net.name}: {exc}') from None
+        out[stream] = stream_net.eval()
     return out
 
 
