@@ -372,7 +372,8 @@ def read_distilled(backbone: str, path: str | Path = '') -> dict:
     actual, expected = sha256_file(path), side.read_text().split()[0]
     if actual != expected:
         raise ChecksumError(f'distilled stream weights {path}: sha256 {actual} != {expected} '
-                            'in its side file (corrupted copy; restore it or re-run train_streams)')
+                            'in its side file (corrupted copy; restore it or re-run '
+                            'train_streams)')
     obj = torch.load(path, map_location='cpu', weights_only=True)
     if not isinstance(obj, dict) or obj.get('format') != DISTILLED_FORMAT:
         raise WeightsError(f'{path}: not a {DISTILLED_FORMAT} file')
@@ -400,7 +401,8 @@ def stream_backbones(net: Backbone, streams, path: str | Path = '') -> dict[str,
         try:
             stream_net.load_state_dict(sd, strict=False)
         except RuntimeError as exc:   # same keys, other shapes
-            raise WeightsError(f'distilled {stream} weights do not fit {net.name}: {exc}') from None
+            raise WeightsError(f'distilled {stream} weights do not fit {net.name}: '
+                               f'{exc}') from None
         out[stream] = stream_net.eval()
     return out
 
