@@ -7,7 +7,7 @@ def test_defaults_load_from_the_one_yaml():
     p = load_params()
     assert default_config_path().name == 'tracker.yaml'
     assert p.features.backbone in ('mobilenet_v2', 'vgg16')
-    assert p['features.modalities'] == ['rgb', 'depth', 'correlated', 'motion']
+    assert p['features.modalities'] == ['rgb', 'depth']
     assert isinstance(p.slop, float)
 
 
