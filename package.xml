@@ -31,6 +31,8 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
 
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
   <!-- replay's /tf_static test plays tf2_msgs/TFMessage -->
   <test_depend>tf2_msgs</test_depend>

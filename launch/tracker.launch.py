@@ -1,4 +1,8 @@
-"""Start the MMDFF tracker node on an RGB-D camera's topics (realsense2_camera names by default).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Start the MMDFF tracker node on an RGB-D camera's topics (realsense2_camera names by default).
 
     ros2 launch mmdff_ros tracker.launch.py initial_bbox:='[300, 200, 80, 120]'
     ros2 launch mmdff_ros tracker.launch.py camera:=/camera color_topic:=rgb/image_raw \

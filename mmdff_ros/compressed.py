@@ -1,4 +1,8 @@
-"""sensor_msgs/CompressedImage <-> numpy, ROS-free (image_transport compressed, compressedDepth).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+sensor_msgs/CompressedImage <-> numpy, ROS-free (image_transport compressed, compressedDepth).
 
 Works on any object with the CompressedImage fields (``format``, ``data``): rclpy messages in
 the node, rosbags messages in ``eval.datasets``. The formats are those of
@@ -21,6 +25,7 @@ Decoded colour is H x W x 3 uint8 RGB and depth float32 metres with NaN where in
 from __future__ import annotations
 
 import struct
+
 import cv2
 import numpy as np
 
@@ -92,7 +97,8 @@ def compressed_to_rgb(msg) -> np.ndarray:
 def rgb_to_compressed(rgb: np.ndarray, codec: str = 'jpeg', *,
                       jpeg_quality: int = JPEG_QUALITY, png_level: int = PNG_LEVEL
                       ) -> tuple[str, bytes]:
-    """Encode H x W x 3 uint8 RGB as compressed_image_transport publishes an rgb8 image.
+    """
+    Encode H x W x 3 uint8 RGB as compressed_image_transport publishes an rgb8 image.
 
     Returns (format, data): ``"rgb8; jpeg compressed bgr8"`` (or png) and the BGR-order file.
     """
@@ -135,7 +141,8 @@ def _depth_format(fmt: str) -> tuple[str, str]:
 
 
 def compressed_depth_to_numpy(msg) -> tuple[str, np.ndarray]:
-    """Decode a compressedDepth image to (encoding, pixels) as the raw Image held them.
+    """
+    Decode a compressedDepth image to (encoding, pixels) as the raw Image held them.
 
     Pixels are uint16 mm (16UC1, 0 invalid) or float32 m (32FC1, NaN invalid).
     """
@@ -180,7 +187,8 @@ def depth_to_compressed_depth(pixels: np.ndarray, encoding: str = '16UC1',
                               codec: str = 'png', *, depth_max: float = DEPTH_MAX,
                               depth_quantization: float = DEPTH_QUANTIZATION,
                               png_level: int = PNG_LEVEL) -> tuple[str, bytes]:
-    """Encode depth as compressed_depth_image_transport publishes it; returns (format, data).
+    """
+    Encode depth as compressed_depth_image_transport publishes it; returns (format, data).
 
     ``pixels``: uint16 mm for 16UC1 (values above depth_max become 0, as the publisher does),
     float32 m for 32FC1 (NaN, <= 0 and >= depth_max become 0 = invalid; depths too near for a

@@ -1,4 +1,8 @@
-"""ROS-free data types and conventions shared by the tracker, the node, the evaluator and tests.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+ROS-free data types and conventions shared by the tracker, the node, the evaluator and tests.
 
 One home each for: the box <-> centre convention (:func:`box_center`, :func:`box_from_center`),
 the box and depth-image checks (:func:`validate_box`, :func:`check_depth`), the scale pyramid
@@ -10,9 +14,9 @@ Pixel convention: pixel i covers [i - 0.5, i + 0.5] around its integer centre, s
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import math
 import time
-from dataclasses import dataclass, field
 from typing import Optional, Protocol, runtime_checkable
 
 import numpy as np
@@ -32,6 +36,7 @@ class InputError(ValueError):
 @dataclass(frozen=True)
 class Intrinsics:
     """Pinhole model of the colour camera, 0-based pixel coordinates (ROS CameraInfo K)."""
+
     fx: float
     fy: float
     cx: float
@@ -45,7 +50,8 @@ class Intrinsics:
 
     @classmethod
     def from_k(cls, k) -> 'Intrinsics':
-        """Read a camera matrix K (3 x 3, or its 9 entries row-major as in ROS CameraInfo.k).
+        """
+        Read a camera matrix K (3 x 3, or its 9 entries row-major as in ROS CameraInfo.k).
 
         K = [fx 0 cx; 0 fy cy; 0 0 1]; skew and the last row are not used.
         """
@@ -68,11 +74,13 @@ class Intrinsics:
 
 @dataclass
 class Frame:
-    """One registered RGB-D pair.
+    """
+    One registered RGB-D pair.
 
     color: H x W x 3 uint8, RGB order. depth: H x W float32 metres, NaN where invalid, registered
     to colour. intrinsics: the colour camera. stamp: seconds (sensor time, not wall time).
     """
+
     color: np.ndarray
     depth: np.ndarray
     intrinsics: Intrinsics
@@ -105,7 +113,8 @@ class Frame:
 
 def validate_box(box, width: Optional[int] = None, height: Optional[int] = None,
                  min_size: float = 2.0) -> tuple[float, float, float, float]:
-    """Check an [x, y, w, h] box (top-left, pixels); returns it as floats.
+    """
+    Check an [x, y, w, h] box (top-left, pixels); returns it as floats.
 
     ``min_size``: the smallest width and height (px); 0 accepts any positive size. With
     ``width`` and ``height`` the box must lie inside that image.
@@ -148,7 +157,8 @@ def box_from_center(center, size) -> tuple[float, float, float, float]:
 
 
 def scale_pyramid(n: int, step: float) -> list[float]:
-    """The n relative scale factors step^e searched around a scale.
+    """
+    The n relative scale factors step^e searched around a scale.
 
     e = -floor((n-1)/2) .. ceil((n-1)/2): C-COT's scale set; with an even n the extra factor is
     the larger one.
@@ -160,9 +170,11 @@ def scale_pyramid(n: int, step: float) -> list[float]:
 
 
 def clip_box(box, width: int, height: int) -> Optional[tuple[float, float, float, float]]:
-    """The part of box (x, y, w, h) inside a width x height image; None if under a pixel wide or
+    """
+    The part of box (x, y, w, h) inside a width x height image; None if under a pixel wide or
     high there (a target partly out of view is reported by its visible part, as benchmarks
-    annotate it)."""
+    annotate it).
+    """
     x, y, w, h = (float(v) for v in box)
     x0, y0 = max(x, 0.0), max(y, 0.0)
     x1, y1 = min(x + w, float(width)), min(y + h, float(height))
@@ -178,7 +190,8 @@ def elapsed_ms(t0: float) -> float:
 
 @dataclass
 class TrackResult:
-    """What the tracker says about one frame.
+    """
+    What the tracker says about one frame.
 
     box: (x, y, w, h) colour px, top-left, or None when the target is absent (occluded or lost).
     score: peak of the C-COT response (confidence). state: one of STATES.
@@ -186,6 +199,7 @@ class TrackResult:
     (keys such as flow, hha, streams, fusion, ccot_detect, ccot_update, total).
     debug: optional panels (fused feature maps, response map) for the debug image.
     """
+
     box: Optional[tuple[float, float, float, float]]
     score: float
     state: str
@@ -196,7 +210,8 @@ class TrackResult:
 
 @runtime_checkable
 class Tracker(Protocol):
-    """The tracker contract: every tracker (MMDFF, the OpenCV peers, test stand-ins) offers it.
+    """
+    The tracker contract: every tracker (MMDFF, the OpenCV peers, test stand-ins) offers it.
 
     ``initialize`` learns the target in ``box`` (x, y, w, h, colour px, top-left) and
     returns the first result; ``track`` locates it in the next frame; ``reset`` forgets it

@@ -1,4 +1,8 @@
-"""sensor_msgs/Image pixels -> numpy, ROS-free (used by the node and by the bag loader).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+sensor_msgs/Image pixels -> numpy, ROS-free (used by the node and by the bag loader).
 
 Works on any object with the Image fields (encoding, height, width, step, is_bigendian, data):
 rclpy messages in the node, rosbags messages in ``eval.datasets``. Follows the numpy path of
@@ -43,7 +47,8 @@ HOST_BIG_ENDIAN = sys.byteorder == 'big'
 
 
 class ImageConversionError(ValueError):
-    """A message that cannot be converted; the text says what is wrong with it.
+    """
+    A message that cannot be converted; the text says what is wrong with it.
 
     ``problem`` is a short machine-readable kind (a /diagnostics counter name): encoding,
     zero_size, step, data_size, shape, dtype (arrays), all_zero, invalid_k (camera_info);
@@ -98,7 +103,8 @@ def color_to_rgb(msg) -> np.ndarray:
 
 
 def depth_to_metres(msg) -> np.ndarray:
-    """Convert a depth Image (REP 118) to H x W float32 metres, NaN where invalid.
+    """
+    Convert a depth Image (REP 118) to H x W float32 metres, NaN where invalid.
 
     16UC1: millimetres, 0 = invalid. 32FC1: metres, non-finite = invalid; values <= 0 are also
     treated as invalid (no sensor measures a zero or negative distance, and some drivers use 0).

@@ -1,4 +1,8 @@
-"""Depth segmentation of the target region (ROS-free).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Depth segmentation of the target region (ROS-free).
 
 The target is the connected region of its depth around the predicted position (DS-KCF's depth
 segmentation, Camplani et al. BMVC 2015; the depth masks of CSR-DCF-RGBD++ and OTR, Kart et
@@ -24,8 +28,8 @@ Boxes are (x, y, w, h), pixel i spanning [i, i + 1), as everywhere in the packag
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import Optional
 
 import cv2
@@ -46,8 +50,13 @@ def _params_or_default(params):
 
 @dataclass(frozen=True)
 class FloorPlane:
-    """The floor in the camera frame: points P with -P . gravity == height (m) (HHA's axis;
-    ``hha.GravityEstimate``); support: fraction of valid depth pixels on it."""
+    """
+    The floor in the camera frame: points P with -P .
+
+    gravity == height (m) (HHA's axis; ``hha.GravityEstimate``); support: fraction of valid depth
+    pixels on it.
+    """
+
     gravity: np.ndarray
     height: float
     support: float
@@ -55,7 +64,8 @@ class FloorPlane:
 
 def estimate_floor(depth_m: np.ndarray, intrinsics: Intrinsics,
                    params=None) -> Optional[FloorPlane]:
-    """Floor plane of a full frame, None when too little of the view lies on one.
+    """
+    Floor plane of a full frame, None when too little of the view lies on one.
 
     Gravity comes from HHA's estimate (getYDir.m, with ``features.hha_*`` settings); the floor
     height is then refined to the mode of the low heights (the percentile HHA uses sits a few
@@ -92,7 +102,8 @@ def estimate_floor(depth_m: np.ndarray, intrinsics: Intrinsics,
 
 @dataclass(frozen=True)
 class Segment:
-    """The target's depth segment in one frame.
+    """
+    The target's depth segment in one frame.
 
     mask: bool array over the region of interest subsampled by ``step`` (``origin``: its
       full-frame pixel (x, y) of cell (0, 0)); None when there was no segment.
@@ -106,6 +117,7 @@ class Segment:
     split: the component was cut where it outgrew the predicted box (a touching neighbour).
     reason: why there is no plausible segment ('' when there is).
     """
+
     mask: Optional[np.ndarray]
     origin: tuple[int, int]
     step: int
@@ -128,10 +140,12 @@ def _interval_iou(a0: float, a1: float, b0: float, b1: float) -> float:
 
 def cut_to_box(mask: np.ndarray, lo: float, hi: float, axis: int, growth: float,
                closeness: float) -> bool:
-    """Cut ``mask`` (in place) where it extends beyond [lo, hi) (cell units along ``axis``: 1 =
+    """
+    Cut ``mask`` (in place) where it extends beyond [lo, hi) (cell units along ``axis``: 1 =
     columns, 0 = rows) by more than ``growth`` cells: at the weakest line (fewest mask cells)
     within ``growth`` of the box edge, ties broken towards the edge by ``closeness`` (cost per
-    box length of distance). Returns True if it cut."""
+    box length of distance). Returns True if it cut.
+    """
     profile = mask.sum(axis=1 - axis).astype(np.float64)
     idx = np.flatnonzero(profile)
     if idx.size == 0:
@@ -157,8 +171,10 @@ def cut_to_box(mask: np.ndarray, lo: float, hi: float, axis: int, growth: float,
 
 
 class DepthSegmenter:
-    """Segments the target from the depth image (see the module doc); parameters in
-    ``segmentation.*``. Stateless: the tracker passes the prediction, depth model and floor."""
+    """
+    Segments the target from the depth image (see the module doc); parameters in
+    ``segmentation.*``. Stateless: the tracker passes the prediction, depth model and floor.
+    """
 
     def __init__(self, params=None):
         params = _params_or_default(params)
@@ -190,7 +206,8 @@ class DepthSegmenter:
     def segment(self, depth_m: np.ndarray, intrinsics: Intrinsics, box,
                 target_depth: float, target_std: float,
                 floor: Optional[FloorPlane] = None, reference=None) -> Segment:
-        """The target's connected depth region around ``box`` (the predicted / filter box).
+        """
+        The target's connected depth region around ``box`` (the predicted / filter box).
 
         target_depth, target_std (m): the depth model (NaN std: band_min alone).
         floor: the floor plane (None: no floor removal). reference: the box the extent should
@@ -270,9 +287,11 @@ class DepthSegmenter:
                        '' if plausible else 'disagrees with the depth model or the box')
 
     def _floor_contact(self, z, mask, last_row, x0, y0, step, intrinsics, floor, bottom, H):
-        """Box bottom moved down over what the floor test removed: a target standing on the
+        """
+        Box bottom moved down over what the floor test removed: a target standing on the
         floor loses its lowest floor_margin, so its lowest cells, if they are within
-        2 x floor_margin of the floor, are lowered by up to floor_margin and projected."""
+        2 x floor_margin of the floor, are lowered by up to floor_margin and projected.
+        """
         cols = np.flatnonzero(mask[last_row] & (z[last_row] > 0))
         if cols.size == 0:
             return bottom
@@ -290,9 +309,11 @@ class DepthSegmenter:
         return min(max(bottom, float(np.median(v_floor)) + 0.5), float(H))
 
     def blend(self, filter_box, segment: Segment) -> Box:
-        """Reported box: each of the x and y intervals is the filter's moved towards the
+        """
+        Reported box: each of the x and y intervals is the filter's moved towards the
         segment's by blend_weight x depth agreement x that interval's agreement; the filter box
-        itself when the segment is implausible or missing."""
+        itself when the segment is implausible or missing.
+        """
         fx, fy, fw, fh = (float(v) for v in filter_box)
         if segment.box is None or not segment.plausible:
             return fx, fy, fw, fh

@@ -1,4 +1,8 @@
-"""Approximate-time synchronization of several message streams (ROS-free).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Approximate-time synchronization of several message streams (ROS-free).
 
 One rule for live and recorded input: the node feeds arriving messages to
 :class:`ApproximateTimeSync`, and the bag loader replays a recording's stamps, in their recorded
@@ -96,7 +100,8 @@ class ApproximateTimeSync:
 
 def pair_stamps(arrivals: Iterable[tuple[int, int]], n_inputs: int, queue_size: int,
                 slop: float) -> list[tuple[int, ...]]:
-    """Replay ``(input, stamp_ns)`` arrivals through :class:`ApproximateTimeSync`.
+    """
+    Replay ``(input, stamp_ns)`` arrivals through :class:`ApproximateTimeSync`.
 
     Returns, for each match in the order it fired, the position of each matched message within
     its own input stream (0 for the first message of that input, and so on).

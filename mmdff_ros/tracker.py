@@ -1,4 +1,8 @@
-"""The MMDFF tracker (ROS-free): ``initialize(frame, box)`` / ``track(frame)`` / ``reset()``.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The MMDFF tracker (ROS-free): ``initialize(frame, box)`` / ``track(frame)`` / ``reset()``.
 
 :class:`MMDFFTracker` implements the :class:`~mmdff_ros.frame.Tracker` contract. One frame
 reads like pytracking's ECO ``track``: localise (C-COT's detection with the MMDFF features over
@@ -16,8 +20,8 @@ import numpy as np
 
 from .ccot.ccot import CCOT, Detection
 from .features.base import FeatureModel
-from .frame import (IDLE, TRACKING, Frame, InputError, TrackResult, clip_box, elapsed_ms,
-                    validate_box)
+from .frame import clip_box, elapsed_ms, Frame, IDLE, InputError, TRACKING, TrackResult, \
+    validate_box
 from .occlusion import Decision, OcclusionHandler
 from .params import Params, params_or_default
 
@@ -34,7 +38,8 @@ def feature_panel(block) -> np.ndarray:
 
 
 class MMDFFTracker:
-    """MMDFF features + C-COT + DS-KCF-style occlusion handling and depth-aided scale.
+    """
+    MMDFF features + C-COT + DS-KCF-style occlusion handling and depth-aided scale.
 
     ``params``: a :class:`Params` (default: config/tracker.yaml). ``feature_model``: any
     :class:`FeatureModel` (default: the MMDFF four-stream model built from ``params``).

@@ -1,4 +1,8 @@
-"""Drawing of boxes, states and feature panels (ROS-free, OpenCV, BGR images).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Drawing of boxes, states and feature panels (ROS-free, OpenCV, BGR images).
 
 One home for the node's ``~/debug_image``, the demo video and ``evaluate``'s video. Colours: the
 tracker's box in the colour of its state, the ground truth thin white.
@@ -81,7 +85,8 @@ def panel(image: Optional[np.ndarray], side: int, label: str) -> np.ndarray:
 
 
 def render_debug(rgb: np.ndarray, result: TrackResult) -> np.ndarray:
-    """Draw the debug image: the frame with box, state and score, then two panels.
+    """
+    Draw the debug image: the frame with box, state and score, then two panels.
 
     The panels show the fused features and the response map of ``result.debug`` (n/a when the
     tracker gave none).

@@ -1,5 +1,9 @@
 #!/usr/bin/env python3
-"""C-COT detect/update cost on realistic feature-block shapes, with random features (no CNN).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+C-COT detect/update cost on realistic feature-block shapes, with random features (no CNN).
 
 Block shapes (finest first): MobileNetV2 fused blocks 32 ch @ stride 8 + 96 ch @ stride 16,
 VGG-16 fused conv3_3 / conv5_3 256 ch @ stride 4 + 512 ch @ stride 16. Prints the median
@@ -16,13 +20,12 @@ import argparse
 import statistics
 import time
 
-import numpy as np
-import torch
-
 from mmdff_ros.ccot.ccot import CCOT
 from mmdff_ros.features.base import FeatureSample
 from mmdff_ros.frame import Frame, Intrinsics
 from mmdff_ros.params import load_params
+import numpy as np
+import torch
 
 CONFIGS = {  # name: (strides, channels, target side px giving the typical network input)
     'mobilenet_v2': ((8, 16), (32, 96), 36),

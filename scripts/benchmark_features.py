@@ -1,5 +1,9 @@
 #!/usr/bin/env python3
-"""Milliseconds per feature stage (flow, hha, each stream, fusion, total) per frame.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Milliseconds per feature stage (flow, hha, each stream, fusion, total) per frame.
 
 One search region per frame, centred on the ground-truth box of a generated 640x480 RGB-D
 sequence (``mmdff_ros.eval.generator``), side = sqrt(prod(box * ccot.search_area_scale)),
@@ -24,12 +28,11 @@ import os
 import platform
 import time
 
+from mmdff_ros.eval.generator import generate_sequence
+from mmdff_ros.features.streams import MMDFFFeatures, MODALITIES
+from mmdff_ros.params import load_params
 import numpy as np
 import torch
-
-from mmdff_ros.eval.generator import generate_sequence
-from mmdff_ros.features.streams import MODALITIES, MMDFFFeatures
-from mmdff_ros.params import load_params
 
 
 def _ms(fn):

@@ -1,5 +1,9 @@
 #!/usr/bin/env python3
-"""benchmark_node: what a user gets from the tracker node fed by a camera in another process.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+benchmark_node: what a user gets from the tracker node fed by a camera in another process.
 
 Three processes, as on a robot:
   tracker   ``python -m mmdff_ros.ros.node`` (what the installed ``tracker`` executable runs),
@@ -72,7 +76,8 @@ class BenchmarkError(RuntimeError):
 
 # ---------------------------------------------------------------------------- pure functions
 def pass_indices(n_frames: int, count: int) -> list[int]:
-    """Sequence index of each of ``count`` sent frames: passes alternate forwards / backwards.
+    """
+    Sequence index of each of ``count`` sent frames: passes alternate forwards / backwards.
 
     0, 1, ..., n-1, n-2, ..., 0, 1, ...: no frame repeats at a turn, so the target's motion
     stays continuous over any number of passes.
@@ -96,7 +101,8 @@ def percentiles(values: Sequence[float]) -> dict[str, Optional[float]]:
 
 def match_results(sent: Sequence[tuple[int, int]], bboxes: dict[int, tuple[int, Any]],
                   states: dict[int, str]) -> list[dict[str, Any]]:
-    """One record per sent frame: its ~/bbox (matched by header stamp), latency and state.
+    """
+    One record per sent frame: its ~/bbox (matched by header stamp), latency and state.
 
     ``sent``: (sequence index, stamp ns) in sending order; ``bboxes``: stamp ns -> (received
     ns, box or None); ``states``: stamp ns -> state from ~/status. A result whose stamp was
@@ -124,7 +130,8 @@ def first_tracking(records: Sequence[dict], start: int) -> Optional[int]:
 
 def stream_figures(records: Sequence[dict], init_pos: int, init_sent_ns: int
                    ) -> dict[str, Any]:
-    """Throughput, answered fraction, latency and first-result delay of matched records.
+    """
+    Throughput, answered fraction, latency and first-result delay of matched records.
 
     ``init_pos``: position (in sending order) of the frame the initial box belongs to;
     ``init_sent_ns``: when the box was sent (the stamp of that frame for ``initial_bbox``).
@@ -151,7 +158,8 @@ def stream_figures(records: Sequence[dict], init_pos: int, init_sent_ns: int
 
 
 def accuracy(records: Sequence[dict], groundtruth: Sequence, start: int) -> dict[str, Any]:
-    """Success rates from ``start`` on: answered frames, and every frame holding the last box.
+    """
+    Success rates from ``start`` on: answered frames, and every frame holding the last box.
 
     The frame the tracker was initialised on is excluded (its box is the ground truth).
     """
@@ -221,13 +229,12 @@ def thread_cpu(before: dict, after: dict, top: int = 8) -> list[dict[str, Any]]:
 # ---------------------------------------------------------------------------- camera process
 def run_camera(args) -> int:
     """Run the camera: encode, wait for subscribers and 'go', send, write what was sent."""
+    from mmdff_ros.eval.datasets import load_sequence
+    from mmdff_ros.ros.seq2bag import frame_messages
     import rclpy
     from rclpy.qos import qos_profile_sensor_data, QoSProfile
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
-
-    from mmdff_ros.eval.datasets import load_sequence
-    from mmdff_ros.ros.seq2bag import frame_messages
 
     seq = load_sequence(args.sequence)
     frames = [f for f, _ in zip(seq.frames(), range(args.frames))]
@@ -294,13 +301,12 @@ class Listener:
     """~/bbox, ~/status and /diagnostics of the tracker, spun in a background thread."""
 
     def __init__(self):
-        import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PolygonStamped
+        from mmdff_ros.ros.demo import polygon_box
+        import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import QoSProfile
-
-        from mmdff_ros.ros.demo import polygon_box
 
         self._polygon_box = polygon_box
         self.context = rclpy.Context()

@@ -1,4 +1,8 @@
-"""Per-frame cost of the depth segmentation on generated people frames (640 x 480).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Per-frame cost of the depth segmentation on generated people frames (640 x 480).
 
 For every frame of the people scenes with the target in view: segment from a filter box off the
 truth (shifted, 15 % smaller) with the target depth of the true mask, then blend; prints the
@@ -8,11 +12,10 @@ machine), plus the box error against the ground truth.
 import argparse
 import time
 
-import numpy as np
-
-from mmdff_ros.eval.generator import PEOPLE_ATTRIBUTES, generate_sequence
+from mmdff_ros.eval.generator import generate_sequence, PEOPLE_ATTRIBUTES
 from mmdff_ros.params import load_params
 from mmdff_ros.segmentation import DepthSegmenter, estimate_floor
+import numpy as np
 
 
 def main() -> None:

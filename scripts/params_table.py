@@ -1,3 +1,6 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """Print the markdown table of every parameter of config/tracker.yaml (for the README)."""
 from mmdff_ros.params import load_params, parameter_descriptions
 

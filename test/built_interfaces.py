@@ -1,4 +1,8 @@
-"""Make the test-only interface packages (scripts/build_test_interfaces.sh) importable.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Make the test-only interface packages (scripts/build_test_interfaces.sh) importable.
 
 They are vision_msgs (the Detection2DArray family) and tf2_msgs (TFMessage), which have no
 wheel; each is used only where no real install of it is importable.
@@ -12,8 +16,8 @@ does by library name at run time, and for child processes.
 import ctypes
 import importlib.util
 import os
-import sys
 from pathlib import Path
+import sys
 
 INSTALL = Path(__file__).resolve().parent.parent / 'build' / 'test_interfaces' / 'install'
 # Load order: each library after those it links to.

@@ -1,4 +1,8 @@
-"""Shared fixtures. ROS isolation: every rclpy test runs in its own private Context.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Shared fixtures. ROS isolation: every rclpy test runs in its own private Context.
 
 At import (before any test module touches rclpy) discovery is limited to this process
 (``ROS_AUTOMATIC_DISCOVERY_RANGE=OFF``, Jazzy) and a random ``ROS_DOMAIN_ID`` is chosen, so tests
@@ -20,9 +24,8 @@ import os
 import random
 import time
 
-import pytest
-
 from built_interfaces import use_built_interfaces
+import pytest
 
 use_built_interfaces()
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'OFF'

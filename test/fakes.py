@@ -1,4 +1,8 @@
-"""A fast hand-made FeatureModel for C-COT and tracker tests (no CNN).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+A fast hand-made FeatureModel for C-COT and tracker tests (no CNN).
 
 Block 1 (stride 4): grey, x- and y-gradient and two colour-opponent channels (r - g,
 (r + g) / 2 - b); block 2 (stride 8): the same plus the gradient magnitude; both average-pooled
@@ -11,12 +15,11 @@ import time
 from typing import Optional, Sequence
 
 import cv2
-import numpy as np
-import torch
-
 from mmdff_ros.features.base import FeatureSample
 from mmdff_ros.features.sampling import sample_patch
 from mmdff_ros.frame import Frame
+import numpy as np
+import torch
 
 
 class FakeFeatures:

@@ -1,20 +1,21 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """seq2bag round trip: generated frames -> rosbag2 (MCAP, sqlite3) -> read back identically."""
 import math
-
-import numpy as np
-import pytest
-import yaml
-from rclpy.serialization import deserialize_message
-from rosbags.rosbag2 import Reader
-from rosbags.typesys import get_typestore, Stores
-from sensor_msgs.msg import CameraInfo, Image
 
 from mmdff_ros.eval.datasets import load_sequence
 from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd
 from mmdff_ros.frame import Frame
-from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
-                                            depth_to_metres)
+from mmdff_ros.ros.image_conversion import camera_info_to_intrinsics, color_to_rgb, depth_to_metres
 from mmdff_ros.ros.seq2bag import encode_depth, main, Seq2BagError, write_bag
+import numpy as np
+import pytest
+from rclpy.serialization import deserialize_message
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import get_typestore, Stores
+from sensor_msgs.msg import CameraInfo, Image
+import yaml
 
 N = 4
 

@@ -1,3 +1,6 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """The pure parts of scripts/benchmark_node.py: pass order, matching, figures (no processes)."""
 import importlib.util
 from pathlib import Path

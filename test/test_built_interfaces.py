@@ -1,11 +1,15 @@
-"""The test-only interface packages have the released packages' type hashes (RIHS01), so they
-are the same types on the wire as ros-jazzy-vision-msgs and tf2_msgs."""
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The test-only interface packages have the released packages' type hashes (RIHS01), so they
+are the same types on the wire as ros-jazzy-vision-msgs and tf2_msgs.
+"""
 import json
 
+from built_interfaces import INSTALL
 import pytest
 from rosbags.typesys import get_typestore, Stores
-
-from built_interfaces import INSTALL
 
 # RIHS01 of the released vision_msgs 4.1.1 definitions (ros-perception/vision_msgs, tag 4.1.1),
 # computed by rosbags' hash_rihs01 from those .msg files, independently of rosidl.

@@ -1,17 +1,15 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """C-COT building blocks against slow direct formulas."""
 import math
 
 import cv2
-import numpy as np
-import pytest
-import torch
-import torch.nn.functional as F
-
 from fakes import FakeFeatures
 from mmdff_ros.ccot.ccot import CCOT
 from mmdff_ros.ccot.cg import blocks_ip, ConjugateGradient
-from mmdff_ros.ccot.fourier import (frequencies, HalfSpectrum, inner_product,
-                                    sample_fourier_series, shift_sample)
+from mmdff_ros.ccot.fourier import frequencies, HalfSpectrum, inner_product, \
+    sample_fourier_series, shift_sample
 from mmdff_ros.ccot.interpolation import cubic_kernel_fourier, interpolation_coefficients
 from mmdff_ros.ccot.label import gaussian_label
 from mmdff_ros.ccot.localization import optimize_scores, score_peaks
@@ -20,7 +18,10 @@ from mmdff_ros.ccot.regularization import regularization_kernel, RegularizationO
 from mmdff_ros.ccot.sample_memory import GaussianMixtureMemory, SampleMemory
 from mmdff_ros.frame import Frame, Intrinsics
 from mmdff_ros.params import load_params
-
+import numpy as np
+import pytest
+import torch
+import torch.nn.functional as F
 
 pytestmark = pytest.mark.usefixtures('one_torch_thread')
 
@@ -334,7 +335,8 @@ def test_projection_is_pca_and_commutes_with_the_fourier_transform():
 
 
 class DirectMixture:
-    """ECO's sample space model with explicit means and distances (no Gram matrix).
+    """
+    ECO's sample space model with explicit means and distances (no Gram matrix).
 
     A sample is a list of blocks; distances sum the squared full-spectrum norms of the blocks.
     """
@@ -419,11 +421,13 @@ class Small(FakeFeatures):
 
 
 def test_ccot_normal_equations_match_the_dense_system_of_eq_5_6():
-    """CCOT._lhs / _rhs (two blocks of different sizes and channels, a filled sample memory)
+    """
+    CCOT._lhs / _rhs (two blocks of different sizes and channels, a filled sample memory)
     against the normal equations of eq. (5)/(6) built densely on the full spectra:
     E(f) = sum_j alpha_j ||sum_b,d P_b (x_j^bd . f^bd) - y||^2 + sum_b,d ||w^ * f^bd||^2,
     P_b placing block b's frequencies on block 1's centre ones, w^ * a full 2-D convolution;
-    then PCG on the class's own operator reaches the dense solution."""
+    then PCG on the class's own operator reaches the dense solution.
+    """
     p = load_params({'ccot.min_image_sample_size': 38 ** 2, 'ccot.max_image_sample_size': 42 ** 2,
                      'ccot.n_samples': 3, 'ccot.learning_rate': 0.3,
                      # the paper's C-COT (config/ccot_paper.yaml): full channels, N samples

@@ -1,19 +1,20 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """C-COT tracking with the fake features on sequences with exact ground truth."""
 import math
 from pathlib import Path
 
 import cv2
 from fakes import FakeFeatures
-import numpy as np
-import pytest
-import torch
-
 from mmdff_ros.ccot.ccot import CCOT, CCOTError
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.eval.metrics import centre_errors, overlaps
 from mmdff_ros.frame import Frame, InputError, Intrinsics
 from mmdff_ros.params import load_params, read_params_file
-
+import numpy as np
+import pytest
+import torch
 
 pytestmark = pytest.mark.usefixtures('one_torch_thread')
 
@@ -24,7 +25,8 @@ def smooth_noise(rng, shape, sigma, lo, hi):
 
 
 def render_patch_sequence(path, sizes, seed=0, image=(320, 240)):
-    """A textured patch over a textured background: centres ``path``, sizes (w, h) per frame.
+    """
+    A textured patch over a textured background: centres ``path``, sizes (w, h) per frame.
 
     Exact ground truth in the (x, y, w, h) convention with pixel i spanning [i - 0.5, i + 0.5]
     around centre (cx, cy): x = cx - (w - 1) / 2.

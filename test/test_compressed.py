@@ -1,15 +1,17 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """compressed / compressedDepth codecs: hand-built payloads, a direct RVL port, round trips."""
 import struct
 from types import SimpleNamespace
 
 import cv2
+from mmdff_ros.compressed import compressed_depth_to_metres, compressed_depth_to_numpy, \
+    compressed_to_rgb, CONFIG_HEADER, depth_to_compressed_depth, rgb_to_compressed, rvl_decode, \
+    rvl_encode
+from mmdff_ros.image_encodings import ImageConversionError
 import numpy as np
 import pytest
-
-from mmdff_ros.compressed import (compressed_depth_to_metres, compressed_depth_to_numpy,
-                                  compressed_to_rgb, CONFIG_HEADER, depth_to_compressed_depth,
-                                  rgb_to_compressed, rvl_decode, rvl_encode)
-from mmdff_ros.image_encodings import ImageConversionError
 
 
 def _msg(fmt, data):

@@ -1,15 +1,20 @@
-"""Bags with image_transport compressed topics: seq2bag --compressed, and the bag loader's topic
-choice on RealSense / Azure Kinect / openni2 recordings."""
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Bags with image_transport compressed topics: seq2bag --compressed, and the bag loader's topic
+choice on RealSense / Azure Kinect / openni2 recordings.
+"""
+from mmdff_ros.compressed import depth_to_compressed_depth, rgb_to_compressed
+from mmdff_ros.eval import datasets as D
+from mmdff_ros.frame import Frame, Intrinsics
+from mmdff_ros.ros.seq2bag import main as seq2bag_main
+from mmdff_ros.ros.seq2bag import write_bag
+from mmdff_ros.ros.topics import input_topics
 import numpy as np
 import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
-
-from mmdff_ros.compressed import depth_to_compressed_depth, rgb_to_compressed
-from mmdff_ros.eval import datasets as D
-from mmdff_ros.frame import Frame, Intrinsics
-from mmdff_ros.ros.seq2bag import main as seq2bag_main, write_bag
-from mmdff_ros.ros.topics import input_topics
 
 H, W = 30, 40
 K = Intrinsics(50.0, 51.0, 19.5, 14.5)
@@ -78,8 +83,10 @@ def test_seq2bag_cli_compressed(tmp_path, capsys):
 
 
 def _write_recording(path, topics: dict, n=3, size=None):
-    """A bag with ``topics`` {name: kind}: kind is colour, depth, depth_small (another size),
-    info, info_depth (another K), junk (CompressedImage that is no image) or tf_static."""
+    """
+    A bag with ``topics`` {name: kind}: kind is colour, depth, depth_small (another size),
+    info, info_depth (another K), junk (CompressedImage that is no image) or tf_static.
+    """
     store = get_typestore(Stores.ROS2_JAZZY)
     T = store.types
     Header, Time = T['std_msgs/msg/Header'], T['builtin_interfaces/msg/Time']
@@ -192,8 +199,10 @@ def test_conventional_names_of_other_drivers():
 
 
 def test_evaluate_tracks_a_compressed_bag_like_the_raw_bag(tmp_path):
-    """The real tracker on a generated sequence written as a raw and as a compressed bag (JPEG
-    colour, compressedDepth PNG depth): the same success on both."""
+    """
+    The real tracker on a generated sequence written as a raw and as a compressed bag (JPEG
+    colour, compressedDepth PNG depth): the same success on both.
+    """
     from mmdff_ros.eval import evaluate as E
     from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd
     seq = D.load_sequence(write_vot_rgbd(generate_sequence('translation', n_frames=10,

@@ -1,16 +1,19 @@
-"""TrackingController without ROS: commands and frames driven directly, one call at a time.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+TrackingController without ROS: commands and frames driven directly, one call at a time.
 
 Like image_pipeline's test_directed.py drives the calibrator without a node: a scripted tracker
 records what the controller asks of it, and each test checks the decision for each frame.
 """
 import threading
 
-import numpy as np
-import pytest
-
 from mmdff_ros import controller as C
 from mmdff_ros.controller import median_depth, target_point, TrackingController
 from mmdff_ros.frame import Frame, IDLE, InputError, Intrinsics, OCCLUDED, TRACKING, TrackResult
+import numpy as np
+import pytest
 
 W, H = 64, 48
 K = Intrinsics(500.0, 400.0, 31.5, 23.5)

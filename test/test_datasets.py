@@ -1,15 +1,17 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 import json
 from types import SimpleNamespace
 
 import cv2
-import numpy as np
-import pytest
-from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.typesys import Stores, get_typestore
-
 from mmdff_ros import image_encodings as E
 from mmdff_ros.eval import datasets as D
 from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd
+import numpy as np
+import pytest
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import get_typestore, Stores
 
 W, H = 40, 30
 

@@ -1,17 +1,19 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """demo: a generated sequence through the real tracker node over rclpy topics, in one process."""
 import json
 import threading
 import time
 
 import cv2
-import numpy as np
-import pytest
-
 from mmdff_ros.eval import metrics
 from mmdff_ros.eval.datasets import read_groundtruth
 from mmdff_ros.frame import OCCLUDED, TRACKING, TrackResult
 from mmdff_ros.ros.demo import DemoCamera, generated_sequence, main, run_demo
 from mmdff_ros.ros.node import TrackerNode
+import numpy as np
+import pytest
 
 SIZE = (128, 96)
 
@@ -23,7 +25,8 @@ def seq(tmp_path_factory):
 
 
 class OracleTracker:
-    """Stand-in that reports the exact ground truth of each frame (looked up by its pixels).
+    """
+    Stand-in that reports the exact ground truth of each frame (looked up by its pixels).
 
     Any loss or mix-up between publishing, the node and the collected results shows.
     """
@@ -82,7 +85,8 @@ def test_lock_step_delivers_every_frame_and_scores_it(tmp_path, seq):
 
 
 def test_camera_pacing_counts_drops_and_holds_the_last_box(tmp_path, seq, monkeypatch):
-    """30 Hz pacing against a node that is busy with frame 0 until all frames are synchronized.
+    """
+    30 Hz pacing against a node that is busy with frame 0 until all frames are synchronized.
 
     Events, no clock, keep it busy: frames 1 .. n-2 are dropped, n-1 (the newest) is processed.
     """

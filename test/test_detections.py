@@ -1,15 +1,17 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """~/detections messages: vision_msgs/Detection2DArray built for a track, through real rclpy."""
 import math
 
-import pytest
 from geometry_msgs.msg import Point
+from mmdff_ros.ros import detections
+from mmdff_ros.ros.detections import DetectionBuilder, hypothesis_score
+import pytest
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Header
-
-from mmdff_ros.ros import detections
-from mmdff_ros.ros.detections import DetectionBuilder, hypothesis_score
 
 vision_msgs = pytest.importorskip(
     'vision_msgs.msg', reason='vision_msgs not built: run scripts/build_test_interfaces.sh')

@@ -1,12 +1,16 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 import json
 
-import numpy as np
-import pytest
-
-from mmdff_ros.eval import baselines, evaluate as E, metrics, trackers
+from mmdff_ros.eval import baselines
+from mmdff_ros.eval import evaluate as E
+from mmdff_ros.eval import metrics, trackers
 from mmdff_ros.eval.datasets import load_sequence
 from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd
-from mmdff_ros.frame import LOST, TRACKING, InputError, TrackResult
+from mmdff_ros.frame import InputError, LOST, TRACKING, TrackResult
+import numpy as np
+import pytest
 
 STAGES = {'flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'total'}
 KEYS = {'frames', 'success_rate', 'auc', 'precision_20px', 'f_score', 'fps'}
@@ -119,10 +123,13 @@ def test_cli_errors(seq_dir, tmp_path, capsys):
 
 
 def test_one_registry_builds_every_tracker_behind_the_contract():
-    """evaluate's choices are the registry's names; each available tracker implements the
-    Tracker contract; the core imports nothing from the evaluation layer."""
+    """
+    evaluate's choices are the registry's names; each available tracker implements the
+    Tracker contract; the core imports nothing from the evaluation layer.
+    """
     import ast
     from pathlib import Path
+
     from mmdff_ros.frame import Tracker
     assert set(trackers.TRACKERS) == {'mmdff', *baselines.BASELINES}
     for name in trackers.TRACKERS:

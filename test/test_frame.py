@@ -1,10 +1,12 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """The conventions of mmdff_ros.frame: box <-> centre, box and depth checks, scale pyramid."""
+from mmdff_ros.frame import box_center, box_from_center, check_depth, InputError, scale_pyramid, \
+    validate_box
+from mmdff_ros.params import load_params, params_or_default
 import numpy as np
 import pytest
-
-from mmdff_ros.frame import (InputError, box_center, box_from_center, check_depth,
-                             scale_pyramid, validate_box)
-from mmdff_ros.params import load_params, params_or_default
 
 
 def test_box_centre_is_the_mean_of_the_pixel_centres_it_covers():

@@ -1,4 +1,8 @@
-"""`./run.sh setup` in a fresh clone, as a non-root user, with the system Python 3.11.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+`./run.sh setup` in a fresh clone, as a non-root user, with the system Python 3.11.
 
 Debian's python3.11 makes venvs with pip 23.0.1, whose `pip install -e .` is the legacy
 `setup.py develop`: it honours setup.cfg's [develop] script_dir (meant for colcon) and leaves

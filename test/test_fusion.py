@@ -1,10 +1,12 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """Eq. (1)-(2) fusion against the direct formula written as explicit exp/sum loops."""
 import math
 
+from mmdff_ros.features.fusion import fuse
 import pytest
 import torch
-
-from mmdff_ros.features.fusion import fuse
 
 
 def direct(maps):

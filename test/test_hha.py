@@ -1,16 +1,20 @@
-"""HHA encoding: normals against a direct least-squares fit, gravity/height/angle on rendered
-floor-and-wall scenes with a known camera tilt, hole handling, and real SR300 depth (ViSP)."""
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+HHA encoding: normals against a direct least-squares fit, gravity/height/angle on rendered
+floor-and-wall scenes with a known camera tilt, hole handling, and real SR300 depth (ViSP).
+"""
 import math
 
 import cv2
-import numpy as np
-import pytest
-
 from mmdff_ros.features import hha
-from mmdff_ros.features.hha import (GravityEstimate, HHAEncoder, compute_normals, encode_hha,
-                                    estimate_gravity, gravity_prior)
+from mmdff_ros.features.hha import compute_normals, encode_hha, estimate_gravity, gravity_prior, \
+    GravityEstimate, HHAEncoder
 from mmdff_ros.frame import Frame, InputError, Intrinsics
 from mmdff_ros.params import load_params
+import numpy as np
+import pytest
 from visp import castel_depth_files, read_visp_depth
 
 PARAMS = load_params()
@@ -36,7 +40,8 @@ def camera_rotation(pitch_deg, roll_deg):
 
 def render_room(pitch_deg, roll_deg, size=(640, 480), f=525.0, cam_height=1.3, wall=3.0,
                 noise=0.0015, holes=True, seed=0):
-    """Pinhole depth of a floor (cam_height below) and a wall (wall m ahead, horizontally).
+    """
+    Pinhole depth of a floor (cam_height below) and a wall (wall m ahead, horizontally).
 
     Returns depth (float32 m, NaN holes), intrinsics, true gravity in the camera frame, and the
     true per-pixel labels (1 floor, 2 wall) and heights above the floor (m).
@@ -200,8 +205,10 @@ def test_gravity_floor_and_channels_on_rendered_room(pitch, roll):
 
 @pytest.mark.parametrize('pitch, roll', [(55.0, 10.0), (70.0, 0.0), (25.0, 0.0)])
 def test_steep_camera_needs_and_gets_a_pitch_prior(pitch, roll):
-    """getYDir.m captures gravity within ~45 deg of its start: a table-top camera looking down
-    steeply sets features.hha_gravity_prior_pitch (here 50 deg; still fine for a 25 deg camera)."""
+    """
+    getYDir.m captures gravity within ~45 deg of its start: a table-top camera looking down
+    steeply sets features.hha_gravity_prior_pitch (here 50 deg; still fine for a 25 deg camera).
+    """
     depth, k, g_true, _, _ = render_room(pitch, roll, cam_height=0.8, wall=1.5)
     params = PARAMS.with_overrides({'features.hha_gravity_prior_pitch': 50.0})
     enc = HHAEncoder(params)
@@ -312,7 +319,8 @@ def test_crop_uses_the_full_frame_gravity():
 # ---------------------------------------------------------------- real SR300 depth (ViSP)
 
 def test_real_sr300_depth():
-    """Castle model on a table seen from above by an SR300 on a gantry (ViSP mbt-depth/castel).
+    """
+    Castle model on a table seen from above by an SR300 on a gantry (ViSP mbt-depth/castel).
 
     Depth intrinsics from chateau_depth.xml (the raw depth is not registered to colour; we use
     the depth camera). The model's floor polygon (chateau_floor.cao) is the plane y_obj = 0.08076,

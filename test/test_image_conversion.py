@@ -1,14 +1,15 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """sensor_msgs/Image <-> numpy against hand-built messages (padding, byte order, bad input)."""
+from mmdff_ros.frame import InputError, Intrinsics
+from mmdff_ros.ros.image_conversion import camera_info_to_intrinsics, color_to_rgb, \
+    depth_to_metres, image_to_numpy, ImageConversionError, intrinsics_to_camera_info, \
+    numpy_to_image
 import numpy as np
 import pytest
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
-
-from mmdff_ros.frame import InputError, Intrinsics
-from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
-                                            depth_to_metres, image_to_numpy,
-                                            ImageConversionError, intrinsics_to_camera_info,
-                                            numpy_to_image)
 
 RNG = np.random.default_rng(0)
 

@@ -1,11 +1,16 @@
-"""launch/tracker.launch.py, checked without `launch` (not a wheel): it compiles, declares the
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+launch/tracker.launch.py, checked without `launch` (not a wheel): it compiles, declares the
 documented arguments, and, run against stand-ins of the launch API, starts the installed
-`tracker` with the README's RealSense remaps."""
+`tracker` with the README's RealSense remaps.
+"""
 import ast
+from pathlib import Path
 import re
 import sys
 import types
-from pathlib import Path
 
 import pytest
 

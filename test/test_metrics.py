@@ -1,9 +1,11 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 import math
 
+from mmdff_ros.eval import metrics as M
 import numpy as np
 import pytest
-
-from mmdff_ros.eval import metrics as M
 
 A = (0.0, 0.0, 10.0, 10.0)
 SHIFT5 = (5.0, 5.0, 10.0, 10.0)     # IoU with A: 25 / 175 = 1/7, centre error sqrt(50)

@@ -1,12 +1,16 @@
-"""Motion image: encode_flow against the compute_flow.m formula; flow of known shifts (DIS and
-Farneback), clipping, no previous crop, bad input."""
-import cv2
-import numpy as np
-import pytest
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
 
-from mmdff_ros.features.motion import MotionImage, encode_flow
+"""
+Motion image: encode_flow against the compute_flow.m formula; flow of known shifts (DIS and
+Farneback), clipping, no previous crop, bad input.
+"""
+import cv2
+from mmdff_ros.features.motion import encode_flow, MotionImage
 from mmdff_ros.frame import InputError
 from mmdff_ros.params import load_params
+import numpy as np
+import pytest
 
 PARAMS = load_params()
 N = 176

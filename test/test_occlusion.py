@@ -1,17 +1,20 @@
-"""Target depth model, state machine, depth-aided scale, re-detection and their façade
-(mmdff_ros.occlusion)."""
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Target depth model, state machine, depth-aided scale, re-detection and their façade
+(mmdff_ros.occlusion).
+"""
 import math
 from types import SimpleNamespace
 
+from mmdff_ros.ccot.ccot import Detection
+from mmdff_ros.frame import box_center, Frame, InputError, Intrinsics, LOST, OCCLUDED, TRACKING
+from mmdff_ros.occlusion import depth_noise_std, depth_scale_factor, DepthAssessment, DepthScale, \
+    OcclusionHandler, OcclusionStateMachine, ReDetector, segment_depth, TargetDepthModel
+from mmdff_ros.params import load_params
 import numpy as np
 import pytest
-
-from mmdff_ros.ccot.ccot import Detection
-from mmdff_ros.frame import LOST, OCCLUDED, TRACKING, Frame, InputError, Intrinsics, box_center
-from mmdff_ros.occlusion import (DepthAssessment, DepthScale, OcclusionHandler,
-                                 OcclusionStateMachine, ReDetector, TargetDepthModel,
-                                 depth_noise_std, depth_scale_factor, segment_depth)
-from mmdff_ros.params import load_params
 from visp import castel_depth_files, read_visp_depth
 
 H, W = 240, 320
@@ -51,8 +54,10 @@ def frame_of(depth, stamp=0.0):
 
 
 def step(handler, frame, box, score, scale=1.0):
-    """One frame through the façade as the tracker drives it: plan with the tracker at ``box``,
-    then judge a detection (a single candidate) at ``box`` with ``score``."""
+    """
+    One frame through the façade as the tracker drives it: plan with the tracker at ``box``,
+    then judge a detection (a single candidate) at ``box`` with ``score``.
+    """
     handler.plan(frame, SimpleNamespace(pos=box_center(box), scale=scale,
                                         target_size=(float(box[2]), float(box[3]))))
     det = Detection(center=box_center(box), size=(float(box[2]), float(box[3])), scale=scale,
@@ -418,8 +423,10 @@ def test_hidden_time_slack_is_capped(params):
 
 
 def test_redetection_tiles_cover_the_enlarged_area_in_turn(params):
-    """While hidden, every frame searches the last position, the predicted one and the next
-    tiles_per_frame tiles; after enough frames every tile of the enlarged area was searched."""
+    """
+    While hidden, every frame searches the last position, the predicted one and the next
+    tiles_per_frame tiles; after enough frames every tile of the enlarged area was searched.
+    """
     h = OcclusionHandler(params)
     h.initialize(frame_of(scene()), BOX)
     for i in range(5):
@@ -463,9 +470,11 @@ def test_handler_tracks_depth_scale_and_freezes_on_occlusion(params):
 
 @pytest.mark.parametrize('hidden_s', [1 / 30, 1.5])
 def test_target_back_at_another_depth_after_a_gap(params, hidden_s):
-    """Hidden for a while, the target may come back 0.3 m farther: the depth match widens with
+    """
+    Hidden for a while, the target may come back 0.3 m farther: the depth match widens with
     the time since it was last seen and, once re-detected, the model adopts the new depth; a
-    frame later it would not be recognised at the new depth."""
+    frame later it would not be recognised at the new depth.
+    """
     h = OcclusionHandler(params)
     h.initialize(frame_of(scene(target=2.0)), BOX, scale=1.0)
     for i in range(10):
@@ -500,7 +509,8 @@ def test_handler_seeds_depth_late_and_disabled_mode(params):
 
 
 def test_generated_full_occlusion_is_flagged(params):
-    """Depth model + state machine on the generator's exact boxes and Kinect-like depth.
+    """
+    Depth model + state machine on the generator's exact boxes and Kinect-like depth.
 
     The candidate box is the ground truth while visible and the last visible box while the
     target is hidden (the tracker holds its position); the score proxy is proportional to the
@@ -546,8 +556,10 @@ def test_generated_partial_occlusion_keeps_reporting_the_target(params):
 
 
 def test_real_sr300_depth_stable_then_synthetic_occluder(params):
-    """Real RealSense SR300 frames (holes, edge noise, a moving gantry camera), fixed box on the
-    castle tower: no false occlusion; a pasted near occluder over 60% of it is detected."""
+    """
+    Real RealSense SR300 frames (holes, edge noise, a moving gantry camera), fixed box on the
+    castle tower: no false occlusion; a pasted near occluder over 60% of it is detected.
+    """
     files = castel_depth_files()
     box = (250, 100, 120, 140)
     h = OcclusionHandler(params)

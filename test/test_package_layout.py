@@ -1,9 +1,12 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """`colcon build` of a copy of the package gives the layout `ros2 run` needs (ros2-facts §6)."""
 import os
+from pathlib import Path
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 

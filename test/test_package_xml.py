@@ -1,8 +1,11 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """package.xml declares what the code imports, with rosdep keys rosdistro knows; LICENSE."""
 import ast
+from pathlib import Path
 import sys
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 # Third-party Python imports -> their rosdep keys (rosdistro rosdep/python.yaml).

@@ -1,3 +1,6 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """replay: a small bag played through real rclpy topics in one process (timing, remap, /clock)."""
 import os
 import random
@@ -7,23 +10,22 @@ import threading
 import time
 from types import SimpleNamespace
 
-import numpy as np
-import pytest
-import rclpy
-from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PolygonStamped
-from rclpy.parameter import Parameter
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import CameraInfo, Image
-
 from mmdff_ros.frame import Frame, Intrinsics, TRACKING, TrackResult
 from mmdff_ros.ros import replay
 from mmdff_ros.ros.node import TrackerNode
 from mmdff_ros.ros.replay import BagPlayer, message_class, parse_remaps, ReplayError
 from mmdff_ros.ros.seq2bag import write_bag
+import numpy as np
+import pytest
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image
 
 N = 6
 RATE = 30.0
@@ -72,7 +74,8 @@ class Listener(Node):
 
 
 def _play(executor, player, listener, topic, stop_when=None, extra_wait=0.3):
-    """Run ``player.play`` in a thread while spinning the listener; returns the stats.
+    """
+    Run ``player.play`` in a thread while spinning the listener; returns the stats.
 
     Waits first for a subscriber on ``topic`` (and /clock), or on every topic when None.
     ``stop_when()`` true stops a looping player.
@@ -149,8 +152,10 @@ class Stop(threading.Event):
 
 @pytest.mark.parametrize('rate', [0.5, 2.0])
 def test_rate_paces_messages_and_clock_on_a_fake_clock(ros_context, bag, rate, monkeypatch):
-    """Each message goes out at (recorded time - first) / rate after the start, /clock runs at
-    rate x wall time between messages, ticking at --clock-rate (no wall-clock sleeps)."""
+    """
+    Each message goes out at (recorded time - first) / rate after the start, /clock runs at
+    rate x wall time between messages, ticking at --clock-rate (no wall-clock sleeps).
+    """
     path, _ = bag
     clock = FakeClock()
     monkeypatch.setattr(replay, 'time', SimpleNamespace(monotonic=clock.monotonic))
@@ -293,9 +298,11 @@ def tracker_node(ros_context):
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_replay_into_the_tracker_node_with_sim_time(ros_context, ros_executor, tmp_path,
                                                     tracker_node, storage):
-    """The node on /clock: it tracks the replayed frames with the bag's stamps, and its
+    """
+    The node on /clock: it tracks the replayed frames with the bag's stamps, and its
     latency (ROS clock now - stamp) is measured on the bag's clock, not the wall clock.
-    Reliable inputs (the node's reliable_qos), so that no frame is lost in transport."""
+    Reliable inputs (the node's reliable_qos), so that no frame is lost in transport.
+    """
     path = tmp_path / 'bag'
     write_bag(_frames(), path, storage=storage, stamps='synthetic', rate=RATE, start=5.0)
     node, tracker = tracker_node(use_sim_time=True, reliable_qos=True,
@@ -321,8 +328,10 @@ def test_replay_into_the_tracker_node_with_sim_time(ros_context, ros_executor, t
 
 
 def test_looping_bag_reinitialises_the_node(ros_context, ros_executor, tmp_path, tracker_node):
-    """--loop with the default best-effort QoS on both sides: stamps jump back at each pass;
-    the node resets and starts again from its initial box instead of tracking across."""
+    """
+    --loop with the default best-effort QoS on both sides: stamps jump back at each pass;
+    the node resets and starts again from its initial box instead of tracking across.
+    """
     path = tmp_path / 'bag'
     write_bag(_frames(), path, stamps='synthetic', rate=RATE, start=5.0)
     node, tracker = tracker_node(use_sim_time=True, initial_bbox=[4, 4, 10, 8])
@@ -358,8 +367,10 @@ print(' '.join(map(str, got)), flush=True)
 
 
 def test_cli_between_processes(tmp_path):
-    """`replay` as a user runs it, heard by a node in another process (localhost discovery on
-    a random domain: this test's own small ROS graph)."""
+    """
+    `replay` as a user runs it, heard by a node in another process (localhost discovery on
+    a random domain: this test's own small ROS graph).
+    """
     path = tmp_path / 'bag'
     write_bag(_frames(), path, stamps='synthetic', rate=RATE, start=5.0)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',

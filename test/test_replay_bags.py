@@ -1,21 +1,23 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """replay on a camera-like recording: /tf_static, compressed images, a type not installed here."""
 import importlib.util
 import time
 from types import SimpleNamespace
 
+from mmdff_ros.compressed import compressed_depth_to_metres, compressed_to_rgb, \
+    depth_to_compressed_depth, rgb_to_compressed
+from mmdff_ros.ros.replay import BagPlayer, publisher_qos, ReplayError
 import numpy as np
 import pytest
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
-                                QosTime)
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, \
+    QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 from sensor_msgs.msg import CompressedImage
-
-from mmdff_ros.compressed import (compressed_depth_to_metres, compressed_to_rgb,
-                                  depth_to_compressed_depth, rgb_to_compressed)
-from mmdff_ros.ros.replay import BagPlayer, publisher_qos, ReplayError
 from test_replay import _play
 
 N = 4
@@ -41,9 +43,11 @@ def _rgb(i):
 
 @pytest.fixture
 def bag(tmp_path):
-    """A RealSense-like recording: two /tf_static messages (recorded best effort, as a bad
+    """
+    A RealSense-like recording: two /tf_static messages (recorded best effort, as a bad
     recorder would), compressed colour (recorded latched) + compressedDepth, and a topic of a
-    message type no one has installed."""
+    message type no one has installed.
+    """
     store = get_typestore(Stores.ROS2_JAZZY)
     T = store.types
     path = tmp_path / 'rec'

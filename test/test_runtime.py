@@ -1,11 +1,13 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """Inference engines: ONNX Runtime gives the torch path's features (float32 rounding)."""
+from mmdff_ros.features.runtime import build_engine, EngineError, OnnxRuntimeBackbone
+from mmdff_ros.features.weights import fetch, load_backbone
+from mmdff_ros.params import load_params
 import numpy as np
 import pytest
 import torch
-
-from mmdff_ros.features.runtime import EngineError, OnnxRuntimeBackbone, build_engine
-from mmdff_ros.features.weights import fetch, load_backbone
-from mmdff_ros.params import load_params
 
 pytest.importorskip('onnxruntime')
 

@@ -1,9 +1,11 @@
-"""sample_patch against the region convention of features/base.py, written as a direct formula."""
-import numpy as np
-import pytest
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
 
+"""sample_patch against the region convention of features/base.py, written as a direct formula."""
 from mmdff_ros.features.sampling import sample_patch
 from mmdff_ros.frame import InputError
+import numpy as np
+import pytest
 
 
 def ramp(h=120, w=160):

@@ -1,13 +1,15 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """Depth segmentation on rendered depth with known masks (the generator's ray caster)."""
 import math
-
-import numpy as np
-import pytest
 
 from mmdff_ros.eval import generator as g
 from mmdff_ros.frame import InputError
 from mmdff_ros.params import load_params
-from mmdff_ros.segmentation import DepthSegmenter, Segment, cut_to_box, estimate_floor
+from mmdff_ros.segmentation import cut_to_box, DepthSegmenter, estimate_floor, Segment
+import numpy as np
+import pytest
 
 SIZE = (640, 480)
 PARAMS = load_params()
@@ -16,8 +18,10 @@ TOLERANCE = 4   # px on every side of the box (work step 2 at this size plus edg
 
 
 def render(people, seed=0):
-    """(sensor depth, intrinsics, target mask, visible-extent box) of people standing in the
-    room under the high camera; people[0] is the target: (x, z, heading, leg swing)."""
+    """
+    (sensor depth, intrinsics, target mask, visible-extent box) of people standing in the
+    room under the high camera; people[0] is the target: (x, z, heading, leg swing).
+    """
     rng = np.random.default_rng(seed)
     K = g.default_intrinsics(*SIZE)
     renderer = g.Renderer(*SIZE, K, g._room_textures(rng))

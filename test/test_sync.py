@@ -1,9 +1,11 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """ApproximateTimeSync without a ROS graph (mirrors message_filters' test_approxsync.py)."""
 import random
 
-import pytest
-
 from mmdff_ros.sync import ApproximateTimeSync, pair_stamps
+import pytest
 
 MS = 1_000_000  # ns
 
@@ -102,8 +104,10 @@ def test_reset_forgets_queued_messages():
 
 
 def test_random_streams_every_output_is_valid_and_good_pairs_are_found():
-    """Jittered 30 Hz colour/depth with drops: each output within slop, each message used once,
-    and every colour whose depth partner arrived (within slop/4, others >= 33 ms away) pairs."""
+    """
+    Jittered 30 Hz colour/depth with drops: each output within slop, each message used once,
+    and every colour whose depth partner arrived (within slop/4, others >= 33 ms away) pairs.
+    """
     rng = random.Random(7)
     slop = 0.01
     sync, rec = make(queue_size=5, slop=slop)

@@ -1,14 +1,15 @@
-"""The tracker API (initialize / track) on generated sequences with exact ground truth."""
-import numpy as np
-import pytest
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
 
+"""The tracker API (initialize / track) on generated sequences with exact ground truth."""
 from fakes import FakeFeatures
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.eval.metrics import iou
-from mmdff_ros.frame import (IDLE, OCCLUDED, LOST, TRACKING, Frame, InputError, Tracker,
-                             clip_box)
+from mmdff_ros.frame import clip_box, Frame, IDLE, InputError, LOST, OCCLUDED, Tracker, TRACKING
 from mmdff_ros.params import load_params
 from mmdff_ros.tracker import MMDFFTracker, TrackerError
+import numpy as np
+import pytest
 
 SIZE = (320, 240)
 
@@ -65,8 +66,10 @@ def test_plain_ccot_without_occlusion_handling_never_reports_absent(occlusion):
 
 
 def test_one_frame_plans_then_judges(occlusion):
-    """track() asks the occlusion package exactly twice per frame, plan then judge, also
-    while the target is hidden."""
+    """
+    track() asks the occlusion package exactly twice per frame, plan then judge, also
+    while the target is hidden.
+    """
     tracker = fake_tracker()
     handler, calls = tracker.occlusion, []
 
@@ -143,8 +146,10 @@ def test_redetection_search_follows_the_last_motion(translation):
 
 
 def test_real_sr300_frames_hold_the_target():
-    """Real RealSense SR300 frames (ViSP castel, slowly moving camera): the tracker stays on the
-    round plate of the tower, whose centre in image_0029 is at (520, 152) (checked by eye)."""
+    """
+    Real RealSense SR300 frames (ViSP castel, slowly moving camera): the tracker stays on the
+    round plate of the tower, whose centre in image_0029 is at (520, 152) (checked by eye).
+    """
     from visp import castel_frames
     frames = castel_frames()
     tracker = MMDFFTracker()
@@ -164,9 +169,12 @@ def test_clip_box_keeps_the_part_inside_the_image():
 
 
 def _lookalike_frames():
-    """Frame 0: a textured target at 2.0 m on a 3.0 m background. Frame 1: the target (changed)
-    35 px left of where it was, and an exact copy of its first appearance 35 px right at 1.4 m:
-    the copy scores higher, only its depth tells it apart."""
+    """
+    Frame 0: a textured target at 2.0 m on a 3.0 m background.
+
+    Frame 1: the target (changed) 35 px left of where it was, and an exact copy of its first
+    appearance 35 px right at 1.4 m: the copy scores higher, only its depth tells it apart.
+    """
     rng = np.random.default_rng(3)
     h, w = 240, 320
 
@@ -192,8 +200,10 @@ def _lookalike_frames():
 
 @pytest.mark.parametrize('peaks', [1, 3])
 def test_response_peaks_are_ranked_by_depth(peaks):
-    """With several peaks per response the tracker takes the lower one at the target's depth
-    over a look-alike's higher one at another depth; with the maximum alone it takes the copy."""
+    """
+    With several peaks per response the tracker takes the lower one at the target's depth
+    over a look-alike's higher one at another depth; with the maximum alone it takes the copy.
+    """
     first, second, box = _lookalike_frames()
     tracker = fake_tracker(**{'occlusion.peaks': peaks})
     tracker.initialize(first, box)

@@ -1,9 +1,11 @@
-"""Box and state drawing (mmdff_ros.viz): one convention for debug image, demo and evaluate."""
-import numpy as np
-import pytest
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
 
+"""Box and state drawing (mmdff_ros.viz): one convention for debug image, demo and evaluate."""
 from mmdff_ros.frame import LOST, OCCLUDED, TRACKING, TrackResult
 from mmdff_ros.viz import annotate, box_pixels, draw_box, GT_COLOUR, render_debug, STATE_COLOURS
+import numpy as np
+import pytest
 
 
 def _drawn(image):

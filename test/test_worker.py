@@ -1,3 +1,6 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """NewestWorker: newest-item slot, drop counting, error survival and the thread's niceness."""
 import os
 import threading

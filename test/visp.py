@@ -1,4 +1,8 @@
-"""Real RGB-D frames from the Debian package visp-images-data (ViSP test images).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Real RGB-D frames from the Debian package visp-images-data (ViSP test images).
 
 The tests use the RealSense SR300 sequence mbt-depth/castel and two photographs. They come from
 the installed package (``/usr/share/visp-images-data``) or, on any machine with apt and no root,
@@ -85,10 +89,11 @@ def castel_depth_files():
 
 
 def castel_frames():
-    """The 30 castel frames as Frames: the grey image as RGB, SR300 depth (the depth camera is
-    ~2.5 cm beside the colour one and not registered: depth is only roughly aligned)."""
+    """
+    The 30 castel frames as Frames: the grey image as RGB, SR300 depth (the depth camera is
+    ~2.5 cm beside the colour one and not registered: depth is only roughly aligned).
+    """
     import cv2
-
     from mmdff_ros.frame import Frame, Intrinsics
     k = Intrinsics(615.1674804688, 615.1675415039, 312.1889953613, 243.4373779297)  # chateau.xml
     images = sorted(visp_path('mbt-depth/castel/castel').glob('image_*.pgm'))

@@ -1,4 +1,8 @@
-"""C-COT: continuous convolution operators (Danelljan et al. ECCV 2016) on FeatureModel blocks.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+C-COT: continuous convolution operators (Danelljan et al. ECCV 2016) on FeatureModel blocks.
 
 A port of martin-danelljan/Continuous-ConvOp ``tracker.m`` (see docs/design.md,
 'C-COT') to torch with native complex tensors and ``torch.fft``, CPU or CUDA:
@@ -69,6 +73,8 @@ from typing import Optional, Sequence
 import numpy as np
 import torch
 
+from ..features.base import FeatureModel
+from ..frame import box_center, box_from_center, elapsed_ms, Frame, scale_pyramid, validate_box
 from .cg import ConjugateGradient
 from .fourier import cosine_window, HalfSpectrum, odd_size, shift_sample
 from .interpolation import interpolation_coefficients
@@ -77,9 +83,6 @@ from .localization import optimize_scores, score_peaks
 from .projection import FactorizedProblem, pca_projection, project
 from .regularization import regularization_kernel, RegularizationOperator
 from .sample_memory import GaussianMixtureMemory, SampleMemory
-from ..features.base import FeatureModel
-from ..frame import Frame, box_center, box_from_center, elapsed_ms, scale_pyramid, validate_box
-
 
 SAMPLE_SPACES = ('gmm', 'lowest_prior')
 
@@ -90,12 +93,14 @@ class CCOTError(ValueError):
 
 @dataclass
 class Detection:
-    """Result of :meth:`CCOT.detect` (the tracker's state is unchanged until :meth:`CCOT.commit`).
+    """
+    Result of :meth:`CCOT.detect` (the tracker's state is unchanged until :meth:`CCOT.commit`).
 
     center (cx, cy) and size (w, h) in colour pixels; scale relative to the initial box; score:
     maximum of the continuous score (~1 for a perfect match); response: the sampled score map of
     the chosen sample, centred (zero displacement in the middle); timings in ms.
     """
+
     center: tuple[float, float]
     size: tuple[float, float]
     scale: float
@@ -266,10 +271,12 @@ class CCOT:
                scale_factors: Optional[Sequence[float]] = None,
                centers: Optional[Sequence[tuple[float, float]]] = None,
                peaks: int = 1) -> Detection:
-        """Localise the target at each centre x scale factor (one batched extract); best wins.
+        """
+        Localise the target at each centre x scale factor (one batched extract); best wins.
 
         ``peaks`` > 1: also the next-highest local maxima of each sample's score (at least half a
-        target apart) become candidates; all candidates, best first, are in ``candidates``."""
+        target apart) become candidates; all candidates, best first, are in ``candidates``.
+        """
         self._check()
         factors = list(self.scale_factors if scale_factors is None else scale_factors)
         cands = [self._pos] if centers is None else [(float(c[0]), float(c[1])) for c in centers]
@@ -397,7 +404,8 @@ class CCOT:
         return out
 
     def _fourier(self, blocks: list[torch.Tensor], projected: bool = True) -> list[torch.Tensor]:
-        """Projection (once learned), cosine window, centred half DFT, interpolation (eq. 3).
+        """
+        Projection (once learned), cosine window, centred half DFT, interpolation (eq. 3).
 
         P acts on channels and the later steps on every channel alike, so projecting first (fewer
         DFTs) equals projecting the interpolated spectra.
@@ -422,7 +430,8 @@ class CCOT:
         return total
 
     def _lhs(self, hf: list[torch.Tensor]) -> list[torch.Tensor]:
-        """(A^H Gamma A + W^H W) h of the normal equations of eq. (6) (``lhs_operation.m``).
+        """
+        (A^H Gamma A + W^H W) h of the normal equations of eq. (6) (``lhs_operation.m``).
 
         Per frequency: s_j = sum_blocks sum_d x_j^d h^d (smaller blocks land on block 1's centre
         frequencies), then out^d = sum_j conj(x_j^d) alpha_j s_j.
@@ -479,7 +488,8 @@ class CCOT:
             h[..., 0] = 0.5 * (dc + torch.conj(torch.flip(dc, dims=(-1,))))
 
     def _train_joint(self, blocks: list[torch.Tensor]) -> None:
-        """First frame with projection: PCA init of P, then Gauss-Newton on (filter, P) (ECO).
+        """
+        First frame with projection: PCA init of P, then Gauss-Newton on (filter, P) (ECO).
 
         init_gn_iter GN steps of ceil(init_cg_iter / init_gn_iter) CG iterations each (the filter
         warm-started, dP from 0); then P is fixed and the projected sample enters the memory.

@@ -1,4 +1,8 @@
-"""Preconditioned conjugate gradient with a persistent search direction (``pcg_ccot.m``).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Preconditioned conjugate gradient with a persistent search direction (``pcg_ccot.m``).
 
 Solves A x = b for a list of blocks (half spectra) with a diagonal preconditioner M and the
 half-spectrum inner product. Fletcher-Reeves beta; the direction p and rho carry over between
@@ -25,7 +29,8 @@ def blocks_ip(a: Blocks, b: Blocks) -> float:
 class ConjugateGradient:
     def __init__(self, forgetting_factor: float,
                  ip: Callable[[Blocks, Blocks], float] = blocks_ip):
-        """forgetting_factor = (1 - lr)^CG_forgetting_rate (rho is divided by it each frame).
+        """
+        forgetting_factor = (1 - lr)^CG_forgetting_rate (rho is divided by it each frame).
 
         ip: the inner product of the unknowns (default: half spectra; the joint filter and
         projection problem of ECO adds a real matrix part).

@@ -1,4 +1,8 @@
-"""Half-spectrum Fourier conventions of C-COT (torch.fft, native complex tensors).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Half-spectrum Fourier conventions of C-COT (torch.fft, native complex tensors).
 
 A real 2-D map of size H x W is represented by the Fourier coefficients of its odd-sized
 C-COT counterpart (``cfft2.m``): rows hold the centred frequencies ``-(Nh-1)/2 .. (Nh-1)/2`` and
@@ -50,7 +54,8 @@ class HalfSpectrum:
 
 
 def inner_product(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """Real inner product <a, b> of the full spectra, computed from half spectra (pcg_ccot.m ip).
+    """
+    Real inner product <a, b> of the full spectra, computed from half spectra (pcg_ccot.m ip).
 
     The negative columns mirror the positive ones, so the full sum is 2 Re(a^H b) minus the DC
     column, which is stored once.
@@ -70,7 +75,8 @@ def mirror_columns(x: torch.Tensor, n: int) -> torch.Tensor:
 
 
 def sample_fourier_series(xf: torch.Tensor, n: int) -> torch.Tensor:
-    """Values of the Fourier series sum_k xf[k] e^{i 2 pi k . t / n} on the n x n grid t = 0..n-1.
+    """
+    Values of the Fourier series sum_k xf[k] e^{i 2 pi k . t / n} on the n x n grid t = 0..n-1.
 
     xf: (..., n, n // 2 + 1) centred half spectrum of an odd n. Returns (..., n, n) real, with
     grid index 0 at displacement 0 (not centred); the n^2 factor undoes ifft's 1/n^2.
@@ -80,7 +86,8 @@ def sample_fourier_series(xf: torch.Tensor, n: int) -> torch.Tensor:
 
 
 def shift_sample(xf: torch.Tensor, shift: tuple[float, float]) -> torch.Tensor:
-    """Translate the continuous sample by shift = (dy, dx), in fractions of the period T.
+    """
+    Translate the continuous sample by shift = (dy, dx), in fractions of the period T.
 
     x'(t) = x(t + d)  <=>  x'[k] = x[k] e^{i 2 pi k d} (ECO's shift_sample.m).
     """

@@ -1,4 +1,8 @@
-"""Implicit interpolation of the feature maps to the continuous domain (paper eq. 3).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Implicit interpolation of the feature maps to the continuous domain (paper eq. 3).
 
 J_d{x^d}(t) = sum_n x^d[n] b_d(t - T n / N_d) has the Fourier coefficients X^d[k] b_d^[k], so the
 interpolation is a multiplication of each channel's centred DFT by b^ along rows and columns
@@ -14,7 +18,8 @@ from .fourier import frequencies
 
 
 def cubic_kernel_fourier(f: torch.Tensor, a: float) -> torch.Tensor:
-    """Continuous Fourier transform B(f) of the Keys cubic kernel with parameter a (B(0) = 1).
+    """
+    Continuous Fourier transform B(f) of the Keys cubic kernel with parameter a (B(0) = 1).
 
     Real closed form of ``cubic_spline_fourier.m`` (as in pytracking ``dcf.py``).
     """
@@ -29,7 +34,8 @@ def cubic_kernel_fourier(f: torch.Tensor, a: float) -> torch.Tensor:
 
 def interpolation_coefficients(n: int, a: float, centering: bool = True, half: bool = False,
                                device=None) -> torch.Tensor:
-    """b^[k] = (1/N) B(k/N) e^{-i pi k / N} for an odd N (``get_interp_fourier.m``), complex64.
+    """
+    b^[k] = (1/N) B(k/N) e^{-i pi k / N} for an odd N (``get_interp_fourier.m``), complex64.
 
     The centring phase moves cell n to t = T (n + 1/2) / N, so the middle cell of an odd map sits
     at T/2, where the spatial regularisation window has its minimum. half=True: k = 0..(N-1)/2.

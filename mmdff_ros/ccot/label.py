@@ -1,3 +1,6 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """Gaussian label function in the Fourier domain (paper eq. 7)."""
 from __future__ import annotations
 
@@ -10,7 +13,8 @@ from .fourier import frequencies
 
 def gaussian_label(output_sz: int, sigma: float, filter_sizes: list[int],
                    device=None) -> list[torch.Tensor]:
-    """Half-spectrum label of each block, (odd N_b, N_b // 2 + 1) complex64.
+    """
+    Half-spectrum label of each block, (odd N_b, N_b // 2 + 1) complex64.
 
     eq. (7) with u_j = 0 (samples are extracted at the estimate, so the phase term vanishes), by
     Poisson summation per dimension with period T = output_sz and sigma in output-grid cells:

@@ -1,7 +1,12 @@
-"""Localisation on the continuous score (``optimize_scores.m``): grid maximum, then Newton.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Localisation on the continuous score (``optimize_scores.m``): grid maximum, then Newton.
 
 :func:`score_peaks` also returns the next-highest local maxima of each score map (DS-KCF ranks
-several response peaks by depth, ``bestResponses``), each refined the same way."""
+several response peaks by depth, ``bestResponses``), each refined the same way.
+"""
 from __future__ import annotations
 
 import math
@@ -14,9 +19,11 @@ from .fourier import frequencies, sample_fourier_series
 
 def _newton(scores_f: torch.Tensor, rows: torch.Tensor, cols: torch.Tensor,
             start: torch.Tensor, iterations: int):
-    """Newton ascent of s(y, x) for spectrum ``scores_f[i]`` from grid point (rows[i], cols[i])
+    """
+    Newton ascent of s(y, x) for spectrum ``scores_f[i]`` from grid point (rows[i], cols[i])
     whose value is ``start[i]``; a result below its start falls back to the grid point.
-    Returns (score, dy, dx) with displacements in cells wrapped to [-N/2, N/2)."""
+    Returns (score, dy, dx) with displacements in cells wrapped to [-N/2, N/2).
+    """
     n, nh = scores_f.shape[1:]
     r = (n - 1) // 2
     y0 = 2.0 * math.pi * (((rows + r) % n) - r).to(torch.float64) / n
@@ -58,7 +65,8 @@ def _newton(scores_f: torch.Tensor, rows: torch.Tensor, cols: torch.Tensor,
 
 def optimize_scores(scores_f: torch.Tensor, iterations: int
                     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Maximise s(y, x) = sum_k s^[k] e^{i (k_y y + k_x x)} for each of S score spectra.
+    """
+    Maximise s(y, x) = sum_k s^[k] e^{i (k_y y + k_x x)} for each of S score spectra.
 
     scores_f: (S, N, N // 2 + 1) centred half spectra (N odd). Returns (score (S,), dy (S,),
     dx (S,), grid (S, N, N)): the refined maximum, its displacement in output-grid cells wrapped to
@@ -75,10 +83,12 @@ def optimize_scores(scores_f: torch.Tensor, iterations: int
 
 def score_peaks(scores_f: torch.Tensor, k: int, min_distance: int, iterations: int
                 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Like :func:`optimize_scores`, for the ``k`` highest local maxima of each periodic score
+    """
+    Like :func:`optimize_scores`, for the ``k`` highest local maxima of each periodic score
     grid, at least ``min_distance`` cells apart (a maximum over a (2 min_distance + 1)^2 window),
     each refined by Newton. Returns (score, dy, dx), each (S, k), highest first (the first is
-    optimize_scores' maximum; missing peaks score -inf), and the grid (S, N, N)."""
+    optimize_scores' maximum; missing peaks score -inf), and the grid (S, N, N).
+    """
     s, n, _ = scores_f.shape
     grid = sample_fourier_series(scores_f, n)
     win = 2 * min_distance + 1

@@ -1,4 +1,8 @@
-"""Factorized convolution (ECO, Danelljan et al. CVPR 2017, Section 3.1): one projection per block.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Factorized convolution (ECO, Danelljan et al. CVPR 2017, Section 3.1): one projection per block.
 
 The filter of block b acts on D_b << C_b channels: the score is sum_d (P_b^T x_b)^d f_b^d with a
 real C_b x D_b matrix P_b. P_b starts as the top-D_b principal directions of the first sample
@@ -24,7 +28,8 @@ Blocks = list[torch.Tensor]
 
 
 def pca_projection(x: torch.Tensor, dim: int) -> torch.Tensor:
-    """(C, H, W) real features -> (C, dim): the principal directions of the C-vectors, first first.
+    """
+    (C, H, W) real features -> (C, dim): the principal directions of the C-vectors, first first.
 
     ECO's initialisation: eigenvectors of the covariance of the mean-subtracted feature vectors.
     """
@@ -47,7 +52,8 @@ def column_weights(x: torch.Tensor) -> torch.Tensor:
 
 
 class FactorizedProblem:
-    """The normal equations of ECO eq. (10) for one (first-frame) sample, per GN linearisation.
+    """
+    The normal equations of ECO eq. (10) for one (first-frame) sample, per GN linearisation.
 
     xf: per block the un-projected half spectrum (C_b, N_b, Nh_b); yf: the label per block;
     reg: W^H W (``RegularizationOperator``); sum_blocks adds per-block (N_b, Nh_b) maps into block

@@ -1,3 +1,6 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """Spatial regularisation of the filter (penalty term of paper eq. 5/6, ``get_reg_filter.m``)."""
 from __future__ import annotations
 
@@ -9,7 +12,8 @@ from .fourier import mirror_columns
 
 def regularization_kernel(support_sz: int, target_sz: tuple[float, float], edge: float,
                           minimum: float, power: float, sparsity_threshold: float) -> np.ndarray:
-    """Sparse real Fourier kernel w^ of the spatial window w (rows, cols centred), float64.
+    """
+    Sparse real Fourier kernel w^ of the spatial window w (rows, cols centred), float64.
 
     eq. (5)'s window w(m, n) = (edge - min) (|m/(h/2)|^p + |n/(w/2)|^p) + min on the support grid,
     with (h, w) the target size in sample pixels; its DFT / numel is thresholded at
@@ -33,7 +37,8 @@ def regularization_kernel(support_sz: int, target_sz: tuple[float, float], edge:
 
 
 class RegularizationOperator:
-    """W^H W applied to half-spectrum filters: convolve with w^ ('full'), then again ('valid').
+    """
+    W^H W applied to half-spectrum filters: convolve with w^ ('full'), then again ('valid').
 
     The window is a sum of a row and a column function, so w^ is non-zero only on its centre row
     and column (a cross): each convolution is a few shifted multiply-adds along one axis. The

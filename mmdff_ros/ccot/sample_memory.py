@@ -1,3 +1,6 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """Training-sample memories: C-COT's decaying weights ('lowest_prior'), ECO's mixture ('gmm')."""
 from __future__ import annotations
 
@@ -7,7 +10,8 @@ from .fourier import inner_product
 
 
 class SampleMemory:
-    """Preallocated half-spectrum samples of each block.
+    """
+    Preallocated half-spectrum samples of each block.
 
     A block's samples are stored frequency-major, (H_b * Wh_b, C_b, n_samples) complex64, so that
     the data term of the normal equations is one batched matrix product per block (a channel x
@@ -67,7 +71,8 @@ class SampleMemory:
 
 
 class GaussianMixtureMemory(SampleMemory):
-    """ECO's compact generative sample space (``update_sample_space_model.m``): L components.
+    """
+    ECO's compact generative sample space (``update_sample_space_model.m``): L components.
 
     Each component is a weighted mean of samples; its weight alpha_l is the prior of eq. (5).
     A new sample gets weight lr and all others are scaled by (1 - lr). While components are free

@@ -1,4 +1,8 @@
-"""OpenCV's CSRT and KCF trackers behind the tracker API, for side-by-side runs (RGB only).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+OpenCV's CSRT and KCF trackers behind the tracker API, for side-by-side runs (RGB only).
 
 They live in opencv-contrib, which replaces (not complements) opencv-python-headless: both wheels
 install the same ``cv2`` package. Keep them out of the runtime environment: ``./run.sh report``
@@ -12,7 +16,7 @@ from typing import Callable
 
 import cv2
 
-from ..frame import LOST, TRACKING, Frame, TrackResult, clip_box, elapsed_ms, validate_box
+from ..frame import clip_box, elapsed_ms, Frame, LOST, TRACKING, TrackResult, validate_box
 
 BASELINES = ('csrt', 'kcf')
 INSTALL_HINT = ('install the peers extra in a separate environment: '
@@ -50,10 +54,12 @@ def available(name: str) -> bool:
 
 
 class OpenCVTracker:
-    """cv2.TrackerCSRT / TrackerKCF behind the :class:`~mmdff_ros.frame.Tracker` contract.
+    """
+    cv2.TrackerCSRT / TrackerKCF behind the :class:`~mmdff_ros.frame.Tracker` contract.
 
     OpenCV gives no usable confidence, so ``score`` is 1.0 when it reports the target and 0.0
-    (with ``box=None``, state lost) when its update fails. Depth is ignored."""
+    (with ``box=None``, state lost) when its update fails. Depth is ignored.
+    """
 
     def __init__(self, name: str):
         if name not in BASELINES:

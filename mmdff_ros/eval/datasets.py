@@ -1,4 +1,8 @@
-"""RGB-D sequence loaders (ROS-free): PTB folders, VOT-RGBD folders, rosbag2 recordings + GT.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+RGB-D sequence loaders (ROS-free): PTB folders, VOT-RGBD folders, rosbag2 recordings + GT.
 
 Every loader returns an :class:`RGBDSequence`; iterating it yields ``(Frame, gt_box or None)``
 with frames read lazily (one at a time), so long sequences do not fill the memory.
@@ -8,20 +12,20 @@ Image messages are decoded by ``mmdff_ros.image_encodings``, the same code the n
 """
 from __future__ import annotations
 
-import json
-import re
-import warnings
 from dataclasses import dataclass
+import json
 from pathlib import Path
+import re
 from typing import Callable, Iterator, Optional
+import warnings
 
 import cv2
 import numpy as np
 
 from ..compressed import compressed_depth_to_metres, compressed_to_rgb
 from ..frame import Frame, InputError, Intrinsics
-from ..image_encodings import (color_to_rgb, depth_to_metres, ImageConversionError,
-                               millimetres_to_metres)
+from ..image_encodings import color_to_rgb, depth_to_metres, ImageConversionError, \
+    millimetres_to_metres
 from ..sync import pair_stamps
 
 Box = tuple[float, float, float, float]
@@ -44,6 +48,7 @@ class DatasetError(ValueError):
 @dataclass
 class RGBDSequence:
     """A sequence with ground truth. ``len()`` frames; iterate for ``(Frame, box or None)``."""
+
     name: str
     path: Path
     layout: str                          # 'ptb' | 'vot' | 'bag'
@@ -62,8 +67,10 @@ class RGBDSequence:
 
 
 def ptb_depth_to_metres(raw: np.ndarray) -> np.ndarray:
-    """PTB depth PNG -> metres: undo the 3-bit circular shift, d = (d >> 3) | (d << 13)
-    (16-bit rotation, tracker-facts section 7), giving millimetres with 0 invalid."""
+    """
+    PTB depth PNG -> metres: undo the 3-bit circular shift, d = (d >> 3) | (d << 13)
+    (16-bit rotation, tracker-facts section 7), giving millimetres with 0 invalid.
+    """
     raw = raw.astype(np.uint16)
     return millimetres_to_metres((raw >> 3) | (raw << 13))
 
@@ -71,8 +78,10 @@ def ptb_depth_to_metres(raw: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------- files
 
 def write_groundtruth(path: str | Path, boxes) -> Path:
-    """One ``x,y,w,h`` row per box, ``nan,nan,nan,nan`` for None (absent): what
-    :func:`read_groundtruth` reads, and the ``predictions.txt`` format of ``evaluate``."""
+    """
+    One ``x,y,w,h`` row per box, ``nan,nan,nan,nan`` for None (absent): what
+    :func:`read_groundtruth` reads, and the ``predictions.txt`` format of ``evaluate``.
+    """
     path = Path(path)
     path.write_text(''.join(('nan,nan,nan,nan' if b is None else
                              ','.join(f'{v:.4f}' for v in b)) + '\n' for b in boxes))
@@ -80,8 +89,10 @@ def write_groundtruth(path: str | Path, boxes) -> Path:
 
 
 def read_groundtruth(path: Path) -> list[Optional[Box]]:
-    """x,y,w,h per line (comma, tab or space separated; extra columns ignored); a line with
-    NaN (or w/h <= 0) is absent. 8 numbers (VOT polygon) become its axis-aligned bounding box."""
+    """
+    x,y,w,h per line (comma, tab or space separated; extra columns ignored); a line with
+    NaN (or w/h <= 0) is absent. 8 numbers (VOT polygon) become its axis-aligned bounding box.
+    """
     if not path.is_file():
         raise DatasetError(f'ground-truth file {path} not found')
     boxes: list[Optional[Box]] = []
@@ -149,9 +160,11 @@ def _numbered(folder: Path, exts: tuple[str, ...]) -> list[Path]:
 
 
 def load_vot(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSequence:
-    """VOT-RGBD: color/00000001.jpg|png, depth/00000001.png (uint16 mm, 0 invalid),
+    """
+    VOT-RGBD: color/00000001.jpg|png, depth/00000001.png (uint16 mm, 0 invalid),
     groundtruth.txt, optional intrinsics.txt 'fx fy cx cy' (else Kinect-v1 defaults), optional
-    timestamps.txt, one stamp (s) per line (not VOT's; the generator writes it; else i / 30)."""
+    timestamps.txt, one stamp (s) per line (not VOT's; the generator writes it; else i / 30).
+    """
     path = Path(path)
     colors = _numbered(path / 'color', ('.jpg', '.jpeg', '.png'))
     depths = _numbered(path / 'depth', ('.png',))
@@ -193,8 +206,10 @@ def load_vot(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSeq
 
 
 def load_ptb(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSequence:
-    """PTB: rgb/r-<ts>-<n>.png, depth/d-<ts>-<n>.png (3-bit circular shift), frames.json
-    (K, imageTimestamp/imageFrameID, depthTimestamp/depthFrameID), <name>.txt GT, init.txt."""
+    """
+    PTB: rgb/r-<ts>-<n>.png, depth/d-<ts>-<n>.png (3-bit circular shift), frames.json
+    (K, imageTimestamp/imageFrameID, depthTimestamp/depthFrameID), <name>.txt GT, init.txt.
+    """
     path = Path(path)
     meta_file = path / 'frames.json'
     try:
@@ -258,8 +273,10 @@ def is_bag(path: str | Path) -> bool:
 
 
 def _transport(topic: str, msgtype: str) -> tuple[str, str]:
-    """(base topic, transport) of an image topic, image_transport style: raw on the base name,
-    ``<base>/compressed`` and ``<base>/compressedDepth`` as CompressedImage."""
+    """
+    (base topic, transport) of an image topic, image_transport style: raw on the base name,
+    ``<base>/compressed`` and ``<base>/compressedDepth`` as CompressedImage.
+    """
     if msgtype == COMPRESSED_TYPE:
         base, _, suffix = topic.rpartition('/')
         return base, suffix
@@ -267,7 +284,8 @@ def _transport(topic: str, msgtype: str) -> tuple[str, str]:
 
 
 def _stream_rank(base: str, kind: str) -> Optional[int]:
-    """How conventionally ``base`` names a ``kind`` stream (lower is better, None: it is not).
+    """
+    How conventionally ``base`` names a ``kind`` stream (lower is better, None: it is not).
 
     Colour: ``.../color/<image>`` (RealSense, Astra) or ``.../rgb/<image>`` (Azure Kinect,
     openni2), else any other image topic whose name has no depth/infrared word (rank 1).
@@ -291,7 +309,8 @@ def _stream_rank(base: str, kind: str) -> Optional[int]:
 
 
 def _pick_topic(topics: dict[str, str], wanted: Optional[str], kind: str, root: Path) -> str:
-    """The colour or depth image topic of a bag: ``wanted``, or the most conventional name.
+    """
+    The colour or depth image topic of a bag: ``wanted``, or the most conventional name.
 
     Raw ``Image`` topics and their image_transport ``CompressedImage`` topics (``/compressed``
     for colour, ``/compressedDepth`` for depth) are candidates; for one base topic the raw one
@@ -347,7 +366,8 @@ def _decoder(msgtype: str, kind: str) -> Callable:
 def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional[str] = None,
              depth_topic: Optional[str] = None, info_topic: Optional[str] = None,
              slop: Optional[float] = None, queue_size: Optional[int] = None) -> RGBDSequence:
-    """A rosbag2 recording (MCAP or sqlite3) + a GT file with one x,y,w,h row per paired frame.
+    """
+    A rosbag2 recording (MCAP or sqlite3) + a GT file with one x,y,w,h row per paired frame.
 
     Colour and depth may be raw Images or image_transport's compressed / compressedDepth
     CompressedImages; without ``color_topic`` / ``depth_topic`` / ``info_topic`` they are picked
@@ -360,7 +380,7 @@ def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional
     a warning. Intrinsics come from the first camera_info (else Kinect-v1 defaults).
     """
     from rosbags.rosbag2 import Reader
-    from rosbags.typesys import Stores, get_typestore
+    from rosbags.typesys import get_typestore, Stores
     if slop is None or queue_size is None:
         from ..params import load_params
         defaults = load_params()
@@ -473,4 +493,3 @@ def find_sequences(root: str | Path) -> list[Path]:
     if is_seq(root):
         return [root]
     return sorted(p for p in root.iterdir() if p.is_dir() and is_seq(p)) if root.is_dir() else []
-

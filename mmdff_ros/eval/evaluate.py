@@ -1,4 +1,8 @@
-"""``evaluate``: run a tracker offline over RGB-D sequences and score it (ROS-free).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+``evaluate``: run a tracker offline over RGB-D sequences and score it (ROS-free).
 
 Each sequence (PTB folder, VOT-RGBD folder, or rosbag2 + ``--groundtruth``) is tracked from its
 initial box; the first frame counts as tracked (prediction = initial box), as in OTB/VOT. Writes
@@ -9,26 +13,27 @@ sequence. ``fps`` counts the ``track()`` calls only (not the initialisation).
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
 import itertools
 import json
 import math
+from pathlib import Path
 import sys
 import time
-import warnings
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Callable, Optional, Sequence
+import warnings
 
 import numpy as np
 
-from ..controller import TrackingController
-from ..params import ParamError, Params, load_params, read_params_file
-from ..viz import annotate
 from . import metrics
+from ..controller import TrackingController
+from ..params import load_params, ParamError, Params, read_params_file
+from ..viz import annotate
 from .baselines import BaselineUnavailable
-from .datasets import (DatasetError, RGBDSequence, find_sequences, is_bag, load_sequence,
-                       write_groundtruth)
-from .trackers import TRACKERS, UnknownTracker, create_tracker
+from .datasets import DatasetError, find_sequences, is_bag, load_sequence, RGBDSequence, \
+    write_groundtruth
+from .trackers import create_tracker, TRACKERS, UnknownTracker
+
 STAGES = ('flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'total')
 METRIC_KEYS = ('frames', 'success_rate', 'auc', 'precision_20px', 'f_score', 'fps')
 
@@ -40,6 +45,7 @@ class EvaluationError(ValueError):
 @dataclass
 class SequenceResult:
     """Per-frame output of one tracked sequence."""
+
     name: str
     boxes: list = field(default_factory=list)
     scores: list = field(default_factory=list)
@@ -55,7 +61,8 @@ class SequenceResult:
 
 def run_sequence(tracker, seq: RGBDSequence, max_frames: Optional[int] = None,
                  video: Optional[Path] = None, progress: bool = True) -> SequenceResult:
-    """Initialise on frame 0 with ``seq.init_box`` and track the rest.
+    """
+    Initialise on frame 0 with ``seq.init_box`` and track the rest.
 
     Frames go through the node's :class:`TrackingController`. A frame the tracker rejects
     (InputError) gets no box and a warning; a rejected initial box raises EvaluationError.
@@ -161,7 +168,8 @@ def success_plot(results: Sequence[SequenceResult], path: Path, title: str) -> N
 
 
 class _VideoWriter:
-    """Annotated mp4 (cv2.VideoWriter); falls back to a folder of JPEGs if no codec opens.
+    """
+    Annotated mp4 (cv2.VideoWriter); falls back to a folder of JPEGs if no codec opens.
 
     Ground truth thin white, the tracker's box in the colour of its state (``mmdff_ros.viz``).
     """
@@ -191,8 +199,11 @@ class _VideoWriter:
 
 def resolve_sequences(paths: Sequence[str], groundtruth: Optional[str] = None,
                       **bag_options) -> list[RGBDSequence]:
-    """Load each path; a folder holding several sequences expands to all of them.
-    ``bag_options`` (color_topic, depth_topic, info_topic, slop) go to the rosbag2 loader."""
+    """
+    Load each path; a folder holding several sequences expands to all of them.
+
+    ``bag_options`` (color_topic, depth_topic, info_topic, slop) go to the rosbag2 loader.
+    """
     if groundtruth is not None and len(paths) != 1:
         raise EvaluationError('--groundtruth goes with exactly one sequence (a rosbag2 recording)')
     seqs = []

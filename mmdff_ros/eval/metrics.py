@@ -1,4 +1,8 @@
-"""Tracking metrics (ROS-free), see tracker-facts section 8.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Tracking metrics (ROS-free), see tracker-facts section 8.
 
 Boxes are (x, y, w, h) with the top-left corner, in continuous pixel coordinates (area w * h,
 no "+1 pixel" convention: the boxes here are float). A box sequence is a list of boxes or None
@@ -63,10 +67,12 @@ def success_rate(pred, gt) -> float:
 
 
 def success_curve(pred, gt, thresholds=AUC_THRESHOLDS) -> np.ndarray:
-    """OTB success plot: fraction of frames with a visible target whose IoU > tau, per tau.
+    """
+    OTB success plot: fraction of frames with a visible target whose IoU > tau, per tau.
 
     Frames with absent ground truth are left out (OTB / pytracking); an absent prediction on a
-    visible target has IoU 0."""
+    visible target has IoU 0.
+    """
     p, g = _pair(pred, gt)
     visible = ~np.isnan(g[:, 0])
     if not visible.any():
@@ -98,12 +104,14 @@ def precision(pred, gt, threshold_px: float = PRECISION_PX) -> float:
 
 
 def longterm_curves(pred, gt, scores) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """VOT long-term (CDTB) precision and recall per confidence threshold.
+    """
+    VOT long-term (CDTB) precision and recall per confidence threshold.
 
     With a prediction kept only when its score >= tau: Pr(tau) = mean IoU over kept (non-empty)
     predictions (1 when none is kept), Re(tau) = sum of IoU over kept predictions / number of
     frames with a visible target. Thresholds: +inf, every distinct score of a present
-    prediction (descending), -inf. Returns (thresholds, precision, recall)."""
+    prediction (descending), -inf. Returns (thresholds, precision, recall).
+    """
     p, g = _pair(pred, gt)
     s = np.asarray(scores, dtype=np.float64).reshape(-1)
     if len(s) != len(p):

@@ -1,4 +1,8 @@
-"""``benchmark_report``: one command for every accuracy and speed figure this project quotes.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+``benchmark_report``: one command for every accuracy and speed figure this project quotes.
 
 Runs MMDFF (default config; the paper's VGG-16 backbone on fewer frames; the Table 1 ablation
 [rgb], [rgb, depth], [rgb, depth, correlated] -- "all four" is the default row), then OpenCV's
@@ -14,24 +18,24 @@ CSRT/KCF need opencv-contrib, which must not enter the runtime environment: they
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
 import datetime
 import json
 import os
+from pathlib import Path
 import platform
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
 
 from . import metrics
-from .datasets import RGBDSequence, find_sequences, load_sequence
-from .evaluate import STAGES, build_params, evaluate
+from .datasets import find_sequences, load_sequence, RGBDSequence
+from .evaluate import build_params, evaluate, STAGES
 from .generator import ATTRIBUTES, generate_sequence, write_vot_rgbd
-from .trackers import TRACKERS, available
+from .trackers import available, TRACKERS
 
 REPO = Path(__file__).resolve().parents[2]
 # PTB success rates of the paper's Table 1
@@ -42,6 +46,7 @@ PAPER_TABLE1 = {'ablation-rgb': 0.73, 'ablation-rgb-depth': 0.77,
 @dataclass
 class Run:
     """One row of the report."""
+
     key: str
     label: str
     tracker: str = 'mmdff'

@@ -1,4 +1,8 @@
-"""The one registry of trackers that ``evaluate`` and the benchmark report can run.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The one registry of trackers that ``evaluate`` and the benchmark report can run.
 
 Every entry builds a :class:`~mmdff_ros.frame.Tracker` from the parameters. The core (the
 tracker, the node) knows none of this: it builds :class:`~mmdff_ros.tracker.MMDFFTracker`
@@ -7,13 +11,13 @@ without torch (``./run.sh report``'s ``.venv-peers``) and MMDFF in one without o
 """
 from __future__ import annotations
 
-import importlib.util
 from dataclasses import dataclass
+import importlib.util
 from typing import Callable, Optional
 
+from . import baselines
 from ..frame import Tracker
 from ..params import Params, params_or_default
-from . import baselines
 
 
 class UnknownTracker(ValueError):

@@ -1,4 +1,8 @@
-"""RGB-D occlusion handling, depth-aided scale and re-detection (DS-KCF style, beyond the paper).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+RGB-D occlusion handling, depth-aided scale and re-detection (DS-KCF style, beyond the paper).
 
 - :mod:`.depth`: the target's depth model (:class:`TargetDepthModel`, :func:`segment_depth`,
   :class:`DepthAssessment`) and the depth noise model sigma(z) (:func:`depth_noise_std`).
@@ -11,11 +15,10 @@
 
 docs/design.md (section "Occlusion handling") states the model and its parameters.
 """
-from .depth import (DepthAssessment, DepthClusters, TargetDepthModel, depth_noise_std,
-                    segment_depth)
+from .depth import depth_noise_std, DepthAssessment, DepthClusters, segment_depth, TargetDepthModel
 from .handler import OcclusionHandler, SearchPlan
 from .redetect import ReDetector
-from .scale import DepthScale, depth_scale_factor
+from .scale import depth_scale_factor, DepthScale
 from .state import Decision, OcclusionStateMachine
 
 __all__ = ['Decision', 'DepthAssessment', 'DepthClusters', 'DepthScale', 'OcclusionHandler',

@@ -1,4 +1,8 @@
-"""The target's depth model (DS-KCF, Camplani et al. BMVC 2015): segmentation and assessment.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The target's depth model (DS-KCF, Camplani et al. BMVC 2015): segmentation and assessment.
 
 A depth histogram of the (enlarged) box, its peaks, a 1-D k-means seeded by the peaks; the target
 is the nearest significant cluster (on the first frame: of those present in the box centre).
@@ -8,8 +12,8 @@ box lies nearer than the target (an occluder). The depth noise model sigma(z) li
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import Optional
 
 import numpy as np
@@ -24,7 +28,8 @@ _MIN_BIN_M = 0.001          # histogram bins never narrower than 1 mm (depth is 
 
 
 def depth_noise_std(z_m, coefficients) -> np.ndarray:
-    """Kinect axial noise (m) at depth z (m); ``coefficients`` (a, b, c): occlusion.noise_model.
+    """
+    Kinect axial noise (m) at depth z (m); ``coefficients`` (a, b, c): occlusion.noise_model.
 
     Floating-point input keeps its precision (the generator adds float32 noise), anything else
     is computed in float64.
@@ -55,6 +60,7 @@ def _find_peaks(hist: np.ndarray, min_height: float, min_distance: int) -> np.nd
 @dataclass(frozen=True)
 class DepthClusters:
     """1-D segmentation of the valid depth samples of a box."""
+
     labels: np.ndarray    # per valid sample, cluster index
     centres: np.ndarray   # (k,) median depth of each cluster (m)
     stds: np.ndarray      # (k,) robust depth standard deviation (1.4826 MAD) of each cluster (m)
@@ -63,7 +69,8 @@ class DepthClusters:
 
 def segment_depth(z: np.ndarray, bin_width: float, min_peak_height: float,
                   min_peak_distance: int) -> DepthClusters:
-    """Histogram + peaks + 1-D k-means seeded by the peaks (DS-KCF fast depth segmentation).
+    """
+    Histogram + peaks + 1-D k-means seeded by the peaks (DS-KCF fast depth segmentation).
 
     z: 1-D array of valid depths (m), not empty. bin_width: histogram bin (m).
     min_peak_height: fraction of the highest bin; min_peak_distance: bins.
@@ -100,7 +107,8 @@ def segment_depth(z: np.ndarray, bin_width: float, min_peak_height: float,
 
 @dataclass(frozen=True)
 class DepthAssessment:
-    """What the depth inside a candidate box says about the target.
+    """
+    What the depth inside a candidate box says about the target.
 
     evidence: enough valid depth in the box to judge
       (valid_fraction >= occlusion.min_valid_fraction).
@@ -118,6 +126,7 @@ class DepthAssessment:
     inside_fraction: part of the candidate box inside the image.
     nearest_depth: centre of the nearest significant cluster (m), NaN without evidence.
     """
+
     evidence: bool
     target_depth: float
     target_std: float
@@ -133,7 +142,8 @@ class DepthAssessment:
 
 
 class TargetDepthModel:
-    """DS-KCF target depth distribution: stored depth/std of the target cluster.
+    """
+    DS-KCF target depth distribution: stored depth/std of the target cluster.
 
     ``initialize`` takes the nearest significant cluster of the box; ``assess`` is read-only;
     ``update(assessment)`` adopts the assessed cluster only when it is ``consistent``.
@@ -170,9 +180,11 @@ class TargetDepthModel:
         return self.depth is not None
 
     def _samples(self, depth_m, box):
-        """Valid depth samples of the enlarged box clipped to the image (strided to max_samples),
+        """
+        Valid depth samples of the enlarged box clipped to the image (strided to max_samples),
         the number of samples (valid or not), the part of the box inside the image, and which
-        valid samples lie in the central init_centre_fraction of the box."""
+        valid samples lie in the central init_centre_fraction of the box.
+        """
         depth_m = check_depth(depth_m)
         x, y, w, h = validate_box(box, min_size=0.0)
         ex, ey = 0.5 * self.box_enlarge * w, 0.5 * self.box_enlarge * h
@@ -208,14 +220,17 @@ class TargetDepthModel:
         return max(k * self.std, self.min_tolerance) + slack
 
     def _distance(self, centres):
-        """Distance to the stored depth or to its constant-velocity prediction, whichever is
-        nearer: fast approach/retreat (hand-held camera, dropped frames) stays consistent."""
+        """
+        Distance to the stored depth or to its constant-velocity prediction, whichever is
+        nearer: fast approach/retreat (hand-held camera, dropped frames) stays consistent.
+        """
         centres = np.asarray(centres)
         return np.minimum(np.abs(centres - self.depth),
                           np.abs(centres - (self.depth + self.velocity)))
 
     def assess(self, depth_m, box, slack: float = 0.0) -> DepthAssessment:
-        """Read-only: where is the target's depth in this box, how much of the box occludes it.
+        """
+        Read-only: where is the target's depth in this box, how much of the box occludes it.
 
         ``slack`` (m) widens every depth tolerance: the target may have moved in depth while
         it was hidden (the re-detector's depth slack).
@@ -266,8 +281,10 @@ class TargetDepthModel:
 
     def _target_cluster(self, clusters: DepthClusters, sig: np.ndarray, nearest: int,
                         slack: float) -> tuple[Optional[int], bool]:
-        """The target's cluster among the significant ones (None: not found) and whether it
-        is the nearest (``consistent``; always so without a stored depth)."""
+        """
+        The target's cluster among the significant ones (None: not found) and whether it
+        is the nearest (``consistent``; always so without a stored depth).
+        """
         if not self.has_depth:
             return nearest, True
         update_tolerance = self._tolerance(self.update_std, slack)
@@ -298,8 +315,10 @@ class TargetDepthModel:
         return True
 
     def adopt(self, assessment: DepthAssessment) -> None:
-        """Re-detected after a gap: the target cluster found (within the slack) is the target's
-        depth now; the old depth velocity means nothing across the gap."""
+        """
+        Re-detected after a gap: the target cluster found (within the slack) is the target's
+        depth now; the old depth velocity means nothing across the gap.
+        """
         if assessment.evidence and assessment.target_found:
             self.depth, self.std = assessment.target_depth, assessment.target_std
             self.velocity = 0.0

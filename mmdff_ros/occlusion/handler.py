@@ -1,12 +1,15 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """The tracker's one entry point to occlusion handling: ``plan`` then ``judge``, once per frame."""
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Optional
+from typing import Optional, TYPE_CHECKING
 
 import numpy as np
 
-from ..frame import TRACKING, Frame, box_from_center
+from ..frame import box_from_center, Frame, TRACKING
 from ..params import Params, params_or_default
 from .depth import DepthAssessment, TargetDepthModel
 from .redetect import Point, ReDetector
@@ -19,7 +22,8 @@ if TYPE_CHECKING:  # the C-COT types only annotate here (importing them loads to
 
 @dataclass(frozen=True)
 class SearchPlan:
-    """Where ``ccot.detect`` looks this frame.
+    """
+    Where ``ccot.detect`` looks this frame.
 
     scale_factors: multipliers of C-COT's scale (None: C-COT's own scale pyramid); centers:
     sample centres (None: the tracker's position); peaks: response peaks kept per sample.
@@ -31,7 +35,8 @@ class SearchPlan:
 
 
 class OcclusionHandler:
-    """Depth model + state machine + depth-aided scale + re-detection, behind two calls.
+    """
+    Depth model + state machine + depth-aided scale + re-detection, behind two calls.
 
     ``initialize(frame, box, scale)`` on the first frame; then per frame ``plan(frame, ccot)``
     before ``ccot.detect`` and ``judge(frame, detection)`` after it. With ``occlusion.enabled``
@@ -83,7 +88,8 @@ class OcclusionHandler:
 
     def _rank_by_depth(self, depth_m: np.ndarray, detection: Detection
                        ) -> tuple[Detection, Optional[DepthAssessment]]:
-        """Rank the peaks by depth (DS-KCF's multi-peak check).
+        """
+        Rank the peaks by depth (DS-KCF's multi-peak check).
 
         The best-scoring candidate whose box shows the target's depth unoccluded, among those
         scoring at least occlusion.peak_score_ratio x the best (a look-alike or occluder may
@@ -110,7 +116,8 @@ class OcclusionHandler:
 
     def _decide(self, depth_m: np.ndarray, det: Detection,
                 assessment: Optional[DepthAssessment]) -> Decision:
-        """Step the state machine on the chosen candidate.
+        """
+        Step the state machine on the chosen candidate.
 
         The depth model and the depth scale then follow the decision.
         """
@@ -131,7 +138,8 @@ class OcclusionHandler:
 
     def _learn_depth(self, depth_m: np.ndarray, det: Detection, d: Decision,
                      a: DepthAssessment, resumed: bool) -> DepthAssessment:
-        """Re-seed, adopt or update the depth model as the decision allows.
+        """
+        Re-seed, adopt or update the depth model as the decision allows.
 
         Returns the assessment of the box (the new seed's when re-seeded).
         """

@@ -1,4 +1,8 @@
-"""Re-detection: every piece of state the tracker needs while the target is hidden.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Re-detection: every piece of state the tracker needs while the target is hidden.
 
 While OCCLUDED or LOST the search area grows (``occlusion.*_search_factor`` x the search region)
 and is tiled by samples at ``redetection.tile_spacing`` x the region side. Each frame searches
@@ -21,7 +25,8 @@ Point = tuple[float, float]
 
 
 class ReDetector:
-    """The hidden-time state of the tracker.
+    """
+    The hidden-time state of the tracker.
 
     Search centre, velocity, tiles and tile cursor, hidden frames, last-seen stamp, search
     factor and depth slack. Per frame: :meth:`begin` (before detection), :meth:`centers` (the
@@ -58,7 +63,8 @@ class ReDetector:
         self.slack = self.depth_slack(stamp - self.seen_stamp if self.hidden else 0.0)
 
     def depth_slack(self, hidden_s: float) -> float:
-        """Depth tolerance (m) for a target hidden ``hidden_s`` seconds.
+        """
+        Depth tolerance (m) for a target hidden ``hidden_s`` seconds.
 
         depth_drift_speed x that time, at most depth_drift_max (a walking person or a moving
         hand-held camera changes the target's depth while it is hidden).
@@ -67,7 +73,8 @@ class ReDetector:
 
     def centers(self, width: int, height: int,
                 target_size: tuple[float, float]) -> Optional[list[Point]]:
-        """The sample centres of this frame's enlarged search, None for the normal search.
+        """
+        The sample centres of this frame's enlarged search, None for the normal search.
 
         The last position, the position the target's last motion predicts, and the next tiles
         (in turn) of the enlarged search area around the prediction.
@@ -86,7 +93,8 @@ class ReDetector:
 
     def tiles(self, width: int, height: int, target_size: tuple[float, float],
               around: Point) -> list[Point]:
-        """Tile centres of the enlarged search area around ``around``, nearest first.
+        """
+        Tile centres of the enlarged search area around ``around``, nearest first.
 
         Spaced ``tile_spacing`` x the search-region side, covering ``search_factor`` times the
         search region, clipped to the image.

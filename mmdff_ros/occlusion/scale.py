@@ -1,4 +1,8 @@
-"""Depth-aided scale (beyond the MMDFF paper): target size proportional to 1/z.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Depth-aided scale (beyond the MMDFF paper): target size proportional to 1/z.
 
 The scale relative to a reference frame follows the target's depth, smoothed in the log domain
 (a continuous variant of DS-KCF ``getScaleFactorStruct.m``); it replaces C-COT's scale search or
@@ -16,7 +20,8 @@ from ..params import Params, params_or_default
 def depth_scale_factor(reference_depth: float, current_depth: float,
                        previous: Optional[float] = None, smoothing: float = 1.0,
                        min_factor: float = 0.0, max_factor: float = math.inf) -> Optional[float]:
-    """Scale of the target relative to the reference frame, s = z_ref / z (pinhole: size ∝ 1/z).
+    """
+    Scale of the target relative to the reference frame, s = z_ref / z (pinhole: size ∝ 1/z).
 
     With ``previous`` the factor is smoothed in the log domain:
     log s = (1 - smoothing) log previous + smoothing log(z_ref / z). Clamped to
@@ -72,7 +77,8 @@ class DepthScale:
         return self.reference_scale * self.factor
 
     def search_factors(self, current_scale: float) -> Optional[list[float]]:
-        """Relative scale factors for ccot.detect (multipliers of ``current_scale``).
+        """
+        Relative scale factors for ccot.detect (multipliers of ``current_scale``).
 
         replace: the one factor that moves the scale to the depth prediction; combine: C-COT's
         scale pyramid re-centred on the depth prediction; None (C-COT's own scale set) when the

@@ -1,4 +1,8 @@
-"""The occlusion state machine: TRACKING -> OCCLUDED -> LOST -> TRACKING (DS-KCF style).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The occlusion state machine: TRACKING -> OCCLUDED -> LOST -> TRACKING (DS-KCF style).
 
 Driven by the C-COT score (relative to the median of recent confident scores, since absolute
 C-COT levels depend on the features) and the depth assessment of the candidate box. Frame counts
@@ -6,9 +10,9 @@ C-COT levels depend on the features) and the depth assessment of the candidate b
 """
 from __future__ import annotations
 
-import math
 from collections import deque
 from dataclasses import dataclass
+import math
 from typing import Optional
 
 import numpy as np
@@ -20,7 +24,8 @@ from .depth import DepthAssessment
 
 @dataclass(frozen=True)
 class Decision:
-    """What the tracker does with this frame's C-COT detection.
+    """
+    What the tracker does with this frame's C-COT detection.
 
     state: TRACKING / OCCLUDED / LOST (mmdff_ros.frame).
     report_box: output the box (False: report the target absent, box None); the box to report
@@ -38,6 +43,7 @@ class Decision:
     assessment: the depth assessment of the candidate box (None if occlusion is disabled and
       depth scale off).
     """
+
     state: str
     report_box: bool
     commit: bool
@@ -59,7 +65,8 @@ class Decision:
 
 
 class OcclusionStateMachine:
-    """TRACKING -> OCCLUDED -> LOST -> TRACKING from the C-COT score and a depth assessment.
+    """
+    TRACKING -> OCCLUDED -> LOST -> TRACKING from the C-COT score and a depth assessment.
 
     Thresholds on the score are ratios of ``reference_score``: the median of the last
     ``score_window`` scores of frames on which C-COT was trained (confident tracking).
@@ -199,11 +206,13 @@ class OcclusionStateMachine:
         return rel >= self.resume_score_ratio_no_depth
 
     def _reacquired(self, rel, a, depth_known, occluder):
-        """LOST for good otherwise: accept a candidate that stays plausible, at a steady depth,
+        """
+        LOST for good otherwise: accept a candidate that stays plausible, at a steady depth,
         for reacquire_frames frames. Plausible = a strict score at any depth (the target moved
         in depth while hidden: the depth model re-seeds), or the target's own depth cluster as
         the nearest surface with a score above lost_score_ratio (the appearance changed while
-        hidden, so the reference score is stale)."""
+        hidden, so the reference score is stale).
+        """
         at_target = (depth_known and self.depth_agrees(a) and a.consistent
                      and rel >= self.lost_score_ratio)
         strict = a is not None and a.evidence and rel >= self.resume_score_ratio_no_depth
@@ -231,8 +240,10 @@ class OcclusionStateMachine:
 
 @dataclass(frozen=True)
 class _Cues:
-    """What one frame offers the state machine: the score (relative to the reference) and the
-    depth assessment with the evidence derived from it."""
+    """
+    What one frame offers the state machine: the score (relative to the reference) and the
+    depth assessment with the evidence derived from it.
+    """
 
     score: float
     rel: float

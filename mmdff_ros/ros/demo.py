@@ -1,4 +1,8 @@
-"""demo: the tracker node tracks an RGB-D sequence delivered over real ROS topics.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+demo: the tracker node tracks an RGB-D sequence delivered over real ROS topics.
 
 With no arguments it renders (once; cached under ~/.cache/mmdff_ros/demo) a generated sequence
 with exact ground truth, starts the real ``tracker`` node and a camera node in one process,
@@ -20,22 +24,32 @@ only the stamping and publishing, as a driver in another process would.
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
 import itertools
 import json
 import math
 import os
+from pathlib import Path
 import shutil
 import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Callable, Optional, Sequence
 
 import cv2
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PolygonStamped
+from mmdff_ros.eval import metrics
+from mmdff_ros.eval.datasets import DatasetError, load_sequence, load_vot, RGBDSequence, \
+    write_groundtruth
+from mmdff_ros.eval.generator import ATTRIBUTES, generate_sequence, GeneratorError, write_vot_rgbd
+from mmdff_ros.frame import Frame, InputError, TRACKING
+from mmdff_ros.ros.inputs import stamp_ns
+from mmdff_ros.ros.node import NodeConfigError, TrackerNode
+from mmdff_ros.ros.seq2bag import DEFAULT_FRAME_ID, frame_messages
+from mmdff_ros.ros.topics import BBOX_TOPIC, COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, STATUS_TOPIC
+from mmdff_ros.viz import annotate
 import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -44,18 +58,6 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import CameraInfo, Image
-
-from mmdff_ros.eval import metrics
-from mmdff_ros.eval.datasets import (DatasetError, load_sequence, load_vot, RGBDSequence,
-                                     write_groundtruth)
-from mmdff_ros.eval.generator import ATTRIBUTES, generate_sequence, GeneratorError
-from mmdff_ros.eval.generator import write_vot_rgbd
-from mmdff_ros.frame import Frame, InputError, TRACKING
-from mmdff_ros.ros.inputs import stamp_ns
-from mmdff_ros.ros.node import NodeConfigError, TrackerNode
-from mmdff_ros.ros.seq2bag import DEFAULT_FRAME_ID, frame_messages
-from mmdff_ros.ros.topics import BBOX_TOPIC, COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, STATUS_TOPIC
-from mmdff_ros.viz import annotate
 
 DEFAULT_ATTRIBUTE = 'full_occlusion'  # the target moves, is hidden, and reappears
 DEFAULT_FRAMES = 150
@@ -211,6 +213,7 @@ class DemoCamera(Node):
 @dataclass
 class DemoResult:
     """Per-frame outputs and the figures the demo prints (also written to summary.json)."""
+
     summary: dict[str, Any]
     predictions: list  # per frame: the box the node had published for it or, if dropped, last
     processed: list[bool]
@@ -246,7 +249,8 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
              n_frames: Optional[int] = None, video: bool = True, save_frames: bool = False,
              tracker_factory: Optional[Callable] = None, params_file: Optional[str] = None,
              frame_timeout: float = 120.0, log: Callable[[str], None] = print) -> DemoResult:
-    """Track ``seq`` through the real node over ROS topics; write outputs into ``output``.
+    """
+    Track ``seq`` through the real node over ROS topics; write outputs into ``output``.
 
     ``rate`` 0: lock-step, else publish at ``rate`` Hz. ``tracker_factory``: passed to
     TrackerNode (default: the MMDFF tracker). ``frame_timeout``: seconds to wait for one

@@ -1,4 +1,8 @@
-"""sensor_msgs/Image and CameraInfo <-> numpy, without cv_bridge (no Jazzy wheel exists).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+sensor_msgs/Image and CameraInfo <-> numpy, without cv_bridge (no Jazzy wheel exists).
 
 Decoding is ROS-free and lives in ``mmdff_ros.image_encodings`` (re-exported here); this module
 adds what needs the message classes: encoding an array as an Image, and CameraInfo <-> Intrinsics.
@@ -7,13 +11,11 @@ from __future__ import annotations
 
 import array
 
+from mmdff_ros.frame import InputError, Intrinsics
+from mmdff_ros.image_encodings import COLOR_ENCODINGS, color_to_rgb, DEPTH_ENCODINGS, \
+    depth_to_metres, ENCODINGS, HOST_BIG_ENDIAN, image_to_numpy, ImageConversionError
 import numpy as np
 from sensor_msgs.msg import CameraInfo, Image
-
-from mmdff_ros.frame import InputError, Intrinsics
-from mmdff_ros.image_encodings import (color_to_rgb, COLOR_ENCODINGS, depth_to_metres,
-                                       DEPTH_ENCODINGS, ENCODINGS, HOST_BIG_ENDIAN,
-                                       image_to_numpy, ImageConversionError)
 
 __all__ = ['camera_info_to_intrinsics', 'color_to_rgb', 'COLOR_ENCODINGS', 'depth_to_metres',
            'DEPTH_ENCODINGS', 'ENCODINGS', 'image_to_numpy', 'ImageConversionError',

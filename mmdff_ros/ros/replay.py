@@ -1,4 +1,8 @@
-"""replay: play a rosbag2 recording (MCAP or sqlite3) into the ROS graph with its timing.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+replay: play a rosbag2 recording (MCAP or sqlite3) into the ROS graph with its timing.
 
 Like ``ros2 bag play`` (which is not available as a wheel): messages go out at their recorded
 receive times scaled by ``--rate``, with ``--loop``, ``--start-offset``, ``--remap old:=new``
@@ -21,25 +25,24 @@ transform (what tf2's static broadcaster offers).
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
 import importlib
+from pathlib import Path
 import sys
 import threading
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Callable, Iterator, Mapping, Optional, Sequence
 
+from mmdff_ros.ros.topics import CLOCK_TOPIC, COLOR_TOPIC, TF_STATIC
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.signals import SignalHandlerOptions
 from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
-                       ReliabilityPolicy)
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile, \
+    ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import QosDurability, QosHistory, QosReliability
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
-
-from mmdff_ros.ros.topics import CLOCK_TOPIC, COLOR_TOPIC, TF_STATIC
 
 QOS_CHOICES = ('sensor', 'reliable', 'recorded')
 BAG_FILES = ('.mcap', '.db3')
@@ -73,7 +76,8 @@ def parse_remaps(items: Sequence[str]) -> dict[str, str]:
 
 
 def recorded_qos(connection, warn: Optional[Callable[[str], None]] = None) -> QoSProfile:
-    """The recorded offer of ``connection``: reliability, durability, history and depth.
+    """
+    The recorded offer of ``connection``: reliability, durability, history and depth.
 
     Several offers that disagree (publishers with different QoS), or none, give sensor data;
     ``warn`` is told about the disagreement.
@@ -120,8 +124,10 @@ def publisher_qos(mode: str, connection, warn: Optional[Callable[[str], None]] =
 
 
 def bag_path(bag: str | Path) -> Path:
-    """What to open: a rosbag2 folder, or a bare .mcap / .db3 file (one inside a folder with
-    metadata.yaml means that folder, as for ``ros2 bag play``)."""
+    """
+    What to open: a rosbag2 folder, or a bare .mcap / .db3 file (one inside a folder with
+    metadata.yaml means that folder, as for ``ros2 bag play``).
+    """
     bag = Path(bag)
     if bag.is_file() and bag.suffix in BAG_FILES:
         return bag.parent if (bag.parent / 'metadata.yaml').is_file() else bag
@@ -134,6 +140,7 @@ def bag_path(bag: str | Path) -> Path:
 @dataclass
 class ReplayStats:
     """What a `BagPlayer.play` call did: messages per output topic, loops, worst lateness (s)."""
+
     published: dict[str, int] = field(default_factory=dict)
     loops: int = 0
     max_late_s: float = 0.0
@@ -144,7 +151,8 @@ class ReplayStats:
 
 
 class BagPlayer:
-    """Publishes a bag's messages from ``node`` on the recorded schedule (see module docstring).
+    """
+    Publishes a bag's messages from ``node`` on the recorded schedule (see module docstring).
 
     ``play()`` blocks until the bag ends (or, with ``loop``, until ``stop`` is set); it needs no
     executor, so it can run in a thread beside nodes being spun (the integration tests do).
@@ -215,7 +223,8 @@ class BagPlayer:
 
     def wait_for_subscribers(self, timeout: float, topics: Optional[Sequence[str]] = None,
                              spin: Optional[Callable[[], None]] = None) -> bool:
-        """Wait until each of ``topics`` (default: the bag's output topics) has a subscriber.
+        """
+        Wait until each of ``topics`` (default: the bag's output topics) has a subscriber.
 
         ``topics`` may include /clock. ``spin`` is called while waiting (e.g. an executor's
         spin_once when the subscribers live in this process).
@@ -290,8 +299,12 @@ def _listing(topics: Mapping[str, str]) -> str:
 
 
 def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
-    """(own arguments, ``--ros-args ...``). Ours may contain ``old:=new``, which rcl would take
-    for a (deprecated) remap rule of the node itself, so only the ROS part goes to rclpy."""
+    """
+    (own arguments, ``--ros-args ...``).
+
+    Ours may contain ``old:=new``, which rcl would take for a (deprecated) remap rule of the node
+    itself, so only the ROS part goes to rclpy.
+    """
     argv = list(argv)
     k = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
     return argv[:k], argv[k:]

@@ -1,4 +1,8 @@
-"""seq2bag: write an RGB-D sequence (PTB or VOT-RGBD folder) as a rosbag2 recording.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+seq2bag: write an RGB-D sequence (PTB or VOT-RGBD folder) as a rosbag2 recording.
 
 The bag looks like a registered RGB-D driver recording (REP 118, ros2-facts section 1): colour
 ``rgb8``, depth registered to colour as ``16UC1`` millimetres with 0 = invalid (or ``32FC1``
@@ -17,27 +21,26 @@ written by ``rosbags`` as MCAP (the rosbag2 Jazzy default, metadata version 9) o
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
 import math
+from pathlib import Path
 import shutil
 import sys
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Iterable, Optional, Sequence
 
+from mmdff_ros.compressed import depth_to_compressed_depth, JPEG_QUALITY, rgb_to_compressed
+from mmdff_ros.frame import Frame, InputError
+from mmdff_ros.ros.image_conversion import DEPTH_ENCODINGS, intrinsics_to_camera_info, \
+    numpy_to_image
+from mmdff_ros.ros.topics import input_topics
 import numpy as np
 from rclpy.serialization import serialize_message
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
-                                QosReliability, QosTime)
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, \
+    QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 from sensor_msgs.msg import CompressedImage
 from std_msgs.msg import Header
-
-from mmdff_ros.compressed import depth_to_compressed_depth, JPEG_QUALITY, rgb_to_compressed
-from mmdff_ros.frame import Frame, InputError
-from mmdff_ros.ros.image_conversion import (DEPTH_ENCODINGS, intrinsics_to_camera_info,
-                                            numpy_to_image)
-from mmdff_ros.ros.topics import input_topics
 
 DEFAULT_FRAME_ID = 'camera_color_optical_frame'
 IMAGE_TYPE = 'sensor_msgs/msg/Image'
@@ -63,6 +66,7 @@ class Seq2BagError(ValueError):
 @dataclass(frozen=True)
 class BagSummary:
     """What `write_bag` wrote: the bag folder, frame count, topic names, first/last stamp (ns)."""
+
     path: Path
     frames: int
     topics: dict[str, str]
@@ -71,7 +75,8 @@ class BagSummary:
 
 
 def encode_depth(depth_m: np.ndarray, encoding: str = '16UC1') -> np.ndarray:
-    """Depth in metres (NaN invalid) as REP 118 pixels: uint16 mm with 0 invalid, or float32 m.
+    """
+    Depth in metres (NaN invalid) as REP 118 pixels: uint16 mm with 0 invalid, or float32 m.
 
     16UC1 rounds to the nearest millimetre (halves up); distances a uint16 cannot hold
     (> 65.535 m) become invalid (0) rather than saturating to a wrong value.
@@ -93,8 +98,10 @@ def encode_depth(depth_m: np.ndarray, encoding: str = '16UC1') -> np.ndarray:
 def frame_messages(frame: Frame, stamp_ns: int, frame_id: str = DEFAULT_FRAME_ID,
                    depth_encoding: str = '16UC1', compressed: bool = False,
                    jpeg_quality: int = JPEG_QUALITY):
-    """(colour, depth, CameraInfo) of one frame, all with one header; the images are Images,
-    or CompressedImages (JPEG colour, compressedDepth PNG depth) with ``compressed``."""
+    """
+    (colour, depth, CameraInfo) of one frame, all with one header; the images are Images,
+    or CompressedImages (JPEG colour, compressedDepth PNG depth) with ``compressed``.
+    """
     header = Header(frame_id=frame_id)
     header.stamp.sec, header.stamp.nanosec = divmod(int(stamp_ns), 10**9)
     pixels = encode_depth(frame.depth, depth_encoding)
@@ -116,7 +123,8 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
               depth_encoding: str = '16UC1', stamps: str = 'auto', rate: float = 30.0,
               start: float = 1.0, compressed: bool = False,
               jpeg_quality: int = JPEG_QUALITY) -> BagSummary:
-    """Write ``frames`` (streamed: any iterable) as a rosbag2 folder at ``path`` (must not exist).
+    """
+    Write ``frames`` (streamed: any iterable) as a rosbag2 folder at ``path`` (must not exist).
 
     Header stamps: ``stamps='sequence'`` keeps the frames' timestamps (they must increase
     strictly), 'synthetic' uses ``start + i / rate`` seconds, 'auto' keeps them when the first
@@ -208,9 +216,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = build_parser().parse_args(argv)
-    from tqdm import tqdm
-
     from mmdff_ros.eval.datasets import DatasetError, load_sequence, write_groundtruth
+    from tqdm import tqdm
     try:
         seq = load_sequence(args.input, args.groundtruth)
         frames = tqdm(seq.frames(), total=len(seq), unit='frame', desc=seq.name)

@@ -1,4 +1,8 @@
-"""The tracker node's topic and service names: one home for the node, demo, seq2bag and replay.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The tracker node's topic and service names: one home for the node, demo, seq2bag and replay.
 
 Inputs are relative names, remapped to a driver's topics (the ROS convention for reusable
 nodes); outputs are private to the node (``~/``), except the aggregated ``/diagnostics``.
@@ -28,8 +32,10 @@ TF_STATIC = '/tf_static'
 
 
 def input_topics(namespace: str = '', compressed: bool = False) -> dict[str, str]:
-    """Absolute input names {'color', 'depth', 'info'} under ``namespace`` ('' or '/camera');
-    with ``compressed`` the topics of the compressed transports."""
+    """
+    Absolute input names {'color', 'depth', 'info'} under ``namespace`` ('' or '/camera');
+    with ``compressed`` the topics of the compressed transports.
+    """
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
     color, depth = (COLOR_SUFFIX, DEPTH_SUFFIX) if compressed else ('', '')
     return {'color': f'{ns}/{COLOR_TOPIC}{color}', 'depth': f'{ns}/{DEPTH_TOPIC}{depth}',

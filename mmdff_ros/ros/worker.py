@@ -1,4 +1,8 @@
-"""A worker thread that processes only the newest item (ROS-free).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+A worker thread that processes only the newest item (ROS-free).
 
 The camera_calibration design: callbacks hand items to a size-1 slot and return at once; the
 worker takes the newest one when it is free, and an item replaced before it was taken is dropped
@@ -21,7 +25,8 @@ def describe_exception(exc: BaseException) -> str:
 
 
 class NewestWorker:
-    """Runs ``process(item)`` on a thread for the newest offered item.
+    """
+    Runs ``process(item)`` on a thread for the newest offered item.
 
     ``on_drop()``: an item was replaced before the worker took it. ``on_error(exc)``: ``process``
     raised; the worker goes on with the next item. ``niceness``: added to the thread's nice value
