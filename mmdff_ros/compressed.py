@@ -120,7 +120,7 @@ def rgb_to_compressed(rgb: np.ndarray, codec: str = 'jpeg', *,
 # ----------------------------------------------------------------------------- depth
 
 def _depth_format(fmt: str) -> tuple[str, str]:
-    """(encoding, 'png' | 'rvl') of a compressedDepth format string."""
+    """Split a compressedDepth format string into (encoding, 'png' | 'rvl')."""
     encoding, sep, rest = fmt.partition(';')
     encoding = encoding.strip()
     if not sep:

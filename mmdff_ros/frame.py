@@ -67,7 +67,7 @@ class Intrinsics:
         return cls(575.8, 575.8, width / 2.0, height / 2.0)
 
     def crop_resize(self, x0: float, y0: float, scale: float) -> 'Intrinsics':
-        """Intrinsics of the crop with top-left (x0, y0) resized by ``scale`` (out px per in px)."""
+        """Intrinsics of the crop at top-left (x0, y0) resized by ``scale`` (out px per in px)."""
         return Intrinsics(self.fx * scale, self.fy * scale,
                           (self.cx - x0) * scale, (self.cy - y0) * scale)
 
@@ -97,8 +97,9 @@ class Frame:
         if c.shape[0] == 0 or c.shape[1] == 0:
             raise InputError('empty image (zero width or height)')
         if c.shape[:2] != d.shape:
-            raise InputError(f'colour {c.shape[1]}x{c.shape[0]} and depth {d.shape[1]}x{d.shape[0]} '
-                             'differ in size: depth must be registered (aligned) to colour')
+            raise InputError(f'colour {c.shape[1]}x{c.shape[0]} and depth '
+                             f'{d.shape[1]}x{d.shape[0]} differ in size: depth must be registered '
+                             '(aligned) to colour')
         if not isinstance(self.intrinsics, Intrinsics):
             raise InputError('intrinsics missing')
 
@@ -158,7 +159,7 @@ def box_from_center(center, size) -> tuple[float, float, float, float]:
 
 def scale_pyramid(n: int, step: float) -> list[float]:
     """
-    The n relative scale factors step^e searched around a scale.
+    Return the n relative scale factors step^e searched around a scale.
 
     e = -floor((n-1)/2) .. ceil((n-1)/2): C-COT's scale set; with an even n the extra factor is
     the larger one.
@@ -171,9 +172,9 @@ def scale_pyramid(n: int, step: float) -> list[float]:
 
 def clip_box(box, width: int, height: int) -> Optional[tuple[float, float, float, float]]:
     """
-    The part of box (x, y, w, h) inside a width x height image; None if under a pixel wide or
-    high there (a target partly out of view is reported by its visible part, as benchmarks
-    annotate it).
+    Clip box (x, y, w, h) to a width x height image; None if under a pixel wide or high there.
+
+    A target partly out of view is reported by its visible part, as benchmarks annotate it.
     """
     x, y, w, h = (float(v) for v in box)
     x0, y0 = max(x, 0.0), max(y, 0.0)

@@ -61,7 +61,11 @@ class ImageConversionError(ValueError):
 
 
 def image_to_numpy(msg) -> np.ndarray:
-    """Decode an Image (rclpy or rosbags message, or any object with its fields) to (H, W) or (H, W, C), host byte order; a view of msg.data if possible."""
+    """
+    Decode an Image to (H, W) or (H, W, C) in host byte order; a view of msg.data if possible.
+
+    ``msg``: an rclpy or rosbags message, or any object with the Image fields.
+    """
     encoding = msg.encoding
     if encoding not in ENCODINGS:
         raise ImageConversionError(f'unsupported encoding {encoding!r} '

@@ -99,9 +99,10 @@ def bench(name, params, frames, warmup, scales):
             detect_cpu.append((c1 - c0) * 1e3)
             update_cpu.append((c2 - c1) * 1e3)
     sizes = model.map_sizes(ccot.input_size)
-    return dict(input=ccot.input_size, maps=sizes, filters=ccot.filter_sz, init=init_ms,
-                detect=statistics.median(detect), update=statistics.median(update),
-                detect_cpu=statistics.median(detect_cpu), update_cpu=statistics.median(update_cpu))
+    return {'input': ccot.input_size, 'maps': sizes, 'filters': ccot.filter_sz, 'init': init_ms,
+            'detect': statistics.median(detect), 'update': statistics.median(update),
+            'detect_cpu': statistics.median(detect_cpu),
+            'update_cpu': statistics.median(update_cpu)}
 
 
 def main(argv=None):

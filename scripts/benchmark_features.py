@@ -102,8 +102,8 @@ def main(argv=None) -> int:
 
     base = load_params({} if args.threads is None else {'num_threads': args.threads})
     print(f'# features benchmark: {platform.processor() or platform.machine()}, '
-          f'torch {torch.__version__}, {base.num_threads or os.cpu_count()} threads, device {base.device}, '
-          f'modalities {args.modalities}\n')
+          f'torch {torch.__version__}, {base.num_threads or os.cpu_count()} threads, '
+          f'device {base.device}, modalities {args.modalities}\n')
     cols = ['flow', 'hha', *[m for m in MODALITIES if m in args.modalities], 'streams', 'fusion',
             'total', 'total_cpu']
     print('| backbone | engine | input px | frames | ' + ' | '.join(cols) + ' |')

@@ -23,6 +23,7 @@ import torch
 
 
 class FakeFeatures:
+
     strides = (4, 8)
     channels = (5, 6)
 

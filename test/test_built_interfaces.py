@@ -2,8 +2,9 @@
 # SPDX-License-Identifier: MIT
 
 """
-The test-only interface packages have the released packages' type hashes (RIHS01), so they
-are the same types on the wire as ros-jazzy-vision-msgs and tf2_msgs.
+The test-only interface packages have the released packages' type hashes (RIHS01).
+
+So they are the same types on the wire as ros-jazzy-vision-msgs and tf2_msgs.
 """
 import json
 

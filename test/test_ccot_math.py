@@ -27,7 +27,7 @@ pytestmark = pytest.mark.usefixtures('one_torch_thread')
 
 
 def keys_kernel(t, a=-0.75):
-    """The Keys cubic kernel b(t) (support [-2, 2])."""
+    """Evaluate the Keys cubic kernel b(t) (support [-2, 2])."""
     t = np.abs(t)
     return np.where(t <= 1, (a + 2) * t ** 3 - (a + 3) * t ** 2 + 1,
                     np.where(t < 2, a * t ** 3 - 5 * a * t ** 2 + 8 * a * t - 4 * a, 0.0))
@@ -422,8 +422,9 @@ class Small(FakeFeatures):
 
 def test_ccot_normal_equations_match_the_dense_system_of_eq_5_6():
     """
-    CCOT._lhs / _rhs (two blocks of different sizes and channels, a filled sample memory)
-    against the normal equations of eq. (5)/(6) built densely on the full spectra:
+    Check CCOT._lhs / _rhs against the normal equations of eq. (5)/(6) built densely.
+
+    Two blocks of different sizes and channels, a filled sample memory, the full spectra:
     E(f) = sum_j alpha_j ||sum_b,d P_b (x_j^bd . f^bd) - y||^2 + sum_b,d ||w^ * f^bd||^2,
     P_b placing block b's frequencies on block 1's centre ones, w^ * a full 2-D convolution;
     then PCG on the class's own operator reaches the dense solution.

@@ -26,7 +26,7 @@ def smooth_noise(rng, shape, sigma, lo, hi):
 
 def render_patch_sequence(path, sizes, seed=0, image=(320, 240)):
     """
-    A textured patch over a textured background: centres ``path``, sizes (w, h) per frame.
+    Render a textured patch over a textured background: centres ``path``, sizes (w, h) per frame.
 
     Exact ground truth in the (x, y, w, h) convention with pixel i spanning [i - 0.5, i + 0.5]
     around centre (cx, cy): x = cx - (w - 1) / 2.
@@ -200,6 +200,7 @@ def test_redetection_centres_find_a_jumped_target():
 
 def test_non_finite_features_do_not_poison_the_filter():
     class NaNFeatures(FakeFeatures):
+
         def extract(self, frame, prev_frame, regions, input_size):
             sample = super().extract(frame, prev_frame, regions, input_size)
             for b in sample.blocks:

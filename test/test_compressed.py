@@ -91,7 +91,7 @@ def test_16uc1_compressed_depth_hand_built():
 
 
 def test_32fc1_inverse_depth_hand_built():
-    """d = A / (q - B), q = 0 invalid: the decoder of compressed_depth_image_transport."""
+    """Decode as compressed_depth_image_transport does: d = A / (q - B), q = 0 invalid."""
     a, b = 10100.0, -1009.0  # A = z0 (z0 + 1), B = 1 - A / depth_max for z0 = 100, max 10 m
     q = np.array([[0, 2000, 11109], [3029, 0, 65535]], np.uint16)
     data = CONFIG_HEADER.pack(0, a, b) + _png(q)

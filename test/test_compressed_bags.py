@@ -2,8 +2,10 @@
 # SPDX-License-Identifier: MIT
 
 """
-Bags with image_transport compressed topics: seq2bag --compressed, and the bag loader's topic
-choice on RealSense / Azure Kinect / openni2 recordings.
+Bags with image_transport compressed topics.
+
+seq2bag --compressed, and the bag loader's topic choice on RealSense / Azure Kinect / openni2
+recordings.
 """
 from mmdff_ros.compressed import depth_to_compressed_depth, rgb_to_compressed
 from mmdff_ros.eval import datasets as D
@@ -84,8 +86,10 @@ def test_seq2bag_cli_compressed(tmp_path, capsys):
 
 def _write_recording(path, topics: dict, n=3, size=None):
     """
-    A bag with ``topics`` {name: kind}: kind is colour, depth, depth_small (another size),
-    info, info_depth (another K), junk (CompressedImage that is no image) or tf_static.
+    Write a bag with ``topics`` {name: kind}.
+
+    kind is colour, depth, depth_small (another size), info, info_depth (another K), junk
+    (CompressedImage that is no image) or tf_static.
     """
     store = get_typestore(Stores.ROS2_JAZZY)
     T = store.types
@@ -200,8 +204,9 @@ def test_conventional_names_of_other_drivers():
 
 def test_evaluate_tracks_a_compressed_bag_like_the_raw_bag(tmp_path):
     """
-    The real tracker on a generated sequence written as a raw and as a compressed bag (JPEG
-    colour, compressedDepth PNG depth): the same success on both.
+    Track the same success on a raw and on a compressed bag of one generated sequence.
+
+    The real tracker; the compressed bag holds JPEG colour and compressedDepth PNG depth.
     """
     from mmdff_ros.eval import evaluate as E
     from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd

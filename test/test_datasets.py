@@ -31,7 +31,7 @@ def _mm(i):
 # ----------------------------------------------------------------------------- decoding
 
 def _img(encoding, height, width, step, data, is_bigendian=False):
-    """A rosbags-style Image: plain fields, data as a numpy uint8 array."""
+    """Build a rosbags-style Image: plain fields, data as a numpy uint8 array."""
     return SimpleNamespace(encoding=encoding, height=height, width=width, step=step,
                            is_bigendian=is_bigendian, data=np.frombuffer(data, np.uint8))
 
@@ -45,7 +45,8 @@ def test_rosbags_style_images_decode_with_step_endianness_and_encodings():
     bgra = np.zeros((2, 2, 4), np.uint8)
     bgra[..., 0] = 255  # blue
     assert E.color_to_rgb(_img('bgra8', 2, 2, 8, bgra.tobytes()))[0, 0].tolist() == [0, 0, 255]
-    assert E.color_to_rgb(_img('mono8', 1, 2, 2, bytes([7, 9]))).tolist() == [[[7, 7, 7], [9, 9, 9]]]
+    mono = _img('mono8', 1, 2, 2, bytes([7, 9]))
+    assert E.color_to_rgb(mono).tolist() == [[[7, 7, 7], [9, 9, 9]]]
     f = np.array([[1.5, 0.0], [np.inf, -1.0]], np.float32)
     depth = E.depth_to_metres(_img('32FC1', 2, 2, 8, f.tobytes()))
     assert depth[0, 0] == 1.5 and np.isnan(depth).sum() == 3
@@ -163,7 +164,8 @@ def _ptb_fixture(folder, n=3):
 def test_ptb_fixture(tmp_path):
     seq = D.load_sequence(_ptb_fixture(tmp_path / 'bear_front'))
     assert seq.layout == 'ptb' and seq.name == 'bear_front'
-    assert seq.groundtruth == [(3, 4, 10, 12), None, (5, 4, 10, 12)] and seq.init_box == (3, 4, 10, 12)
+    assert seq.groundtruth == [(3, 4, 10, 12), None, (5, 4, 10, 12)]
+    assert seq.init_box == (3, 4, 10, 12)
     items = list(seq)
     frame, _ = items[1]
     assert np.array_equal(frame.color, _rgb(1))
@@ -267,7 +269,8 @@ def test_bag_pairing_and_errors(tmp_path):
     with pytest.raises(D.DatasetError, match='no sensor_msgs/msg/Image topic'):
         D.load_bag(bag, gt, color_topic='/nope')
     gt.write_text('1,2,10,8\n' * 4)
-    with pytest.warns(UserWarning), pytest.raises(D.DatasetError, match='4 ground-truth rows for 3'):
+    with pytest.warns(UserWarning), \
+            pytest.raises(D.DatasetError, match='4 ground-truth rows for 3'):
         D.load_bag(bag, gt)
 
 

@@ -20,7 +20,8 @@ KEYS = {'frames', 'success_rate', 'auc', 'precision_20px', 'f_score', 'fps'}
 def seq_dir(tmp_path_factory):
     root = tmp_path_factory.mktemp('seqs')
     for attribute in ('translation', 'full_occlusion'):
-        write_vot_rgbd(generate_sequence(attribute, n_frames=12, size=(160, 120)), root / attribute)
+        write_vot_rgbd(generate_sequence(attribute, n_frames=12, size=(160, 120)),
+                       root / attribute)
     return root
 
 
@@ -39,7 +40,7 @@ class StandIn:
         if self.i == self.bad_frame:
             raise InputError('depth all NaN')
         g = self.gt[self.i]
-        timings = {k: 1.0 for k in STAGES - {'total'}} | {'total': 10.0 + self.i}
+        timings = dict.fromkeys(STAGES - {'total'}, 1.0) | {'total': 10.0 + self.i}
         if g is None:
             return TrackResult(box=None, score=0.1, state=LOST, timings=timings)
         return TrackResult(box=(g[0] + self.offset, g[1], g[2], g[3]), score=0.9, state=TRACKING,
@@ -54,6 +55,7 @@ def test_summary_format_files_and_metrics(seq_dir, tmp_path):
 
     def factory(name, params):
         class Switch:  # a fresh stand-in per sequence, keyed by the init box
+
             def initialize(self, frame, box):
                 name = next(n for n, g in gts.items() if g[0] == tuple(box))
                 current['t'] = StandIn(gts[name], offset=3.0)
@@ -81,8 +83,9 @@ def test_summary_format_files_and_metrics(seq_dir, tmp_path):
     # Metrics recomputed from the written files.
     gt = gts['full_occlusion']
     lines = (tmp_path / 'out' / 'full_occlusion' / 'predictions.txt').read_text().split()
-    pred = [None if l.startswith('nan') else tuple(map(float, l.split(','))) for l in lines]
-    scores = list(map(float, (tmp_path / 'out' / 'full_occlusion' / 'scores.txt').read_text().split()))
+    pred = [None if ln.startswith('nan') else tuple(map(float, ln.split(','))) for ln in lines]
+    scores_txt = tmp_path / 'out' / 'full_occlusion' / 'scores.txt'
+    scores = list(map(float, scores_txt.read_text().split()))
     assert len(pred) == len(scores) == 12 and pred[0] == pytest.approx(gt[0], abs=1e-3)
     m = summary['sequences']['full_occlusion']
     assert m['success_rate'] == pytest.approx(metrics.success_rate(pred, gt))
@@ -103,7 +106,8 @@ def test_bad_frames_max_frames_and_video(seq_dir, tmp_path):
     assert len(r.boxes) == 5 and r.boxes[2] is None and r.bad_frames == 1
     assert len(r.seconds) == 4   # the initialisation is not timed for fps
     video = tmp_path / 'v.mp4'
-    assert (video.is_file() and video.stat().st_size > 0) or len(list((tmp_path / 'v').glob('*.jpg'))) == 5
+    assert ((video.is_file() and video.stat().st_size > 0)
+            or len(list((tmp_path / 'v').glob('*.jpg'))) == 5)
 
 
 def test_cli_errors(seq_dir, tmp_path, capsys):
@@ -119,13 +123,16 @@ def test_cli_errors(seq_dir, tmp_path, capsys):
     with pytest.raises(trackers.UnknownTracker, match='unknown tracker'):
         trackers.create_tracker('siamese', E.build_params())
     with pytest.raises(E.EvaluationError, match='unknown tracker'):
-        E.evaluate(E.resolve_sequences([str(seq_dir)]), tmp_path / 'o', 'siamese', E.build_params())
+        E.evaluate(E.resolve_sequences([str(seq_dir)]), tmp_path / 'o', 'siamese',
+                   E.build_params())
 
 
 def test_one_registry_builds_every_tracker_behind_the_contract():
     """
-    evaluate's choices are the registry's names; each available tracker implements the
-    Tracker contract; the core imports nothing from the evaluation layer.
+    Check evaluate's choices, the Tracker contract and the layering.
+
+    evaluate's choices are the registry's names; each available tracker implements the Tracker
+    contract; the core imports nothing from the evaluation layer.
     """
     import ast
     from pathlib import Path
@@ -159,7 +166,8 @@ def test_baselines_unavailable_or_tracking(seq_dir, tmp_path, capsys):
 
 
 def test_real_tracker_on_a_short_generated_sequence(tmp_path):
-    seq_path = write_vot_rgbd(generate_sequence('translation', n_frames=10, size=(320, 240)), tmp_path / 'translation')
+    seq_path = write_vot_rgbd(generate_sequence('translation', n_frames=10, size=(320, 240)),
+                              tmp_path / 'translation')
     params = E.build_params(device='cpu')
     summary = E.evaluate(E.resolve_sequences([str(seq_path)]), tmp_path / 'out', 'mmdff', params,
                          progress=False, quiet=True)

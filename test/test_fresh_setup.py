@@ -47,7 +47,7 @@ def run_as(user, argv, cwd, env, timeout):
 def fresh_clone():
     """(user or None, clone folder, env): a clone of this repository owned by a non-root user."""
     if not SYSTEM_PYTHON.is_file():
-        pytest.fail(f'{SYSTEM_PYTHON} not found: this test needs the distribution\'s Python 3.11 '
+        pytest.fail(f"{SYSTEM_PYTHON} not found: this test needs the distribution's Python 3.11 "
                     '(Debian/Ubuntu: apt-get install python3.11 python3.11-venv)')
     top = Path(tempfile.mkdtemp(prefix='mmdff-fresh-'))
     user = None

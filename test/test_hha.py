@@ -2,8 +2,10 @@
 # SPDX-License-Identifier: MIT
 
 """
-HHA encoding: normals against a direct least-squares fit, gravity/height/angle on rendered
-floor-and-wall scenes with a known camera tilt, hole handling, and real SR300 depth (ViSP).
+HHA encoding.
+
+Normals against a direct least-squares fit, gravity/height/angle on rendered floor-and-wall
+scenes with a known camera tilt, hole handling, and real SR300 depth (ViSP).
 """
 import math
 
@@ -102,7 +104,8 @@ def test_normals_match_direct_least_squares(radius):
     h, w = 18, 23
     k = Intrinsics(60.0, 55.0, 9.5, 8.0)
     u, v = np.meshgrid(np.arange(w), np.arange(h))
-    depth = (1.5 + 0.02 * u + 0.001 * (v - 6) ** 2 + rng.normal(0, 0.01, (h, w))).astype(np.float32)
+    depth = 1.5 + 0.02 * u + 0.001 * (v - 6) ** 2 + rng.normal(0, 0.01, (h, w))
+    depth = depth.astype(np.float32)
     depth[rng.random((h, w)) < 0.1] = np.nan
     depth[3:6, 15:19] = np.nan  # a blob: some windows fall below the valid fraction
     depth[12, 4] = 0.0          # 0 and inf are holes too
@@ -206,6 +209,8 @@ def test_gravity_floor_and_channels_on_rendered_room(pitch, roll):
 @pytest.mark.parametrize('pitch, roll', [(55.0, 10.0), (70.0, 0.0), (25.0, 0.0)])
 def test_steep_camera_needs_and_gets_a_pitch_prior(pitch, roll):
     """
+    Capture a steep table-top camera's gravity with the pitch prior.
+
     getYDir.m captures gravity within ~45 deg of its start: a table-top camera looking down
     steeply sets features.hha_gravity_prior_pitch (here 50 deg; still fine for a 25 deg camera).
     """

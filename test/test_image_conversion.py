@@ -15,7 +15,7 @@ RNG = np.random.default_rng(0)
 
 
 def _msg(pixels: np.ndarray, encoding: str, pad: int = 0, big: bool = False) -> Image:
-    """An Image built byte by byte, independent of numpy_to_image: ``pad`` bytes per row."""
+    """Build an Image byte by byte, independent of numpy_to_image: ``pad`` bytes per row."""
     h, w = pixels.shape[:2]
     arr = pixels.astype(pixels.dtype.newbyteorder('>' if big else '<'))
     rows = [arr[r].tobytes() + b'\xee' * pad for r in range(h)]

@@ -2,9 +2,10 @@
 # SPDX-License-Identifier: MIT
 
 """
-launch/tracker.launch.py, checked without `launch` (not a wheel): it compiles, declares the
-documented arguments, and, run against stand-ins of the launch API, starts the installed
-`tracker` with the README's RealSense remaps.
+launch/tracker.launch.py, checked without `launch` (not a wheel).
+
+It compiles, declares the documented arguments, and, run against stand-ins of the launch API,
+starts the installed `tracker` with the README's RealSense remaps.
 """
 import ast
 from pathlib import Path
@@ -51,6 +52,7 @@ def test_compiles_and_declares_the_documented_arguments():
 
 
 class _Config:
+
     def __init__(self, name):
         self.name = name
 
@@ -63,10 +65,12 @@ def _stub_modules():
         return mod
 
     class Declare:
+
         def __init__(self, name, default_value=None, description=None):
             self.name, self.default, self.description = name, default_value, description
 
     class Node:
+
         def __init__(self, **kw):
             self.kw = kw
 

@@ -2,8 +2,10 @@
 # SPDX-License-Identifier: MIT
 
 """
-Motion image: encode_flow against the compute_flow.m formula; flow of known shifts (DIS and
-Farneback), clipping, no previous crop, bad input.
+Motion image.
+
+encode_flow against the compute_flow.m formula; flow of known shifts (DIS and Farneback),
+clipping, no previous crop, bad input.
 """
 import cv2
 from mmdff_ros.features.motion import encode_flow, MotionImage

@@ -2,8 +2,9 @@
 # SPDX-License-Identifier: MIT
 
 """
-Target depth model, state machine, depth-aided scale, re-detection and their façade
-(mmdff_ros.occlusion).
+Target depth model, state machine, depth-aided scale, re-detection and their façade.
+
+They are the modules of mmdff_ros.occlusion.
 """
 import math
 from types import SimpleNamespace
@@ -37,7 +38,7 @@ def scene(target=2.0, background=4.0, bg_fraction=0.4, noise=0.005, seed=0):
 
 
 def occlude(d, depth=1.0, fraction=0.6, from_left=True):
-    """A near panel covering ``fraction`` of BOX's width (full height, beyond the box margin)."""
+    """Add a near panel over ``fraction`` of BOX's width (full height, beyond the box margin)."""
     d = d.copy()
     x, y, w, h = BOX
     cut = int(round(w * fraction))
@@ -47,7 +48,7 @@ def occlude(d, depth=1.0, fraction=0.6, from_left=True):
 
 
 def frame_of(depth, stamp=0.0):
-    """A frame with this depth image (the handler reads depth and stamp only)."""
+    """Build a frame with this depth image (the handler reads depth and stamp only)."""
     h, w = depth.shape
     return Frame(np.zeros((h, w, 3), np.uint8), depth.astype(np.float32),
                  Intrinsics.default_for(w, h), stamp)
@@ -55,8 +56,10 @@ def frame_of(depth, stamp=0.0):
 
 def step(handler, frame, box, score, scale=1.0):
     """
-    One frame through the façade as the tracker drives it: plan with the tracker at ``box``,
-    then judge a detection (a single candidate) at ``box`` with ``score``.
+    Drive one frame through the façade as the tracker does.
+
+    Plan with the tracker at ``box``, then judge a detection (a single candidate) at ``box`` with
+    ``score``.
     """
     handler.plan(frame, SimpleNamespace(pos=box_center(box), scale=scale,
                                         target_size=(float(box[2]), float(box[3]))))
@@ -205,7 +208,7 @@ def test_box_outside_image_and_bad_input(params):
 # ----------------------------------------------------------------------- state machine
 
 def A(p=0.0, found=True, evidence=True, depth=2.0, nearest=None, hole=0.0, inside=1.0):
-    """A scripted assessment of the candidate box."""
+    """Script an assessment of the candidate box."""
     nearest = depth if nearest is None else nearest
     return DepthAssessment(
         evidence=evidence, target_depth=depth, target_std=0.05,
@@ -424,8 +427,10 @@ def test_hidden_time_slack_is_capped(params):
 
 def test_redetection_tiles_cover_the_enlarged_area_in_turn(params):
     """
-    While hidden, every frame searches the last position, the predicted one and the next
-    tiles_per_frame tiles; after enough frames every tile of the enlarged area was searched.
+    Search the last position, the predicted one and the next tiles while hidden.
+
+    Every frame searches tiles_per_frame tiles; after enough frames every tile of the enlarged area
+    was searched.
     """
     h = OcclusionHandler(params)
     h.initialize(frame_of(scene()), BOX)
@@ -471,9 +476,10 @@ def test_handler_tracks_depth_scale_and_freezes_on_occlusion(params):
 @pytest.mark.parametrize('hidden_s', [1 / 30, 1.5])
 def test_target_back_at_another_depth_after_a_gap(params, hidden_s):
     """
-    Hidden for a while, the target may come back 0.3 m farther: the depth match widens with
-    the time since it was last seen and, once re-detected, the model adopts the new depth; a
-    frame later it would not be recognised at the new depth.
+    Re-detect a target that comes back 0.3 m farther after a while hidden.
+
+    The depth match widens with the time since it was last seen and, once re-detected, the model
+    adopts the new depth; a frame later it would not be recognised at the new depth.
     """
     h = OcclusionHandler(params)
     h.initialize(frame_of(scene(target=2.0)), BOX, scale=1.0)
@@ -557,8 +563,10 @@ def test_generated_partial_occlusion_keeps_reporting_the_target(params):
 
 def test_real_sr300_depth_stable_then_synthetic_occluder(params):
     """
-    Real RealSense SR300 frames (holes, edge noise, a moving gantry camera), fixed box on the
-    castle tower: no false occlusion; a pasted near occluder over 60% of it is detected.
+    Judge real RealSense SR300 frames (holes, edge noise, a moving gantry camera).
+
+    Fixed box on the castle tower: no false occlusion; a pasted near occluder over 60% of it is
+    detected.
     """
     files = castel_depth_files()
     box = (250, 100, 120, 140)
@@ -570,7 +578,8 @@ def test_real_sr300_depth_stable_then_synthetic_occluder(params):
         assert d.state == TRACKING and d.update_model and d.assessment.occluder_fraction < 0.1
     depth = read_visp_depth(files[-1])
     x, y, w, hh = box
-    depth[:, :x + int(0.6 * w)] = 0.15 + np.random.default_rng(0).normal(0, 0.002, (480, x + int(0.6 * w)))
+    near = x + int(0.6 * w)
+    depth[:, :near] = 0.15 + np.random.default_rng(0).normal(0, 0.002, (480, near))
     d = step(h, frame_of(depth), box, 0.1)
     assert d.assessment.occluder_fraction == pytest.approx(0.6, abs=0.08)
     assert d.state == OCCLUDED and not d.update_model

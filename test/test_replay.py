@@ -153,8 +153,10 @@ class Stop(threading.Event):
 @pytest.mark.parametrize('rate', [0.5, 2.0])
 def test_rate_paces_messages_and_clock_on_a_fake_clock(ros_context, bag, rate, monkeypatch):
     """
+    Pace the messages and /clock from the recorded times, with no wall-clock sleeps.
+
     Each message goes out at (recorded time - first) / rate after the start, /clock runs at
-    rate x wall time between messages, ticking at --clock-rate (no wall-clock sleeps).
+    rate x wall time between messages, ticking at --clock-rate.
     """
     path, _ = bag
     clock = FakeClock()
@@ -268,6 +270,7 @@ class RecordingTracker:
 
 
 class Results(Node):
+
     def __init__(self, context):
         super().__init__('results', context=context)
         self.bbox, self.latency = [], []
@@ -299,8 +302,9 @@ def tracker_node(ros_context):
 def test_replay_into_the_tracker_node_with_sim_time(ros_context, ros_executor, tmp_path,
                                                     tracker_node, storage):
     """
-    The node on /clock: it tracks the replayed frames with the bag's stamps, and its
-    latency (ROS clock now - stamp) is measured on the bag's clock, not the wall clock.
+    Track the replayed frames on /clock, with the bag's stamps.
+
+    The node's latency (ROS clock now - stamp) is measured on the bag's clock, not the wall clock.
     Reliable inputs (the node's reliable_qos), so that no frame is lost in transport.
     """
     path = tmp_path / 'bag'
@@ -329,8 +333,10 @@ def test_replay_into_the_tracker_node_with_sim_time(ros_context, ros_executor, t
 
 def test_looping_bag_reinitialises_the_node(ros_context, ros_executor, tmp_path, tracker_node):
     """
-    --loop with the default best-effort QoS on both sides: stamps jump back at each pass;
-    the node resets and starts again from its initial box instead of tracking across.
+    Reset the node at each pass of --loop (default best-effort QoS on both sides).
+
+    Stamps jump back at each pass; the node starts again from its initial box instead of tracking
+    across.
     """
     path = tmp_path / 'bag'
     write_bag(_frames(), path, stamps='synthetic', rate=RATE, start=5.0)
@@ -368,8 +374,9 @@ print(' '.join(map(str, got)), flush=True)
 
 def test_cli_between_processes(tmp_path):
     """
-    `replay` as a user runs it, heard by a node in another process (localhost discovery on
-    a random domain: this test's own small ROS graph).
+    Run `replay` as a user does, heard by a node in another process.
+
+    Localhost discovery on a random domain: this test's own small ROS graph.
     """
     path = tmp_path / 'bag'
     write_bag(_frames(), path, stamps='synthetic', rate=RATE, start=5.0)

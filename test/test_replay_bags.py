@@ -44,9 +44,10 @@ def _rgb(i):
 @pytest.fixture
 def bag(tmp_path):
     """
-    A RealSense-like recording: two /tf_static messages (recorded best effort, as a bad
-    recorder would), compressed colour (recorded latched) + compressedDepth, and a topic of a
-    message type no one has installed.
+    Write a RealSense-like recording.
+
+    Two /tf_static messages (recorded best effort, as a bad recorder would), compressed colour
+    (recorded latched) + compressedDepth, and a topic of a message type no one has installed.
     """
     store = get_typestore(Stores.ROS2_JAZZY)
     T = store.types
@@ -145,6 +146,7 @@ def test_tf_static_qos_without_tf2_msgs_installed():
 
 
 class Receiver(Node):
+
     def __init__(self, context):
         super().__init__('receiver', context=context)
         self.color, self.depth = [], []

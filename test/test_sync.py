@@ -11,6 +11,7 @@ MS = 1_000_000  # ns
 
 
 class Recorder:
+
     def __init__(self):
         self.out = []
 
@@ -105,8 +106,10 @@ def test_reset_forgets_queued_messages():
 
 def test_random_streams_every_output_is_valid_and_good_pairs_are_found():
     """
-    Jittered 30 Hz colour/depth with drops: each output within slop, each message used once,
-    and every colour whose depth partner arrived (within slop/4, others >= 33 ms away) pairs.
+    Pair jittered 30 Hz colour/depth with drops.
+
+    Each output within slop, each message used once, and every colour whose depth partner arrived
+    (within slop/4, others >= 33 ms away) pairs.
     """
     rng = random.Random(7)
     slop = 0.01
@@ -134,10 +137,10 @@ def test_random_streams_every_output_is_valid_and_good_pairs_are_found():
     assert {c[1] for c, _ in rec.out} == expected
 
 
-@pytest.mark.parametrize('kwargs', [dict(n_inputs=0), dict(queue_size=0), dict(slop=-1.0),
-                                    dict(slop=float('nan'))])
+@pytest.mark.parametrize('kwargs', [{'n_inputs': 0}, {'queue_size': 0}, {'slop': -1.0},
+                                    {'slop': float('nan')}])
 def test_bad_settings_are_rejected(kwargs):
-    args = dict(n_inputs=2, queue_size=10, slop=0.02, callback=print)
+    args = {'n_inputs': 2, 'queue_size': 10, 'slop': 0.02, 'callback': print}
     args.update(kwargs)
     with pytest.raises(ValueError):
         ApproximateTimeSync(**args)

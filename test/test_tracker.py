@@ -67,13 +67,15 @@ def test_plain_ccot_without_occlusion_handling_never_reports_absent(occlusion):
 
 def test_one_frame_plans_then_judges(occlusion):
     """
-    track() asks the occlusion package exactly twice per frame, plan then judge, also
-    while the target is hidden.
+    Ask the occlusion package exactly twice per frame, plan then judge.
+
+    Also while the target is hidden.
     """
     tracker = fake_tracker()
     handler, calls = tracker.occlusion, []
 
     class Recorder:
+
         def __getattr__(self, name):
             calls.append(name)
             return getattr(handler, name)
@@ -134,7 +136,8 @@ def test_redetection_search_follows_the_last_motion(translation):
     vx, vy = redetector.velocity
     gt = translation.boxes[-11:]
     recent_v = (gt[-1][0] + gt[-1][2] / 2 - gt[0][0] - gt[0][2] / 2) / 10  # GT centre px/frame
-    assert abs(recent_v) > 0.5 and vx * recent_v > 0 and abs(recent_v) / 3 < abs(vx) < 3 * abs(recent_v)
+    assert abs(recent_v) > 0.5 and vx * recent_v > 0
+    assert abs(recent_v) / 3 < abs(vx) < 3 * abs(recent_v)
     redetector.search_factor, redetector.hidden_frames = 2.0, 10
     x, y = tracker.ccot.pos
     plan = tracker.occlusion.plan(translation.frames[-1], tracker.ccot)
@@ -147,8 +150,10 @@ def test_redetection_search_follows_the_last_motion(translation):
 
 def test_real_sr300_frames_hold_the_target():
     """
-    Real RealSense SR300 frames (ViSP castel, slowly moving camera): the tracker stays on the
-    round plate of the tower, whose centre in image_0029 is at (520, 152) (checked by eye).
+    Track real RealSense SR300 frames (ViSP castel, slowly moving camera).
+
+    The tracker stays on the round plate of the tower, whose centre in image_0029 is at (520, 152)
+    (checked by eye).
     """
     from visp import castel_frames
     frames = castel_frames()
@@ -201,8 +206,9 @@ def _lookalike_frames():
 @pytest.mark.parametrize('peaks', [1, 3])
 def test_response_peaks_are_ranked_by_depth(peaks):
     """
-    With several peaks per response the tracker takes the lower one at the target's depth
-    over a look-alike's higher one at another depth; with the maximum alone it takes the copy.
+    Take the lower peak at the target's depth over a look-alike's higher one at another depth.
+
+    With several peaks per response; with the maximum alone the tracker takes the copy.
     """
     first, second, box = _lookalike_frames()
     tracker = fake_tracker(**{'occlusion.peaks': peaks})

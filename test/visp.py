@@ -36,14 +36,14 @@ def cache_root() -> Path:
 
 
 def data_root() -> Path:
-    """The package's data folder: installed, else unpacked in the cache (may not exist)."""
+    """Return the package's data folder: installed, else unpacked in the cache (may not exist)."""
     if (SYSTEM / 'ViSP-images').is_dir():
         return SYSTEM
     return cache_root() / DATA
 
 
 def visp_path(relative: str) -> Path:
-    """A file or folder under ViSP-images; fails the calling test (with HOW) when missing."""
+    """Return a file or folder under ViSP-images; fail the calling test (with HOW) when missing."""
     path = data_root() / 'ViSP-images' / relative
     if not path.exists():
         import pytest
@@ -70,7 +70,7 @@ def fetch(dest: Path) -> Path:
 
 
 def read_visp_depth(path):
-    """ViSP .bin: uint32 LE height, width, then height*width uint16 LE raw depth (0 = missing)."""
+    """Read ViSP .bin: uint32 LE height, width, then height*width uint16 LE depth (0 = missing)."""
     raw = Path(path).read_bytes()
     h, w = np.frombuffer(raw[:8], '<u4')
     d = np.frombuffer(raw[8:8 + 2 * h * w], '<u2').reshape(h, w).astype(np.float32)
@@ -80,7 +80,7 @@ def read_visp_depth(path):
 
 
 def castel_depth_files():
-    """The castel depth frames in order; fails the test when the package cannot be found."""
+    """List the castel depth frames in order; fail the test when the package cannot be found."""
     files = sorted(visp_path('mbt-depth/castel/castel').glob('depth_image_*.bin'))
     if not files:
         import pytest
@@ -90,8 +90,10 @@ def castel_depth_files():
 
 def castel_frames():
     """
-    The 30 castel frames as Frames: the grey image as RGB, SR300 depth (the depth camera is
-    ~2.5 cm beside the colour one and not registered: depth is only roughly aligned).
+    Load the 30 castel frames as Frames: the grey image as RGB, SR300 depth.
+
+    The depth camera is ~2.5 cm beside the colour one and not registered: depth is only roughly
+    aligned.
     """
     import cv2
     from mmdff_ros.frame import Frame, Intrinsics

@@ -73,8 +73,6 @@ from typing import Optional, Sequence
 import numpy as np
 import torch
 
-from ..features.base import FeatureModel
-from ..frame import box_center, box_from_center, elapsed_ms, Frame, scale_pyramid, validate_box
 from .cg import ConjugateGradient
 from .fourier import cosine_window, HalfSpectrum, odd_size, shift_sample
 from .interpolation import interpolation_coefficients
@@ -83,6 +81,8 @@ from .localization import optimize_scores, score_peaks
 from .projection import FactorizedProblem, pca_projection, project
 from .regularization import regularization_kernel, RegularizationOperator
 from .sample_memory import GaussianMixtureMemory, SampleMemory
+from ..features.base import FeatureModel
+from ..frame import box_center, box_from_center, elapsed_ms, Frame, scale_pyramid, validate_box
 
 SAMPLE_SPACES = ('gmm', 'lowest_prior')
 

@@ -27,6 +27,7 @@ def blocks_ip(a: Blocks, b: Blocks) -> float:
 
 
 class ConjugateGradient:
+
     def __init__(self, forgetting_factor: float,
                  ip: Callable[[Blocks, Blocks], float] = blocks_ip):
         """

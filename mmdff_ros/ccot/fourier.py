@@ -66,7 +66,7 @@ def inner_product(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 
 def mirror_columns(x: torch.Tensor, n: int) -> torch.Tensor:
-    """The negative columns -n..-1 of a half spectrum (conjugate mirror, rows flipped)."""
+    """Return the negative columns -n..-1 of a half spectrum (conjugate mirror, rows flipped)."""
     m = min(n, x.shape[-1] - 1)
     cols = torch.conj(torch.flip(x[..., 1:m + 1], dims=(-2, -1)))
     if m < n:  # frequencies beyond the filter support are zero

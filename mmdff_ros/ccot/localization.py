@@ -20,8 +20,9 @@ from .fourier import frequencies, sample_fourier_series
 def _newton(scores_f: torch.Tensor, rows: torch.Tensor, cols: torch.Tensor,
             start: torch.Tensor, iterations: int):
     """
-    Newton ascent of s(y, x) for spectrum ``scores_f[i]`` from grid point (rows[i], cols[i])
-    whose value is ``start[i]``; a result below its start falls back to the grid point.
+    Newton ascent of s(y, x) for spectrum ``scores_f[i]`` from grid point (rows[i], cols[i]).
+
+    ``start[i]`` is the grid value there; a result below its start falls back to the grid point.
     Returns (score, dy, dx) with displacements in cells wrapped to [-N/2, N/2).
     """
     n, nh = scores_f.shape[1:]
@@ -53,7 +54,8 @@ def _newton(scores_f: torch.Tensor, rows: torch.Tensor, cols: torch.Tensor,
     score = torch.einsum('sn,snm,sm->s', ey, sf, ex).real
     start = start.to(torch.float64)
     # Also catches a NaN from a singular Hessian, or Newton walking to a neighbouring peak.
-    worse = ~(score >= start) | (torch.abs(y - y0) > 2 * math.pi / n) | (torch.abs(x - x0) > 2 * math.pi / n)
+    worse = (~(score >= start) | (torch.abs(y - y0) > 2 * math.pi / n)
+             | (torch.abs(x - x0) > 2 * math.pi / n))
     score = torch.where(worse, start, score)
     y = torch.where(worse, y0, y)
     x = torch.where(worse, x0, x)
@@ -84,10 +86,11 @@ def optimize_scores(scores_f: torch.Tensor, iterations: int
 def score_peaks(scores_f: torch.Tensor, k: int, min_distance: int, iterations: int
                 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     """
-    Like :func:`optimize_scores`, for the ``k`` highest local maxima of each periodic score
-    grid, at least ``min_distance`` cells apart (a maximum over a (2 min_distance + 1)^2 window),
-    each refined by Newton. Returns (score, dy, dx), each (S, k), highest first (the first is
-    optimize_scores' maximum; missing peaks score -inf), and the grid (S, N, N).
+    Find the ``k`` highest local maxima of each periodic score grid, as :func:`optimize_scores`.
+
+    Maxima are at least ``min_distance`` cells apart (a maximum over a (2 min_distance + 1)^2
+    window), each refined by Newton. Returns (score, dy, dx), each (S, k), highest first (the first
+    is optimize_scores' maximum; missing peaks score -inf), and the grid (S, N, N).
     """
     s, n, _ = scores_f.shape
     grid = sample_fourier_series(scores_f, n)

@@ -80,7 +80,7 @@ class RegularizationOperator:
         return out
 
     def _convolve_valid(self, x: torch.Tensor, h: int, w: int, first: int) -> torch.Tensor:
-        """'valid' convolution, output columns first..w-1 only (the rest are mirrored padding)."""
+        """Convolve ('valid'), output columns first..w-1 only (the rest are mirrored padding)."""
         cr, cc = self.centre
         a0, v0 = self.row_taps[0]
         out = x[:, a0:a0 + h, cc + first:cc + w] * v0

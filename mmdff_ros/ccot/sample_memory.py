@@ -62,7 +62,7 @@ class SampleMemory:
         return slot
 
     def used(self) -> int:
-        """Number of filled slots (they are the first ones: empty slots fill in order)."""
+        """Count the filled slots (they are the first ones: empty slots fill in order)."""
         return min(self.count, self.n_samples)
 
     def matrices(self) -> list[torch.Tensor]:

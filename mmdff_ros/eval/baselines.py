@@ -45,7 +45,7 @@ def _factory(name: str) -> Callable[[], object]:
 
 
 def available(name: str) -> bool:
-    """True if this environment's OpenCV has the baseline ``name``."""
+    """Tell whether this environment's OpenCV has the baseline ``name``."""
     try:
         _factory(name)
         return True

@@ -68,8 +68,10 @@ class RGBDSequence:
 
 def ptb_depth_to_metres(raw: np.ndarray) -> np.ndarray:
     """
-    PTB depth PNG -> metres: undo the 3-bit circular shift, d = (d >> 3) | (d << 13)
-    (16-bit rotation, tracker-facts section 7), giving millimetres with 0 invalid.
+    Convert a PTB depth PNG to metres: undo the 3-bit circular shift.
+
+    d = (d >> 3) | (d << 13) (16-bit rotation, tracker-facts section 7) gives millimetres, 0
+    invalid.
     """
     raw = raw.astype(np.uint16)
     return millimetres_to_metres((raw >> 3) | (raw << 13))
@@ -79,8 +81,10 @@ def ptb_depth_to_metres(raw: np.ndarray) -> np.ndarray:
 
 def write_groundtruth(path: str | Path, boxes) -> Path:
     """
-    One ``x,y,w,h`` row per box, ``nan,nan,nan,nan`` for None (absent): what
-    :func:`read_groundtruth` reads, and the ``predictions.txt`` format of ``evaluate``.
+    Write one ``x,y,w,h`` row per box, ``nan,nan,nan,nan`` for None (absent).
+
+    This is what :func:`read_groundtruth` reads, and the ``predictions.txt`` format of
+    ``evaluate``.
     """
     path = Path(path)
     path.write_text(''.join(('nan,nan,nan,nan' if b is None else
@@ -90,8 +94,10 @@ def write_groundtruth(path: str | Path, boxes) -> Path:
 
 def read_groundtruth(path: Path) -> list[Optional[Box]]:
     """
-    x,y,w,h per line (comma, tab or space separated; extra columns ignored); a line with
-    NaN (or w/h <= 0) is absent. 8 numbers (VOT polygon) become its axis-aligned bounding box.
+    Read x,y,w,h per line (comma, tab or space separated; extra columns ignored).
+
+    A line with NaN (or w/h <= 0) is absent. 8 numbers (VOT polygon) become its axis-aligned
+    bounding box.
     """
     if not path.is_file():
         raise DatasetError(f'ground-truth file {path} not found')
@@ -153,6 +159,7 @@ def _first_box(name: str, gt: list[Optional[Box]]) -> Box:
 
 def _numbered(folder: Path, exts: tuple[str, ...]) -> list[Path]:
     files = [p for p in folder.iterdir() if p.suffix.lower() in exts] if folder.is_dir() else []
+
     def number(p: Path) -> int:
         found = re.findall(r'\d+', p.stem)
         return int(found[-1]) if found else -1
@@ -161,9 +168,11 @@ def _numbered(folder: Path, exts: tuple[str, ...]) -> list[Path]:
 
 def load_vot(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSequence:
     """
-    VOT-RGBD: color/00000001.jpg|png, depth/00000001.png (uint16 mm, 0 invalid),
-    groundtruth.txt, optional intrinsics.txt 'fx fy cx cy' (else Kinect-v1 defaults), optional
-    timestamps.txt, one stamp (s) per line (not VOT's; the generator writes it; else i / 30).
+    Load a VOT-RGBD folder.
+
+    color/00000001.jpg|png, depth/00000001.png (uint16 mm, 0 invalid), groundtruth.txt, optional
+    intrinsics.txt 'fx fy cx cy' (else Kinect-v1 defaults), optional timestamps.txt, one stamp (s)
+    per line (not VOT's; the generator writes it; else i / 30).
     """
     path = Path(path)
     colors = _numbered(path / 'color', ('.jpg', '.jpeg', '.png'))
@@ -207,7 +216,9 @@ def load_vot(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSeq
 
 def load_ptb(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSequence:
     """
-    PTB: rgb/r-<ts>-<n>.png, depth/d-<ts>-<n>.png (3-bit circular shift), frames.json
+    Load a PTB folder.
+
+    rgb/r-<ts>-<n>.png, depth/d-<ts>-<n>.png (3-bit circular shift), frames.json
     (K, imageTimestamp/imageFrameID, depthTimestamp/depthFrameID), <name>.txt GT, init.txt.
     """
     path = Path(path)
@@ -262,7 +273,7 @@ def _stamp(msg) -> float:
 
 
 def _bag_root(path: Path) -> Path:
-    """What rosbags opens: the recording's folder, or a bare .mcap / .db3 (no metadata.yaml)."""
+    """Return what rosbags opens: the recording's folder, or a bare .mcap / .db3 (no metadata)."""
     return path.parent if path.is_file() and (path.parent / 'metadata.yaml').is_file() else path
 
 
@@ -274,8 +285,10 @@ def is_bag(path: str | Path) -> bool:
 
 def _transport(topic: str, msgtype: str) -> tuple[str, str]:
     """
-    (base topic, transport) of an image topic, image_transport style: raw on the base name,
-    ``<base>/compressed`` and ``<base>/compressedDepth`` as CompressedImage.
+    Split an image topic into (base topic, transport), image_transport style.
+
+    Raw is on the base name, ``<base>/compressed`` and ``<base>/compressedDepth`` are
+    CompressedImage.
     """
     if msgtype == COMPRESSED_TYPE:
         base, _, suffix = topic.rpartition('/')
@@ -310,7 +323,7 @@ def _stream_rank(base: str, kind: str) -> Optional[int]:
 
 def _pick_topic(topics: dict[str, str], wanted: Optional[str], kind: str, root: Path) -> str:
     """
-    The colour or depth image topic of a bag: ``wanted``, or the most conventional name.
+    Pick the colour or depth image topic of a bag: ``wanted``, or the most conventional name.
 
     Raw ``Image`` topics and their image_transport ``CompressedImage`` topics (``/compressed``
     for colour, ``/compressedDepth`` for depth) are candidates; for one base topic the raw one
@@ -344,7 +357,7 @@ def _pick_topic(topics: dict[str, str], wanted: Optional[str], kind: str, root: 
 
 def _pick_info(topics: dict[str, str], wanted: Optional[str], color_topic: str,
                root: Path) -> Optional[str]:
-    """The camera_info beside the colour image (``<ns>/color/camera_info``), else the only one."""
+    """Pick the camera_info beside the colour (``<ns>/color/camera_info``), else the only one."""
     infos = sorted(t for t, ty in topics.items() if ty == INFO_TYPE)
     if wanted:
         if wanted not in infos:
@@ -367,7 +380,7 @@ def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional
              depth_topic: Optional[str] = None, info_topic: Optional[str] = None,
              slop: Optional[float] = None, queue_size: Optional[int] = None) -> RGBDSequence:
     """
-    A rosbag2 recording (MCAP or sqlite3) + a GT file with one x,y,w,h row per paired frame.
+    Load a rosbag2 recording (MCAP or sqlite3) + a GT file with one x,y,w,h row per paired frame.
 
     Colour and depth may be raw Images or image_transport's compressed / compressedDepth
     CompressedImages; without ``color_topic`` / ``depth_topic`` / ``info_topic`` they are picked
@@ -488,6 +501,7 @@ def load_sequence(path: str | Path, groundtruth: str | Path | None = None,
 def find_sequences(root: str | Path) -> list[Path]:
     """Sequence folders directly under ``root`` (or ``root`` itself if it is one), sorted."""
     root = Path(root)
+
     def is_seq(p: Path) -> bool:
         return (p / 'frames.json').is_file() or (p / 'color').is_dir() or is_bag(p)
     if is_seq(root):

@@ -26,13 +26,13 @@ import warnings
 import numpy as np
 
 from . import metrics
-from ..controller import TrackingController
-from ..params import load_params, ParamError, Params, read_params_file
-from ..viz import annotate
 from .baselines import BaselineUnavailable
 from .datasets import DatasetError, find_sequences, is_bag, load_sequence, RGBDSequence, \
     write_groundtruth
 from .trackers import create_tracker, TRACKERS, UnknownTracker
+from ..controller import TrackingController
+from ..params import load_params, ParamError, Params, read_params_file
+from ..viz import annotate
 
 STAGES = ('flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'total')
 METRIC_KEYS = ('frames', 'success_rate', 'auc', 'precision_20px', 'f_score', 'fps')
@@ -301,7 +301,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--modalities', help='comma-separated streams, e.g. rgb,depth (Table 1 '
                     'ablation); default: features.modalities of the config')
     ap.add_argument('--config', help='parameters YAML (config/tracker.yaml format, any subset)')
-    ap.add_argument('--device', choices=('cpu', 'cuda', 'auto'), help='default: the config\'s')
+    ap.add_argument('--device', choices=('cpu', 'cuda', 'auto'), help="default: the config's")
     ap.add_argument('--groundtruth', help='ground-truth file for a rosbag2 recording')
     for kind in ('color', 'depth', 'info'):
         ap.add_argument(f'--{kind}-topic', help=f'rosbag2: the {kind} topic (default: detected)')

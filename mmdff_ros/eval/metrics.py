@@ -146,7 +146,7 @@ def fps(frame_seconds: Sequence[float]) -> float:
 
 
 def summarize(pred, gt, scores, frame_seconds: Optional[Sequence[float]] = None) -> dict:
-    """The per-sequence entry of summary.json (also used frame-weighted for 'overall')."""
+    """Build the per-sequence entry of summary.json (also used frame-weighted for 'overall')."""
     return {'frames': len(as_array(gt)),
             'success_rate': success_rate(pred, gt),
             'auc': auc(pred, gt),

@@ -55,7 +55,7 @@ class Run:
 
 
 def default_runs(vgg_frames: int) -> list[Run]:
-    """The report's rows, in run order: the slow VGG-16 row last ("where time allows")."""
+    """List the report's rows, in run order: the slow VGG-16 row last ("where time allows")."""
     return [
         Run('mmdff', 'MMDFF default (all four streams)'),
         Run('ablation-rgb', 'ablation: [rgb]', overrides={'features.modalities': ['rgb']}),
@@ -81,7 +81,7 @@ def _cmd(args: Sequence[str], cwd: Path = REPO) -> str:
 
 
 def machine_description(device: str, peers_python: Optional[Path]) -> dict:
-    """What the figures were measured on."""
+    """Describe what the figures were measured on."""
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path('/proc/cpuinfo').read_text().splitlines():
@@ -152,7 +152,7 @@ def run_peers(run: Run, seq_paths: Sequence[Path], out: Path, frames: int,
 
 
 def _reusable(out: Path, seqs: list[RGBDSequence], frames: int) -> Optional[dict]:
-    """A finished run's summary.json if it covers exactly these sequences and frame counts."""
+    """Return a finished run's summary.json if it covers exactly these sequences and lengths."""
     try:
         summary = json.loads((out / 'summary.json').read_text())
     except (OSError, ValueError):
@@ -245,11 +245,11 @@ NODE_BENCHMARK = [
     '- **results/s**: answered frames per second of capture time, from the first result on; '
     '**answered**: the fraction of the frames sent from then on that got a `~/bbox`;',
     '- **latency**: capture stamp to `~/bbox` received, p50 / p95 / max;',
-    '- **dropped**: frames never answered, and the node\'s own counters from `/diagnostics` '
+    "- **dropped**: frames never answered, and the node's own counters from `/diagnostics` "
     '(busy drops, samples the middleware reported lost);',
     '- **first result**: initial box sent (`initial_bbox`, or `--init topic` for '
     '`~/init_roi` sent `--init-after` s into the stream) to the first tracking result;',
-    '- **CPU %** of each process over the stream (100 % = one core) and of the tracker\'s busiest '
+    "- **CPU %** of each process over the stream (100 % = one core) and of the tracker's busiest "
     'threads; **RSS** of the tracker when ready, at the first result and at the end (`--duration '
     '600` for the 10-minute check: passes alternate forwards and backwards, so the motion and '
     'the ground truth stay valid);',
@@ -258,10 +258,10 @@ NODE_BENCHMARK = [
     '- `--num-threads`, `--param NAME:=VALUE`, `--json FILE`; `--py-spy FILE` profiles the node '
     'during the stream (every thread, idle ones too; `--py-spy-args=--gil` for the GIL holder).',
     '',
-    'Transport: with rmw_fastrtps\'s default profile the writer\'s shared-memory segment '
+    "Transport: with rmw_fastrtps's default profile the writer's shared-memory segment "
     '(512 KiB) is smaller than one colour frame, and at 30 Hz most frames are lost before the '
-    'node takes them (the node\'s `lost ...` counters). `config/fastdds_large_frames.xml` (32 MiB '
-    'segment) fixes that; it must be used by the driver\'s process: '
+    "node takes them (the node's `lost ...` counters). `config/fastdds_large_frames.xml` (32 MiB "
+    "segment) fixes that; it must be used by the driver's process: "
     '`FASTRTPS_DEFAULT_PROFILES_FILE=$PWD/config/fastdds_large_frames.xml` for the benchmark (it '
     'passes its environment on) and for a real driver and node. The report names the profile.',
     '']
@@ -326,7 +326,7 @@ def render_markdown(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequen
     if ablation:
         lines += ['', '### Table 1 ablation next to the paper', '',
                   'The paper reports the PTB success rate (VGG-16, Caffe, a TITAN GPU); ours is '
-                  'measured on the generated set with this project\'s default backbone, so only '
+                  "measured on the generated set with this project's default backbone, so only "
                   'the trend between rows is comparable, not the values.', '',
                   '| streams | paper (PTB) SR | ours SR | ours AUC |', '|---|---:|---:|---:|']
         for k in ablation:
@@ -338,8 +338,8 @@ def render_markdown(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequen
     mmdff_sr = [done[k]['overall']['success_rate'] for k in done if runs[k].tracker == 'mmdff']
     if len(mmdff_sr) > 1 and min(v or 0 for v in mmdff_sr) > 0.95:
         lines.append('- **Ceiling:** every MMDFF configuration scores above 95 % SR here, so this '
-                     'set does not separate them (nor reproduce the Table 1 gaps); longer or harder '
-                     'sequences (`--frames`, real data via `--real`) are needed for that.')
+                     'set does not separate them (nor reproduce the Table 1 gaps); longer or '
+                     'harder sequences (`--frames`, real data via `--real`) are needed for that.')
     lines += [
               '- The generated sequences are synthetic (`mmdff_ros/eval/generator.py`); they '
               'exercise the attributes but are no substitute for PTB / VOT-RGBD, whose data are '

@@ -58,12 +58,12 @@ def _entry(name: str) -> TrackerEntry:
 
 
 def create_tracker(name: str, params: Optional[Params] = None) -> Tracker:
-    """The tracker ``name`` built from ``params`` (default: config/tracker.yaml)."""
+    """Build the tracker ``name`` from ``params`` (default: config/tracker.yaml)."""
     return _entry(name).build(params_or_default(params))
 
 
 def available(name: str) -> bool:
-    """True if this environment can build the tracker ``name``."""
+    """Tell whether this environment can build the tracker ``name``."""
     entry = _entry(name)
     if entry.needs == 'opencv-contrib':
         return baselines.available(name)

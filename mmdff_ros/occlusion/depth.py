@@ -44,7 +44,7 @@ def depth_noise_std(z_m, coefficients) -> np.ndarray:
 
 
 def _find_peaks(hist: np.ndarray, min_height: float, min_distance: int) -> np.ndarray:
-    """Indices of local maxima >= min_height, at least min_distance bins apart (highest first)."""
+    """Find local maxima >= min_height, min_distance bins apart or more (indices, best first)."""
     padded = np.concatenate(([0.0], hist, [0.0]))
     is_max = (padded[1:-1] >= padded[:-2]) & (padded[1:-1] > padded[2:]) & (hist >= min_height)
     candidates = np.flatnonzero(is_max)
@@ -181,9 +181,10 @@ class TargetDepthModel:
 
     def _samples(self, depth_m, box):
         """
-        Valid depth samples of the enlarged box clipped to the image (strided to max_samples),
-        the number of samples (valid or not), the part of the box inside the image, and which
-        valid samples lie in the central init_centre_fraction of the box.
+        Sample the valid depths of the enlarged box clipped to the image (strided to max_samples).
+
+        Returns them with the number of samples (valid or not), the part of the box inside the
+        image, and which valid samples lie in the central init_centre_fraction of the box.
         """
         depth_m = check_depth(depth_m)
         x, y, w, h = validate_box(box, min_size=0.0)
@@ -207,7 +208,7 @@ class TargetDepthModel:
         return roi[valid], roi.size, inside, central[valid]
 
     def _significant(self, clusters: DepthClusters, n_samples: int) -> np.ndarray:
-        """Indices of clusters of at least min_region_fraction of the box (all if none is)."""
+        """Select clusters of at least min_region_fraction of the box (all if none is); indices."""
         big = np.flatnonzero(clusters.masses >= self.min_region_fraction * n_samples)
         return big if len(big) else np.flatnonzero(clusters.masses > 0)
 
@@ -221,8 +222,10 @@ class TargetDepthModel:
 
     def _distance(self, centres):
         """
-        Distance to the stored depth or to its constant-velocity prediction, whichever is
-        nearer: fast approach/retreat (hand-held camera, dropped frames) stays consistent.
+        Measure the distance to the stored depth or its constant-velocity prediction, the nearer.
+
+        With the prediction, fast approach/retreat (hand-held camera, dropped frames) stays
+        consistent.
         """
         centres = np.asarray(centres)
         return np.minimum(np.abs(centres - self.depth),
@@ -282,8 +285,9 @@ class TargetDepthModel:
     def _target_cluster(self, clusters: DepthClusters, sig: np.ndarray, nearest: int,
                         slack: float) -> tuple[Optional[int], bool]:
         """
-        The target's cluster among the significant ones (None: not found) and whether it
-        is the nearest (``consistent``; always so without a stored depth).
+        Find the target's cluster among the significant ones (None: not found).
+
+        Also returns whether it is the nearest (``consistent``; always so without a stored depth).
         """
         if not self.has_depth:
             return nearest, True
@@ -316,8 +320,10 @@ class TargetDepthModel:
 
     def adopt(self, assessment: DepthAssessment) -> None:
         """
-        Re-detected after a gap: the target cluster found (within the slack) is the target's
-        depth now; the old depth velocity means nothing across the gap.
+        Adopt the depth of a target re-detected after a gap.
+
+        The target cluster found (within the slack) is the target's depth now; the old depth
+        velocity means nothing across the gap.
         """
         if assessment.evidence and assessment.target_found:
             self.depth, self.std = assessment.target_depth, assessment.target_std

@@ -9,12 +9,12 @@ from typing import Optional, TYPE_CHECKING
 
 import numpy as np
 
-from ..frame import box_from_center, Frame, TRACKING
-from ..params import Params, params_or_default
 from .depth import DepthAssessment, TargetDepthModel
 from .redetect import Point, ReDetector
 from .scale import DepthScale
 from .state import Decision, OcclusionStateMachine
+from ..frame import box_from_center, Frame, TRACKING
+from ..params import Params, params_or_default
 
 if TYPE_CHECKING:  # the C-COT types only annotate here (importing them loads torch)
     from ..ccot.ccot import CCOT, Detection
@@ -71,7 +71,7 @@ class OcclusionHandler:
         return self._seed(frame.depth, box, scale)
 
     def plan(self, frame: Frame, ccot: CCOT) -> SearchPlan:
-        """The search for this frame: depth-predicted scales, enlarged area while hidden."""
+        """Plan this frame's search: depth-predicted scales, enlarged area while hidden."""
         self.redetector.begin(frame.stamp, ccot.pos)
         factors = self.depth_scale.search_factors(ccot.scale)
         centers = self.redetector.centers(frame.width, frame.height, ccot.target_size)
@@ -80,7 +80,7 @@ class OcclusionHandler:
         return SearchPlan(scale_factors=factors, centers=centers, peaks=self.peaks)
 
     def judge(self, frame: Frame, detection: Detection) -> tuple[Detection, Decision]:
-        """The candidate to use among the detection's peaks, and what to do with it."""
+        """Choose the candidate among the detection's peaks, and decide what to do with it."""
         chosen, assessment = self._rank_by_depth(frame.depth, detection)
         decision = self._decide(frame.depth, chosen, assessment)
         self.redetector.observe(decision, chosen.center, frame.stamp)

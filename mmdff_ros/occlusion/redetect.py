@@ -18,8 +18,8 @@ from typing import Optional
 
 import numpy as np
 
-from ..params import Params, params_or_default
 from .state import Decision
+from ..params import Params, params_or_default
 
 Point = tuple[float, float]
 
@@ -47,7 +47,7 @@ class ReDetector:
         self.reset()
 
     def reset(self, stamp: float = 0.0) -> None:
-        """The target was just confirmed at ``stamp`` (s): nothing hidden, normal search."""
+        """Record the target as confirmed at ``stamp`` (s): nothing hidden, normal search."""
         self.hidden = False            # the last decision asked for re-detection
         self.search_factor = 1.0       # search area relative to the normal one
         self.hidden_frames = 0         # frames searched since the target was last confirmed
@@ -58,7 +58,7 @@ class ReDetector:
         self.slack = 0.0               # m added to every depth tolerance this frame
 
     def begin(self, stamp: float, center: Point) -> None:
-        """A new frame at ``stamp``, searched around the tracker's position ``center``."""
+        """Start a new frame at ``stamp``, searched around the tracker's position ``center``."""
         self.center = center
         self.slack = self.depth_slack(stamp - self.seen_stamp if self.hidden else 0.0)
 
@@ -74,7 +74,7 @@ class ReDetector:
     def centers(self, width: int, height: int,
                 target_size: tuple[float, float]) -> Optional[list[Point]]:
         """
-        The sample centres of this frame's enlarged search, None for the normal search.
+        Return the sample centres of this frame's enlarged search, None for the normal search.
 
         The last position, the position the target's last motion predicts, and the next tiles
         (in turn) of the enlarged search area around the prediction.
@@ -112,7 +112,7 @@ class ReDetector:
         return sorted(tiles, key=lambda c: ((c[0] - cx) ** 2 + (c[1] - cy) ** 2, c))
 
     def observe(self, decision: Decision, chosen: Point, stamp: float) -> None:
-        """The decision on this frame's candidate at ``chosen`` (its centre)."""
+        """Decide on this frame's candidate at ``chosen`` (its centre)."""
         if decision.update_model:   # trained implies committed: the tracker moved to ``chosen``
             a = self.velocity_smoothing
             self.velocity = tuple((1 - a) * v + a * (float(p) - q)

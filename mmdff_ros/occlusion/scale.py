@@ -43,7 +43,7 @@ class DepthScale:
         params = params_or_default(params)
         p = params.depth_scale
         if p.mode not in ('off', 'replace', 'combine'):
-            raise ValueError(f"depth_scale.mode must be off, replace or combine, got {p.mode!r}")
+            raise ValueError(f'depth_scale.mode must be off, replace or combine, got {p.mode!r}')
         self.mode = p.mode
         self.smoothing = float(p.smoothing)
         self.min_factor, self.max_factor = float(p.min_factor), float(p.max_factor)
@@ -61,7 +61,7 @@ class DepthScale:
         self.reference_depth, self.reference_scale, self.factor = depth, float(scale), 1.0
 
     def observe(self, depth: float) -> None:
-        """A new trusted target depth (m)."""
+        """Store a new trusted target depth (m)."""
         if self.reference_depth is None:
             return
         f = depth_scale_factor(self.reference_depth, depth, self.factor, self.smoothing,
@@ -71,7 +71,7 @@ class DepthScale:
 
     @property
     def scale(self) -> Optional[float]:
-        """Depth-predicted target scale (reference_scale * factor), None when unknown or off."""
+        """Predict the target scale by depth (reference_scale * factor); None if unknown or off."""
         if self.mode == 'off' or self.factor is None:
             return None
         return self.reference_scale * self.factor

@@ -17,9 +17,9 @@ from typing import Optional
 
 import numpy as np
 
+from .depth import DepthAssessment
 from ..frame import LOST, OCCLUDED, TRACKING
 from ..params import Params, params_or_default
-from .depth import DepthAssessment
 
 
 @dataclass(frozen=True)
@@ -119,7 +119,7 @@ class OcclusionStateMachine:
         return p + (a.hole_fraction if self.holes_as_occluder else 0.0)
 
     def depth_agrees(self, a: Optional[DepthAssessment]) -> bool:
-        """The one "depth agrees" test: the box shows the target's depth, not occluded."""
+        """Apply the one "depth agrees" test: the box shows the target's depth, not occluded."""
         return (a is not None and a.evidence and a.target_found
                 and self.occluder_evidence(a) <= self.occluder_threshold)
 
@@ -207,11 +207,12 @@ class OcclusionStateMachine:
 
     def _reacquired(self, rel, a, depth_known, occluder):
         """
-        LOST for good otherwise: accept a candidate that stays plausible, at a steady depth,
-        for reacquire_frames frames. Plausible = a strict score at any depth (the target moved
-        in depth while hidden: the depth model re-seeds), or the target's own depth cluster as
-        the nearest surface with a score above lost_score_ratio (the appearance changed while
-        hidden, so the reference score is stale).
+        Accept a LOST target back once a candidate stays plausible, at a steady depth.
+
+        It must do so for reacquire_frames frames. Plausible = a strict score at any depth (the
+        target moved in depth while hidden: the depth model re-seeds), or the target's own depth
+        cluster as the nearest surface with a score above lost_score_ratio (the appearance
+        changed while hidden, so the reference score is stale).
         """
         at_target = (depth_known and self.depth_agrees(a) and a.consistent
                      and rel >= self.lost_score_ratio)
@@ -241,8 +242,10 @@ class OcclusionStateMachine:
 @dataclass(frozen=True)
 class _Cues:
     """
-    What one frame offers the state machine: the score (relative to the reference) and the
-    depth assessment with the evidence derived from it.
+    What one frame offers the state machine.
+
+    The score (relative to the reference) and the depth assessment with the evidence derived from
+    it.
     """
 
     score: float

@@ -86,7 +86,7 @@ def generated_sequence(attribute: str = DEFAULT_ATTRIBUTE, n_frames: int = DEFAU
                        size: tuple[int, int] = DEFAULT_SIZE, seed: int = 0,
                        cache: Optional[Path] = None, log: Callable[[str], None] = print
                        ) -> RGBDSequence:
-    """The generated sequence as a VOT-RGBD folder in ``cache`` (rendered on first use)."""
+    """Return the generated sequence as a VOT-RGBD folder in ``cache`` (rendered on first use)."""
     cache = cache_dir() if cache is None else Path(cache)
     folder = cache / f'{attribute}_seed{seed}_{n_frames}f_{size[0]}x{size[1]}'
     if not (folder / 'groundtruth.txt').is_file():
@@ -106,7 +106,7 @@ def generated_sequence(attribute: str = DEFAULT_ATTRIBUTE, n_frames: int = DEFAU
 
 
 def polygon_box(polygon: PolygonStamped) -> Optional[tuple[float, float, float, float]]:
-    """The (x, y, w, h) of a ~/bbox polygon (its four corners); None for the empty polygon."""
+    """Return the (x, y, w, h) of a ~/bbox polygon (its four corners); None if it is empty."""
     pts = polygon.polygon.points
     if not pts:
         return None
@@ -122,19 +122,21 @@ def _value(text: str) -> Any:
 
 
 def _image_box(box, width: int, height: int) -> list[int]:
-    """A float box as the integer ``initial_bbox`` [x, y, w, h] inside the image."""
+    """Round a float box to the integer ``initial_bbox`` [x, y, w, h] inside the image."""
     x, y = max(0, int(round(box[0]))), max(0, int(round(box[1])))
     return [x, y, min(int(round(box[2])), width - x), min(int(round(box[3])), height - y)]
 
 
 @dataclass
 class _Sent:
+
     index: int
     published: float  # time.monotonic() at publish
 
 
 @dataclass
 class _Result:
+
     box: Optional[tuple[float, float, float, float]] = None
     received: Optional[float] = None  # time.monotonic() when ~/bbox arrived
     status: Optional[dict[str, Any]] = None
@@ -158,12 +160,12 @@ class DemoCamera(Node):
         self.results: dict[int, _Result] = {}  # frame index -> outputs
 
     def ready(self) -> bool:
-        """The tracker subscribes to every input and we are matched with its ~/bbox."""
+        """Tell whether the tracker subscribes to every input and we match its ~/bbox."""
         return (all(p.get_subscription_count() > 0 for p in self.pubs.values())
                 and self.count_publishers(self.bbox_topic) > 0)
 
     def prepare(self, frame: Frame) -> tuple:
-        """The (colour, depth, camera_info) messages of a frame, to be stamped at publish."""
+        """Build the (colour, depth, camera_info) messages of a frame, to be stamped at publish."""
         return frame_messages(frame, 0, self.frame_id)
 
     def publish_frame(self, index: int, msgs: tuple) -> None:
@@ -237,7 +239,7 @@ def _accuracy(pred, gt, scores) -> dict[str, float]:
 
 def _draw(frame: Frame, index: int, n: int, gt, pred, state: str, score: float,
           processed: bool, latency_ms: Optional[float]) -> np.ndarray:
-    """The frame (BGR) with the ground truth and the node's box (thinner: a dropped frame)."""
+    """Draw the ground truth and the node's box (thinner: a dropped frame) on the frame (BGR)."""
     text = f'{index + 1}/{n} {state} score {score:.2f}'
     if gt is not None or pred is not None:
         text += f' IoU {metrics.iou(pred, gt) if gt and pred else 0.0:.2f}'

@@ -53,7 +53,7 @@ class ReplayError(ValueError):
 
 
 def message_class(msgtype: str) -> type:
-    """The rclpy class of a rosbag2 type name such as ``sensor_msgs/msg/Image``."""
+    """Return the rclpy class of a rosbag2 type name such as ``sensor_msgs/msg/Image``."""
     parts = msgtype.split('/')
     if len(parts) != 3 or parts[1] != 'msg':
         raise ReplayError(f'cannot resolve message type {msgtype!r} (expected pkg/msg/Name)')
@@ -77,7 +77,7 @@ def parse_remaps(items: Sequence[str]) -> dict[str, str]:
 
 def recorded_qos(connection, warn: Optional[Callable[[str], None]] = None) -> QoSProfile:
     """
-    The recorded offer of ``connection``: reliability, durability, history and depth.
+    Return the recorded offer of ``connection``: reliability, durability, history and depth.
 
     Several offers that disagree (publishers with different QoS), or none, give sensor data;
     ``warn`` is told about the disagreement.
@@ -111,7 +111,7 @@ def tf_static_qos(count: int) -> QoSProfile:
 
 def publisher_qos(mode: str, connection, warn: Optional[Callable[[str], None]] = None
                   ) -> QoSProfile:
-    """The QoS a topic is re-offered with under ``--qos mode`` (/tf_static: always latched)."""
+    """Give the QoS to re-offer a topic with under ``--qos mode`` (/tf_static: always latched)."""
     if connection.topic == TF_STATIC:
         return tf_static_qos(connection.msgcount)
     if mode == 'sensor':
@@ -125,8 +125,9 @@ def publisher_qos(mode: str, connection, warn: Optional[Callable[[str], None]] =
 
 def bag_path(bag: str | Path) -> Path:
     """
-    What to open: a rosbag2 folder, or a bare .mcap / .db3 file (one inside a folder with
-    metadata.yaml means that folder, as for ``ros2 bag play``).
+    Resolve what to open: a rosbag2 folder, or a bare .mcap / .db3 file.
+
+    A file inside a folder with metadata.yaml means that folder, as for ``ros2 bag play``.
     """
     bag = Path(bag)
     if bag.is_file() and bag.suffix in BAG_FILES:
@@ -216,7 +217,7 @@ class BagPlayer:
     @property
     def publishers(self) -> dict[str, object]:
         """{output topic: rclpy Publisher}, /clock included when published."""
-        pubs = {out: pub for out, pub in self._publishers.values()}
+        pubs = dict(self._publishers.values())
         if self._clock_pub is not None:
             pubs[CLOCK_TOPIC] = self._clock_pub
         return pubs

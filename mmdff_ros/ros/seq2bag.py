@@ -99,8 +99,10 @@ def frame_messages(frame: Frame, stamp_ns: int, frame_id: str = DEFAULT_FRAME_ID
                    depth_encoding: str = '16UC1', compressed: bool = False,
                    jpeg_quality: int = JPEG_QUALITY):
     """
-    (colour, depth, CameraInfo) of one frame, all with one header; the images are Images,
-    or CompressedImages (JPEG colour, compressedDepth PNG depth) with ``compressed``.
+    Build (colour, depth, CameraInfo) of one frame, all with one header.
+
+    The images are Images, or CompressedImages (JPEG colour, compressedDepth PNG depth) with
+    ``compressed``.
     """
     header = Header(frame_id=frame_id)
     header.stamp.sec, header.stamp.nanosec = divmod(int(stamp_ns), 10**9)

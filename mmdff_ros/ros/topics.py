@@ -33,8 +33,9 @@ TF_STATIC = '/tf_static'
 
 def input_topics(namespace: str = '', compressed: bool = False) -> dict[str, str]:
     """
-    Absolute input names {'color', 'depth', 'info'} under ``namespace`` ('' or '/camera');
-    with ``compressed`` the topics of the compressed transports.
+    Name the absolute inputs {'color', 'depth', 'info'} under ``namespace`` ('' or '/camera').
+
+    With ``compressed``, the topics of the compressed transports.
     """
     ns = '/' + namespace.strip('/') if namespace.strip('/') else ''
     color, depth = (COLOR_SUFFIX, DEPTH_SUFFIX) if compressed else ('', '')
