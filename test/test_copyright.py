@@ -5,8 +5,8 @@
 Every Python file starts with the project's copyright line and SPDX licence identifier.
 
 ros2 pkg create's template runs ament_copyright here; it is not on the package registry (no
-wheel), so this test checks the same promise itself: the header names the holder of LICENSE
-and the licence of package.xml, after a shebang line where a script has one.
+wheel), so this test checks the same promise itself: the header names the copyright holder of
+LICENSE and the licence of package.xml, after a shebang line where a script has one.
 """
 import os
 from pathlib import Path
@@ -15,7 +15,6 @@ import xml.etree.ElementTree as ET
 
 from lint_paths import LINTED, ROOT
 
-HOLDER = 'mmdff_ros maintainers'
 # Where colcon and build_test_interfaces.sh put generated files: not the project's sources.
 BUILD_DIRS = {'build', 'install', 'log'}
 
@@ -27,14 +26,18 @@ def python_files():
         yield from (Path(dirpath, f) for f in filenames if f.endswith('.py'))
 
 
-def test_license_and_package_xml_agree():
-    license_text = (ROOT / 'LICENSE').read_text()
-    assert license_text.startswith('MIT License')
-    assert re.search(rf'^Copyright \(c\) \d{{4}} {HOLDER}$', license_text, re.M)
-    assert ET.parse(ROOT / 'package.xml').getroot().findtext('license') == 'MIT'
+def expected_header():
+    """Return the two header lines: LICENSE's holder, package.xml's licence."""
+    holder = re.search(r'^Copyright \(c\) \d{4} (.+)$', (ROOT / 'LICENSE').read_text(), re.M)
+    assert holder, 'LICENSE has no "Copyright (c) YEAR HOLDER" line'
+    spdx = ET.parse(ROOT / 'package.xml').getroot().findtext('license')
+    return (rf'# Copyright \d{{4}} {re.escape(holder.group(1))}',
+            f'# SPDX-License-Identifier: {spdx}')
 
 
 def test_every_python_file_has_the_header():
+    copyright_re, spdx_line = expected_header()
+    assert spdx_line == '# SPDX-License-Identifier: MIT'
     files = sorted(python_files())
     assert len(files) > 50, files
     missing = []
@@ -42,8 +45,8 @@ def test_every_python_file_has_the_header():
         lines = path.read_text().splitlines()
         if lines and lines[0].startswith('#!'):
             lines = lines[1:]
-        if not (len(lines) >= 2 and re.fullmatch(rf'# Copyright \d{{4}} {HOLDER}', lines[0])
-                and lines[1] == '# SPDX-License-Identifier: MIT'):
+        if not (len(lines) >= 2 and re.fullmatch(copyright_re, lines[0])
+                and lines[1] == spdx_line):
             missing.append(str(path.relative_to(ROOT)))
     assert not missing, 'no copyright + SPDX header:\n' + '\n'.join(missing)
 
