@@ -1,5 +1,9 @@
 #!/usr/bin/env python3
-"""C-COT detect/update cost on realistic feature-block shapes, with random features (no CNN).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+C-COT detect/update cost on realistic feature-block shapes, with random features (no CNN).
 
 Block shapes (finest first): MobileNetV2 fused blocks 32 ch @ stride 8 + 96 ch @ stride 16,
 VGG-16 fused conv3_3 / conv5_3 256 ch @ stride 4 + 512 ch @ stride 16. Prints the median
@@ -16,13 +20,12 @@ import argparse
 import statistics
 import time
 
-import numpy as np
-import torch
-
 from mmdff_ros.ccot.ccot import CCOT
 from mmdff_ros.features.base import FeatureSample
 from mmdff_ros.frame import Frame, Intrinsics
 from mmdff_ros.params import load_params
+import numpy as np
+import torch
 
 CONFIGS = {  # name: (strides, channels, target side px giving the typical network input)
     'mobilenet_v2': ((8, 16), (32, 96), 36),
@@ -96,9 +99,10 @@ def bench(name, params, frames, warmup, scales):
             detect_cpu.append((c1 - c0) * 1e3)
             update_cpu.append((c2 - c1) * 1e3)
     sizes = model.map_sizes(ccot.input_size)
-    return dict(input=ccot.input_size, maps=sizes, filters=ccot.filter_sz, init=init_ms,
-                detect=statistics.median(detect), update=statistics.median(update),
-                detect_cpu=statistics.median(detect_cpu), update_cpu=statistics.median(update_cpu))
+    return {'input': ccot.input_size, 'maps': sizes, 'filters': ccot.filter_sz, 'init': init_ms,
+            'detect': statistics.median(detect), 'update': statistics.median(update),
+            'detect_cpu': statistics.median(detect_cpu),
+            'update_cpu': statistics.median(update_cpu)}
 
 
 def main(argv=None):

@@ -1,15 +1,17 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """compressed / compressedDepth codecs: hand-built payloads, a direct RVL port, round trips."""
 import struct
 from types import SimpleNamespace
 
 import cv2
+from mmdff_ros.compressed import compressed_depth_to_metres, compressed_depth_to_numpy, \
+    compressed_to_rgb, CONFIG_HEADER, depth_to_compressed_depth, rgb_to_compressed, rvl_decode, \
+    rvl_encode
+from mmdff_ros.image_encodings import ImageConversionError
 import numpy as np
 import pytest
-
-from mmdff_ros.compressed import (compressed_depth_to_metres, compressed_depth_to_numpy,
-                                  compressed_to_rgb, CONFIG_HEADER, depth_to_compressed_depth,
-                                  rgb_to_compressed, rvl_decode, rvl_encode)
-from mmdff_ros.image_encodings import ImageConversionError
 
 
 def _msg(fmt, data):
@@ -89,7 +91,7 @@ def test_16uc1_compressed_depth_hand_built():
 
 
 def test_32fc1_inverse_depth_hand_built():
-    """d = A / (q - B), q = 0 invalid: the decoder of compressed_depth_image_transport."""
+    """Decode as compressed_depth_image_transport does: d = A / (q - B), q = 0 invalid."""
     a, b = 10100.0, -1009.0  # A = z0 (z0 + 1), B = 1 - A / depth_max for z0 = 100, max 10 m
     q = np.array([[0, 2000, 11109], [3029, 0, 65535]], np.uint16)
     data = CONFIG_HEADER.pack(0, a, b) + _png(q)

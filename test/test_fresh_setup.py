@@ -1,4 +1,8 @@
-"""`./run.sh setup` in a fresh clone, as a non-root user, with the system Python 3.11.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+`./run.sh setup` in a fresh clone, as a non-root user, with the system Python 3.11.
 
 Debian's python3.11 makes venvs with pip 23.0.1, whose `pip install -e .` is the legacy
 `setup.py develop`: it honours setup.cfg's [develop] script_dir (meant for colcon) and leaves
@@ -43,7 +47,7 @@ def run_as(user, argv, cwd, env, timeout):
 def fresh_clone():
     """(user or None, clone folder, env): a clone of this repository owned by a non-root user."""
     if not SYSTEM_PYTHON.is_file():
-        pytest.fail(f'{SYSTEM_PYTHON} not found: this test needs the distribution\'s Python 3.11 '
+        pytest.fail(f"{SYSTEM_PYTHON} not found: this test needs the distribution's Python 3.11 "
                     '(Debian/Ubuntu: apt-get install python3.11 python3.11-venv)')
     top = Path(tempfile.mkdtemp(prefix='mmdff-fresh-'))
     user = None

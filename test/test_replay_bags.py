@@ -1,20 +1,22 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """replay on a camera-like recording: /tf_static, compressed images, a type not installed here."""
 import time
 from types import SimpleNamespace
 
+from mmdff_ros.compressed import compressed_depth_to_metres, compressed_to_rgb, \
+    depth_to_compressed_depth, rgb_to_compressed
+from mmdff_ros.ros.replay import BagPlayer, publisher_qos, ReplayError
 import numpy as np
 import pytest
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
-                                QosTime)
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, \
+    QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 from sensor_msgs.msg import CompressedImage
-
-from mmdff_ros.compressed import (compressed_depth_to_metres, compressed_to_rgb,
-                                  depth_to_compressed_depth, rgb_to_compressed)
-from mmdff_ros.ros.replay import BagPlayer, publisher_qos, ReplayError
 from built_interfaces import require  # noqa: I100
 from test_replay import _play
 
@@ -41,9 +43,12 @@ def _rgb(i):
 
 @pytest.fixture
 def bag(tmp_path):
-    """A RealSense-like recording: two /tf_static messages (recorded best effort, as a bad
-    recorder would), compressed colour (recorded latched) + compressedDepth, and a topic of a
-    message type no one has installed."""
+    """
+    Write a RealSense-like recording.
+
+    Two /tf_static messages (recorded best effort, as a bad recorder would), compressed colour
+    (recorded latched) + compressedDepth, and a topic of a message type no one has installed.
+    """
     store = get_typestore(Stores.ROS2_JAZZY)
     T = store.types
     path = tmp_path / 'rec'
@@ -137,6 +142,7 @@ def test_tf_static_qos_without_tf2_msgs_installed():
 
 
 class Receiver(Node):
+
     def __init__(self, context):
         super().__init__('receiver', context=context)
         self.color, self.depth = [], []

@@ -1,4 +1,8 @@
-"""Re-detection: every piece of state the tracker needs while the target is hidden.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Re-detection: every piece of state the tracker needs while the target is hidden.
 
 While OCCLUDED or LOST the search area grows (``occlusion.*_search_factor`` x the search region)
 and is tiled by samples at ``redetection.tile_spacing`` x the region side. Each frame searches
@@ -14,14 +18,15 @@ from typing import Optional
 
 import numpy as np
 
-from ..params import Params, params_or_default
 from .state import Decision
+from ..params import Params, params_or_default
 
 Point = tuple[float, float]
 
 
 class ReDetector:
-    """The hidden-time state of the tracker.
+    """
+    The hidden-time state of the tracker.
 
     Search centre, velocity, tiles and tile cursor, hidden frames, last-seen stamp, search
     factor and depth slack. Per frame: :meth:`begin` (before detection), :meth:`centers` (the
@@ -42,7 +47,7 @@ class ReDetector:
         self.reset()
 
     def reset(self, stamp: float = 0.0) -> None:
-        """The target was just confirmed at ``stamp`` (s): nothing hidden, normal search."""
+        """Record the target as confirmed at ``stamp`` (s): nothing hidden, normal search."""
         self.hidden = False            # the last decision asked for re-detection
         self.search_factor = 1.0       # search area relative to the normal one
         self.hidden_frames = 0         # frames searched since the target was last confirmed
@@ -53,12 +58,13 @@ class ReDetector:
         self.slack = 0.0               # m added to every depth tolerance this frame
 
     def begin(self, stamp: float, center: Point) -> None:
-        """A new frame at ``stamp``, searched around the tracker's position ``center``."""
+        """Start a new frame at ``stamp``, searched around the tracker's position ``center``."""
         self.center = center
         self.slack = self.depth_slack(stamp - self.seen_stamp if self.hidden else 0.0)
 
     def depth_slack(self, hidden_s: float) -> float:
-        """Depth tolerance (m) for a target hidden ``hidden_s`` seconds.
+        """
+        Depth tolerance (m) for a target hidden ``hidden_s`` seconds.
 
         depth_drift_speed x that time, at most depth_drift_max (a walking person or a moving
         hand-held camera changes the target's depth while it is hidden).
@@ -67,7 +73,8 @@ class ReDetector:
 
     def centers(self, width: int, height: int,
                 target_size: tuple[float, float]) -> Optional[list[Point]]:
-        """The sample centres of this frame's enlarged search, None for the normal search.
+        """
+        Return the sample centres of this frame's enlarged search, None for the normal search.
 
         The last position, the position the target's last motion predicts, and the next tiles
         (in turn) of the enlarged search area around the prediction.
@@ -86,7 +93,8 @@ class ReDetector:
 
     def tiles(self, width: int, height: int, target_size: tuple[float, float],
               around: Point) -> list[Point]:
-        """Tile centres of the enlarged search area around ``around``, nearest first.
+        """
+        Tile centres of the enlarged search area around ``around``, nearest first.
 
         Spaced ``tile_spacing`` x the search-region side, covering ``search_factor`` times the
         search region, clipped to the image.
@@ -104,7 +112,7 @@ class ReDetector:
         return sorted(tiles, key=lambda c: ((c[0] - cx) ** 2 + (c[1] - cy) ** 2, c))
 
     def observe(self, decision: Decision, chosen: Point, stamp: float) -> None:
-        """The decision on this frame's candidate at ``chosen`` (its centre)."""
+        """Decide on this frame's candidate at ``chosen`` (its centre)."""
         if decision.update_model:   # trained implies committed: the tracker moved to ``chosen``
             a = self.velocity_smoothing
             self.velocity = tuple((1 - a) * v + a * (float(p) - q)

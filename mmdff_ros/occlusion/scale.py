@@ -1,4 +1,8 @@
-"""Depth-aided scale (beyond the MMDFF paper): target size proportional to 1/z.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Depth-aided scale (beyond the MMDFF paper): target size proportional to 1/z.
 
 The scale relative to a reference frame follows the target's depth, smoothed in the log domain
 (a continuous variant of DS-KCF ``getScaleFactorStruct.m``); it replaces C-COT's scale search or
@@ -16,7 +20,8 @@ from ..params import Params, params_or_default
 def depth_scale_factor(reference_depth: float, current_depth: float,
                        previous: Optional[float] = None, smoothing: float = 1.0,
                        min_factor: float = 0.0, max_factor: float = math.inf) -> Optional[float]:
-    """Scale of the target relative to the reference frame, s = z_ref / z (pinhole: size ∝ 1/z).
+    """
+    Scale of the target relative to the reference frame, s = z_ref / z (pinhole: size ∝ 1/z).
 
     With ``previous`` the factor is smoothed in the log domain:
     log s = (1 - smoothing) log previous + smoothing log(z_ref / z). Clamped to
@@ -38,7 +43,7 @@ class DepthScale:
         params = params_or_default(params)
         p = params.depth_scale
         if p.mode not in ('off', 'replace', 'combine'):
-            raise ValueError(f"depth_scale.mode must be off, replace or combine, got {p.mode!r}")
+            raise ValueError(f'depth_scale.mode must be off, replace or combine, got {p.mode!r}')
         self.mode = p.mode
         self.smoothing = float(p.smoothing)
         self.min_factor, self.max_factor = float(p.min_factor), float(p.max_factor)
@@ -56,7 +61,7 @@ class DepthScale:
         self.reference_depth, self.reference_scale, self.factor = depth, float(scale), 1.0
 
     def observe(self, depth: float) -> None:
-        """A new trusted target depth (m)."""
+        """Store a new trusted target depth (m)."""
         if self.reference_depth is None:
             return
         f = depth_scale_factor(self.reference_depth, depth, self.factor, self.smoothing,
@@ -66,13 +71,14 @@ class DepthScale:
 
     @property
     def scale(self) -> Optional[float]:
-        """Depth-predicted target scale (reference_scale * factor), None when unknown or off."""
+        """Predict the target scale by depth (reference_scale * factor); None if unknown or off."""
         if self.mode == 'off' or self.factor is None:
             return None
         return self.reference_scale * self.factor
 
     def search_factors(self, current_scale: float) -> Optional[list[float]]:
-        """Relative scale factors for ccot.detect (multipliers of ``current_scale``).
+        """
+        Relative scale factors for ccot.detect (multipliers of ``current_scale``).
 
         replace: the one factor that moves the scale to the depth prediction; combine: C-COT's
         scale pyramid re-centred on the depth prediction; None (C-COT's own scale set) when the

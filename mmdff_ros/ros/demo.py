@@ -1,4 +1,8 @@
-"""demo: the tracker node tracks an RGB-D sequence delivered over real ROS topics.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+demo: the tracker node tracks an RGB-D sequence delivered over real ROS topics.
 
 With no arguments it renders (once; cached under ~/.cache/mmdff_ros/demo) a generated sequence
 with exact ground truth, starts the real ``tracker`` node and a camera node in one process,
@@ -20,22 +24,32 @@ only the stamping and publishing, as a driver in another process would.
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
 import itertools
 import json
 import math
 import os
+from pathlib import Path
 import shutil
 import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Callable, Optional, Sequence
 
 import cv2
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PolygonStamped
+from mmdff_ros.eval import metrics
+from mmdff_ros.eval.datasets import DatasetError, load_sequence, load_vot, RGBDSequence, \
+    write_groundtruth
+from mmdff_ros.eval.generator import ATTRIBUTES, generate_sequence, GeneratorError, write_vot_rgbd
+from mmdff_ros.frame import Frame, InputError, TRACKING
+from mmdff_ros.ros.inputs import stamp_ns
+from mmdff_ros.ros.node import NodeConfigError, TrackerNode
+from mmdff_ros.ros.seq2bag import DEFAULT_FRAME_ID, frame_messages
+from mmdff_ros.ros.topics import BBOX_TOPIC, COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, STATUS_TOPIC
+from mmdff_ros.viz import annotate
 import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -44,18 +58,6 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import CameraInfo, Image
-
-from mmdff_ros.eval import metrics
-from mmdff_ros.eval.datasets import (DatasetError, load_sequence, load_vot, RGBDSequence,
-                                     write_groundtruth)
-from mmdff_ros.eval.generator import ATTRIBUTES, generate_sequence, GeneratorError
-from mmdff_ros.eval.generator import write_vot_rgbd
-from mmdff_ros.frame import Frame, InputError, TRACKING
-from mmdff_ros.ros.inputs import stamp_ns
-from mmdff_ros.ros.node import NodeConfigError, TrackerNode
-from mmdff_ros.ros.seq2bag import DEFAULT_FRAME_ID, frame_messages
-from mmdff_ros.ros.topics import BBOX_TOPIC, COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, STATUS_TOPIC
-from mmdff_ros.viz import annotate
 
 DEFAULT_ATTRIBUTE = 'full_occlusion'  # the target moves, is hidden, and reappears
 DEFAULT_FRAMES = 150
@@ -84,7 +86,7 @@ def generated_sequence(attribute: str = DEFAULT_ATTRIBUTE, n_frames: int = DEFAU
                        size: tuple[int, int] = DEFAULT_SIZE, seed: int = 0,
                        cache: Optional[Path] = None, log: Callable[[str], None] = print
                        ) -> RGBDSequence:
-    """The generated sequence as a VOT-RGBD folder in ``cache`` (rendered on first use)."""
+    """Return the generated sequence as a VOT-RGBD folder in ``cache`` (rendered on first use)."""
     cache = cache_dir() if cache is None else Path(cache)
     folder = cache / f'{attribute}_seed{seed}_{n_frames}f_{size[0]}x{size[1]}'
     if not (folder / 'groundtruth.txt').is_file():
@@ -104,7 +106,7 @@ def generated_sequence(attribute: str = DEFAULT_ATTRIBUTE, n_frames: int = DEFAU
 
 
 def polygon_box(polygon: PolygonStamped) -> Optional[tuple[float, float, float, float]]:
-    """The (x, y, w, h) of a ~/bbox polygon (its four corners); None for the empty polygon."""
+    """Return the (x, y, w, h) of a ~/bbox polygon (its four corners); None if it is empty."""
     pts = polygon.polygon.points
     if not pts:
         return None
@@ -120,19 +122,21 @@ def _value(text: str) -> Any:
 
 
 def _image_box(box, width: int, height: int) -> list[int]:
-    """A float box as the integer ``initial_bbox`` [x, y, w, h] inside the image."""
+    """Round a float box to the integer ``initial_bbox`` [x, y, w, h] inside the image."""
     x, y = max(0, int(round(box[0]))), max(0, int(round(box[1])))
     return [x, y, min(int(round(box[2])), width - x), min(int(round(box[3])), height - y)]
 
 
 @dataclass
 class _Sent:
+
     index: int
     published: float  # time.monotonic() at publish
 
 
 @dataclass
 class _Result:
+
     box: Optional[tuple[float, float, float, float]] = None
     received: Optional[float] = None  # time.monotonic() when ~/bbox arrived
     status: Optional[dict[str, Any]] = None
@@ -156,12 +160,12 @@ class DemoCamera(Node):
         self.results: dict[int, _Result] = {}  # frame index -> outputs
 
     def ready(self) -> bool:
-        """The tracker subscribes to every input and we are matched with its ~/bbox."""
+        """Tell whether the tracker subscribes to every input and we match its ~/bbox."""
         return (all(p.get_subscription_count() > 0 for p in self.pubs.values())
                 and self.count_publishers(self.bbox_topic) > 0)
 
     def prepare(self, frame: Frame) -> tuple:
-        """The (colour, depth, camera_info) messages of a frame, to be stamped at publish."""
+        """Build the (colour, depth, camera_info) messages of a frame, to be stamped at publish."""
         return frame_messages(frame, 0, self.frame_id)
 
     def publish_frame(self, index: int, msgs: tuple) -> None:
@@ -211,6 +215,7 @@ class DemoCamera(Node):
 @dataclass
 class DemoResult:
     """Per-frame outputs and the figures the demo prints (also written to summary.json)."""
+
     summary: dict[str, Any]
     predictions: list  # per frame: the box the node had published for it or, if dropped, last
     processed: list[bool]
@@ -234,7 +239,7 @@ def _accuracy(pred, gt, scores) -> dict[str, float]:
 
 def _draw(frame: Frame, index: int, n: int, gt, pred, state: str, score: float,
           processed: bool, latency_ms: Optional[float]) -> np.ndarray:
-    """The frame (BGR) with the ground truth and the node's box (thinner: a dropped frame)."""
+    """Draw the ground truth and the node's box (thinner: a dropped frame) on the frame (BGR)."""
     text = f'{index + 1}/{n} {state} score {score:.2f}'
     if gt is not None or pred is not None:
         text += f' IoU {metrics.iou(pred, gt) if gt and pred else 0.0:.2f}'
@@ -246,7 +251,8 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
              n_frames: Optional[int] = None, video: bool = True, save_frames: bool = False,
              tracker_factory: Optional[Callable] = None, params_file: Optional[str] = None,
              frame_timeout: float = 120.0, log: Callable[[str], None] = print) -> DemoResult:
-    """Track ``seq`` through the real node over ROS topics; write outputs into ``output``.
+    """
+    Track ``seq`` through the real node over ROS topics; write outputs into ``output``.
 
     ``rate`` 0: lock-step, else publish at ``rate`` Hz. ``tracker_factory``: passed to
     TrackerNode (default: the MMDFF tracker). ``frame_timeout``: seconds to wait for one
