@@ -8,7 +8,7 @@
     # ---------------------------------------------------------------- node (ROS plumbing)
     image_transport: raw         # colour input: raw (sensor_msgs/Image on color/image_raw) | compressed (CompressedImage on <remapped color/image_raw>/compressed, JPEG/PNG)
     depth_image_transport: raw   # depth input: raw (Image on depth/image_raw) | compressedDepth (CompressedImage on <remapped depth/image_raw>/compressedDepth, PNG or RVL)
-    reliable_qos: false          # inputs: RELIABLE instead of sensor-data (BEST_EFFORT) QoS
+    input_qos: auto              # inputs' reliability: auto (once a topic has publishers: RELIABLE if every one offers it, else BEST_EFFORT; re-checked as they come and go, as ros2 bag record does) | reliable | best_effort (sensor data); an explicit qos_overrides.<topic>.subscription.reliability wins
     queue_size: 10               # ApproximateTime: queue length per input topic
     slop: 0.02                   # ApproximateTime: max colour/depth stamp difference (s)
     initial_bbox: [0, 0, 0, 0]   # [x, y, w, h] colour px, top-left corner, for the first frame (and after a stamp jump); w or h = 0: wait for ~/init_roi (use it to give a box while running)

@@ -28,7 +28,7 @@ class ParamError(ValueError):
 # gives one at run time) cannot change later, so ROS declares these read-only. NEXT_INIT:
 # C-COT is built from ccot.* at each (re-)initialisation. Every other parameter applies from the
 # next frame.
-RESTART = ('image_transport', 'depth_image_transport', 'reliable_qos', 'queue_size',
+RESTART = ('image_transport', 'depth_image_transport', 'input_qos', 'queue_size',
            'initial_bbox', 'worker_niceness', 'device', 'num_threads', 'features.*',
            'occlusion.score_window')
 NEXT_INIT = ('ccot.*',)

@@ -31,6 +31,7 @@ from mmdff_ros.frame import Frame, IDLE, Intrinsics, TRACKING, TrackResult
 from mmdff_ros.params import load_params
 from mmdff_ros.ros.image_conversion import (image_to_numpy, intrinsics_to_camera_info,
                                             numpy_to_image)
+from mmdff_ros.ros.input_qos import CHECK_PERIOD
 from mmdff_ros.ros.node import TrackerNode
 
 W, H = 64, 48
@@ -167,7 +168,10 @@ def iou(a, b):
 
 
 class Harness:
-    """The tracker node + a driver on one executor, ready to exchange messages."""
+    """The tracker node + a driver on one executor, ready to exchange messages.
+
+    ``driver_qos=None``: no driver yet (``start_driver`` adds it).
+    """
 
     def __init__(self, ros_context, ros_executor, spin_until, tracker_factory=IdentityTracker,
                  driver_qos=BEST_EFFORT, **params):
@@ -184,11 +188,17 @@ class Harness:
             self.logs.append(line)
             original(line)
         self.node.problems.log = record
-        self.driver = Driver(ros_context, qos=driver_qos)
+        self.context, self.executor = ros_context, ros_executor
         ros_executor.add_node(self.node)
-        ros_executor.add_node(self.driver)
+        if driver_qos is not None:
+            self.start_driver(driver_qos)
         self.spin_until = spin_until
         self.stamp = time.time_ns()
+
+    def start_driver(self, qos):
+        """Create the driver, its publishers offering ``qos``."""
+        self.driver = Driver(self.context, qos=qos)
+        self.executor.add_node(self.driver)
 
     def connected(self, inputs=True):
         d, n = self.driver, self.node
@@ -363,23 +373,118 @@ def test_debug_image_only_while_subscribed(harness):
     assert h.tracker.debug_calls[-1] is True
 
 
-@pytest.mark.parametrize('driver_qos,reliable_qos,expect', [
-    (BEST_EFFORT, False, True),   # sensor-data driver, default node
-    (RELIABLE, False, True),      # reliable driver -> best-effort subscription works
-    (RELIABLE, True, True),
-    (BEST_EFFORT, True, False),   # the documented pitfall: reliable subscription gets nothing
+INPUTS = ('/color/image_raw', '/depth/image_raw', '/color/camera_info')
+
+
+def input_reliability(h):
+    """List the reliability of the node's subscription to each of INPUTS, from the graph.
+
+    None: not subscribed.
+    """
+    def of(topic):
+        infos = [i for i in h.node.get_subscriptions_info_by_topic(topic)
+                 if i.node_name == h.node.get_name()]
+        assert len(infos) <= 1, infos
+        return infos[0].qos_profile.reliability if infos else None
+    return [of(topic) for topic in INPUTS]
+
+
+def input_qos_lines(text):
+    """Pick the node's log lines that say which reliability an input uses."""
+    return [line.split('[tracker]: ', 1)[1] for line in text.splitlines()
+            if '[tracker]: /' in line and 'input_qos' in line]
+
+
+@pytest.mark.parametrize('driver_qos,input_qos,expect', [
+    (BEST_EFFORT, 'best_effort', True),   # sensor-data driver
+    (RELIABLE, 'best_effort', True),      # reliable driver -> best-effort subscription works
+    (RELIABLE, 'reliable', True),
+    (BEST_EFFORT, 'reliable', False),     # the pitfall auto avoids: reliable gets nothing
 ])
-def test_qos_pairing(ros_context, ros_executor, spin_until, driver_qos, reliable_qos, expect):
+def test_explicit_input_qos(ros_context, ros_executor, spin_until, capfd, driver_qos, input_qos,
+                            expect):
     h = Harness(ros_context, ros_executor, spin_until, driver_qos=driver_qos,
-                reliable_qos=reliable_qos, initial_bbox=[10, 10, 20, 20])
+                input_qos=input_qos, initial_bbox=[10, 10, 20, 20])
     h.wait_connected(inputs=expect)
+    want = {'reliable': ReliabilityPolicy.RELIABLE, 'best_effort': ReliabilityPolicy.BEST_EFFORT}
+    assert spin_until(lambda: input_reliability(h) == [want[input_qos]] * 3, WAIT), \
+        input_reliability(h)
     if not expect:  # the subscription exists, yet the incompatible publisher never matches
         assert spin_until(lambda: any(
             line.startswith('color/image_raw: a publisher offers incompatible QoS (policy '
-                            'RELIABILITY)') and 'reliable_qos to false' in line
+                            'RELIABILITY)') and 'set input_qos to auto or best_effort' in line
             for line in h.logs), WAIT), h.logs
         assert h.driver.pub_color.get_subscription_count() == 0
     h.send(expect=expect)
+    assert input_qos_lines(capfd.readouterr().err) == [
+        f'{topic}: {want[input_qos].name} (input_qos {input_qos})' for topic in INPUTS]
+
+
+@pytest.mark.parametrize('driver_qos', [RELIABLE, BEST_EFFORT], ids=['reliable', 'best_effort'])
+def test_auto_input_qos_follows_the_publishers(ros_context, ros_executor, spin_until, capfd,
+                                               driver_qos):
+    h = Harness(ros_context, ros_executor, spin_until, driver_qos=driver_qos,
+                initial_bbox=[10, 10, 20, 20])  # input_qos: auto, the default
+    h.wait_connected()
+    assert input_reliability(h) == [driver_qos.reliability] * 3
+    for _ in range(3):
+        h.send()
+    assert not h.logs
+    why = ('every publisher (1) offers RELIABLE' if driver_qos is RELIABLE else
+           '1 of 1 publishers offer BEST_EFFORT, which a reliable subscription would not receive')
+    assert input_qos_lines(capfd.readouterr().err) == [  # once each: subscribed once
+        f'{topic}: {driver_qos.reliability.name} (input_qos auto: {why})' for topic in INPUTS]
+
+
+def test_auto_input_qos_subscribes_when_a_publisher_appears(ros_context, ros_executor,
+                                                            spin_until):
+    h = Harness(ros_context, ros_executor, spin_until, driver_qos=None,
+                initial_bbox=[10, 10, 20, 20])
+    spin_until(lambda: False, 3 * CHECK_PERIOD)  # a few checks, no publisher to follow yet
+    assert input_reliability(h) == [None] * 3
+    h.start_driver(RELIABLE)
+    h.wait_connected()
+    assert input_reliability(h) == [ReliabilityPolicy.RELIABLE] * 3
+    h.send()
+
+
+def test_auto_input_qos_follows_a_changing_publisher_set(ros_context, ros_executor, spin_until,
+                                                         capfd):
+    """Re-subscribe when the verdict of the publishers changes, keeping qos_overrides.
+
+    A best-effort publisher joins a reliable one: best effort (both are received); it leaves:
+    reliable again. A qos_overrides depth survives the re-subscriptions.
+    """
+    h = Harness(ros_context, ros_executor, spin_until, driver_qos=RELIABLE,
+                initial_bbox=[10, 10, 20, 20],
+                **{'qos_overrides./color/image_raw.subscription.depth': 2})
+    reliable, best_effort = ReliabilityPolicy.RELIABLE, ReliabilityPolicy.BEST_EFFORT
+    h.wait_connected()
+    assert input_reliability(h) == [reliable] * 3
+    other = Node('other_camera', context=ros_context)
+    ros_executor.add_node(other)
+    extra = other.create_publisher(Image, 'color/image_raw', BEST_EFFORT)
+    assert spin_until(lambda: input_reliability(h) == [best_effort, reliable, reliable], WAIT)
+    assert spin_until(lambda: extra.get_subscription_count() == 1
+                      and h.driver.pub_color.get_subscription_count() == 1, WAIT)
+    h.send()  # from the reliable driver
+    frame, stamp = synthetic_frame(seed=1), h.next_stamp()
+    h.driver.pub_depth.publish(depth_msg(frame, stamp))
+    extra.publish(color_msg(frame, stamp))  # from the best-effort one
+    assert spin_until(lambda: h.driver.status_for(stamp), WAIT)
+    other.destroy_publisher(extra)
+    assert spin_until(lambda: input_reliability(h) == [reliable] * 3, WAIT)
+    h.wait_connected()
+    h.send()
+    color = h.node._input_subscriptions[0]
+    assert color.subscription.qos_profile.depth == 2
+    assert 'qos_overrides./color/image_raw.subscription.reliability' not in [
+        p.name for p in h.node.get_parameters_by_prefix('qos_overrides').values()]
+    assert input_qos_lines(capfd.readouterr().err)[-2:] == [
+        '/color/image_raw: BEST_EFFORT (input_qos auto: 1 of 2 publishers offer BEST_EFFORT, '
+        'which a reliable subscription would not receive); re-subscribed',
+        '/color/image_raw: RELIABLE (input_qos auto: every publisher (1) offers RELIABLE); '
+        're-subscribed']
 
 
 # ---------------------------------------------------------------------- real-time behaviour

@@ -22,8 +22,8 @@ from mmdff_ros.tracker import MMDFFTracker
 
 from built_interfaces import require  # noqa: I100
 from fakes import FakeFeatures
-from test_node import (BEST_EFFORT, Harness, header_ns, IdentityTracker, make_header,
-                       polygon_box, RELIABLE, status_values, synthetic_frame, WAIT)
+from test_node import (BEST_EFFORT, Harness, header_ns, IdentityTracker, input_reliability,
+                       make_header, polygon_box, RELIABLE, status_values, synthetic_frame, WAIT)
 
 require('vision_msgs')
 from vision_msgs.msg import Detection2DArray  # noqa: E402, I100
@@ -290,15 +290,18 @@ def test_node_settings_apply_at_once(ros_context, ros_executor, spin_until):
 
 def test_qos_overrides_of_the_inputs_work_and_others_are_unknown(ros_context, ros_executor,
                                                                  spin_until):
-    h = Harness(ros_context, ros_executor, spin_until, **{
-        'qos_overrides./color/image_raw.subscription.reliability': 'reliable',
+    """Apply input qos_overrides: an explicit reliability override wins over input_qos auto.
+
+    auto would follow the reliable driver, as the other inputs do.
+    """
+    h = Harness(ros_context, ros_executor, spin_until, driver_qos=RELIABLE, **{
+        'qos_overrides./color/image_raw.subscription.reliability': 'best_effort',
         'qos_overrides./nowhere.subscription.depth': 3})
-    assert h.spin_until(lambda: h.driver.get_subscriptions_info_by_topic('/color/image_raw'),
-                        WAIT)
-    infos = h.driver.get_subscriptions_info_by_topic('/color/image_raw')
-    assert [i.qos_profile.reliability for i in infos] == [ReliabilityPolicy.RELIABLE]
-    (depth,) = h.driver.get_subscriptions_info_by_topic('/depth/image_raw')
-    assert depth.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT  # not overridden
+    h.wait_connected()
+    assert input_reliability(h) == [ReliabilityPolicy.BEST_EFFORT, ReliabilityPolicy.RELIABLE,
+                                    ReliabilityPolicy.RELIABLE]
+    h.send_camera_info()
+    h.send()
     assert h.node.problems.snapshot() == {'parameters: unknown': 1}  # ./nowhere
     desc = h.node.describe_parameter('qos_overrides./color/image_raw.subscription.reliability')
     assert desc.read_only and desc.type == ParameterType.PARAMETER_STRING

@@ -3,7 +3,7 @@
 The node is started in-process (as in test_node.py) and driven only through its public
 interface: the camera topics, ``~/init_roi``, the ``~/reset`` service and its parameters in;
 ``~/bbox``, ``~/target``, ``~/status``, ``~/debug_image`` and ``/diagnostics`` out. Nothing of
-the node's internals is read. Inputs are reliable on both sides (``reliable_qos: true``) so that
+the node's internals is read. Inputs are reliable on both sides (``input_qos: reliable``) so that
 no sample is lost after matching, and every step waits for the node's answer (lock-step).
 """
 import threading
@@ -32,7 +32,7 @@ class Camera:
                  node_name='tracker', **params):
         params.setdefault('diagnostics_period', 0.2)
         params.setdefault('log_throttle', 0.0)
-        params.setdefault('reliable_qos', True)
+        params.setdefault('input_qos', 'reliable')
         self.node = TrackerNode(tracker_factory=tracker_factory, node_name=node_name,
                                 context=ros_context,
                                 parameter_overrides=[Parameter(k, value=v)

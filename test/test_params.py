@@ -20,7 +20,7 @@ def test_overrides_are_type_checked_and_names_must_exist():
     with pytest.raises(ParamError, match='expected'):
         load_params({'queue_size': 'ten'})
     with pytest.raises(ParamError, match='expected'):
-        load_params({'reliable_qos': 1})
+        load_params({'debug_image': 1})
 
 
 def test_ros_style_and_plain_files(tmp_path):

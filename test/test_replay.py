@@ -295,10 +295,10 @@ def test_replay_into_the_tracker_node_with_sim_time(ros_context, ros_executor, t
                                                     tracker_node, storage):
     """The node on /clock: it tracks the replayed frames with the bag's stamps, and its
     latency (ROS clock now - stamp) is measured on the bag's clock, not the wall clock.
-    Reliable inputs (the node's reliable_qos), so that no frame is lost in transport."""
+    Reliable inputs (the node's input_qos reliable), so that no frame is lost in transport."""
     path = tmp_path / 'bag'
     write_bag(_frames(), path, storage=storage, stamps='synthetic', rate=RATE, start=5.0)
-    node, tracker = tracker_node(use_sim_time=True, reliable_qos=True,
+    node, tracker = tracker_node(use_sim_time=True, input_qos='reliable',
                                  initial_bbox=[4, 4, 10, 8])
     results = Results(ros_context)
     ros_executor.add_node(node)

@@ -65,7 +65,7 @@ DEFAULT_OUTPUT = Path('out') / 'demo'
 # its frames into the demo, while ros2 topic echo / rviz can still watch the demo's topics.
 DEMO_NAMESPACE = '/mmdff_demo'
 RESULT_QOS = QoSProfile(depth=100)  # reliable and deep: every result is counted
-# Reliable inputs (the node's reliable_qos, like RealSense's default): best effort may lose
+# Reliable inputs (the node's input_qos reliable, like RealSense's default): best effort may lose
 # the first samples after matching, which would stall lock-step pacing; drops under load are
 # still the node's own (it keeps the newest pair), and counted.
 INPUT_QOS = QoSProfile(depth=5)
@@ -276,7 +276,7 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
         tracker = TrackerNode(tracker_factory, context=context, cli_args=cli,
                               namespace=DEMO_NAMESPACE,
                               parameter_overrides=[Parameter('initial_bbox', value=init_box),
-                                                   Parameter('reliable_qos', value=True)])
+                                                   Parameter('input_qos', value='reliable')])
         camera = DemoCamera(tracker, context=context, namespace=DEMO_NAMESPACE)
         executor.add_node(tracker)
         executor.add_node(camera)

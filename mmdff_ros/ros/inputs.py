@@ -51,18 +51,18 @@ def decode_depth(msg) -> np.ndarray:
 
 
 def input_events(topic: str, count_lost: Callable[[str, int], Any], report: Report,
-                 reliable_qos: bool) -> SubscriptionEventCallbacks:
-    """Event callbacks of an input subscription: count lost messages, report QoS mismatches."""
+                 hint: Callable[[], str]) -> SubscriptionEventCallbacks:
+    """Event callbacks of an input subscription: count lost messages, report QoS mismatches.
+
+    ``hint()``: what to do about an incompatible publisher (``InputSubscription.hint``).
+    """
     def lost(info) -> None:
         count_lost(f'lost {topic}', int(info.total_count_change))
 
     def incompatible(info) -> None:
         policy = QoSPolicyKind(info.last_policy_kind).name
-        hint = ('the node subscribes RELIABLE (reliable_qos: true) and the publisher is '
-                'best-effort: set reliable_qos to false' if reliable_qos
-                else "check the publisher's QoS")
         report(topic, 'incompatible_qos', f'a publisher offers incompatible QoS (policy '
-               f'{policy}); {hint}', 'no messages from it')
+               f'{policy}); {hint()}', 'no messages from it')
     return SubscriptionEventCallbacks(message_lost=lost, incompatible_qos=incompatible)
 
 

@@ -4,7 +4,8 @@ Topics (relative, remap per driver; see the README):
   in   color/image_raw (rgb8 | bgr8 | rgba8 | bgra8 | mono8), depth/image_raw (16UC1 mm or 32FC1 m,
        registered to colour), color/camera_info (latest kept), ~/init_roi (RegionOfInterest);
        with image_transport compressed / depth_image_transport compressedDepth, CompressedImage
-       on <remapped base name>/compressed and /compressedDepth (image_transport's names)
+       on <remapped base name>/compressed and /compressedDepth (image_transport's names);
+       reliability per input from input_qos, by default following the publishers (ros.input_qos)
   out  ~/detections (vision_msgs/Detection2DArray, when vision_msgs is installed), ~/bbox
        (PolygonStamped, pixels), ~/target (PointStamped), ~/status (DiagnosticArray per frame),
        ~/debug_image (bgr8, only while subscribed), /diagnostics (every diagnostics_period s)
@@ -23,7 +24,6 @@ gives it to the tracker before the next frame.
 from __future__ import annotations
 
 import array
-import copy
 import sys
 import time
 from typing import Any, Callable, Optional
@@ -36,8 +36,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
-from rclpy.qos_overriding_options import QoSOverridingOptions
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image, RegionOfInterest
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
@@ -49,6 +48,7 @@ from mmdff_ros.ros import detections
 from mmdff_ros.ros.diagnostics import (frame_status, make_array, NodeStats, ProblemLog,
                                        summary_status)
 from mmdff_ros.ros.image_conversion import ImageConversionError, numpy_to_image
+from mmdff_ros.ros.input_qos import CHECK_PERIOD, InputSubscription, MODES
 from mmdff_ros.ros.inputs import CameraModel, input_events, Pair, pair_to_frame, stamp_ns
 from mmdff_ros.ros.topics import (BBOX_TOPIC, COLOR_SUFFIX, COLOR_TOPIC, DEBUG_TOPIC,
                                   DEPTH_SUFFIX, DEPTH_TOPIC, DETECTIONS_TOPIC, DIAGNOSTICS_TOPIC,
@@ -91,7 +91,7 @@ def declare_all_parameters(node: Node) -> Params:
 
 def _check_node_params(p: Params) -> None:
     for name, choices in (('image_transport', COLOR_TRANSPORTS),
-                          ('depth_image_transport', DEPTH_TRANSPORTS)):
+                          ('depth_image_transport', DEPTH_TRANSPORTS), ('input_qos', MODES)):
         if p[name] not in choices:
             raise NodeConfigError(f'{name} must be one of {" | ".join(choices)}, got '
                                   f'{p[name]!r}')
@@ -108,14 +108,15 @@ def _check_node_params(p: Params) -> None:
     check_ranges(p)
 
 
-def _report_unknown_overrides(node: Node, problems: ProblemLog) -> None:
+def _report_unknown_overrides(node: Node, problems: ProblemLog, inputs: list[str]) -> None:
     """Report overrides of undeclared names: rclpy ignores them silently, hiding a typo.
 
-    Run once every interface exists: qos_overrides.<input topic>.subscription.* are declared
-    with the subscriptions (any other qos_overrides name is unknown).
+    Run once every interface exists. ``inputs``: the qos_overrides names of the inputs, which
+    rclpy declares with the subscriptions, under input_qos auto only once publishers appear
+    (any other qos_overrides name is unknown).
     """
     for name in sorted(getattr(node, '_parameter_overrides', {})):
-        if not node.has_parameter(name):
+        if not node.has_parameter(name) and name not in inputs:
             problems.report('parameters', 'unknown', f'{name!r} is not a parameter of this node '
                             '(see config/tracker.yaml; qos_overrides exist for the input '
                             'subscriptions only)', 'ignored')
@@ -169,29 +170,28 @@ class TrackerNode(Node):
         self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair)
         self._detections = detections.DetectionBuilder() if detections.AVAILABLE else None
         self._create_interfaces(p)
-        _report_unknown_overrides(self, self.problems)
+        _report_unknown_overrides(self, self.problems, [
+            name for sub in self._input_subscriptions for name in sub.override_names])
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._worker = NewestWorker(
             self._process, lambda: self.stats.count('dropped_pairs'), self._on_worker_error,
             'mmdff_tracker', p.worker_niceness, lambda exc: self.problems.report(
                 'worker_niceness', 'refused', str(exc), 'tracking at normal priority'))
         self.get_logger().info(
-            f'tracking on {self.device}, model {self.model}; inputs '
-            f'{"reliable" if p.reliable_qos else "best-effort (sensor data)"} QoS, sync '
-            f'queue {p.queue_size}, slop {p.slop} s; subscribed to '
-            + ', '.join(topic for _, _, topic, _ in self._inputs[:2]) + '; '
+            f'tracking on {self.device}, model {self.model}; input_qos {p.input_qos}, sync '
+            f'queue {p.queue_size}, slop {p.slop} s; inputs '
+            + ', '.join(sub.topic for sub in self._input_subscriptions[:2]) + '; '
             + (f'initial box {list(initial)}' if initial is not None
                else 'waiting for a box on ' + self.resolve_topic_name(ROI_TOPIC)))
 
     def _create_interfaces(self, p: Params) -> None:
-        in_qos = (QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE) if p.reliable_qos
-                  else qos_profile_sensor_data)
-        for msg_type, label, topic, callback in self._inputs:
-            self.create_subscription(  # a copy each: rclpy writes the qos_overrides into it
-                msg_type, topic, callback, copy.copy(in_qos),
-                event_callbacks=input_events(label, self.stats.count, self.problems.report,
-                                             p.reliable_qos),
-                qos_overriding_options=QoSOverridingOptions.with_default_policies())
+        self._input_subscriptions = [InputSubscription(
+            self, msg_type, topic, callback, p.input_qos,
+            lambda hint, label=label: input_events(label, self.stats.count,
+                                                   self.problems.report, hint),
+            self.get_logger().info) for msg_type, label, topic, callback in self._inputs]
+        if any(sub.auto for sub in self._input_subscriptions):  # auto follows the publishers
+            self.create_timer(CHECK_PERIOD, self._check_input_qos)
         self.create_subscription(RegionOfInterest, ROI_TOPIC, self._on_init_roi, OUTPUT_QOS)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
         self.pub_detections = None
@@ -210,6 +210,10 @@ class TrackerNode(Node):
                                                      OUTPUT_QOS)
         self._diagnostics_timer = self.create_timer(p.diagnostics_period,
                                                     self._publish_diagnostics)
+
+    def _check_input_qos(self) -> None:
+        for sub in self._input_subscriptions:
+            sub.check()
 
     def _transport_topic(self, base: str, suffix: str) -> str:
         """Name ``base`` (raw), else the remapped, fully qualified ``base`` + ``suffix``."""
