@@ -32,6 +32,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, Point32, PointStamped, PolygonStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -191,7 +192,9 @@ class TrackerNode(Node):
                                                    self.problems.report, hint),
             self.get_logger().info) for msg_type, label, topic, callback in self._inputs]
         if any(sub.auto for sub in self._input_subscriptions):  # auto follows the publishers
-            self.create_timer(CHECK_PERIOD, self._check_input_qos)
+            # on the steady clock: simulated time stands still until a player it waits for runs
+            self.create_timer(CHECK_PERIOD, self._check_input_qos,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_subscription(RegionOfInterest, ROI_TOPIC, self._on_init_roi, OUTPUT_QOS)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
         self.pub_detections = None
