@@ -1,3 +1,6 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 from glob import glob
 
 from setuptools import find_packages, setup

@@ -1,4 +1,8 @@
-"""The tracking controller (ROS-free): what happens to each frame, for every front end.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The tracking controller (ROS-free): what happens to each frame, for every front end.
 
 The node, the demo (through the node) and ``evaluate`` drive frames through one
 :class:`TrackingController`. Commands (reset, initialise on a box) may come from any thread at
@@ -43,7 +47,8 @@ def median_depth(depth: np.ndarray, box) -> Optional[float]:
 
 
 def target_point(box, depth_m: float, intrinsics: Intrinsics) -> tuple[float, float, float]:
-    """Back-project the box centre at ``depth_m`` into the colour optical frame (x, y, z metres).
+    """
+    Back-project the box centre at ``depth_m`` into the colour optical frame (x, y, z metres).
 
     Pixel i spans [i, i+1) in box coordinates and has its centre at i in the camera model (the
     OpenCV/ROS convention of K), hence the 0.5 shift.
@@ -55,7 +60,8 @@ def target_point(box, depth_m: float, intrinsics: Intrinsics) -> tuple[float, fl
 
 
 def _copy_settings(live, new, leaves: set[str]) -> None:
-    """Copy the settings of component ``new`` onto ``live``, then of the parts they hold.
+    """
+    Copy the settings of component ``new`` onto ``live``, then of the parts they hold.
 
     A setting is an attribute named after a parameter (``occluder_threshold``); a part is an
     attribute of an ``mmdff_ros.occlusion`` type (``depth_model``).
@@ -70,7 +76,8 @@ def _copy_settings(live, new, leaves: set[str]) -> None:
 
 
 def reconfigure(tracker, params: Params) -> Callable[[], None]:
-    """Check ``params`` for ``tracker`` now; return what applies them (call it between frames).
+    """
+    Check ``params`` for ``tracker`` now; return what applies them (call it between frames).
 
     The seam between run-time parameters and a tracker. A tracker with
     ``update_params(params)`` gets them through it between frames (checking them is then its
@@ -126,6 +133,7 @@ class Step:
 
 @dataclass
 class _Request:
+
     box: Any
     source: str
     checked: Optional[tuple[float, float, float, float]] = None
@@ -133,7 +141,8 @@ class _Request:
 
 
 class TrackingController:
-    """Reset / initialise / track / idle for one tracker, with stale-result discarding.
+    """
+    Reset / initialise / track / idle for one tracker, with stale-result discarding.
 
     ``tracker``: initialize(frame, box) / track(frame) / reset() -> TrackResult, and a ``debug``
     attribute it may read. ``report(source, kind, detail, action)``: bad requests and frames the
@@ -157,7 +166,8 @@ class TrackingController:
 
     # ------------------------------------------------------------------ commands
     def request_init(self, box, source: str) -> bool:
-        """(Re-)initialise on ``box`` (x, y, w, h) at the next frame; False if rejected now.
+        """
+        (Re-)initialise on ``box`` (x, y, w, h) at the next frame; False if rejected now.
 
         The box is checked at once when the image size is known, else on the next frame.
         """
@@ -173,7 +183,8 @@ class TrackingController:
         self._command(reset=True, request=None if box is None else _Request(box, source))
 
     def update_params(self, params: Params) -> None:
-        """Give the tracker ``params`` before the next frame (any thread).
+        """
+        Give the tracker ``params`` before the next frame (any thread).
 
         Raises ValueError at once when the tracker cannot use them (see :func:`reconfigure`).
         """

@@ -1,4 +1,8 @@
-"""Parameters: the defaults live in ``config/tracker.yaml`` and nowhere else.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Parameters: the defaults live in ``config/tracker.yaml`` and nowhere else.
 
 The node, the evaluator, the benchmarks and the library all call :func:`load_params`, so a
 default changed in the YAML changes everywhere. Overrides are flat dotted names
@@ -8,9 +12,9 @@ from __future__ import annotations
 
 from fnmatch import fnmatchcase
 import math
+from pathlib import Path
 import re
 import sys
-from pathlib import Path
 from typing import Any, Iterator, Mapping
 
 import yaml
@@ -46,7 +50,8 @@ def applies(name: str) -> str:
 
 
 def check_ranges(params: 'Params') -> None:
-    """Reject values no component can use (ParamError naming the parameter).
+    """
+    Reject values no component can use (ParamError naming the parameter).
 
     Numbers must be finite and >= 0 (except SIGNED); fractions, smoothing weights and the
     learning rate lie in [0, 1]; ratios, spacings and factors that divide must be > 0.
@@ -99,7 +104,8 @@ def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
 
 
 def read_params_file(path: str | Path) -> dict[str, Any]:
-    """Flat dotted parameters from a YAML file.
+    """
+    Flat dotted parameters from a YAML file.
 
     Accepts the ROS form (``<node or /**>: ros__parameters: {...}``; all sections are merged in
     file order) or a plain nested mapping of the same keys.

@@ -1,4 +1,8 @@
-"""Markdown table of the Table 1 ablation with ImageNet-only and distilled streams.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Markdown table of the Table 1 ablation with ImageNet-only and distilled streams.
 
 Reads ``DIR/<run>/summary.json`` written by ``evaluate`` (one run per configuration, e.g.
 ``imagenet_rgb_depth``, ``distilled_rgb_depth``) in each DIR, merges the sequences of all DIRs and
@@ -8,8 +12,8 @@ prints success rate / AUC pooled (frame-weighted) over all sequences, over the c
     python scripts/distill_table.py DIR [DIR ...]
 """
 import json
-import sys
 from pathlib import Path
+import sys
 
 COLOUR_WEAK = ('dim_light', 'camouflage', 'motion_blur')
 ROWS = [('imagenet', 'rgb'), ('imagenet', 'rgb_depth'), ('distilled', 'rgb_depth'),

@@ -1,19 +1,22 @@
-"""Cross-modal distillation of the depth/motion trunks (train_streams) and loading its output.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Cross-modal distillation of the depth/motion trunks (train_streams) and loading its output.
 
 Uses the real ImageNet MobileNetV2 (fetched once, as in test_weights) and the weight file shipped
 in mmdff_ros/data/.
 """
 import shutil
 
-import numpy as np
-import pytest
-import torch
-
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.features import distill as D
 from mmdff_ros.features import weights as W
 from mmdff_ros.features.streams import FeatureConfigError, MMDFFFeatures
 from mmdff_ros.params import load_params
+import numpy as np
+import pytest
+import torch
 
 
 @pytest.fixture(scope='module')

@@ -1,14 +1,15 @@
-import cv2
-import numpy as np
-import pytest
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
 
+import cv2
 from mmdff_ros.eval import generator
-from mmdff_ros.eval.generator import (ATTRIBUTES, GeneratorError, generate_sequence,
-                                      motion_blur_kernel, PEOPLE_ATTRIBUTES, sensor_depth,
-                                      write_vot_rgbd)
+from mmdff_ros.eval.generator import ATTRIBUTES, generate_sequence, GeneratorError, \
+    motion_blur_kernel, PEOPLE_ATTRIBUTES, sensor_depth, write_vot_rgbd
 from mmdff_ros.frame import Frame
 from mmdff_ros.occlusion import depth_noise_std
 from mmdff_ros.params import load_params
+import numpy as np
+import pytest
 
 NOISE = load_params().occlusion.noise_model     # the tracker's sigma(z), also the generator's
 
@@ -208,8 +209,10 @@ def test_kinect_like_depth():
 
 
 def test_depth_noise_comes_from_the_parameters():
-    """The generator's sigma(z) is the parameters' occlusion.noise_model: 3x the coefficients,
-    3x the noise on a flat wall."""
+    """
+    The generator's sigma(z) is the parameters' occlusion.noise_model: 3x the coefficients,
+    3x the noise on a flat wall.
+    """
     loud = load_params({'occlusion.noise_model': [3 * c for c in NOISE]})
     quiet = generate_sequence('translation', n_frames=1, size=(160, 120))
     noisy = generate_sequence('translation', n_frames=1, size=(160, 120), params=loud)
@@ -299,8 +302,10 @@ def test_person_turning_changes_the_aspect_ratio_2x(sequences):
 
 
 def test_people_touch_at_equal_depth(sequences):
-    """Some frames show another person touching the target at its depth: the pixels right
-    around the target's mask (upper body rows) are at the target's depth, not background."""
+    """
+    Some frames show another person touching the target at its depth: the pixels right
+    around the target's mask (upper body rows) are at the target's depth, not background.
+    """
     seq = sequences['people_touching']
     touching = []
     for frame, box, mask in zip(seq.frames, seq.boxes, seq.masks):
@@ -326,8 +331,10 @@ def _ring(mask, width=6):
 
 
 def test_colour_weak_scenes(sequences):
-    """dim_light is dark and noisy; the camouflaged target matches its background in colour but
-    not in depth; motion_blur smears the target (no sharp edges) while the camera stands still."""
+    """
+    dim_light is dark and noisy; the camouflaged target matches its background in colour but
+    not in depth; motion_blur smears the target (no sharp edges) while the camera stands still.
+    """
     k = 12
     bright = sequences['translation'].frames[k].color.astype(float)
     dim = sequences['dim_light'].frames[k].color.astype(float)

@@ -1,4 +1,8 @@
-"""The tracker node through real rclpy, in one process, launch-free.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The tracker node through real rclpy, in one process, launch-free.
 
 A test node (``Driver``) publishes colour + depth + camera_info and listens to the outputs; both
 spin on one executor (``ros_executor`` in conftest.py). Plumbing tests use ``IdentityTracker``
@@ -16,6 +20,13 @@ import time
 import cv2
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PolygonStamped
+from mmdff_ros.eval.generator import generate_sequence
+from mmdff_ros.frame import Frame, IDLE, Intrinsics, TRACKING, TrackResult
+from mmdff_ros.params import load_params
+from mmdff_ros.ros.image_conversion import image_to_numpy, intrinsics_to_camera_info, \
+    numpy_to_image
+from mmdff_ros.ros.input_qos import CHECK_PERIOD
+from mmdff_ros.ros.node import TrackerNode
 import numpy as np
 import pytest
 from rclpy.node import Node
@@ -25,14 +36,6 @@ from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 import torch
-
-from mmdff_ros.eval.generator import generate_sequence
-from mmdff_ros.frame import Frame, IDLE, Intrinsics, TRACKING, TrackResult
-from mmdff_ros.params import load_params
-from mmdff_ros.ros.image_conversion import (image_to_numpy, intrinsics_to_camera_info,
-                                            numpy_to_image)
-from mmdff_ros.ros.input_qos import CHECK_PERIOD
-from mmdff_ros.ros.node import TrackerNode
 
 W, H = 64, 48
 INTRINSICS = Intrinsics(60.0, 60.0, 31.5, 23.5)
@@ -168,7 +171,8 @@ def iou(a, b):
 
 
 class Harness:
-    """The tracker node + a driver on one executor, ready to exchange messages.
+    """
+    The tracker node + a driver on one executor, ready to exchange messages.
 
     ``driver_qos=None``: no driver yet (``start_driver`` adds it).
     """
@@ -377,7 +381,8 @@ INPUTS = ('/color/image_raw', '/depth/image_raw', '/color/camera_info')
 
 
 def input_reliability(h):
-    """List the reliability of the node's subscription to each of INPUTS, from the graph.
+    """
+    List the reliability of the node's subscription to each of INPUTS, from the graph.
 
     None: not subscribed.
     """
@@ -450,7 +455,8 @@ def test_auto_input_qos_subscribes_when_a_publisher_appears(ros_context, ros_exe
 
 def test_auto_input_qos_follows_a_changing_publisher_set(ros_context, ros_executor, spin_until,
                                                          capfd):
-    """Re-subscribe when the verdict of the publishers changes, keeping qos_overrides.
+    """
+    Re-subscribe when the verdict of the publishers changes, keeping qos_overrides.
 
     A best-effort publisher joins a reliable one: best effort (both are received); it leaves:
     reliable again. A qos_overrides depth survives the re-subscriptions.
@@ -491,7 +497,8 @@ def test_auto_input_qos_follows_a_changing_publisher_set(ros_context, ros_execut
 
 
 class BlockingTracker(IdentityTracker):
-    """Stand-in whose ``track`` waits until the test sets ``release``.
+    """
+    Stand-in whose ``track`` waits until the test sets ``release``.
 
     A tracker slower than the camera with no clock involved, so the drops are exact.
     """
@@ -508,7 +515,8 @@ class BlockingTracker(IdentityTracker):
 
 
 def _flood_a_busy_tracker(h, n_busy=11):
-    """Initialise, let the tracker block on the next frame, publish ``n_busy`` frames meanwhile.
+    """
+    Initialise, let the tracker block on the next frame, publish ``n_busy`` frames meanwhile.
 
     Returns every stamp sent. Each frame is published once the previous one was synchronized
     (nothing is lost in the middleware), all of them while the tracker is blocked: the slot
@@ -632,7 +640,8 @@ def test_destroy_stops_the_worker(ros_context):
 
 
 def _track(h, frames):
-    """Publish each frame and wait for its result (lock-step: no drops).
+    """
+    Publish each frame and wait for its result (lock-step: no drops).
 
     Returns (stamp, box from ~/bbox, ~/status values) per frame; ``bbox_for(stamp)`` only
     accepts outputs whose header carries that frame's stamp.

@@ -1,25 +1,28 @@
-"""Bad input (issue 2 item 9): one clear log line naming the topic and the problem, the frame
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Bad input (issue 2 item 9): one clear log line naming the topic and the problem, the frame
 dropped or the request rejected, a counter in /diagnostics, and tracking on at the next good frame.
 """
-import numpy as np
-import pytest
-from sensor_msgs.msg import CameraInfo
-
 from mmdff_ros.frame import IDLE, InputError, TRACKING
 from mmdff_ros.ros.diagnostics import ProblemLog
 from mmdff_ros.ros.image_conversion import intrinsics_to_camera_info
-
-from test_node import (color_msg, depth_msg, H, harness, IdentityTracker,  # noqa: I100
-                       INTRINSICS, make_header, polygon_box, status_values, synthetic_frame, W,
-                       WAIT)
+import numpy as np
+import pytest
+from sensor_msgs.msg import CameraInfo
+from test_node import color_msg, depth_msg, H, harness, IdentityTracker, INTRINSICS, make_header, \
+    polygon_box, status_values, synthetic_frame, W, WAIT  # noqa: I100
 
 BOX = [10, 10, 20, 20]
 __all__ = ['harness']  # the fixture, re-used from test_node
 
 
 def _expect_problem(h, topic, kind, action, stamp=None):
-    """Exactly one log line for this topic and kind, its counter in /diagnostics, and no output
-    for the bad frame; then the next good frame is tracked."""
+    """
+    Exactly one log line for this topic and kind, its counter in /diagnostics, and no output
+    for the bad frame; then the next good frame is tracked.
+    """
     key = f'{topic}: {kind}'
     assert h.spin_until(lambda: any(line.startswith(f'{topic}: ') and action in line
                                     for line in h.logs), WAIT), h.logs
@@ -208,6 +211,7 @@ def test_zero_stamp_and_frame_id_mismatch_are_warned_about(harness):
 
 
 class RaisingTracker(IdentityTracker):
+
     def track(self, frame):
         if self.tracked == 0:
             self.tracked += 1

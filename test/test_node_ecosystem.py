@@ -1,10 +1,22 @@
-"""The node in a ROS graph, through real rclpy.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The node in a ROS graph, through real rclpy.
 
 Compressed transports, ~/detections, run-time parameters (SetParameters, as ``ros2 param set``
 calls it) and qos_overrides.
 """
 import math
 
+from built_interfaces import require  # noqa: I100
+from fakes import FakeFeatures
+from mmdff_ros.compressed import depth_to_compressed_depth, rgb_to_compressed
+from mmdff_ros.eval.generator import generate_sequence
+from mmdff_ros.frame import IDLE, LOST, TRACKING
+from mmdff_ros.ros import detections
+from mmdff_ros.ros.node import TrackerNode
+from mmdff_ros.tracker import MMDFFTracker
 import numpy as np
 import pytest
 from rcl_interfaces.msg import ParameterType
@@ -12,18 +24,8 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import ReliabilityPolicy
 from sensor_msgs.msg import CompressedImage
-
-from mmdff_ros.compressed import depth_to_compressed_depth, rgb_to_compressed
-from mmdff_ros.eval.generator import generate_sequence
-from mmdff_ros.frame import IDLE, LOST, TRACKING
-from mmdff_ros.ros import detections
-from mmdff_ros.ros.node import TrackerNode
-from mmdff_ros.tracker import MMDFFTracker
-
-from built_interfaces import require  # noqa: I100
-from fakes import FakeFeatures
-from test_node import (BEST_EFFORT, Harness, header_ns, IdentityTracker, input_reliability,
-                       make_header, polygon_box, RELIABLE, status_values, synthetic_frame, WAIT)
+from test_node import BEST_EFFORT, Harness, header_ns, IdentityTracker, input_reliability, \
+    make_header, polygon_box, RELIABLE, status_values, synthetic_frame, WAIT
 
 require('vision_msgs')
 from vision_msgs.msg import Detection2DArray  # noqa: E402, I100
@@ -290,7 +292,8 @@ def test_node_settings_apply_at_once(ros_context, ros_executor, spin_until):
 
 def test_qos_overrides_of_the_inputs_work_and_others_are_unknown(ros_context, ros_executor,
                                                                  spin_until):
-    """Apply input qos_overrides: an explicit reliability override wins over input_qos auto.
+    """
+    Apply input qos_overrides: an explicit reliability override wins over input_qos auto.
 
     auto would follow the reliable driver, as the other inputs do.
     """
@@ -308,7 +311,8 @@ def test_qos_overrides_of_the_inputs_work_and_others_are_unknown(ros_context, ro
 
 
 def test_writable_parameters_keep_the_tracker_state():
-    """Replace the settings of a tracking MMDFF tracker, keep its state (ROS-free).
+    """
+    Replace the settings of a tracking MMDFF tracker, keep its state (ROS-free).
 
     The controller's seam: the occlusion state machine and the depth model carry on.
     """

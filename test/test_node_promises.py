@@ -1,4 +1,8 @@
-"""The README's promises about the node, checked black-box through real rclpy.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The README's promises about the node, checked black-box through real rclpy.
 
 The node is started in-process (as in test_node.py) and driven only through its public
 interface: the camera topics, ``~/init_roi``, the ``~/reset`` service and its parameters in;
@@ -9,17 +13,16 @@ no sample is lost after matching, and every step waits for the node's answer (lo
 import threading
 
 from diagnostic_msgs.msg import DiagnosticStatus
-import numpy as np
-import pytest
-from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.frame import Intrinsics, TRACKING
 from mmdff_ros.ros.image_conversion import image_to_numpy
 from mmdff_ros.ros.node import TrackerNode
-from test_node import (color_msg, depth_msg, Driver, H, Harness, header_ns, IdentityTracker,
-                       INTRINSICS, iou, polygon_box, status_values, synthetic_frame, W, WAIT)
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from test_node import color_msg, depth_msg, Driver, H, Harness, header_ns, IdentityTracker, \
+    INTRINSICS, iou, polygon_box, status_values, synthetic_frame, W, WAIT
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 REAL_WAIT = 120.0  # s: one frame of the real tracker on a busy 2-core machine, at worst
@@ -214,8 +217,10 @@ def test_diagnostics_levels_and_problem_counters(camera, scripted):
 
 
 def test_diagnostics_rates_are_counts_per_second_of_each_interval(camera):
-    """rate_i x (stamp_i - stamp_i-1) = total_i - total_i-1 for every input, message by
-    message (rates and totals of one message are taken together in the executor thread)."""
+    """
+    rate_i x (stamp_i - stamp_i-1) = total_i - total_i-1 for every input, message by
+    message (rates and totals of one message are taken together in the executor thread).
+    """
     cam = camera(initial_bbox=[10, 10, 20, 20], diagnostics_period=0.1)
     cam.camera_info()
     frame = synthetic_frame()
@@ -296,8 +301,10 @@ def test_debug_image_false_publishes_no_debug_image(camera):
 
 
 def test_target_point_against_ground_truth_and_absent_while_occluded(camera):
-    """~/target: the centre of the true box back-projected at the target's true depth (the
-    median over its visible pixels of the generated depth), and nothing while it is hidden."""
+    """
+    ~/target: the centre of the true box back-projected at the target's true depth (the
+    median over its visible pixels of the generated depth), and nothing while it is hidden.
+    """
     seq = generate_sequence('full_occlusion', n_frames=20, size=(160, 120), return_masks=True)
     k = seq.frames[0].intrinsics
     cam = camera(tracker_factory=None, initial_bbox=[int(round(v)) for v in seq.boxes[0]])
@@ -334,9 +341,11 @@ def _track(cam, frames, start_ns):
 
 
 def test_reset_and_reinit_start_the_real_tracker_afresh(camera):
-    """A node re-initialised on a new target (by ~/init_roi while tracking, or after ~/reset)
+    """
+    A node re-initialised on a new target (by ~/init_roi while tracking, or after ~/reset)
     gives exactly the outputs of a new node started on that target: nothing of the previous
-    target (C-COT sample memory and filter, depth model, velocity) carries over."""
+    target (C-COT sample memory and filter, depth model, velocity) carries over.
+    """
     first = generate_sequence('translation', n_frames=24, size=(160, 120), seed=1)
     # The new target is hidden for two frames: re-detection searches along its velocity.
     second = generate_sequence('full_occlusion', n_frames=16, size=(160, 120), seed=2)

@@ -65,8 +65,10 @@ def test_installed_package_finds_its_config(colcon_install):
 
 
 def test_installed_package_carries_the_distilled_trunks(colcon_install):
-    """The shipped distilled stream weights (package data) are found, checksum-verified, from the
-    installed library."""
+    """
+    The shipped distilled stream weights (package data) are found, checksum-verified, from the
+    installed library.
+    """
     script = ('source "$1/setup.bash" && cd / && python -c "from mmdff_ros.features import '
               'weights as w; p = w.packaged_distilled_path(\'mobilenet_v2\'); print(p); '
               'print(sorted(w.read_distilled(\'mobilenet_v2\')[\'streams\']))"')

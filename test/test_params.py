@@ -1,6 +1,8 @@
-import pytest
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
 
-from mmdff_ros.params import ParamError, default_config_path, load_params, read_params_file
+from mmdff_ros.params import default_config_path, load_params, ParamError, read_params_file
+import pytest
 
 
 def test_defaults_load_from_the_one_yaml():
@@ -37,8 +39,9 @@ def test_ros_style_and_plain_files(tmp_path):
 
 
 def test_every_parameter_is_documented_in_the_yaml_and_the_readme():
-    import sys
     from pathlib import Path
+    import sys
+
     from mmdff_ros.params import parameter_descriptions
     root = Path(__file__).resolve().parents[1]
     docs = parameter_descriptions()
@@ -52,6 +55,7 @@ def test_every_parameter_is_documented_in_the_yaml_and_the_readme():
 
 def test_when_a_change_applies_and_range_checks():
     from fnmatch import fnmatchcase
+
     from mmdff_ros.params import applies, check_ranges, NEXT_INIT, RESTART, SIGNED
     names = list(load_params().flat())
     for pattern in RESTART + NEXT_INIT + SIGNED:  # no stale name

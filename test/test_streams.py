@@ -1,4 +1,8 @@
-"""MMDFFFeatures: the four streams, their batching, the correlated-stream design and fusion.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+MMDFFFeatures: the four streams, their batching, the correlated-stream design and fusion.
 
 HHA and motion images come from small stand-ins recorded here (the real encoders are tested in
 their own modules), so these tests check the CNN side: each output equals the streams computed
@@ -7,17 +11,16 @@ one region and one modality at a time with an independently loaded backbone, fus
 import functools
 
 import cv2
-import numpy as np
-import pytest
-import torch
-
 from mmdff_ros.features.fusion import fuse
 from mmdff_ros.features.sampling import sample_patch
-from mmdff_ros.features.streams import (FeatureConfigError, MMDFFFeatures, check_modalities,
-                                        create_feature_model)
+from mmdff_ros.features.streams import check_modalities, create_feature_model, \
+    FeatureConfigError, MMDFFFeatures
 from mmdff_ros.features.weights import fetch, load_backbone
 from mmdff_ros.frame import Frame, InputError, Intrinsics
 from mmdff_ros.params import load_params
+import numpy as np
+import pytest
+import torch
 from visp import visp_path
 
 SOLVAY = 'Solvay/Solvay_conference_1927_Version2_640x440.png'  # visp-images-data (test/visp.py)
@@ -60,6 +63,7 @@ class FakeMotion:
 
 
 class Forbidden:
+
     def encode(self, *a):
         raise AssertionError('disabled modality was computed')
 

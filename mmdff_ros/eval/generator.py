@@ -1,4 +1,8 @@
-"""Rendered RGB-D sequences with exact ground truth (ROS-free).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Rendered RGB-D sequences with exact ground truth (ROS-free).
 
 A pinhole camera (1.3 m above the floor, pitched 12 degrees down, f = 550 px at 640 x 480) looks
 into a closed room (floor, ceiling, three walls: gravity and height are meaningful for HHA) with
@@ -25,18 +29,18 @@ partly hidden person draws), None below ``MIN_VISIBLE_FRACTION`` of its full sil
 from __future__ import annotations
 
 import argparse
-import math
 from dataclasses import dataclass, field
+import math
 from pathlib import Path
 from typing import Optional, Sequence
 
 import cv2
 import numpy as np
 
+from .datasets import write_groundtruth
 from ..frame import Frame, Intrinsics
 from ..occlusion.depth import depth_noise_std
 from ..params import Params, params_or_default
-from .datasets import write_groundtruth
 
 ATTRIBUTES = ('translation', 'full_occlusion', 'partial_occlusion', 'fast_motion',
               'scale_change', 'illumination', 'camera_motion', 'small_target',
@@ -82,6 +86,7 @@ class GeneratorError(ValueError):
 @dataclass
 class GeneratedSequence:
     """A rendered sequence; ``boxes[i]``: exact ground truth of ``frames[i]`` (None: absent)."""
+
     name: str
     frames: list[Frame]
     boxes: list[Optional[Box]]
@@ -93,6 +98,7 @@ class GeneratedSequence:
 @dataclass
 class Cuboid:
     """A textured box: centre (world, m), half extents (m), yaw about world y (rad)."""
+
     center: np.ndarray
     half: np.ndarray
     yaw: float
@@ -110,9 +116,12 @@ class Cuboid:
 
 @dataclass
 class Scene:
-    """What one frame shows: camera pose, lighting, moving objects (the first ``target_parts``
+    """
+    What one frame shows: camera pose, lighting, moving objects (the first ``target_parts``
     are the target) and static clutter (rendered once with the room while the camera stands
-    still)."""
+    still).
+    """
+
     cam_pos: np.ndarray
     cam_rot: np.ndarray        # R_wc: camera (x right, y down, z forward) -> world (y up)
     objects: list[Cuboid]
@@ -162,9 +171,11 @@ def _palette(rng: np.random.Generator, n: int = 5) -> np.ndarray:
 
 def make_texture(rng: np.random.Generator, palette: np.ndarray,
                  size: int = TEXTURE_SIZE) -> np.ndarray:
-    """Blobby low-frequency colour field + random shapes from ``palette`` + fine grain (uint8 RGB).
+    """
+    Blobby low-frequency colour field + random shapes from ``palette`` + fine grain (uint8 RGB).
 
-    Textures drawn from the same palette look alike (that is what makes a distractor similar)."""
+    Textures drawn from the same palette look alike (that is what makes a distractor similar).
+    """
     low = rng.random((6, 6, 1)).astype(np.float32)
     low = cv2.resize(low, (size, size), interpolation=cv2.INTER_CUBIC)[..., None]
     img = palette[1] * (0.6 + 0.4 * low) + palette[2] * (0.4 - 0.4 * low)
@@ -244,8 +255,10 @@ class Renderer:
                          self.K.fy * pc[:, 1] / pc[:, 2] + self.K.cy], axis=1)
 
     def _background(self, scene: Scene):
-        """Albedo, depth and normals of the room and the static objects; cached while the camera
-        does not move."""
+        """
+        Albedo, depth and normals of the room and the static objects; cached while the camera
+        does not move.
+        """
         key = (scene.cam_pos.tobytes(), scene.cam_rot.tobytes(), id(scene.static))
         if self._room_cache is not None and self._room_cache[0] == key:
             return self._room_cache[1]
@@ -317,8 +330,10 @@ class Renderer:
         return np.where(hit, t_enter, np.inf), albedo, n_local @ rot.T
 
     def render(self, scene: Scene):
-        """Noise-free (colour float RGB, camera-z depth, moving-object id (-1: none), projected
-        corners of each moving object or None)."""
+        """
+        Noise-free (colour float RGB, camera-z depth, moving-object id (-1: none), projected
+        corners of each moving object or None).
+        """
         albedo, depth, normal = self._background(scene)
         albedo, depth, normal = albedo.copy(), depth.copy(), normal.copy()
         ids = np.full(depth.shape, -1, np.int32)
@@ -354,8 +369,10 @@ class Renderer:
 
 
 def sensor_depth(z: np.ndarray, rng: np.random.Generator, noise_model) -> np.ndarray:
-    """Kinect-like measured depth (float32 m, NaN invalid) from the exact camera-z image;
-    ``noise_model``: the sigma(z) coefficients (occlusion.noise_model)."""
+    """
+    Kinect-like measured depth (float32 m, NaN invalid) from the exact camera-z image;
+    ``noise_model``: the sigma(z) coefficients (occlusion.noise_model).
+    """
     z = z.astype(np.float32)
     sigma = depth_noise_std(z, noise_model)
     measured = z + rng.standard_normal(z.shape).astype(np.float32) * sigma
@@ -388,8 +405,10 @@ def motion_blur_kernel(dx: float, dy: float) -> Optional[np.ndarray]:
 
 def sensor_colour(colour: np.ndarray, rng: np.random.Generator,
                   blur: tuple[float, float] = (0.0, 0.0), noise: float = 2.0) -> np.ndarray:
-    """Motion blur of ``blur`` px (image motion during the exposure), slight optical blur and
-    sensor noise of std ``noise``, uint8 RGB."""
+    """
+    Motion blur of ``blur`` px (image motion during the exposure), slight optical blur and
+    sensor noise of std ``noise``, uint8 RGB.
+    """
     colour = colour.astype(np.float32)
     kernel = motion_blur_kernel(*blur)
     if kernel is not None:
@@ -459,8 +478,10 @@ def _shake(s: float, amplitudes: Sequence[float], freqs: Sequence[float],
 
 
 def frame_times(attribute: str, rng: np.random.Generator, n: int) -> np.ndarray:
-    """Sensor frame index of each delivered frame: consecutive, except that the hand-held
-    recording drops 1-2 frames now and then (USB bandwidth, a busy robot computer)."""
+    """
+    Sensor frame index of each delivered frame: consecutive, except that the hand-held
+    recording drops 1-2 frames now and then (USB bandwidth, a busy robot computer).
+    """
     steps = np.ones(n, np.int64)
     if attribute == 'handheld':
         drops = rng.random(n) < 0.07
@@ -470,8 +491,12 @@ def frame_times(attribute: str, rng: np.random.Generator, n: int) -> np.ndarray:
 
 
 def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
-    """A function sensor frame index (0 .. n - 1) -> Scene, plus the static parts it uses;
-    ``fx``: the focal length (px), for the image-space blur."""
+    """
+    A function sensor frame index (0 ..
+
+    n - 1) -> Scene, plus the static parts it uses; ``fx``: the focal length (px), for the image-
+    space blur.
+    """
     target_palette = _palette(rng)
     target_tex = make_texture(rng, target_palette)
     clutter = _clutter(rng)
@@ -514,8 +539,10 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
         return pos, camera_rotation(yaw, pitch, roll)
 
     def blur(s: float, u: float, pos: np.ndarray, rot: np.ndarray) -> tuple[float, float]:
-        """Image motion (px) of the scene straight ahead during the exposure ending at s, for
-        the camera pose (pos, rot) at s."""
+        """
+        Image motion (px) of the scene straight ahead during the exposure ending at s, for
+        the camera pose (pos, rot) at s.
+        """
         if attribute not in ('camera_motion', 'handheld', 'out_of_view'):
             return 0.0, 0.0
         earlier_pos, earlier_rot = camera(s - EXPOSURE, u - EXPOSURE * FPS / span)
@@ -610,15 +637,20 @@ WALK_SPEED = 1.2      # m/s: full swing at this speed and above, proportionally 
 
 @dataclass
 class Walker:
-    """A person following keyframes (sequence fraction u, x, z, heading rad; heading 0 = away
-    from the camera, pi / 2 = to the right); absent outside [first u, last u]."""
+    """
+    A person following keyframes (sequence fraction u, x, z, heading rad; heading 0 = away
+    from the camera, pi / 2 = to the right); absent outside [first u, last u].
+    """
+
     keys: Sequence[tuple[float, float, float, float]]
     clothes: tuple[np.ndarray, np.ndarray, np.ndarray]   # shirt, trousers, head textures
     phase: float = 0.0
 
     def pose(self, u: float, span_s: float):
-        """(x, z, heading, leg swing angle) at u, None when absent; ``span_s``: the seconds
-        the whole sequence lasts (walking speed -> swing amplitude)."""
+        """
+        (x, z, heading, leg swing angle) at u, None when absent; ``span_s``: the seconds
+        the whole sequence lasts (walking speed -> swing amplitude).
+        """
         keys = np.asarray(self.keys, float)
         if not keys[0, 0] <= u <= keys[-1, 0]:
             return None
@@ -636,8 +668,10 @@ class Walker:
 
 def person_parts(x: float, z: float, heading: float, swing: float,
                  clothes: tuple[np.ndarray, np.ndarray, np.ndarray]) -> list[Cuboid]:
-    """Torso, head, two legs and two arms of a walker standing on the floor at (x, z); legs swing
-    by +-``swing`` about the hips, arms by 0.7 x that, opposite, about the shoulders."""
+    """
+    Torso, head, two legs and two arms of a walker standing on the floor at (x, z); legs swing
+    by +-``swing`` about the hips, arms by 0.7 x that, opposite, about the shoulders.
+    """
     shirt, trousers, head_tex = clothes
     rot = _rot_y(heading)
     base = np.array([x, 0.0, z])
@@ -673,8 +707,10 @@ def _clothes(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 
 def _people_scenario(attribute: str, rng: np.random.Generator, n: int):
-    """Frame index -> Scene for the people scenes: the target (walkers[0]) and others walk
-    through the room under a static high camera. Paths are keyframed in sequence fractions."""
+    """
+    Frame index -> Scene for the people scenes: the target (walkers[0]) and others walk
+    through the room under a static high camera. Paths are keyframed in sequence fractions.
+    """
     fps = SCENE_FPS[attribute]
     span_s = max(n - 1, 1) / fps
     others = [_clothes(rng) for _ in range(3)]
@@ -729,9 +765,11 @@ def _people_scenario(attribute: str, rng: np.random.Generator, n: int):
 
 def visible_extent(target: np.ndarray, silhouettes: Sequence[Optional[np.ndarray]],
                    width: int, height: int) -> tuple[Optional[Box], float]:
-    """People scenes' ground truth: the box of the target's visible pixels (``target``, H x W
+    """
+    People scenes' ground truth: the box of the target's visible pixels (``target``, H x W
     bool) and the visible fraction of its full silhouette (union of the parts' projected hulls,
-    also outside the image); None below MIN_VISIBLE_FRACTION."""
+    also outside the image); None below MIN_VISIBLE_FRACTION.
+    """
     hulls = [cv2.convexHull(s.astype(np.float32)) for s in silhouettes if s is not None]
     if not hulls:
         return None, 0.0
@@ -759,13 +797,15 @@ def default_intrinsics(width: int, height: int) -> Intrinsics:
 def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
                       size: tuple[int, int] = (640, 480), return_masks: bool = False,
                       params: Optional[Params] = None) -> GeneratedSequence:
-    """Render one scenario; deterministic for (attribute, n_frames, seed, size, params).
+    """
+    Render one scenario; deterministic for (attribute, n_frames, seed, size, params).
 
     ``params`` (default: config/tracker.yaml) give the depth noise model.
 
     Motion is defined in seconds (30 Hz stamps; ``handheld`` skips some; the people scenes at
     SCENE_FPS); scheduled events (occluder passes, dimming, the depth sweep, the people's paths)
-    in fractions of the sequence, so short sequences still contain them."""
+    in fractions of the sequence, so short sequences still contain them.
+    """
     if attribute not in ATTRIBUTES:
         raise GeneratorError(f'unknown attribute {attribute!r}; '
                              f'choose from {", ".join(ATTRIBUTES)}')
@@ -814,9 +854,11 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
 
 
 def write_vot_rgbd(seq: GeneratedSequence, folder: str | Path) -> Path:
-    """Write ``seq`` in the VOT-RGBD layout (lossless PNG colour, uint16 mm depth with 0 invalid,
+    """
+    Write ``seq`` in the VOT-RGBD layout (lossless PNG colour, uint16 mm depth with 0 invalid,
     groundtruth.txt with nan rows, intrinsics.txt 'fx fy cx cy', timestamps.txt: one stamp (s)
-    per frame, which VOT lacks and ``load_vot`` reads); returns the folder."""
+    per frame, which VOT lacks and ``load_vot`` reads); returns the folder.
+    """
     folder = Path(folder)
     (folder / 'color').mkdir(parents=True, exist_ok=True)
     (folder / 'depth').mkdir(parents=True, exist_ok=True)

@@ -1,4 +1,8 @@
-"""CNN backbones of the MMDFF streams (torch only; no torchvision).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+CNN backbones of the MMDFF streams (torch only; no torchvision).
 
 Each backbone is split at the stride-4 stage so that the RGB-Depth correlated stream can start at
 "conv3" (Figure 1 draws it with conv3_3..conv5_3 only):

@@ -1,4 +1,8 @@
-"""The contract between the feature model and C-COT (ROS-free).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The contract between the feature model and C-COT (ROS-free).
 
 A *region* is a square sample ``(cx, cy, side)`` in colour-image pixels: centre (cx, cy) in
 0-based pixel coordinates (pixel i spans [i - 0.5, i + 0.5]) and side length ``side``. Output pixel
@@ -19,12 +23,14 @@ Region = tuple[float, float, float]
 
 @dataclass
 class FeatureSample:
-    """Feature blocks of a batch of regions.
+    """
+    Feature blocks of a batch of regions.
 
     blocks: one tensor per block, finest stride first, each (S, C_b, H_b, W_b) float32 on the
     model's device, S = number of regions (same order). timings: milliseconds per stage (flow,
     hha, streams, fusion) for this call.
     """
+
     blocks: list[torch.Tensor]
     timings: dict[str, float] = field(default_factory=dict)
 

@@ -1,4 +1,8 @@
-"""``train_streams``: cross-modal distillation of the depth and motion streams (ROS-free).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+``train_streams``: cross-modal distillation of the depth and motion streams (ROS-free).
 
 Gupta, Hoffman & Malik, "Cross Modal Distillation for Supervision Transfer" (CVPR 2016): a
 network for a modality without labels (HHA) is trained so that its mid-level features reproduce
@@ -27,18 +31,18 @@ from __future__ import annotations
 import argparse
 import copy
 import math
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
 import torch
 
-from ..frame import Frame
 from .backbones import Backbone
-from .weights import (DISTILLED_FORMAT, DISTILLED_STREAMS, WeightsError, load_backbone,
-                      packaged_distilled_path, sha256_file, trunk_state_dict)
+from .weights import DISTILLED_FORMAT, DISTILLED_STREAMS, load_backbone, packaged_distilled_path, \
+    sha256_file, trunk_state_dict, WeightsError
+from ..frame import Frame
 
 # The 12 scenes of the generated set; the colour-weak ones appended after them stay unseen.
 TRAIN_ATTRIBUTES = ('translation', 'full_occlusion', 'partial_occlusion', 'fast_motion',
@@ -67,12 +71,12 @@ def _regions(box, width: int, height: int, rng: np.random.Generator, count: int)
 
 def _sequence_pairs(job) -> dict:
     """Pairs of one generated sequence; its own random stream (order-independent workers)."""
-    from ..eval.generator import ATTRIBUTES, generate_sequence
-    from ..params import load_params
     from .hha import HHAEncoder
     from .motion import MotionImage
     from .sampling import sample_patch
     from .streams import _crop_intrinsics
+    from ..eval.generator import ATTRIBUTES, generate_sequence
+    from ..params import load_params
 
     attribute, seq_seed, frames, size, crop, regions_per_frame, seed = job
     params = load_params()
@@ -103,7 +107,8 @@ def _sequence_pairs(job) -> dict:
 def make_pairs(attributes: Sequence[str], seeds: Sequence[int], frames: int, size, crop: int,
                regions_per_frame: int, seed: int, workers: int = 1,
                progress: bool = True) -> dict:
-    """Paired uint8 crops (N, crop, crop, 3): ``rgb``, ``hha``, ``motion``, ``motion_target``.
+    """
+    Paired uint8 crops (N, crop, crop, 3): ``rgb``, ``hha``, ``motion``, ``motion_target``.
 
     The result is the same for any number of ``workers`` (processes rendering sequences).
     """

@@ -1,4 +1,8 @@
-"""Per-position softmax fusion of the modality feature maps (paper eq. 1-2).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Per-position softmax fusion of the modality feature maps (paper eq. 1-2).
 
 No learned parameters: at every position i (and channel) the fused value is the
 softmax-weighted sum of the J modalities' values p_i^j.
@@ -11,7 +15,8 @@ import torch
 
 
 def fuse(maps: Sequence[torch.Tensor] | torch.Tensor) -> torch.Tensor:
-    """Fuse J same-shaped maps (a sequence, or a tensor stacked on dim 0) into one.
+    """
+    Fuse J same-shaped maps (a sequence, or a tensor stacked on dim 0) into one.
 
     Numerically stable for any magnitude (torch.softmax subtracts the max); J = 1 is the identity.
     """

@@ -1,4 +1,8 @@
-"""HHA depth encoding (Gupta et al., ECCV 2014; s-gupta/rcnn-depth ``saveHHA.m``).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+HHA depth encoding (Gupta et al., ECCV 2014; s-gupta/rcnn-depth ``saveHHA.m``).
 
 Three uint8 channels, in this order: horizontal disparity, height above the floor, angle between
 the surface normal and gravity. The affine maps are the reference's fixed ones (not per-image
@@ -33,9 +37,9 @@ Differences from the reference, all deliberate:
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 import time
-from dataclasses import dataclass
 from typing import Optional
 
 import cv2
@@ -64,9 +68,13 @@ MIN_GRAVITY_NORMALS = 200      # HHAEncoder keeps its previous gravity if a fram
 
 @dataclass(frozen=True)
 class GravityEstimate:
-    """direction: unit gravity vector (pointing down) in the camera frame. floor: the height
-    (metres, on the axis h = -P . direction) of the floor: the reference's y_min. normals: how
-    many surface normals the direction was estimated from (0: the initial direction)."""
+    """
+    direction: unit gravity vector (pointing down) in the camera frame.
+
+    floor: the height (metres, on the axis h = -P . direction) of the floor: the reference's y_min.
+    normals: how many surface normals the direction was estimated from (0: the initial direction).
+    """
+
     direction: np.ndarray
     floor: float
     normals: int = 0
@@ -106,7 +114,8 @@ def compute_normals(depth_m: np.ndarray, intrinsics: Intrinsics, radius: int) ->
 
 
 def _normal_planes(depth_m: np.ndarray, intrinsics: Intrinsics, radius: int):
-    """Normal components (nx, ny, nz) as float32 planes, NaN where undefined
+    """
+    Normal components (nx, ny, nz) as float32 planes, NaN where undefined
     (computeNormalsSquareSupport.m).
 
     Per pixel, the least-squares plane 1/Z = a X/Z + b Y/Z + c over the valid pixels of the
@@ -204,7 +213,8 @@ def gravity_prior(pitch_deg: float) -> np.ndarray:
 def estimate_gravity(depth_m: np.ndarray, intrinsics: Intrinsics, *,
                      work_width: Optional[int] = None, floor_percentile: float = 0.0,
                      initial=GRAVITY_Y0) -> GravityEstimate:
-    """Gravity direction and floor height of a full frame (getYDir.m, processDepthImage.m).
+    """
+    Gravity direction and floor height of a full frame (getYDir.m, processDepthImage.m).
 
     work_width: subsample the frame (nearest neighbour, integer step) to at most about this many
     columns first; None uses it as given. floor_percentile: percentile of h = -P . g taken as the
@@ -264,7 +274,8 @@ def encode_hha(depth_m: np.ndarray, intrinsics: Intrinsics, gravity: GravityEsti
 
 
 class HHAEncoder:
-    """HHA of search-region crops, with gravity and floor from the full frame.
+    """
+    HHA of search-region crops, with gravity and floor from the full frame.
 
     Gravity is re-estimated on the first frame after :meth:`reset` and then every
     ``features.hha_gravity_interval`` frames (0: first frame only); a frame with fewer than
@@ -315,7 +326,8 @@ class HHAEncoder:
 
     def encode(self, frame: Frame, depth_crop_m: np.ndarray,
                crop_intrinsics: Intrinsics) -> np.ndarray:
-        """HHA (n, n, 3) uint8 (disparity, height, angle) of a depth crop of ``frame``.
+        """
+        HHA (n, n, 3) uint8 (disparity, height, angle) of a depth crop of ``frame``.
 
         depth_crop_m: the search region resampled (nearest) to network input size; crop_intrinsics:
         ``frame.intrinsics.crop_resize(...)`` of that resampling.

@@ -1,4 +1,8 @@
-"""Motion image (Gkioxari & Malik, CVPR 2015; gkioxari/ActionTubes ``compute_OF/compute_flow.m``).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Motion image (Gkioxari & Malik, CVPR 2015; gkioxari/ActionTubes ``compute_OF/compute_flow.m``).
 
 Optical flow from the previous to the current colour crop of the same region, on grey images,
 encoded as three uint8 channels: x-flow, y-flow and magnitude, each 16 v + 128 clipped to
@@ -29,7 +33,8 @@ DIS_MIN_SIDE = 12              # OpenCV's DIS needs width or height >= 12 px
 
 
 def encode_flow(flow: np.ndarray) -> np.ndarray:
-    """(H, W, 2) flow in pixels -> (H, W, 3) uint8 motion image (compute_flow.m).
+    """
+    (H, W, 2) flow in pixels -> (H, W, 3) uint8 motion image (compute_flow.m).
 
     Channels: 16 u + 128, 16 v + 128, 16 sqrt(u^2 + v^2) + 128, clipped to [0, 255], rounded
     (MATLAB uint8). Non-finite flow counts as zero.

@@ -1,4 +1,8 @@
-"""Inference engines for a backbone's ``trunk`` / ``rest`` split (``features.engine``).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Inference engines for a backbone's ``trunk`` / ``rest`` split (``features.engine``).
 
 - ``torch``: the module itself, eager, channels-last (the exact reference path; CUDA uses it).
 - ``onnxruntime``: the BatchNorm-folded trunk and rest exported once to ONNX (in memory, at
@@ -91,7 +95,8 @@ def _export(module: nn.Module, example: torch.Tensor, n_outputs: int) -> bytes:
 
 
 def build_engine(net: Backbone, engine: str, device: torch.device, threads: int):
-    """Return an object with ``trunk``, ``rest`` and ``memory_format`` running ``net``.
+    """
+    Return an object with ``trunk``, ``rest`` and ``memory_format`` running ``net``.
 
     ``onnxruntime`` applies on CPU only; on CUDA the torch module is used whatever the setting.
     """

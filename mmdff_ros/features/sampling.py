@@ -1,4 +1,8 @@
-"""Square patch sampling in the region convention of :mod:`mmdff_ros.features.base`.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Square patch sampling in the region convention of :mod:`mmdff_ros.features.base`.
 
 Output pixel u of an n-pixel patch sees image coordinate ``cx + (u - (n - 1) / 2) * side / n``
 (same for rows with cy). One ``cv2.warpAffine`` does crop + resize in one pass with replicated
@@ -20,7 +24,8 @@ INTERPOLATIONS = {'linear': cv2.INTER_LINEAR, 'nearest': cv2.INTER_NEAREST}
 
 def sample_patch(image: np.ndarray, region, out_size: int,
                  interpolation: str = 'linear', outside: float | None = None) -> np.ndarray:
-    """Resample the square ``region = (cx, cy, side)`` of ``image`` to ``out_size`` x ``out_size``.
+    """
+    Resample the square ``region = (cx, cy, side)`` of ``image`` to ``out_size`` x ``out_size``.
 
     image: H x W or H x W x C (uint8 or float32). interpolation: 'linear' (colour) or 'nearest'
     (depth). outside: value for pixels beyond the image (None: replicate the border, as C-COT;

@@ -1,4 +1,8 @@
-"""The four CNN streams of MMDFF (paper Figure 1) and their fusion: the FeatureModel for C-COT.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The four CNN streams of MMDFF (paper Figure 1) and their fusion: the FeatureModel for C-COT.
 
 Streams, all on the same square search region of each sample (see ``features/base.py``):
 
@@ -35,12 +39,12 @@ from typing import Optional, Sequence
 import numpy as np
 import torch
 
-from ..frame import Frame, InputError, elapsed_ms
 from .base import FeatureSample, Region
 from .fusion import fuse
 from .runtime import build_engine
 from .sampling import sample_patch
 from .weights import DISTILLED_STREAMS, load_backbone, stream_backbones
+from ..frame import elapsed_ms, Frame, InputError
 
 MODALITIES = ('rgb', 'depth', 'correlated', 'motion')
 CROP_STREAMS = ('rgb', 'depth', 'motion')   # streams that start from an image crop (the trunk)
@@ -52,8 +56,10 @@ class FeatureConfigError(ValueError):
 
 
 def check_modalities(modalities: Sequence[str]) -> tuple[str, ...]:
-    """The enabled modalities in canonical order; rejects unknown names, duplicates and a
-    correlated stream without both of its inputs."""
+    """
+    The enabled modalities in canonical order; rejects unknown names, duplicates and a
+    correlated stream without both of its inputs.
+    """
     mods = list(modalities)
     unknown = [m for m in mods if m not in MODALITIES]
     if unknown or not mods or len(set(mods)) != len(mods):
@@ -81,7 +87,8 @@ def resolve_device(name: str) -> torch.device:
 
 
 class MMDFFFeatures:
-    """Multimodal deep features (FeatureModel protocol of ``features/base.py``).
+    """
+    Multimodal deep features (FeatureModel protocol of ``features/base.py``).
 
     ``hha_encoder`` / ``motion_image`` may be given (objects with the HHAEncoder.encode /
     MotionImage.compute interface), e.g. by tests; by default they are built from ``params``.

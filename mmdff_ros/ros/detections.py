@@ -1,4 +1,8 @@
-"""vision_msgs/Detection2DArray for the tracked target (the node's ``~/detections``).
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+vision_msgs/Detection2DArray for the tracked target (the node's ``~/detections``).
 
 One message per processed frame, with the colour image's header: one ``Detection2D`` while the
 target is reported, an empty ``detections`` list while it is absent (occluded or lost) or not
@@ -32,7 +36,8 @@ CLASS_ID = 'target'
 
 
 def hypothesis_score(ccot_score: float) -> float:
-    """C-COT score -> [0, 1]: the peak of the response clipped to [0, 1].
+    """
+    C-COT score -> [0, 1]: the peak of the response clipped to [0, 1].
 
     C-COT regresses the response to a Gaussian label that peaks at 1 at the target (paper
     eq. 7), so the peak is already on a confidence scale: 1 = the response matches the training
@@ -45,7 +50,8 @@ def hypothesis_score(ccot_score: float) -> float:
 
 
 class DetectionBuilder:
-    """Builds the Detection2DArray of each frame and keeps the track id.
+    """
+    Builds the Detection2DArray of each frame and keeps the track id.
 
     Call :meth:`new_target` at each initialisation (the id changes), :meth:`build` per frame.
     Ids are decimal strings counting from 1 within the node's lifetime.
@@ -67,7 +73,8 @@ class DetectionBuilder:
         return self.track_id
 
     def build(self, header, box, score: float, point=None) -> 'Detection2DArray':
-        """The message of one frame.
+        """
+        The message of one frame.
 
         ``header``: the colour image's std_msgs/Header. ``box``: (x, y, w, h) pixels, or None
         when the target is absent (empty array). ``score``: the C-COT score. ``point``: the 3-D

@@ -1,3 +1,6 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
 """A small stand-in for diagnostic_updater (not a wheel): status messages, rates, problems."""
 from __future__ import annotations
 
@@ -6,9 +9,8 @@ import time
 from typing import Any, Callable, Mapping, Optional, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-import numpy as np
-
 from mmdff_ros.frame import IDLE, TRACKING
+import numpy as np
 
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
@@ -61,7 +63,8 @@ class RateMeter:
 
 
 class ProblemLog:
-    """Counts bad-input problems per (topic, kind) and logs each kind at most once per period.
+    """
+    Counts bad-input problems per (topic, kind) and logs each kind at most once per period.
 
     One line per kind and period keeps a 30 Hz stream of bad frames from flooding the log while
     still naming the topic and the problem; the counts go to /diagnostics.
@@ -143,7 +146,8 @@ class NodeStats:
 
 def summary_status(name: str, state: str, values: Mapping[str, Any],
                    problems: Mapping[str, int], hardware_id: str = '') -> DiagnosticStatus:
-    """Build the node's periodic /diagnostics status.
+    """
+    Build the node's periodic /diagnostics status.
 
     ``values`` (NodeStats.period() and more) with the state and the problem counts, at a level
     that says whether anything is wrong.
@@ -163,7 +167,8 @@ def summary_status(name: str, state: str, values: Mapping[str, Any],
 
 def frame_status(name: str, result, target_depth: Optional[float], latency_ms: float,
                  node_timings: Mapping[str, float], hardware_id: str = '') -> DiagnosticStatus:
-    """Build the ~/status of one processed frame (a TrackResult and the node's timings).
+    """
+    Build the ~/status of one processed frame (a TrackResult and the node's timings).
 
     The level is WARN while the target is occluded or lost.
     """

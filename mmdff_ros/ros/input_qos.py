@@ -1,4 +1,8 @@
-"""The input subscriptions and their reliability: ``input_qos`` auto | reliable | best_effort.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The input subscriptions and their reliability: ``input_qos`` auto | reliable | best_effort.
 
 ``auto`` follows the publishers, as ``ros2 bag record`` does: an input is subscribed once its
 topic has publishers, RELIABLE when every one of them offers RELIABLE, else BEST_EFFORT (a
@@ -36,7 +40,8 @@ def input_profile(reliability: ReliabilityPolicy) -> QoSProfile:
 
 def auto_reliability(offered: Sequence[ReliabilityPolicy]
                      ) -> Optional[tuple[ReliabilityPolicy, str]]:
-    """Choose the reliability auto subscribes with for publishers offering ``offered``.
+    """
+    Choose the reliability auto subscribes with for publishers offering ``offered``.
 
     Returns (reliability, why), None while there is no publisher. Anything but RELIABLE counts
     as best effort (a best-effort reader matches every writer).
@@ -52,7 +57,8 @@ def auto_reliability(offered: Sequence[ReliabilityPolicy]
 
 
 class InputSubscription:
-    """One input topic's subscription, with the reliability ``input_qos`` gives it.
+    """
+    One input topic's subscription, with the reliability ``input_qos`` gives it.
 
     ``events(hint)`` builds a subscription's event callbacks; ``hint()`` says what to do about
     an incompatible publisher under the current reliability. ``log`` gets one line each time

@@ -1,4 +1,8 @@
-"""The node's inputs: stamps, lazy decoding of the pair the worker takes, and the Frame.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The node's inputs: stamps, lazy decoding of the pair the worker takes, and the Frame.
 
 Callbacks keep each message with its stamp and feed the synchronizer; only the pair the worker
 takes is decoded (:func:`pair_to_frame`), so pairs dropped while the tracker is busy cost no
@@ -11,15 +15,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Optional
 
+from mmdff_ros.compressed import compressed_depth_to_metres, compressed_to_rgb
+from mmdff_ros.frame import Frame, InputError, Intrinsics
+from mmdff_ros.ros.image_conversion import camera_info_to_intrinsics, color_to_rgb, \
+    depth_to_metres, ImageConversionError
+from mmdff_ros.ros.topics import COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, PAIR
 import numpy as np
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import QoSPolicyKind
-
-from mmdff_ros.compressed import compressed_depth_to_metres, compressed_to_rgb
-from mmdff_ros.frame import Frame, InputError, Intrinsics
-from mmdff_ros.ros.image_conversion import (camera_info_to_intrinsics, color_to_rgb,
-                                            depth_to_metres, ImageConversionError)
-from mmdff_ros.ros.topics import COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, PAIR
 
 # report(topic, kind, detail, action): ProblemLog.report's signature
 Report = Callable[[str, str, str, str], Any]
@@ -40,7 +43,8 @@ def decode_color(msg) -> np.ndarray:
 
 
 def decode_depth(msg) -> np.ndarray:
-    """Decode a depth Image or compressedDepth CompressedImage to H x W float32 metres.
+    """
+    Decode a depth Image or compressedDepth CompressedImage to H x W float32 metres.
 
     NaN marks invalid pixels; at least one pixel must be valid.
     """
@@ -52,7 +56,8 @@ def decode_depth(msg) -> np.ndarray:
 
 def input_events(topic: str, count_lost: Callable[[str, int], Any], report: Report,
                  hint: Callable[[], str]) -> SubscriptionEventCallbacks:
-    """Event callbacks of an input subscription: count lost messages, report QoS mismatches.
+    """
+    Event callbacks of an input subscription: count lost messages, report QoS mismatches.
 
     ``hint()``: what to do about an incompatible publisher (``InputSubscription.hint``).
     """
@@ -91,7 +96,8 @@ class Pair:
 
 def pair_to_frame(pair: Pair, camera: Optional[CameraModel], report: Report,
                   topics: tuple[str, str] = (COLOR_TOPIC, DEPTH_TOPIC)) -> Optional[Frame]:
-    """Decode and check a pair; None (reported) when it is unusable.
+    """
+    Decode and check a pair; None (reported) when it is unusable.
 
     ``topics``: the colour and depth topics as problem reports name them.
     """

@@ -1,4 +1,8 @@
-"""The ``tracker`` node: synchronized RGB-D in, MMDFF tracking results out.
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+The ``tracker`` node: synchronized RGB-D in, MMDFF tracking results out.
 
 Topics (relative, remap per driver; see the README):
   in   color/image_raw (rgb8 | bgr8 | rgba8 | bgra8 | mono8), depth/image_raw (16UC1 mm or 32FC1 m,
@@ -30,6 +34,21 @@ from typing import Any, Callable, Optional
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, Point32, PointStamped, PolygonStamped
+from mmdff_ros.controller import Step, TrackingController
+from mmdff_ros.params import applies, check_ranges, load_params, ParamError, \
+    parameter_descriptions, Params
+from mmdff_ros.ros import detections
+from mmdff_ros.ros.diagnostics import frame_status, make_array, NodeStats, ProblemLog, \
+    summary_status
+from mmdff_ros.ros.image_conversion import ImageConversionError, numpy_to_image
+from mmdff_ros.ros.input_qos import CHECK_PERIOD, InputSubscription, MODES
+from mmdff_ros.ros.inputs import CameraModel, input_events, Pair, pair_to_frame, stamp_ns
+from mmdff_ros.ros.topics import BBOX_TOPIC, COLOR_SUFFIX, COLOR_TOPIC, DEBUG_TOPIC, \
+    DEPTH_SUFFIX, DEPTH_TOPIC, DETECTIONS_TOPIC, DIAGNOSTICS_TOPIC, INFO_TOPIC, RESET_SERVICE, \
+    ROI_TOPIC, STATUS_TOPIC, TARGET_TOPIC
+from mmdff_ros.ros.worker import describe_exception, NewestWorker
+from mmdff_ros.sync import ApproximateTimeSync
+from mmdff_ros.viz import render_debug
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -41,23 +60,6 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image, RegionOfInterest
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
-
-from mmdff_ros.controller import Step, TrackingController
-from mmdff_ros.params import (applies, check_ranges, load_params, parameter_descriptions,
-                              ParamError, Params)
-from mmdff_ros.ros import detections
-from mmdff_ros.ros.diagnostics import (frame_status, make_array, NodeStats, ProblemLog,
-                                       summary_status)
-from mmdff_ros.ros.image_conversion import ImageConversionError, numpy_to_image
-from mmdff_ros.ros.input_qos import CHECK_PERIOD, InputSubscription, MODES
-from mmdff_ros.ros.inputs import CameraModel, input_events, Pair, pair_to_frame, stamp_ns
-from mmdff_ros.ros.topics import (BBOX_TOPIC, COLOR_SUFFIX, COLOR_TOPIC, DEBUG_TOPIC,
-                                  DEPTH_SUFFIX, DEPTH_TOPIC, DETECTIONS_TOPIC, DIAGNOSTICS_TOPIC,
-                                  INFO_TOPIC, RESET_SERVICE, ROI_TOPIC, STATUS_TOPIC,
-                                  TARGET_TOPIC)
-from mmdff_ros.ros.worker import describe_exception, NewestWorker
-from mmdff_ros.sync import ApproximateTimeSync
-from mmdff_ros.viz import render_debug
 
 OUTPUT_QOS = QoSProfile(depth=10)  # reliable: results must not be lost
 # image_transport parameter value -> (message type, suffix of the base topic name)
@@ -110,7 +112,8 @@ def _check_node_params(p: Params) -> None:
 
 
 def _report_unknown_overrides(node: Node, problems: ProblemLog, inputs: list[str]) -> None:
-    """Report overrides of undeclared names: rclpy ignores them silently, hiding a typo.
+    """
+    Report overrides of undeclared names: rclpy ignores them silently, hiding a typo.
 
     Run once every interface exists. ``inputs``: the qos_overrides names of the inputs, which
     rclpy declares with the subscriptions, under input_qos auto only once publishers appear
@@ -276,7 +279,8 @@ class TrackerNode(Node):
 
     # ------------------------------------------------------------------ parameters
     def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
-        """Validate run-time changes; apply the node's own now, the tracker's at the next frame.
+        """
+        Validate run-time changes; apply the node's own now, the tracker's at the next frame.
 
         rclpy itself refuses read-only parameters and wrong types before this is called.
         """
