@@ -120,7 +120,10 @@
       tile_spacing: 0.5          # tile centre spacing, fraction of the search-region side
       tiles_per_frame: 2         # tiles evaluated per frame besides the last and the predicted position
       motion_prediction_frames: 30  # the search centre follows the target's last velocity for at most this many frames (0 = stay)
-      velocity_smoothing: 0.2    # weight of the newest displacement in the velocity average (confident frames only)
+      velocity_smoothing: 0.2    # weight of the newest velocity (px/s from the stamps) in its running average (trained frames only)
+      predict_every_frame: true  # search at the constant-velocity prediction of the centre on every frame (fast motion at 15-20 fps), not only while re-detecting
+      speed_search_gain: 0.5     # the prediction's uncertainty: this x the predicted displacement (px); beyond a quarter of the search region it adds samples along the motion ...
+      speed_search_max: 2        # ... at tile_spacing, at most this many (0 = the predicted centre alone)
 
     # Depth-aided scale (s proportional to 1/z, beyond the paper; DS-KCF getScaleFactorStruct, continuous variant)
     depth_scale:
@@ -133,6 +136,7 @@
     # CSR-DCF-RGBD++ / OTR depth masks): the connected region at the target depth around the
     # predicted box, bounded by depth jumps, the floor plane and the image border.
     segmentation:
+      enabled: true              # report the depth segment's extent blended with the filter box (free aspect ratio; false: the filter's uniform-scale box, exactly as without segmentation)
       roi_margin: 0.5            # the region searched: the predicted box grown by this fraction of its size on each side
       work_pixels: 25000         # the region is subsampled (nearest, integer step) to about this many cells (cost: ~3 ms at 640x480 for a person)
       band_std: 4.0              # depth band around the model depth: +- max(this x model std, band_min)

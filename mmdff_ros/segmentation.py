@@ -31,7 +31,7 @@ from typing import Optional
 import cv2
 import numpy as np
 
-from .features.hha import _ray_dot, estimate_gravity, gravity_prior
+from .features.hha import GravityEstimate, _ray_dot, estimate_gravity, gravity_prior
 from .frame import InputError, Intrinsics
 
 Box = tuple[float, float, float, float]
@@ -53,20 +53,22 @@ class FloorPlane:
     support: float
 
 
-def estimate_floor(depth_m: np.ndarray, intrinsics: Intrinsics,
-                   params=None) -> Optional[FloorPlane]:
+def estimate_floor(depth_m: np.ndarray, intrinsics: Intrinsics, params=None,
+                   gravity: Optional[GravityEstimate] = None) -> Optional[FloorPlane]:
     """Floor plane of a full frame, None when too little of the view lies on one.
 
-    Gravity comes from HHA's estimate (getYDir.m, with ``features.hha_*`` settings); the floor
+    Gravity comes from HHA's estimate (getYDir.m, with ``features.hha_*`` settings): ``gravity``
+    when the caller has this frame's (the HHA encoder's), else estimated here. The floor
     height is then refined to the mode of the low heights (the percentile HHA uses sits a few
     noise sigmas below a far, noisy floor), and its support counted within
     ``segmentation.floor_margin``.
     """
     params = _params_or_default(params)
     f, s = params.features, params.segmentation
-    est = estimate_gravity(depth_m, intrinsics, work_width=int(f.hha_gravity_width),
-                           floor_percentile=float(f.hha_floor_percentile),
-                           initial=gravity_prior(float(f.hha_gravity_prior_pitch)))
+    est = gravity if gravity is not None else estimate_gravity(
+        depth_m, intrinsics, work_width=int(f.hha_gravity_width),
+        floor_percentile=float(f.hha_floor_percentile),
+        initial=gravity_prior(float(f.hha_gravity_prior_pitch)))
     step = max(1, math.ceil(depth_m.shape[1] / int(f.hha_gravity_width)))
     z = depth_m[::step, ::step]
     K = intrinsics.crop_resize(0.0, 0.0, 1.0 / step)

@@ -16,10 +16,11 @@ import numpy as np
 
 from .ccot.ccot import CCOT, Detection
 from .features.base import FeatureModel
-from .frame import (IDLE, TRACKING, Frame, InputError, TrackResult, clip_box, elapsed_ms,
-                    validate_box)
+from .frame import (IDLE, TRACKING, Frame, InputError, TrackResult, box_center,
+                    box_from_center, clip_box, elapsed_ms, validate_box)
 from .occlusion import Decision, OcclusionHandler
 from .params import Params, params_or_default
+from .segmentation import DepthSegmenter, FloorPlane, estimate_floor
 
 
 class TrackerError(RuntimeError):
@@ -46,9 +47,15 @@ class MMDFFTracker:
         self.params = params_or_default(params)
         self._features = feature_model
         self.occlusion = OcclusionHandler(self.params)
+        self.segmenter = (DepthSegmenter(self.params) if self.params.segmentation.enabled
+                          else None)
+        self.floor_interval = int(self.params.features.hha_gravity_interval)
         self.debug = False
         self.ccot: Optional[CCOT] = None
         self._prev: Optional[Frame] = None
+        self._shape: Optional[_BoxShape] = None
+        self._floor: Optional[FloorPlane] = None
+        self._frames_since_floor = 0
 
     @property
     def features(self) -> FeatureModel:
@@ -65,6 +72,8 @@ class MMDFFTracker:
         """Forget the target; the next call must be initialize()."""
         self.ccot = None
         self._prev = None
+        self._shape = None
+        self._floor = None
         self.occlusion.reset()
 
     def initialize(self, frame: Frame, box) -> TrackResult:
@@ -76,6 +85,11 @@ class MMDFFTracker:
         timings = ccot.initialize(frame, box)
         assessment = self.occlusion.initialize(frame, box, ccot.scale)
         self.ccot, self._prev = ccot, frame
+        if self.segmenter is not None:
+            t1 = time.perf_counter()
+            self._shape = _BoxShape.of(box, ccot)
+            self._update_floor(frame, force=True)
+            timings['segmentation'] = elapsed_ms(t1)
         timings['total'] = elapsed_ms(t0)
         found = assessment.target_found and math.isfinite(assessment.target_depth)
         return TrackResult(box=box, score=1.0, state=TRACKING,
@@ -91,9 +105,10 @@ class MMDFFTracker:
                                      plan.peaks)
         chosen, decision = self.occlusion.judge(frame, detection)
         timings = self._update(frame, chosen, decision)
+        box = self._report(frame, decision, timings)
         self._prev = frame
         timings['total'] = elapsed_ms(t0)
-        return self._result(frame, chosen, decision, timings)
+        return self._result(box, chosen, decision, timings)
 
     def _check_frame(self, frame: Frame) -> None:
         if self.ccot is None:
@@ -113,10 +128,49 @@ class MMDFFTracker:
                 timings[key] = timings.get(key, 0.0) + ms
         return timings
 
-    def _result(self, frame: Frame, chosen: Detection, decision: Decision,
+    def _report(self, frame: Frame, decision: Decision,
+                timings: dict[str, float]) -> Optional[tuple[float, float, float, float]]:
+        """The reported box (None: target absent), the part inside the image.
+
+        The tracker's box: the detection when committed, else the held position. With the
+        segmentation, the box of the last report carried along by C-COT (position and scale),
+        then blended with the target's depth segment when the target is tracked and its depth
+        found (``segmentation.*``; the blend falls back to the carried box).
+        """
+        if self.segmenter is None:
+            if not decision.report_box:
+                return None
+            return clip_box(self.ccot.box, frame.width, frame.height)
+        t0 = time.perf_counter()
+        self._update_floor(frame)
+        box = self._shape.carried(self.ccot)
+        model = self.occlusion.depth_model
+        if (decision.report_box and decision.state == TRACKING
+                and decision.target_depth is not None and model.has_depth):
+            segment = self.segmenter.segment(frame.depth, frame.intrinsics, box, model.depth,
+                                             model.std, self._floor)
+            box = self.segmenter.blend(box, segment)
+            self._shape = _BoxShape.of(box, self.ccot)
+        timings['segmentation'] = elapsed_ms(t0)
+        return clip_box(box, frame.width, frame.height) if decision.report_box else None
+
+    def _update_floor(self, frame: Frame, force: bool = False) -> None:
+        """The floor plane, on the first frame and every features.hha_gravity_interval frames.
+
+        Gravity is the HHA encoder's estimate of this frame when the feature model has one
+        (it was just computed for the depth stream), else estimated here.
+        """
+        self._frames_since_floor += 1
+        due = self.floor_interval > 0 and self._frames_since_floor >= self.floor_interval
+        if not (force or due):
+            return
+        hha = getattr(self.features, 'hha', None)
+        gravity = getattr(hha, 'gravity', None)
+        self._floor = estimate_floor(frame.depth, frame.intrinsics, self.params, gravity)
+        self._frames_since_floor = 0
+
+    def _result(self, box, chosen: Detection, decision: Decision,
                 timings: dict[str, float]) -> TrackResult:
-        # the tracker's box: the detection when committed, else the held position
-        box = clip_box(self.ccot.box, frame.width, frame.height) if decision.report_box else None
         debug = None
         if self.debug:
             debug = {'response': chosen.response}
@@ -124,3 +178,21 @@ class MMDFFTracker:
                 debug['features'] = feature_panel(chosen.sample_blocks[-1])
         return TrackResult(box=box, score=chosen.score, state=decision.state,
                            target_depth=decision.target_depth, timings=timings, debug=debug)
+
+
+class _BoxShape:
+    """The reported box relative to C-COT's: its centre offset and size in units of C-COT's
+    scale, so that it moves and scales with the filter between segmentations (free aspect)."""
+
+    def __init__(self, offset: tuple[float, float], size: tuple[float, float]):
+        self.offset, self.size = offset, size
+
+    @classmethod
+    def of(cls, box, ccot: CCOT) -> '_BoxShape':
+        (bx, by), (px, py), s = box_center(box), ccot.pos, ccot.scale
+        return cls(((bx - px) / s, (by - py) / s), (box[2] / s, box[3] / s))
+
+    def carried(self, ccot: CCOT) -> tuple[float, float, float, float]:
+        (px, py), s = ccot.pos, ccot.scale
+        return box_from_center((px + self.offset[0] * s, py + self.offset[1] * s),
+                               (self.size[0] * s, self.size[1] * s))

@@ -8,7 +8,7 @@ import pytest
 
 from mmdff_ros.ccot.ccot import Detection
 from mmdff_ros.frame import LOST, OCCLUDED, TRACKING, Frame, InputError, Intrinsics, box_center
-from mmdff_ros.occlusion import (DepthAssessment, DepthScale, OcclusionHandler,
+from mmdff_ros.occlusion import (Decision, DepthAssessment, DepthScale, OcclusionHandler,
                                  OcclusionStateMachine, ReDetector, TargetDepthModel,
                                  depth_noise_std, depth_scale_factor, segment_depth)
 from mmdff_ros.params import load_params
@@ -439,6 +439,45 @@ def test_redetection_tiles_cover_the_enlarged_area_in_turn(params):
     assert set(tiles) <= seen
     step(h, frame_of(scene(), 1.0), BOX, 0.6)       # back: the normal search again
     assert h.plan(frame_of(scene(), 1.1), ccot).centers is None
+
+
+@pytest.mark.parametrize('fps', [15.0, 20.0, 30.0])
+def test_search_centre_is_predicted_every_frame_in_px_per_second(params, fps):
+    """A target moving at a steady 600 px/s: the velocity is measured in px/s whatever the
+    frame rate, the search centre of the next frame is its constant-velocity prediction, and
+    extra samples along the motion appear once the predicted displacement is large against the
+    search region (at most speed_search_max)."""
+    r = ReDetector(params)
+    r.reset(0.0)
+    tracked = Decision(state=TRACKING, report_box=True, commit=True, update_model=True,
+                       redetect=False, search_factor=1.0, reference_score=1.0, reason='')
+    speed, pos, size = 600.0, (20.0, 100.0), (40.0, 40.0)
+    for i in range(1, 40):
+        r.begin(i / fps, pos)
+        new = (20.0 + speed * i / fps, 100.0)
+        r.observe(tracked, new, i / fps)
+        pos = new
+    assert r.velocity[0] == pytest.approx(speed, rel=1e-3) and r.velocity[1] == 0.0
+    r.begin(40 / fps, pos)
+    centers = r.centers(10**5, 480, size)
+    assert centers[0] == pytest.approx((pos[0] + speed / fps, pos[1]))
+    side = math.sqrt(size[0] * size[1]) * params.ccot.search_area_scale
+    extra = min(int(2 * params.redetection.speed_search_gain * speed / fps
+                    / (params.redetection.tile_spacing * side)),
+                params.redetection.speed_search_max)
+    assert len(centers) == 1 + extra
+    if extra:
+        assert centers[1][0] > centers[0][0] and centers[1][1] == centers[0][1]   # ahead first
+    fast = ReDetector(params.with_overrides({'redetection.speed_search_gain': 100.0}))
+    fast.reset(0.0)
+    fast.velocity, fast.center_stamp = (speed, 0.0), 0.0
+    fast.begin(1 / fps, (300.0, 100.0))
+    assert len(fast.centers(640, 480, size)) == 1 + params.redetection.speed_search_max
+    still = ReDetector(params.with_overrides({'redetection.predict_every_frame': False}))
+    still.reset(0.0)
+    still.velocity = (speed, 0.0)
+    still.begin(1 / fps, pos)
+    assert still.centers(640, 480, size) is None
 
 
 # ----------------------------------------------------------------------- handler

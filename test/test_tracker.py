@@ -128,16 +128,20 @@ def test_redetection_search_follows_the_last_motion(translation):
     tracker = fake_tracker(**{'redetection.motion_prediction_frames': 3})
     first, results = run(tracker, translation)
     redetector = tracker.occlusion.redetector
-    vx, vy = redetector.velocity
+    vx, vy = redetector.velocity   # px/s
     gt = translation.boxes[-11:]
-    recent_v = (gt[-1][0] + gt[-1][2] / 2 - gt[0][0] - gt[0][2] / 2) / 10  # GT centre px/frame
-    assert abs(recent_v) > 0.5 and vx * recent_v > 0 and abs(recent_v) / 3 < abs(vx) < 3 * abs(recent_v)
+    dt = translation.frames[1].stamp - translation.frames[0].stamp
+    recent_v = (gt[-1][0] + gt[-1][2] / 2 - gt[0][0] - gt[0][2] / 2) / (10 * dt)  # GT px/s
+    assert abs(recent_v) * dt > 0.5 and vx * recent_v > 0
+    assert abs(recent_v) / 3 < abs(vx) < 3 * abs(recent_v)
     redetector.search_factor, redetector.hidden_frames = 2.0, 10
     x, y = tracker.ccot.pos
-    plan = tracker.occlusion.plan(translation.frames[-1], tracker.ccot)
+    last = translation.frames[-1]
+    later = Frame(last.color, last.depth, last.intrinsics, last.stamp + 10 * dt)
+    plan = tracker.occlusion.plan(later, tracker.ccot)
     centers = plan.centers
-    w, h = translation.frames[-1].width, translation.frames[-1].height
-    predicted = (min(max(x + 3 * vx, 0), w - 1), min(max(y + 3 * vy, 0), h - 1))
+    w, h = last.width, last.height
+    predicted = (min(max(x + 3 * dt * vx, 0), w - 1), min(max(y + 3 * dt * vy, 0), h - 1))
     assert centers[0] == (x, y) and centers[1] == pytest.approx(predicted)  # capped at 3 frames
     assert len(centers) == 2 + tracker.params.redetection.tiles_per_frame
 

@@ -66,11 +66,12 @@ class OcclusionHandler:
         return self._seed(frame.depth, box, scale)
 
     def plan(self, frame: Frame, ccot: CCOT) -> SearchPlan:
-        """The search for this frame: depth-predicted scales, enlarged area while hidden."""
+        """The search for this frame: depth-predicted scales, the centre predicted by constant
+        velocity, the enlarged area while hidden."""
         self.redetector.begin(frame.stamp, ccot.pos)
         factors = self.depth_scale.search_factors(ccot.scale)
         centers = self.redetector.centers(frame.width, frame.height, ccot.target_size)
-        if centers is not None:   # one scale per tile: the middle one
+        if self.redetector.search_factor > 1.0:   # one scale per tile: the middle one
             factors = [factors[len(factors) // 2]] if factors else [1.0]
         return SearchPlan(scale_factors=factors, centers=centers, peaks=self.peaks)
 
