@@ -100,8 +100,9 @@ class Segment:
       full-frame pixel (x, y) of cell (0, 0)); None when there was no segment.
     box: the mask's extent (full-frame (x, y, w, h)), extended down to the floor contact when
       the region stands on the floor; None with mask None.
-    depth: median depth of the mask (m). depth_agreement: exp(-d^2 / 2 s^2) of its distance d to
-      the model depth, s = max(model std, segmentation.min_std). width_agreement /
+    depth: median depth of the mask (m). depth_agreement: exp(-d^2 / 2 s^2) of the distance d of
+      the model depth to the mask's 10th-90th percentile depth range (0 inside it),
+      s = max(model std, segmentation.min_std). width_agreement /
       height_agreement: 1-D IoU of the box's x / y interval with the reference box's.
     confidence: depth_agreement x sqrt(width_agreement x height_agreement).
     plausible: confidence >= segmentation.min_confidence and the mask has enough pixels.
@@ -260,9 +261,16 @@ class DepthSegmenter:
             sy1 = self._floor_contact(z, mask, rows[-1], x0, y0, step, intrinsics, floor, sy1, H)
         seg_box = (float(sx0), float(sy0), float(sx1 - sx0), float(sy1 - sy0))
         measured = mask & ~holes
-        d = float(np.median(z[measured])) if measured.any() else float('nan')
+        nan = float('nan')
+        lo, d, hi = (np.percentile(z[measured], (10, 50, 90)) if measured.any()
+                     else (nan, nan, nan))
+        # The depth model is the nearest part of the target (a person's head and shoulders
+        # under a high camera, 0.5 m nearer than the median of the whole body): the distance
+        # is to the mask's central depth range (10th-90th percentile), 0 inside it.
+        gap = max(lo - target_depth, target_depth - hi, 0.0)
         s = max(std, self.min_std)
-        a_d = math.exp(-0.5 * ((d - target_depth) / s) ** 2) if math.isfinite(d) else 0.0
+        a_d = math.exp(-0.5 * (gap / s) ** 2) if math.isfinite(d) else 0.0
+        d = float(d)
         rx, ry, rw, rh = (float(v) for v in (reference if reference is not None else box))
         a_w = _interval_iou(sx0, sx1, rx, rx + rw)
         a_h = _interval_iou(sy0, sy1, ry, ry + rh)

@@ -182,17 +182,30 @@ class MMDFFTracker:
 
 class _BoxShape:
     """The reported box relative to C-COT's: its centre offset and size in units of C-COT's
-    scale, so that it moves and scales with the filter between segmentations (free aspect)."""
+    scale, so that it moves and scales with the filter between segmentations (free aspect).
 
-    def __init__(self, offset: tuple[float, float], size: tuple[float, float]):
-        self.offset, self.size = offset, size
+    A side on the image border stays there: the target is cut by the border (a person entering
+    at the bottom edge), its visible extent reaches the border whatever the filter's scale does;
+    only the segment moves that side off the border.
+    """
+
+    def __init__(self, offset, size, border: tuple[bool, bool, bool, bool], image_size):
+        self.offset, self.size, self.border, self.image_size = offset, size, border, image_size
 
     @classmethod
     def of(cls, box, ccot: CCOT) -> '_BoxShape':
         (bx, by), (px, py), s = box_center(box), ccot.pos, ccot.scale
-        return cls(((bx - px) / s, (by - py) / s), (box[2] / s, box[3] / s))
+        height, width = ccot.image_size
+        x, y, w, h = box
+        border = (x <= 0.5, y <= 0.5, x + w >= width - 0.5, y + h >= height - 0.5)
+        return cls(((bx - px) / s, (by - py) / s), (w / s, h / s), border, (width, height))
 
     def carried(self, ccot: CCOT) -> tuple[float, float, float, float]:
         (px, py), s = ccot.pos, ccot.scale
-        return box_from_center((px + self.offset[0] * s, py + self.offset[1] * s),
-                               (self.size[0] * s, self.size[1] * s))
+        x, y, w, h = box_from_center((px + self.offset[0] * s, py + self.offset[1] * s),
+                                     (self.size[0] * s, self.size[1] * s))
+        left, top, right, bottom = self.border
+        width, height = self.image_size
+        x0, y0 = (0.0 if left else x), (0.0 if top else y)
+        x1, y1 = (float(width) if right else x + w), (float(height) if bottom else y + h)
+        return x0, y0, x1 - x0, y1 - y0

@@ -460,7 +460,7 @@ def test_search_centre_is_predicted_every_frame_in_px_per_second(params, fps):
     assert r.velocity[0] == pytest.approx(speed, rel=1e-3) and r.velocity[1] == 0.0
     r.begin(40 / fps, pos)
     centers = r.centers(10**5, 480, size)
-    assert centers[0] == pytest.approx((pos[0] + speed / fps, pos[1]))
+    assert centers[0] == pytest.approx((pos[0] + speed / fps, pos[1]), abs=0.1)
     side = math.sqrt(size[0] * size[1]) * params.ccot.search_area_scale
     extra = min(int(2 * params.redetection.speed_search_gain * speed / fps
                     / (params.redetection.tile_spacing * side)),

@@ -206,3 +206,48 @@ def test_response_peaks_are_ranked_by_depth(peaks):
     assert result.box is not None and iou(result.box, on) > 0.7, result
     if peaks > 1:
         assert result.target_depth == pytest.approx(2.0, abs=0.05)
+
+
+# ----------------------------------------------------------------------- depth segmentation
+
+def test_segmentation_off_reports_the_filter_box_and_never_moves_the_filter(translation):
+    """Frame by frame, side by side: with segmentation.enabled false the reported box is C-COT's
+    (clipped), as without the segmentation; switched on, it changes only the reported box:
+    C-COT's position, scale, score and the state are the same on every frame."""
+    off = fake_tracker(**{'segmentation.enabled': False})
+    on = fake_tracker()
+    for t in (off, on):
+        t.initialize(translation.frames[0], translation.boxes[0])
+    differs = 0
+    for frame in translation.frames[1:]:
+        a, b = off.track(frame), on.track(frame)
+        assert a.box == clip_box(off.ccot.box, frame.width, frame.height)
+        assert 'segmentation' not in a.timings and 'segmentation' in b.timings
+        assert on.ccot.pos == off.ccot.pos and on.ccot.scale == off.ccot.scale
+        assert (a.score, a.state, a.target_depth) == (b.score, b.state, b.target_depth)
+        differs += a.box != b.box
+    assert differs > 0   # the segmentation did act on the reported box
+
+
+@pytest.fixture(scope='module')
+def turning():
+    return generate_sequence('person_turning', n_frames=40, seed=0, size=SIZE)
+
+
+def test_depth_segmented_box_follows_a_turning_person(turning):
+    """A person turning and walking under the high camera: the box's aspect ratio changes by
+    far more than a uniform-scale box can follow. With the segmentation the reported box
+    follows it (mean IoU over the aspect-changing frames); the filter's box alone does not."""
+    gt = turning.boxes
+    ar0 = gt[0][2] / gt[0][3]
+    changing = [i for i, g in enumerate(gt[1:], 1)
+                if g is not None and max(g[2] / g[3] / ar0, ar0 * g[3] / g[2]) > 1.3]
+    assert len(changing) >= 5, 'the scene must change the aspect ratio'
+
+    def aspect_iou(tracker):
+        _, results = run(tracker, turning)
+        return np.mean([iou(results[i - 1].box, gt[i]) if results[i - 1].box is not None
+                        else 0.0 for i in changing])
+    uniform = aspect_iou(fake_tracker(**{'segmentation.enabled': False}))
+    segmented = aspect_iou(fake_tracker())
+    assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: 0.78, 0.54
