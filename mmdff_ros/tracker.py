@@ -147,8 +147,14 @@ class MMDFFTracker:
         model = self.occlusion.depth_model
         if (decision.report_box and decision.state == TRACKING
                 and decision.target_depth is not None and model.has_depth):
-            segment = self.segmenter.segment(frame.depth, frame.intrinsics, box, model.depth,
-                                             model.std, self._floor)
+            # Around the carried box, else (the filter jumped back onto the target, or the
+            # segment is lost) around C-COT's own position with the carried size, which is also
+            # the fallback: the reported box never stays away from the filter without a segment.
+            for box in (box, self._shape.carried(self.ccot, offset=False)):
+                segment = self.segmenter.segment(frame.depth, frame.intrinsics, box,
+                                                 model.depth, model.std, self._floor)
+                if segment.plausible:
+                    break
             box = self.segmenter.blend(box, segment)
             self._shape = _BoxShape.of(box, self.ccot)
         timings['segmentation'] = elapsed_ms(t0)
@@ -200,9 +206,11 @@ class _BoxShape:
         border = (x <= 0.5, y <= 0.5, x + w >= width - 0.5, y + h >= height - 0.5)
         return cls(((bx - px) / s, (by - py) / s), (w / s, h / s), border, (width, height))
 
-    def carried(self, ccot: CCOT) -> tuple[float, float, float, float]:
+    def carried(self, ccot: CCOT, offset: bool = True) -> tuple[float, float, float, float]:
+        """The box at C-COT's position and scale (``offset`` False: centred on C-COT's)."""
         (px, py), s = ccot.pos, ccot.scale
-        x, y, w, h = box_from_center((px + self.offset[0] * s, py + self.offset[1] * s),
+        dx, dy = self.offset if offset else (0.0, 0.0)
+        x, y, w, h = box_from_center((px + dx * s, py + dy * s),
                                      (self.size[0] * s, self.size[1] * s))
         left, top, right, bottom = self.border
         width, height = self.image_size

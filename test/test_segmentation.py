@@ -29,7 +29,8 @@ def render(people, seed=0):
     _, depth, ids, silhouettes = renderer.render(scene)
     target = (ids >= 0) & (ids < g.N_PARTS)
     box, _ = g.visible_extent(target, silhouettes[:g.N_PARTS], *SIZE)
-    return g.sensor_depth(depth, np.random.default_rng(seed + 1)), K, target, box
+    return (g.sensor_depth(depth, np.random.default_rng(seed + 1), PARAMS.occlusion.noise_model),
+            K, target, box)
 
 
 def predicted(box, dx=0.08, dy=-0.04, scale=0.85):
