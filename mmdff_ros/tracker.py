@@ -157,8 +157,12 @@ class MMDFFTracker:
                     break
             box = self.segmenter.blend(box, segment)
             self._shape = _BoxShape.of(box, self.ccot)
+        inside = clip_box(box, frame.width, frame.height)
+        if inside is None:   # the carried shape left the image: start again from C-COT's box
+            self._shape = _BoxShape.of(self.ccot.box, self.ccot)
+            inside = clip_box(self.ccot.box, frame.width, frame.height)
         timings['segmentation'] = elapsed_ms(t0)
-        return clip_box(box, frame.width, frame.height) if decision.report_box else None
+        return inside if decision.report_box else None
 
     def _update_floor(self, frame: Frame, force: bool = False) -> None:
         """The floor plane, on the first frame and every features.hha_gravity_interval frames.
