@@ -8,7 +8,8 @@ from mmdff_ros.eval.datasets import load_sequence
 from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd
 from mmdff_ros.frame import LOST, TRACKING, InputError, TrackResult
 
-STAGES = {'flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'total'}
+STAGES = {'flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'segmentation',
+          'total'}
 KEYS = {'frames', 'success_rate', 'auc', 'precision_20px', 'f_score', 'fps'}
 
 

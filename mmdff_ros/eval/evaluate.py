@@ -29,7 +29,8 @@ from .baselines import BaselineUnavailable
 from .datasets import (DatasetError, RGBDSequence, find_sequences, is_bag, load_sequence,
                        write_groundtruth)
 from .trackers import TRACKERS, UnknownTracker, create_tracker
-STAGES = ('flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'total')
+STAGES = ('flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'segmentation',
+          'total')
 METRIC_KEYS = ('frames', 'success_rate', 'auc', 'precision_20px', 'f_score', 'fps')
 
 
