@@ -130,7 +130,7 @@ class MMDFFTracker:
 
     def _report(self, frame: Frame, decision: Decision,
                 timings: dict[str, float]) -> Optional[tuple[float, float, float, float]]:
-        """The reported box (None: target absent), the part inside the image.
+        """Return the reported box (None: target absent), the part inside the image.
 
         The tracker's box: the detection when committed, else the held position. With the
         segmentation, the box of the last report carried along by C-COT (position and scale),
@@ -144,15 +144,15 @@ class MMDFFTracker:
         t0 = time.perf_counter()
         self._update_floor(frame)
         box = self._shape.carried(self.ccot)
-        model = self.occlusion.depth_model
+        a = decision.assessment   # the target's depth and std found in C-COT's box
         if (decision.report_box and decision.state == TRACKING
-                and decision.target_depth is not None and model.has_depth):
+                and decision.target_depth is not None):
             # Around the carried box, else (the filter jumped back onto the target, or the
             # segment is lost) around C-COT's own position with the carried size, which is also
             # the fallback: the reported box never stays away from the filter without a segment.
             for box in (box, self._shape.carried(self.ccot, offset=False)):
                 segment = self.segmenter.segment(frame.depth, frame.intrinsics, box,
-                                                 model.depth, model.std, self._floor)
+                                                 a.target_depth, a.target_std, self._floor)
                 if segment.plausible:
                     break
             box = self.segmenter.blend(box, segment)
@@ -165,7 +165,7 @@ class MMDFFTracker:
         return inside if decision.report_box else None
 
     def _update_floor(self, frame: Frame, force: bool = False) -> None:
-        """The floor plane, on the first frame and every features.hha_gravity_interval frames.
+        """Estimate the floor plane on the first frame and every hha_gravity_interval frames.
 
         Gravity is the HHA encoder's estimate of this frame when the feature model has one
         (it was just computed for the depth stream), else estimated here.
@@ -191,8 +191,10 @@ class MMDFFTracker:
 
 
 class _BoxShape:
-    """The reported box relative to C-COT's: its centre offset and size in units of C-COT's
-    scale, so that it moves and scales with the filter between segmentations (free aspect).
+    """The reported box relative to C-COT's box.
+
+    Its centre offset and size in units of C-COT's scale, so that it moves and scales with the
+    filter between segmentations (free aspect).
 
     A side on the image border stays there: the target is cut by the border (a person entering
     at the bottom edge), its visible extent reaches the border whatever the filter's scale does;
@@ -211,7 +213,7 @@ class _BoxShape:
         return cls(((bx - px) / s, (by - py) / s), (w / s, h / s), border, (width, height))
 
     def carried(self, ccot: CCOT, offset: bool = True) -> tuple[float, float, float, float]:
-        """The box at C-COT's position and scale (``offset`` False: centred on C-COT's)."""
+        """Return the box at C-COT's position and scale (``offset`` False: centred on it)."""
         (px, py), s = ccot.pos, ccot.scale
         dx, dy = self.offset if offset else (0.0, 0.0)
         x, y, w, h = box_from_center((px + dx * s, py + dy * s),

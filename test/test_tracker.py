@@ -137,7 +137,8 @@ def test_redetection_search_follows_the_last_motion(translation):
     redetector.search_factor, redetector.hidden_frames = 2.0, 10
     x, y = tracker.ccot.pos
     last = translation.frames[-1]
-    later = Frame(last.color, last.depth, last.intrinsics, last.stamp + 10 * dt)
+    later = Frame(last.color, last.depth, last.intrinsics, last.stamp + dt)
+    redetector.center_stamp = last.stamp - 9 * dt   # the position is ten frames old
     plan = tracker.occlusion.plan(later, tracker.ccot)
     centers = plan.centers
     w, h = last.width, last.height

@@ -66,8 +66,11 @@ class OcclusionHandler:
         return self._seed(frame.depth, box, scale)
 
     def plan(self, frame: Frame, ccot: CCOT) -> SearchPlan:
-        """The search for this frame: depth-predicted scales, the centre predicted by constant
-        velocity, the enlarged area while hidden."""
+        """Plan this frame's search.
+
+        Depth-predicted scales, the centre predicted by constant velocity, the enlarged area
+        while hidden.
+        """
         self.redetector.begin(frame.stamp, ccot.pos)
         factors = self.depth_scale.search_factors(ccot.scale)
         centers = self.redetector.centers(frame.width, frame.height, ccot.target_size)

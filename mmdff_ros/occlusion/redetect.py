@@ -80,13 +80,15 @@ class ReDetector:
         return min(max(hidden_s, 0.0) * self.depth_drift_speed, self.depth_drift_max)
 
     def _ahead(self) -> float:
-        """Seconds to predict over: since the tracker's position, at most
-        motion_prediction_frames frame intervals."""
+        """Return the seconds to predict over.
+
+        The time since the tracker's position, at most motion_prediction_frames intervals.
+        """
         return min(max(self.stamp - self.center_stamp, 0.0),
                    self.motion_prediction_frames * self.frame_interval)
 
     def predicted(self, width: int, height: int) -> Point:
-        """The constant-velocity prediction of the target centre at this frame, in the image.
+        """Predict the target centre at this frame by constant velocity (inside the image).
 
         The tracker's position moved on by the velocity over the time since that position,
         at most ``motion_prediction_frames`` frame intervals ahead.
@@ -98,7 +100,7 @@ class ReDetector:
 
     def centers(self, width: int, height: int,
                 target_size: tuple[float, float]) -> Optional[list[Point]]:
-        """The sample centres of this frame, None for the tracker's position alone.
+        """Return the sample centres of this frame, None for the tracker's position alone.
 
         While hidden: the last position, the prediction, and the next tiles (in turn) of the
         enlarged search area around the prediction. While seen (``predict_every_frame``): the
@@ -120,9 +122,11 @@ class ReDetector:
 
     def speed_samples(self, width: int, height: int, target_size: tuple[float, float],
                       around: Point) -> list[Point]:
-        """Extra centres along the motion, ahead and behind ``around`` in turn, spaced
-        ``tile_spacing`` x the search-region side: one per half spacing of the prediction's
-        uncertainty (speed_search_gain x the predicted displacement), at most speed_search_max.
+        """Return extra centres along the motion, ahead and behind ``around`` in turn.
+
+        Spaced ``tile_spacing`` x the search-region side: one per half spacing of the
+        prediction's uncertainty (speed_search_gain x the predicted displacement), at most
+        speed_search_max.
         """
         vx, vy = self.velocity
         speed = math.hypot(vx, vy)
