@@ -35,7 +35,7 @@ from typing import Optional
 import cv2
 import numpy as np
 
-from .features.hha import _ray_dot, estimate_gravity, gravity_prior
+from .features.hha import _ray_dot, estimate_gravity, gravity_prior, GravityEstimate
 from .frame import InputError, Intrinsics
 
 Box = tuple[float, float, float, float]
@@ -62,21 +62,23 @@ class FloorPlane:
     support: float
 
 
-def estimate_floor(depth_m: np.ndarray, intrinsics: Intrinsics,
-                   params=None) -> Optional[FloorPlane]:
+def estimate_floor(depth_m: np.ndarray, intrinsics: Intrinsics, params=None,
+                   gravity: Optional[GravityEstimate] = None) -> Optional[FloorPlane]:
     """
     Floor plane of a full frame, None when too little of the view lies on one.
 
-    Gravity comes from HHA's estimate (getYDir.m, with ``features.hha_*`` settings); the floor
+    Gravity comes from HHA's estimate (getYDir.m, with ``features.hha_*`` settings): ``gravity``
+    when the caller has this frame's (the HHA encoder's), else estimated here. The floor
     height is then refined to the mode of the low heights (the percentile HHA uses sits a few
     noise sigmas below a far, noisy floor), and its support counted within
     ``segmentation.floor_margin``.
     """
     params = _params_or_default(params)
     f, s = params.features, params.segmentation
-    est = estimate_gravity(depth_m, intrinsics, work_width=int(f.hha_gravity_width),
-                           floor_percentile=float(f.hha_floor_percentile),
-                           initial=gravity_prior(float(f.hha_gravity_prior_pitch)))
+    est = gravity if gravity is not None else estimate_gravity(
+        depth_m, intrinsics, work_width=int(f.hha_gravity_width),
+        floor_percentile=float(f.hha_floor_percentile),
+        initial=gravity_prior(float(f.hha_gravity_prior_pitch)))
     step = max(1, math.ceil(depth_m.shape[1] / int(f.hha_gravity_width)))
     z = depth_m[::step, ::step]
     K = intrinsics.crop_resize(0.0, 0.0, 1.0 / step)
@@ -109,8 +111,9 @@ class Segment:
       full-frame pixel (x, y) of cell (0, 0)); None when there was no segment.
     box: the mask's extent (full-frame (x, y, w, h)), extended down to the floor contact when
       the region stands on the floor; None with mask None.
-    depth: median depth of the mask (m). depth_agreement: exp(-d^2 / 2 s^2) of its distance d to
-      the model depth, s = max(model std, segmentation.min_std). width_agreement /
+    depth: median depth of the mask (m). depth_agreement: exp(-d^2 / 2 s^2) of the distance d of
+      the model depth to the mask's 10th-90th percentile depth range (0 inside it),
+      s = max(model std, segmentation.min_std). width_agreement /
       height_agreement: 1-D IoU of the box's x / y interval with the reference box's.
     confidence: depth_agreement x sqrt(width_agreement x height_agreement).
     plausible: confidence >= segmentation.min_confidence and the mask has enough pixels.
@@ -141,11 +144,10 @@ def _interval_iou(a0: float, a1: float, b0: float, b1: float) -> float:
 def cut_to_box(mask: np.ndarray, lo: float, hi: float, axis: int, growth: float,
                closeness: float) -> bool:
     """
-    Cut ``mask`` (in place) where it extends beyond [lo, hi) by more than ``growth`` cells.
-
-    [lo, hi) is in cell units along ``axis`` (1 = columns, 0 = rows). The cut is at the weakest
-    line (fewest mask cells) within ``growth`` of the box edge, ties broken towards the edge by
-    ``closeness`` (cost per box length of distance). Returns True if it cut.
+    Cut ``mask`` (in place) where it extends beyond [lo, hi) (cell units along ``axis``: 1 =
+    columns, 0 = rows) by more than ``growth`` cells: at the weakest line (fewest mask cells)
+    within ``growth`` of the box edge, ties broken towards the edge by ``closeness`` (cost per
+    box length of distance). Returns True if it cut.
     """
     profile = mask.sum(axis=1 - axis).astype(np.float64)
     idx = np.flatnonzero(profile)
@@ -173,10 +175,8 @@ def cut_to_box(mask: np.ndarray, lo: float, hi: float, axis: int, growth: float,
 
 class DepthSegmenter:
     """
-    Segments the target from the depth image (see the module doc).
-
-    Parameters in ``segmentation.*``. Stateless: the tracker passes the prediction, depth model and
-    floor.
+    Segments the target from the depth image (see the module doc); parameters in
+    ``segmentation.*``. Stateless: the tracker passes the prediction, depth model and floor.
     """
 
     def __init__(self, params=None):
@@ -210,7 +210,7 @@ class DepthSegmenter:
                 target_depth: float, target_std: float,
                 floor: Optional[FloorPlane] = None, reference=None) -> Segment:
         """
-        Segment the target's connected depth region around ``box`` (the predicted / filter box).
+        The target's connected depth region around ``box`` (the predicted / filter box).
 
         target_depth, target_std (m): the depth model (NaN std: band_min alone).
         floor: the floor plane (None: no floor removal). reference: the box the extent should
@@ -278,9 +278,16 @@ class DepthSegmenter:
             sy1 = self._floor_contact(z, mask, rows[-1], x0, y0, step, intrinsics, floor, sy1, H)
         seg_box = (float(sx0), float(sy0), float(sx1 - sx0), float(sy1 - sy0))
         measured = mask & ~holes
-        d = float(np.median(z[measured])) if measured.any() else float('nan')
+        nan = float('nan')
+        lo, d, hi = (np.percentile(z[measured], (10, 50, 90)) if measured.any()
+                     else (nan, nan, nan))
+        # The depth model is the nearest part of the target (a person's head and shoulders
+        # under a high camera, 0.5 m nearer than the median of the whole body): the distance
+        # is to the mask's central depth range (10th-90th percentile), 0 inside it.
+        gap = max(lo - target_depth, target_depth - hi, 0.0)
         s = max(std, self.min_std)
-        a_d = math.exp(-0.5 * ((d - target_depth) / s) ** 2) if math.isfinite(d) else 0.0
+        a_d = math.exp(-0.5 * (gap / s) ** 2) if math.isfinite(d) else 0.0
+        d = float(d)
         rx, ry, rw, rh = (float(v) for v in (reference if reference is not None else box))
         a_w = _interval_iou(sx0, sx1, rx, rx + rw)
         a_h = _interval_iou(sy0, sy1, ry, ry + rh)
@@ -291,10 +298,9 @@ class DepthSegmenter:
 
     def _floor_contact(self, z, mask, last_row, x0, y0, step, intrinsics, floor, bottom, H):
         """
-        Move the box bottom down over what the floor test removed.
-
-        A target standing on the floor loses its lowest floor_margin, so its lowest cells, if they
-        are within 2 x floor_margin of the floor, are lowered by up to floor_margin and projected.
+        Box bottom moved down over what the floor test removed: a target standing on the
+        floor loses its lowest floor_margin, so its lowest cells, if they are within
+        2 x floor_margin of the floor, are lowered by up to floor_margin and projected.
         """
         cols = np.flatnonzero(mask[last_row] & (z[last_row] > 0))
         if cols.size == 0:
@@ -314,11 +320,9 @@ class DepthSegmenter:
 
     def blend(self, filter_box, segment: Segment) -> Box:
         """
-        Blend the filter box towards the segment's to give the reported box.
-
-        Each of the x and y intervals is the filter's moved towards the segment's by blend_weight x
-        depth agreement x that interval's agreement; the filter box itself when the segment is
-        implausible or missing.
+        Reported box: each of the x and y intervals is the filter's moved towards the
+        segment's by blend_weight x depth agreement x that interval's agreement; the filter box
+        itself when the segment is implausible or missing.
         """
         fx, fy, fw, fh = (float(v) for v in filter_box)
         if segment.box is None or not segment.plausible:

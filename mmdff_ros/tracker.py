@@ -20,10 +20,11 @@ import numpy as np
 
 from .ccot.ccot import CCOT, Detection
 from .features.base import FeatureModel
-from .frame import clip_box, elapsed_ms, Frame, IDLE, InputError, TRACKING, TrackResult, \
-    validate_box
+from .frame import box_center, box_from_center, clip_box, elapsed_ms, Frame, IDLE, InputError, \
+    TRACKING, TrackResult, validate_box
 from .occlusion import Decision, OcclusionHandler
 from .params import Params, params_or_default
+from .segmentation import DepthSegmenter, estimate_floor, FloorPlane
 
 
 class TrackerError(RuntimeError):
@@ -51,9 +52,15 @@ class MMDFFTracker:
         self.params = params_or_default(params)
         self._features = feature_model
         self.occlusion = OcclusionHandler(self.params)
+        self.segmenter = (DepthSegmenter(self.params) if self.params.segmentation.enabled
+                          else None)
+        self.floor_interval = int(self.params.features.hha_gravity_interval)
         self.debug = False
         self.ccot: Optional[CCOT] = None
         self._prev: Optional[Frame] = None
+        self._shape: Optional[_BoxShape] = None
+        self._floor: Optional[FloorPlane] = None
+        self._frames_since_floor = 0
 
     @property
     def features(self) -> FeatureModel:
@@ -70,6 +77,8 @@ class MMDFFTracker:
         """Forget the target; the next call must be initialize()."""
         self.ccot = None
         self._prev = None
+        self._shape = None
+        self._floor = None
         self.occlusion.reset()
 
     def initialize(self, frame: Frame, box) -> TrackResult:
@@ -81,6 +90,11 @@ class MMDFFTracker:
         timings = ccot.initialize(frame, box)
         assessment = self.occlusion.initialize(frame, box, ccot.scale)
         self.ccot, self._prev = ccot, frame
+        if self.segmenter is not None:
+            t1 = time.perf_counter()
+            self._shape = _BoxShape.of(box, ccot)
+            self._update_floor(frame, force=True)
+            timings['segmentation'] = elapsed_ms(t1)
         timings['total'] = elapsed_ms(t0)
         found = assessment.target_found and math.isfinite(assessment.target_depth)
         return TrackResult(box=box, score=1.0, state=TRACKING,
@@ -96,9 +110,10 @@ class MMDFFTracker:
                                      plan.peaks)
         chosen, decision = self.occlusion.judge(frame, detection)
         timings = self._update(frame, chosen, decision)
+        box = self._report(frame, decision, timings)
         self._prev = frame
         timings['total'] = elapsed_ms(t0)
-        return self._result(frame, chosen, decision, timings)
+        return self._result(box, chosen, decision, timings)
 
     def _check_frame(self, frame: Frame) -> None:
         if self.ccot is None:
@@ -118,10 +133,61 @@ class MMDFFTracker:
                 timings[key] = timings.get(key, 0.0) + ms
         return timings
 
-    def _result(self, frame: Frame, chosen: Detection, decision: Decision,
+    def _report(self, frame: Frame, decision: Decision,
+                timings: dict[str, float]) -> Optional[tuple[float, float, float, float]]:
+        """
+        Return the reported box (None: target absent), the part inside the image.
+
+        The tracker's box: the detection when committed, else the held position. With the
+        segmentation, the box of the last report carried along by C-COT (position and scale),
+        then blended with the target's depth segment when the target is tracked and its depth
+        found (``segmentation.*``; the blend falls back to the carried box).
+        """
+        if self.segmenter is None:
+            if not decision.report_box:
+                return None
+            return clip_box(self.ccot.box, frame.width, frame.height)
+        t0 = time.perf_counter()
+        self._update_floor(frame)
+        box = self._shape.carried(self.ccot)
+        a = decision.assessment   # the target's depth and std found in C-COT's box
+        if (decision.report_box and decision.state == TRACKING
+                and decision.target_depth is not None):
+            # Around the carried box, else (the filter jumped back onto the target, or the
+            # segment is lost) around C-COT's own position with the carried size, which is also
+            # the fallback: the reported box never stays away from the filter without a segment.
+            for box in (box, self._shape.carried(self.ccot, offset=False)):
+                segment = self.segmenter.segment(frame.depth, frame.intrinsics, box,
+                                                 a.target_depth, a.target_std, self._floor)
+                if segment.plausible:
+                    break
+            box = self.segmenter.blend(box, segment)
+            self._shape = _BoxShape.of(box, self.ccot)
+        inside = clip_box(box, frame.width, frame.height)
+        if inside is None:   # the carried shape left the image: start again from C-COT's box
+            self._shape = _BoxShape.of(self.ccot.box, self.ccot)
+            inside = clip_box(self.ccot.box, frame.width, frame.height)
+        timings['segmentation'] = elapsed_ms(t0)
+        return inside if decision.report_box else None
+
+    def _update_floor(self, frame: Frame, force: bool = False) -> None:
+        """
+        Estimate the floor plane on the first frame and every hha_gravity_interval frames.
+
+        Gravity is the HHA encoder's estimate of this frame when the feature model has one
+        (it was just computed for the depth stream), else estimated here.
+        """
+        self._frames_since_floor += 1
+        due = self.floor_interval > 0 and self._frames_since_floor >= self.floor_interval
+        if not (force or due):
+            return
+        hha = getattr(self.features, 'hha', None)
+        gravity = getattr(hha, 'gravity', None)
+        self._floor = estimate_floor(frame.depth, frame.intrinsics, self.params, gravity)
+        self._frames_since_floor = 0
+
+    def _result(self, box, chosen: Detection, decision: Decision,
                 timings: dict[str, float]) -> TrackResult:
-        # the tracker's box: the detection when committed, else the held position
-        box = clip_box(self.ccot.box, frame.width, frame.height) if decision.report_box else None
         debug = None
         if self.debug:
             debug = {'response': chosen.response}
@@ -129,3 +195,39 @@ class MMDFFTracker:
                 debug['features'] = feature_panel(chosen.sample_blocks[-1])
         return TrackResult(box=box, score=chosen.score, state=decision.state,
                            target_depth=decision.target_depth, timings=timings, debug=debug)
+
+
+class _BoxShape:
+    """
+    The reported box relative to C-COT's box.
+
+    Its centre offset and size in units of C-COT's scale, so that it moves and scales with the
+    filter between segmentations (free aspect).
+
+    A side on the image border stays there: the target is cut by the border (a person entering
+    at the bottom edge), its visible extent reaches the border whatever the filter's scale does;
+    only the segment moves that side off the border.
+    """
+
+    def __init__(self, offset, size, border: tuple[bool, bool, bool, bool], image_size):
+        self.offset, self.size, self.border, self.image_size = offset, size, border, image_size
+
+    @classmethod
+    def of(cls, box, ccot: CCOT) -> '_BoxShape':
+        (bx, by), (px, py), s = box_center(box), ccot.pos, ccot.scale
+        height, width = ccot.image_size
+        x, y, w, h = box
+        border = (x <= 0.5, y <= 0.5, x + w >= width - 0.5, y + h >= height - 0.5)
+        return cls(((bx - px) / s, (by - py) / s), (w / s, h / s), border, (width, height))
+
+    def carried(self, ccot: CCOT, offset: bool = True) -> tuple[float, float, float, float]:
+        """Return the box at C-COT's position and scale (``offset`` False: centred on it)."""
+        (px, py), s = ccot.pos, ccot.scale
+        dx, dy = self.offset if offset else (0.0, 0.0)
+        x, y, w, h = box_from_center((px + dx * s, py + dy * s),
+                                     (self.size[0] * s, self.size[1] * s))
+        left, top, right, bottom = self.border
+        width, height = self.image_size
+        x0, y0 = (0.0 if left else x), (0.0 if top else y)
+        x1, y1 = (float(width) if right else x + w), (float(height) if bottom else y + h)
+        return x0, y0, x1 - x0, y1 - y0

@@ -12,7 +12,8 @@ from mmdff_ros.frame import InputError, LOST, TRACKING, TrackResult
 import numpy as np
 import pytest
 
-STAGES = {'flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'total'}
+STAGES = {'flow', 'hha', 'streams', 'fusion', 'ccot_detect', 'ccot_update', 'segmentation',
+          'total'}
 KEYS = {'frames', 'success_rate', 'auc', 'precision_20px', 'f_score', 'fps'}
 
 

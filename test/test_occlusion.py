@@ -2,17 +2,17 @@
 # SPDX-License-Identifier: MIT
 
 """
-Target depth model, state machine, depth-aided scale, re-detection and their façade.
-
-They are the modules of mmdff_ros.occlusion.
+Target depth model, state machine, depth-aided scale, re-detection and their façade
+(mmdff_ros.occlusion).
 """
 import math
 from types import SimpleNamespace
 
 from mmdff_ros.ccot.ccot import Detection
 from mmdff_ros.frame import box_center, Frame, InputError, Intrinsics, LOST, OCCLUDED, TRACKING
-from mmdff_ros.occlusion import depth_noise_std, depth_scale_factor, DepthAssessment, DepthScale, \
-    OcclusionHandler, OcclusionStateMachine, ReDetector, segment_depth, TargetDepthModel
+from mmdff_ros.occlusion import Decision, depth_noise_std, depth_scale_factor, DepthAssessment, \
+    DepthScale, OcclusionHandler, OcclusionStateMachine, ReDetector, segment_depth, \
+    TargetDepthModel
 from mmdff_ros.params import load_params
 import numpy as np
 import pytest
@@ -38,7 +38,7 @@ def scene(target=2.0, background=4.0, bg_fraction=0.4, noise=0.005, seed=0):
 
 
 def occlude(d, depth=1.0, fraction=0.6, from_left=True):
-    """Add a near panel over ``fraction`` of BOX's width (full height, beyond the box margin)."""
+    """A near panel covering ``fraction`` of BOX's width (full height, beyond the box margin)."""
     d = d.copy()
     x, y, w, h = BOX
     cut = int(round(w * fraction))
@@ -48,7 +48,7 @@ def occlude(d, depth=1.0, fraction=0.6, from_left=True):
 
 
 def frame_of(depth, stamp=0.0):
-    """Build a frame with this depth image (the handler reads depth and stamp only)."""
+    """A frame with this depth image (the handler reads depth and stamp only)."""
     h, w = depth.shape
     return Frame(np.zeros((h, w, 3), np.uint8), depth.astype(np.float32),
                  Intrinsics.default_for(w, h), stamp)
@@ -56,10 +56,8 @@ def frame_of(depth, stamp=0.0):
 
 def step(handler, frame, box, score, scale=1.0):
     """
-    Drive one frame through the façade as the tracker does.
-
-    Plan with the tracker at ``box``, then judge a detection (a single candidate) at ``box`` with
-    ``score``.
+    One frame through the façade as the tracker drives it: plan with the tracker at ``box``,
+    then judge a detection (a single candidate) at ``box`` with ``score``.
     """
     handler.plan(frame, SimpleNamespace(pos=box_center(box), scale=scale,
                                         target_size=(float(box[2]), float(box[3]))))
@@ -208,7 +206,7 @@ def test_box_outside_image_and_bad_input(params):
 # ----------------------------------------------------------------------- state machine
 
 def A(p=0.0, found=True, evidence=True, depth=2.0, nearest=None, hole=0.0, inside=1.0):
-    """Script an assessment of the candidate box."""
+    """A scripted assessment of the candidate box."""
     nearest = depth if nearest is None else nearest
     return DepthAssessment(
         evidence=evidence, target_depth=depth, target_std=0.05,
@@ -427,10 +425,8 @@ def test_hidden_time_slack_is_capped(params):
 
 def test_redetection_tiles_cover_the_enlarged_area_in_turn(params):
     """
-    Search the last position, the predicted one and the next tiles while hidden.
-
-    Every frame searches tiles_per_frame tiles; after enough frames every tile of the enlarged area
-    was searched.
+    While hidden, every frame searches the last position, the predicted one and the next
+    tiles_per_frame tiles; after enough frames every tile of the enlarged area was searched.
     """
     h = OcclusionHandler(params)
     h.initialize(frame_of(scene()), BOX)
@@ -451,6 +447,47 @@ def test_redetection_tiles_cover_the_enlarged_area_in_turn(params):
     assert set(tiles) <= seen
     step(h, frame_of(scene(), 1.0), BOX, 0.6)       # back: the normal search again
     assert h.plan(frame_of(scene(), 1.1), ccot).centers is None
+
+
+@pytest.mark.parametrize('fps', [15.0, 20.0, 30.0])
+def test_search_centre_is_predicted_every_frame_in_px_per_second(params, fps):
+    """
+    A target moving at a steady 600 px/s: the velocity is measured in px/s whatever the
+    frame rate, the search centre of the next frame is its constant-velocity prediction, and
+    extra samples along the motion appear once the predicted displacement is large against the
+    search region (at most speed_search_max).
+    """
+    r = ReDetector(params)
+    r.reset(0.0)
+    tracked = Decision(state=TRACKING, report_box=True, commit=True, update_model=True,
+                       redetect=False, search_factor=1.0, reference_score=1.0, reason='')
+    speed, pos, size = 600.0, (20.0, 100.0), (40.0, 40.0)
+    for i in range(1, 40):
+        r.begin(i / fps, pos)
+        new = (20.0 + speed * i / fps, 100.0)
+        r.observe(tracked, new, i / fps)
+        pos = new
+    assert r.velocity[0] == pytest.approx(speed, rel=1e-3) and r.velocity[1] == 0.0
+    r.begin(40 / fps, pos)
+    centers = r.centers(10**5, 480, size)
+    assert centers[0] == pytest.approx((pos[0] + speed / fps, pos[1]), abs=0.1)
+    side = math.sqrt(size[0] * size[1]) * params.ccot.search_area_scale
+    extra = min(int(2 * params.redetection.speed_search_gain * speed / fps
+                    / (params.redetection.tile_spacing * side)),
+                params.redetection.speed_search_max)
+    assert len(centers) == 1 + extra
+    if extra:
+        assert centers[1][0] > centers[0][0] and centers[1][1] == centers[0][1]   # ahead first
+    fast = ReDetector(params.with_overrides({'redetection.speed_search_gain': 100.0}))
+    fast.reset(0.0)
+    fast.velocity, fast.center_stamp = (speed, 0.0), 0.0
+    fast.begin(1 / fps, (300.0, 100.0))
+    assert len(fast.centers(640, 480, size)) == 1 + params.redetection.speed_search_max
+    still = ReDetector(params.with_overrides({'redetection.predict_every_frame': False}))
+    still.reset(0.0)
+    still.velocity = (speed, 0.0)
+    still.begin(1 / fps, pos)
+    assert still.centers(640, 480, size) is None
 
 
 # ----------------------------------------------------------------------- handler
@@ -476,10 +513,9 @@ def test_handler_tracks_depth_scale_and_freezes_on_occlusion(params):
 @pytest.mark.parametrize('hidden_s', [1 / 30, 1.5])
 def test_target_back_at_another_depth_after_a_gap(params, hidden_s):
     """
-    Re-detect a target that comes back 0.3 m farther after a while hidden.
-
-    The depth match widens with the time since it was last seen and, once re-detected, the model
-    adopts the new depth; a frame later it would not be recognised at the new depth.
+    Hidden for a while, the target may come back 0.3 m farther: the depth match widens with
+    the time since it was last seen and, once re-detected, the model adopts the new depth; a
+    frame later it would not be recognised at the new depth.
     """
     h = OcclusionHandler(params)
     h.initialize(frame_of(scene(target=2.0)), BOX, scale=1.0)
@@ -563,10 +599,8 @@ def test_generated_partial_occlusion_keeps_reporting_the_target(params):
 
 def test_real_sr300_depth_stable_then_synthetic_occluder(params):
     """
-    Judge real RealSense SR300 frames (holes, edge noise, a moving gantry camera).
-
-    Fixed box on the castle tower: no false occlusion; a pasted near occluder over 60% of it is
-    detected.
+    Real RealSense SR300 frames (holes, edge noise, a moving gantry camera), fixed box on the
+    castle tower: no false occlusion; a pasted near occluder over 60% of it is detected.
     """
     files = castel_depth_files()
     box = (250, 100, 120, 140)
@@ -578,8 +612,7 @@ def test_real_sr300_depth_stable_then_synthetic_occluder(params):
         assert d.state == TRACKING and d.update_model and d.assessment.occluder_fraction < 0.1
     depth = read_visp_depth(files[-1])
     x, y, w, hh = box
-    near = x + int(0.6 * w)
-    depth[:, :near] = 0.15 + np.random.default_rng(0).normal(0, 0.002, (480, near))
+    depth[:, :x + int(0.6 * w)] = 0.15 + np.random.default_rng(0).normal(0, 0.002, (480, x + int(0.6 * w)))
     d = step(h, frame_of(depth), box, 0.1)
     assert d.assessment.occluder_fraction == pytest.approx(0.6, abs=0.08)
     assert d.state == OCCLUDED and not d.update_model

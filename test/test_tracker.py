@@ -67,9 +67,8 @@ def test_plain_ccot_without_occlusion_handling_never_reports_absent(occlusion):
 
 def test_one_frame_plans_then_judges(occlusion):
     """
-    Ask the occlusion package exactly twice per frame, plan then judge.
-
-    Also while the target is hidden.
+    track() asks the occlusion package exactly twice per frame, plan then judge, also
+    while the target is hidden.
     """
     tracker = fake_tracker()
     handler, calls = tracker.occlusion, []
@@ -133,27 +132,29 @@ def test_redetection_search_follows_the_last_motion(translation):
     tracker = fake_tracker(**{'redetection.motion_prediction_frames': 3})
     first, results = run(tracker, translation)
     redetector = tracker.occlusion.redetector
-    vx, vy = redetector.velocity
+    vx, vy = redetector.velocity   # px/s
     gt = translation.boxes[-11:]
-    recent_v = (gt[-1][0] + gt[-1][2] / 2 - gt[0][0] - gt[0][2] / 2) / 10  # GT centre px/frame
-    assert abs(recent_v) > 0.5 and vx * recent_v > 0
+    dt = translation.frames[1].stamp - translation.frames[0].stamp
+    recent_v = (gt[-1][0] + gt[-1][2] / 2 - gt[0][0] - gt[0][2] / 2) / (10 * dt)  # GT px/s
+    assert abs(recent_v) * dt > 0.5 and vx * recent_v > 0
     assert abs(recent_v) / 3 < abs(vx) < 3 * abs(recent_v)
     redetector.search_factor, redetector.hidden_frames = 2.0, 10
     x, y = tracker.ccot.pos
-    plan = tracker.occlusion.plan(translation.frames[-1], tracker.ccot)
+    last = translation.frames[-1]
+    later = Frame(last.color, last.depth, last.intrinsics, last.stamp + dt)
+    redetector.center_stamp = last.stamp - 9 * dt   # the position is ten frames old
+    plan = tracker.occlusion.plan(later, tracker.ccot)
     centers = plan.centers
-    w, h = translation.frames[-1].width, translation.frames[-1].height
-    predicted = (min(max(x + 3 * vx, 0), w - 1), min(max(y + 3 * vy, 0), h - 1))
+    w, h = last.width, last.height
+    predicted = (min(max(x + 3 * dt * vx, 0), w - 1), min(max(y + 3 * dt * vy, 0), h - 1))
     assert centers[0] == (x, y) and centers[1] == pytest.approx(predicted)  # capped at 3 frames
     assert len(centers) == 2 + tracker.params.redetection.tiles_per_frame
 
 
 def test_real_sr300_frames_hold_the_target():
     """
-    Track real RealSense SR300 frames (ViSP castel, slowly moving camera).
-
-    The tracker stays on the round plate of the tower, whose centre in image_0029 is at (520, 152)
-    (checked by eye).
+    Real RealSense SR300 frames (ViSP castel, slowly moving camera): the tracker stays on the
+    round plate of the tower, whose centre in image_0029 is at (520, 152) (checked by eye).
     """
     from visp import castel_frames
     frames = castel_frames()
@@ -206,9 +207,8 @@ def _lookalike_frames():
 @pytest.mark.parametrize('peaks', [1, 3])
 def test_response_peaks_are_ranked_by_depth(peaks):
     """
-    Take the lower peak at the target's depth over a look-alike's higher one at another depth.
-
-    With several peaks per response; with the maximum alone the tracker takes the copy.
+    With several peaks per response the tracker takes the lower one at the target's depth
+    over a look-alike's higher one at another depth; with the maximum alone it takes the copy.
     """
     first, second, box = _lookalike_frames()
     tracker = fake_tracker(**{'occlusion.peaks': peaks})
@@ -218,3 +218,52 @@ def test_response_peaks_are_ranked_by_depth(peaks):
     assert result.box is not None and iou(result.box, on) > 0.7, result
     if peaks > 1:
         assert result.target_depth == pytest.approx(2.0, abs=0.05)
+
+
+# ----------------------------------------------------------------------- depth segmentation
+
+def test_segmentation_off_reports_the_filter_box_and_never_moves_the_filter(translation):
+    """
+    Frame by frame, side by side: with segmentation.enabled false the reported box is C-COT's
+    (clipped), as without the segmentation; switched on, it changes only the reported box:
+    C-COT's position, scale, score and the state are the same on every frame.
+    """
+    off = fake_tracker(**{'segmentation.enabled': False})
+    on = fake_tracker()
+    for t in (off, on):
+        t.initialize(translation.frames[0], translation.boxes[0])
+    differs = 0
+    for frame in translation.frames[1:]:
+        a, b = off.track(frame), on.track(frame)
+        assert a.box == clip_box(off.ccot.box, frame.width, frame.height)
+        assert 'segmentation' not in a.timings and 'segmentation' in b.timings
+        assert on.ccot.pos == off.ccot.pos and on.ccot.scale == off.ccot.scale
+        assert (a.score, a.state, a.target_depth) == (b.score, b.state, b.target_depth)
+        differs += a.box != b.box
+    assert differs > 0   # the segmentation did act on the reported box
+
+
+@pytest.fixture(scope='module')
+def turning():
+    return generate_sequence('person_turning', n_frames=40, seed=0, size=SIZE)
+
+
+def test_depth_segmented_box_follows_a_turning_person(turning):
+    """
+    A person turning and walking under the high camera: the box's aspect ratio changes by
+    far more than a uniform-scale box can follow. With the segmentation the reported box
+    follows it (mean IoU over the aspect-changing frames); the filter's box alone does not.
+    """
+    gt = turning.boxes
+    ar0 = gt[0][2] / gt[0][3]
+    changing = [i for i, g in enumerate(gt[1:], 1)
+                if g is not None and max(g[2] / g[3] / ar0, ar0 * g[3] / g[2]) > 1.3]
+    assert len(changing) >= 5, 'the scene must change the aspect ratio'
+
+    def aspect_iou(tracker):
+        _, results = run(tracker, turning)
+        return np.mean([iou(results[i - 1].box, gt[i]) if results[i - 1].box is not None
+                        else 0.0 for i in changing])
+    uniform = aspect_iou(fake_tracker(**{'segmentation.enabled': False}))
+    segmented = aspect_iou(fake_tracker())
+    assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: 0.78, 0.54

@@ -71,16 +71,21 @@ class OcclusionHandler:
         return self._seed(frame.depth, box, scale)
 
     def plan(self, frame: Frame, ccot: CCOT) -> SearchPlan:
-        """Plan this frame's search: depth-predicted scales, enlarged area while hidden."""
+        """
+        Plan this frame's search.
+
+        Depth-predicted scales, the centre predicted by constant velocity, the enlarged area
+        while hidden.
+        """
         self.redetector.begin(frame.stamp, ccot.pos)
         factors = self.depth_scale.search_factors(ccot.scale)
         centers = self.redetector.centers(frame.width, frame.height, ccot.target_size)
-        if centers is not None:   # one scale per tile: the middle one
+        if self.redetector.search_factor > 1.0:   # one scale per tile: the middle one
             factors = [factors[len(factors) // 2]] if factors else [1.0]
         return SearchPlan(scale_factors=factors, centers=centers, peaks=self.peaks)
 
     def judge(self, frame: Frame, detection: Detection) -> tuple[Detection, Decision]:
-        """Choose the candidate among the detection's peaks, and decide what to do with it."""
+        """The candidate to use among the detection's peaks, and what to do with it."""
         chosen, assessment = self._rank_by_depth(frame.depth, detection)
         decision = self._decide(frame.depth, chosen, assessment)
         self.redetector.observe(decision, chosen.center, frame.stamp)
