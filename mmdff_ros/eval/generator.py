@@ -65,9 +65,9 @@ SCENE_FPS = {'person_walk_in': 15.0, 'people_touching': 20.0, 'person_turning': 
 FOCAL_640 = 550.0             # focal length (px) at 640 px width; scales with the image width
 CAMERA_HEIGHT = 1.3           # m above the floor
 CAMERA_PITCH = math.radians(12.0)  # downward tilt
-ROOM = dict(x_min=-2.6, x_max=2.6, ceiling=2.7, back=4.2)  # floor at y = 0, world y up
+ROOM = {'x_min': -2.6, 'x_max': 2.6, 'ceiling': 2.7, 'back': 4.2}  # floor at y = 0, world y up
 # An open door in the back wall shows a corridor beyond the depth range.
-DOOR = dict(x_min=0.9, x_max=1.8, top=2.0, corridor=6.5)
+DOOR = {'x_min': 0.9, 'x_max': 1.8, 'top': 2.0, 'corridor': 6.5}
 DEPTH_RANGE = (0.5, 4.5)      # m; outside -> NaN (Kinect-like working range)
 MIN_VISIBLE_FRACTION = 0.1    # GT absent below this visible fraction of the silhouette
 EXPOSURE = 0.5 / FPS          # s: motion blur integrates the image motion over this time
@@ -117,9 +117,10 @@ class Cuboid:
 @dataclass
 class Scene:
     """
-    What one frame shows: camera pose, lighting, moving objects (the first ``target_parts``
-    are the target) and static clutter (rendered once with the room while the camera stands
-    still).
+    What one frame shows.
+
+    Camera pose, lighting, moving objects (the first ``target_parts`` are the target) and
+    static clutter (rendered once with the room while the camera stands still).
     """
 
     cam_pos: np.ndarray
@@ -160,7 +161,7 @@ def camera_rotation(yaw: float = 0.0, pitch: float = CAMERA_PITCH,
 # ----------------------------------------------------------------------------- textures
 
 def _palette(rng: np.random.Generator, n: int = 5) -> np.ndarray:
-    """A few related colours (one hue family plus contrast), float RGB in [0, 255]."""
+    """Draw a few related colours (one hue family plus contrast), float RGB in [0, 255]."""
     hue = rng.uniform(0, 180)
     hsv = np.stack([np.clip(hue + rng.normal(0, 12, n), 0, 179) % 180,
                     rng.uniform(90, 230, n), rng.uniform(60, 245, n)], axis=1)
@@ -256,8 +257,9 @@ class Renderer:
 
     def _background(self, scene: Scene):
         """
-        Albedo, depth and normals of the room and the static objects; cached while the camera
-        does not move.
+        Return albedo, depth and normals of the room and the static objects.
+
+        Cached while the camera does not move.
         """
         key = (scene.cam_pos.tobytes(), scene.cam_rot.tobytes(), id(scene.static))
         if self._room_cache is not None and self._room_cache[0] == key:
@@ -331,7 +333,9 @@ class Renderer:
 
     def render(self, scene: Scene):
         """
-        Noise-free (colour float RGB, camera-z depth, moving-object id (-1: none), projected
+        Render the noise-free frame.
+
+        Returns (colour float RGB, camera-z depth, moving-object id (-1: none), projected
         corners of each moving object or None).
         """
         albedo, depth, normal = self._background(scene)
@@ -370,7 +374,8 @@ class Renderer:
 
 def sensor_depth(z: np.ndarray, rng: np.random.Generator, noise_model) -> np.ndarray:
     """
-    Kinect-like measured depth (float32 m, NaN invalid) from the exact camera-z image;
+    Return Kinect-like measured depth (float32 m, NaN invalid) from the exact camera-z image.
+
     ``noise_model``: the sigma(z) coefficients (occlusion.noise_model).
     """
     z = z.astype(np.float32)
@@ -406,8 +411,10 @@ def motion_blur_kernel(dx: float, dy: float) -> Optional[np.ndarray]:
 def sensor_colour(colour: np.ndarray, rng: np.random.Generator,
                   blur: tuple[float, float] = (0.0, 0.0), noise: float = 2.0) -> np.ndarray:
     """
+    Apply the sensor's blur and noise; returns uint8 RGB.
+
     Motion blur of ``blur`` px (image motion during the exposure), slight optical blur and
-    sensor noise of std ``noise``, uint8 RGB.
+    sensor noise of std ``noise``.
     """
     colour = colour.astype(np.float32)
     kernel = motion_blur_kernel(*blur)
@@ -446,7 +453,7 @@ def _height_for_row(z: float, row_angle: float = 0.0) -> float:
 
 
 def _clutter(rng: np.random.Generator) -> list[Cuboid]:
-    """Static boxes on the floor and a shelf; textures from random (not the target's) palettes."""
+    """Make static boxes on the floor and a shelf, textured from random non-target palettes."""
     specs = [((-1.5, 3.4), (0.35, 0.30, 0.30)), ((1.5, 3.0), (0.40, 0.40, 0.30)),
              ((0.9, 3.8), (0.30, 0.55, 0.25)), ((-0.8, 3.9), (0.45, 0.20, 0.30)),
              ((-2.1, 2.2), (0.25, 0.45, 0.25))]
@@ -459,13 +466,13 @@ def _clutter(rng: np.random.Generator) -> list[Cuboid]:
 
 
 def _person(x: float, z: float, texture: np.ndarray, height: float = 1.7) -> Cuboid:
-    """A pedestrian as a standing cuboid (shoulder width 0.46 m, depth 0.28 m) at (x, z)."""
+    """Make a pedestrian: a standing cuboid (shoulder width 0.46 m, depth 0.28 m) at (x, z)."""
     return Cuboid(np.array([x, height / 2.0, z]), np.array([0.23, height / 2.0, 0.14]), 0.0,
                   texture)
 
 
 def _walk(u: float, start: float, end: float, x0: float, x1: float) -> Optional[float]:
-    """x of someone walking from x0 to x1 during the sequence fraction [start, end], else None."""
+    """Return x of someone walking from x0 to x1 in sequence fraction [start, end], else None."""
     if not start <= u <= end:
         return None
     return x0 + (x1 - x0) * (u - start) / (end - start)
@@ -479,8 +486,10 @@ def _shake(s: float, amplitudes: Sequence[float], freqs: Sequence[float],
 
 def frame_times(attribute: str, rng: np.random.Generator, n: int) -> np.ndarray:
     """
-    Sensor frame index of each delivered frame: consecutive, except that the hand-held
-    recording drops 1-2 frames now and then (USB bandwidth, a busy robot computer).
+    Return the sensor frame index of each delivered frame.
+
+    Consecutive, except that the hand-held recording drops 1-2 frames now and then (USB
+    bandwidth, a busy robot computer).
     """
     steps = np.ones(n, np.int64)
     if attribute == 'handheld':
@@ -492,10 +501,9 @@ def frame_times(attribute: str, rng: np.random.Generator, n: int) -> np.ndarray:
 
 def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
     """
-    A function sensor frame index (0 ..
+    Return a function sensor frame index (0 .. n - 1) -> Scene, plus the static parts it uses.
 
-    n - 1) -> Scene, plus the static parts it uses; ``fx``: the focal length (px), for the image-
-    space blur.
+    ``fx``: the focal length (px), for the image-space blur.
     """
     target_palette = _palette(rng)
     target_tex = make_texture(rng, target_palette)
@@ -520,7 +528,8 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
         yaw, pitch, roll, pos = 0.0, CAMERA_PITCH, 0.0, np.array([0.0, CAMERA_HEIGHT, 0.0])
         if attribute == 'camera_motion':  # pan +-14 degrees with hand-held shake
             yaw = 0.25 * math.sin(2 * math.pi * s / 3.0)
-            yaw += 0.012 * math.sin(2 * math.pi * s * 4.7) + 0.008 * math.sin(2 * math.pi * s * 7.3)
+            yaw += (0.012 * math.sin(2 * math.pi * s * 4.7)
+                    + 0.008 * math.sin(2 * math.pi * s * 7.3))
             roll = 0.01 * math.sin(2 * math.pi * s * 3.1)
             pos = pos + np.array([0.03 * math.sin(2 * math.pi * s * 2.3),
                                   0.02 * math.sin(2 * math.pi * s * 5.1), 0.0])
@@ -540,8 +549,9 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
 
     def blur(s: float, u: float, pos: np.ndarray, rot: np.ndarray) -> tuple[float, float]:
         """
-        Image motion (px) of the scene straight ahead during the exposure ending at s, for
-        the camera pose (pos, rot) at s.
+        Return the image motion (px) of the scene straight ahead during the exposure ending at s.
+
+        For the camera pose (pos, rot) at s.
         """
         if attribute not in ('camera_motion', 'handheld', 'out_of_view'):
             return 0.0, 0.0
@@ -626,10 +636,11 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
 
 # ----------------------------------------------------------------------------- people scenes
 
-HIGH_CAMERA = dict(pos=(0.0, 2.4, 0.6), pitch=math.radians(30.0))  # wall-mounted, tilted down
+HIGH_CAMERA = {'pos': (0.0, 2.4, 0.6), 'pitch': math.radians(30.0)}  # wall-mounted, tilted down
 # Body of a 1.75 m walker (m, body frame: x right, y up, z forward): half extents and joints.
-BODY = dict(leg=(0.075, 0.44, 0.085), hip=(0.10, 0.88), torso=(0.19, 0.30, 0.12), torso_y=1.16,
-            head=(0.095, 0.15, 0.11), head_y=1.60, arm=(0.055, 0.32, 0.06), shoulder=(0.24, 1.43))
+BODY = {'leg': (0.075, 0.44, 0.085), 'hip': (0.10, 0.88), 'torso': (0.19, 0.30, 0.12),
+        'torso_y': 1.16, 'head': (0.095, 0.15, 0.11), 'head_y': 1.60,
+        'arm': (0.055, 0.32, 0.06), 'shoulder': (0.24, 1.43)}
 STRIDE = 1.4          # m walked per leg cycle (two steps)
 LEG_SWING = 0.42      # rad: leg amplitude at walking speed (the arms swing 0.7 x, opposite)
 WALK_SPEED = 1.2      # m/s: full swing at this speed and above, proportionally less below
@@ -638,8 +649,10 @@ WALK_SPEED = 1.2      # m/s: full swing at this speed and above, proportionally 
 @dataclass
 class Walker:
     """
-    A person following keyframes (sequence fraction u, x, z, heading rad; heading 0 = away
-    from the camera, pi / 2 = to the right); absent outside [first u, last u].
+    A person following keyframes; absent outside [first u, last u].
+
+    Keyframes: sequence fraction u, x, z, heading rad (heading 0 = away from the camera,
+    pi / 2 = to the right).
     """
 
     keys: Sequence[tuple[float, float, float, float]]
@@ -648,8 +661,9 @@ class Walker:
 
     def pose(self, u: float, span_s: float):
         """
-        (x, z, heading, leg swing angle) at u, None when absent; ``span_s``: the seconds
-        the whole sequence lasts (walking speed -> swing amplitude).
+        Return (x, z, heading, leg swing angle) at u, None when absent.
+
+        ``span_s``: the seconds the whole sequence lasts (walking speed -> swing amplitude).
         """
         keys = np.asarray(self.keys, float)
         if not keys[0, 0] <= u <= keys[-1, 0]:
@@ -669,8 +683,9 @@ class Walker:
 def person_parts(x: float, z: float, heading: float, swing: float,
                  clothes: tuple[np.ndarray, np.ndarray, np.ndarray]) -> list[Cuboid]:
     """
-    Torso, head, two legs and two arms of a walker standing on the floor at (x, z); legs swing
-    by +-``swing`` about the hips, arms by 0.7 x that, opposite, about the shoulders.
+    Make torso, head, two legs and two arms of a walker standing on the floor at (x, z).
+
+    Legs swing by +-``swing`` about the hips, arms by 0.7 x that, opposite, about the shoulders.
     """
     shirt, trousers, head_tex = clothes
     rot = _rot_y(heading)
@@ -708,8 +723,10 @@ def _clothes(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 def _people_scenario(attribute: str, rng: np.random.Generator, n: int):
     """
-    Frame index -> Scene for the people scenes: the target (walkers[0]) and others walk
-    through the room under a static high camera. Paths are keyframed in sequence fractions.
+    Return frame index -> Scene for the people scenes.
+
+    The target (walkers[0]) and others walk through the room under a static high camera.
+    Paths are keyframed in sequence fractions.
     """
     fps = SCENE_FPS[attribute]
     span_s = max(n - 1, 1) / fps
@@ -766,9 +783,11 @@ def _people_scenario(attribute: str, rng: np.random.Generator, n: int):
 def visible_extent(target: np.ndarray, silhouettes: Sequence[Optional[np.ndarray]],
                    width: int, height: int) -> tuple[Optional[Box], float]:
     """
-    People scenes' ground truth: the box of the target's visible pixels (``target``, H x W
-    bool) and the visible fraction of its full silhouette (union of the parts' projected hulls,
-    also outside the image); None below MIN_VISIBLE_FRACTION.
+    Return the people scenes' ground truth.
+
+    The box of the target's visible pixels (``target``, H x W bool) and the visible fraction of
+    its full silhouette (union of the parts' projected hulls, also outside the image); None
+    below MIN_VISIBLE_FRACTION.
     """
     hulls = [cv2.convexHull(s.astype(np.float32)) for s in silhouettes if s is not None]
     if not hulls:
@@ -789,7 +808,7 @@ def visible_extent(target: np.ndarray, silhouettes: Sequence[Optional[np.ndarray
 
 
 def default_intrinsics(width: int, height: int) -> Intrinsics:
-    """The generator's camera: 550 px focal at 640 px width, principal point at the centre."""
+    """Return the generator's camera: 550 px focal at 640 px width, principal point centred."""
     f = FOCAL_640 * width / 640.0
     return Intrinsics(f, f, (width - 1) / 2.0, (height - 1) / 2.0)
 
@@ -855,9 +874,11 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
 
 def write_vot_rgbd(seq: GeneratedSequence, folder: str | Path) -> Path:
     """
-    Write ``seq`` in the VOT-RGBD layout (lossless PNG colour, uint16 mm depth with 0 invalid,
-    groundtruth.txt with nan rows, intrinsics.txt 'fx fy cx cy', timestamps.txt: one stamp (s)
-    per frame, which VOT lacks and ``load_vot`` reads); returns the folder.
+    Write ``seq`` in the VOT-RGBD layout; returns the folder.
+
+    Lossless PNG colour, uint16 mm depth with 0 invalid, groundtruth.txt with nan rows,
+    intrinsics.txt 'fx fy cx cy', timestamps.txt: one stamp (s) per frame, which VOT lacks and
+    ``load_vot`` reads.
     """
     folder = Path(folder)
     (folder / 'color').mkdir(parents=True, exist_ok=True)
