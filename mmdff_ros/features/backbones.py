@@ -151,7 +151,7 @@ class MobileNetV2(Backbone):
 
 
 def build_backbone(name: str) -> Backbone:
-    """An uninitialised backbone by name (load weights with ``weights.load_backbone``)."""
+    """Build an uninitialised backbone by name (load weights with ``weights.load_backbone``)."""
     if name == 'vgg16':
         return VGG16()
     if name == 'mobilenet_v2':

@@ -118,8 +118,8 @@ def make_pairs(attributes: Sequence[str], seeds: Sequence[int], frames: int, siz
 
     jobs = [(a, s, frames, tuple(size), crop, regions_per_frame, seed)
             for s in seeds for a in attributes]
-    bar = dict(total=len(jobs), desc='render pairs', unit='seq',
-               disable=None if progress else True)
+    bar = {'total': len(jobs), 'desc': 'render pairs', 'unit': 'seq',
+           'disable': None if progress else True}
     if workers > 1:
         with get_context('spawn').Pool(workers) as pool:
             parts = list(tqdm(pool.imap(_sequence_pairs, jobs), **bar))
@@ -156,7 +156,7 @@ class Distiller:
 
     @torch.no_grad()
     def targets(self, images: np.ndarray) -> list[torch.Tensor]:
-        """The teacher's levels on the target images (no gradient)."""
+        """Return the teacher's levels on the target images (no gradient)."""
         return levels(self.teacher, self.inputs(images))
 
     def loss(self, images: np.ndarray, target, scales) -> torch.Tensor:
@@ -174,7 +174,7 @@ class Distiller:
 
 
 def probe_image() -> np.ndarray:
-    """The fixed fingerprint input: smoothed uniform noise, (1, 64, 64, 3) uint8."""
+    """Return the fixed fingerprint input: smoothed uniform noise, (1, 64, 64, 3) uint8."""
     import cv2
     rng = np.random.default_rng(PROBE_SEED)
     noise = rng.integers(0, 256, (PROBE_SIZE, PROBE_SIZE, 3), dtype=np.uint8)

@@ -109,14 +109,15 @@ def _rays(shape, intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
 
 
 def compute_normals(depth_m: np.ndarray, intrinsics: Intrinsics, radius: int) -> np.ndarray:
-    """Unit surface normals (H, W, 3) float32, NaN where undefined: see :func:`_normal_planes`."""
+    """Return unit normals (H, W, 3) float32, NaN where undefined (see :func:`_normal_planes`)."""
     return cv2.merge(_normal_planes(depth_m, intrinsics, radius))
 
 
 def _normal_planes(depth_m: np.ndarray, intrinsics: Intrinsics, radius: int):
     """
-    Normal components (nx, ny, nz) as float32 planes, NaN where undefined
-    (computeNormalsSquareSupport.m).
+    Return normal components (nx, ny, nz) as float32 planes, NaN where undefined.
+
+    As computeNormalsSquareSupport.m.
 
     Per pixel, the least-squares plane 1/Z = a X/Z + b Y/Z + c over the valid pixels of the
     (2R+1)^2 window (zero-padded at the image border, as the reference); the normal is (a, b, c)
@@ -205,7 +206,7 @@ def _gravity_from_normals(normals: np.ndarray, initial: np.ndarray) -> np.ndarra
 
 
 def gravity_prior(pitch_deg: float) -> np.ndarray:
-    """Initial gravity of a camera pitched down by ``pitch_deg`` (0: image-down, the reference)."""
+    """Return initial gravity, camera pitched down ``pitch_deg`` (0: image-down, the reference)."""
     p = math.radians(pitch_deg)
     return np.array([0.0, math.cos(p), math.sin(p)])
 
@@ -280,7 +281,8 @@ class HHAEncoder:
     Gravity is re-estimated on the first frame after :meth:`reset` and then every
     ``features.hha_gravity_interval`` frames (0: first frame only); a frame with fewer than
     MIN_GRAVITY_NORMALS normals (depth dropout) keeps the previous estimate. Several crops of the
-    same frame (e.g. scales) share one estimate: frames are counted by identity of the Frame object.
+    same frame (e.g. scales) share one estimate: frames are counted by identity of the Frame
+    object.
     """
 
     def __init__(self, params=None):

@@ -57,17 +57,18 @@ class FeatureConfigError(ValueError):
 
 def check_modalities(modalities: Sequence[str]) -> tuple[str, ...]:
     """
-    The enabled modalities in canonical order; rejects unknown names, duplicates and a
-    correlated stream without both of its inputs.
+    Return the enabled modalities in canonical order.
+
+    Rejects unknown names, duplicates and a correlated stream without both of its inputs.
     """
     mods = list(modalities)
     unknown = [m for m in mods if m not in MODALITIES]
     if unknown or not mods or len(set(mods)) != len(mods):
-        raise FeatureConfigError(f'features.modalities {mods!r}: need a non-empty list of distinct '
-                                 f'names from {list(MODALITIES)}')
+        raise FeatureConfigError(f'features.modalities {mods!r}: need a non-empty list of '
+                                 f'distinct names from {list(MODALITIES)}')
     if 'correlated' in mods and not {'rgb', 'depth'} <= set(mods):
-        raise FeatureConfigError(f'features.modalities {mods!r}: the correlated (RGB-Depth) stream '
-                                 'is fed by the rgb and depth streams; enable both')
+        raise FeatureConfigError(f'features.modalities {mods!r}: the correlated (RGB-Depth) '
+                                 'stream is fed by the rgb and depth streams; enable both')
     return tuple(m for m in MODALITIES if m in mods)
 
 
@@ -171,7 +172,8 @@ class MMDFFFeatures:
         n, S = int(input_size), len(regions)
         timings = dict.fromkeys(('flow', 'hha', 'streams', 'fusion'), 0.0)
         images, net_in = self._buffer(len(self.crop_streams) * S, n)
-        slots = {m: k * S for k, m in enumerate(self.crop_streams)}   # first batch index per stream
+        # first batch index per stream
+        slots = {m: k * S for k, m in enumerate(self.crop_streams)}
 
         t0 = time.perf_counter()
         rgb = ([sample_patch(frame.color, r, n, 'linear') for r in regions]
@@ -244,5 +246,5 @@ def _crop_intrinsics(frame: Frame, region: Region, n: int):
 
 
 def create_feature_model(params=None) -> MMDFFFeatures:
-    """The configured MMDFF feature model (backbone, modalities, device from ``params``)."""
+    """Build the configured MMDFF feature model (backbone, modalities, device from ``params``)."""
     return MMDFFFeatures(params)
