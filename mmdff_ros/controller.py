@@ -81,8 +81,9 @@ def reconfigure(tracker, params: Params) -> Callable[[], None]:
 
     The seam between run-time parameters and a tracker. A tracker with
     ``update_params(params)`` gets them through it between frames (checking them is then its
-    own business). Otherwise: ``tracker.params`` is replaced (the MMDFF tracker builds C-COT from it at each
-    initialisation and reads a few values from it per frame), and the ``occlusion`` handler's
+    own business). Otherwise: ``tracker.params`` is replaced (the MMDFF tracker builds C-COT
+    from it at each initialisation and reads a few values from it per frame), and the
+    ``occlusion`` handler's
     settings, copied from the parameters when it was built, are replaced by those of a handler
     built from ``params`` (its constructor validates them) while its state (depth model, score
     history, state machine) is kept: each setting is an attribute named after its parameter.
@@ -114,7 +115,7 @@ class Step:
 
     @cached_property
     def target_depth(self) -> Optional[float]:
-        """The tracker's target depth, else the median valid depth in the box (m); None."""
+        """Return the tracker's target depth, else the median valid depth in the box (m); None."""
         if self.result.box is None:
             return None
         depth = self.result.target_depth
@@ -124,7 +125,7 @@ class Step:
 
     @cached_property
     def target(self) -> Optional[tuple[float, float, float]]:
-        """The 3-D target point (colour optical frame, m); None while the target is absent."""
+        """Return the 3-D target point (colour optical frame, m); None while it is absent."""
         depth = self.target_depth
         if depth is None:
             return None

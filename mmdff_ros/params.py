@@ -202,12 +202,12 @@ class Params:
         return iter(self.flat())
 
     def flat(self) -> dict[str, Any]:
-        """The parameters below this view as ``{dotted name: value}`` (relative names)."""
+        """Return the parameters below this view as ``{dotted name: value}`` (relative names)."""
         n = len(self._prefix)
         return {k[n:]: v for k, v in self._flat.items() if k.startswith(self._prefix)}
 
     def with_overrides(self, overrides: Mapping[str, Any] | None) -> 'Params':
-        """A copy with ``overrides`` applied; unknown names and wrong types raise ParamError."""
+        """Return a copy with ``overrides`` applied (unknown names, wrong types: ParamError)."""
         if self._prefix:
             raise ParamError('overrides apply to the root parameters only')
         flat = dict(self._flat)

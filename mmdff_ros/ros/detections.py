@@ -64,7 +64,7 @@ class DetectionBuilder:
 
     @property
     def track_id(self) -> Optional[str]:
-        """The current target's id, None before the first initialisation."""
+        """Return the current target's id, None before the first initialisation."""
         return str(self._count) if self._count else None
 
     def new_target(self) -> str:
@@ -74,7 +74,7 @@ class DetectionBuilder:
 
     def build(self, header, box, score: float, point=None) -> 'Detection2DArray':
         """
-        The message of one frame.
+        Build the message of one frame.
 
         ``header``: the colour image's std_msgs/Header. ``box``: (x, y, w, h) pixels, or None
         when the target is absent (empty array). ``score``: the C-COT score. ``point``: the 3-D
