@@ -83,7 +83,7 @@ class MotionImage:
         self.flow_ms = 0.0  # cost of the last flow computation
 
     def flow(self, prev_rgb_crop: Optional[np.ndarray], rgb_crop: np.ndarray) -> np.ndarray:
-        """Return (H, W, 2) float32 optical flow (px), previous to current crop; 0 if None."""
+        """Return (H, W, 2) float32 optical flow in px, previous to current crop; 0 if None."""
         cur = _check_crop(rgb_crop, 'colour crop')
         h, w = cur.shape[:2]
         if prev_rgb_crop is None:
