@@ -21,7 +21,8 @@ setup(
     ],
     install_requires=['setuptools'],
     extras_require={
-        # OpenCV's CSRT/KCF for side-by-side runs; replaces opencv-python-headless (same cv2 module).
+        # OpenCV's CSRT/KCF for side-by-side runs; replaces opencv-python-headless (same cv2
+        # module).
         'peers': ['opencv-contrib-python-headless==5.1.0.95'],
     },
     zip_safe=False,   # the weight file in mmdff_ros/data/ is read by path

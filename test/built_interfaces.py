@@ -50,7 +50,8 @@ def use_built_interfaces(install: Path = INSTALL) -> list[str]:
 
 
 def require(package: str) -> None:
-    """Fail (not skip) the calling test module when ``package`` cannot be imported.
+    """
+    Fail (not skip) the calling test module when ``package`` cannot be imported.
 
     The test environment must have it (``./run.sh test`` builds it).
     """

@@ -2,8 +2,10 @@
 # SPDX-License-Identifier: MIT
 
 """
-Bad input (issue 2 item 9): one clear log line naming the topic and the problem, the frame
-dropped or the request rejected, a counter in /diagnostics, and tracking on at the next good frame.
+Bad input (issue 2 item 9).
+
+One clear log line naming the topic and the problem, the frame dropped or the request
+rejected, a counter in /diagnostics, and tracking on at the next good frame.
 """
 from mmdff_ros.frame import IDLE, InputError, TRACKING
 from mmdff_ros.ros.diagnostics import ProblemLog
@@ -20,8 +22,9 @@ __all__ = ['harness']  # the fixture, re-used from test_node
 
 def _expect_problem(h, topic, kind, action, stamp=None):
     """
-    Exactly one log line for this topic and kind, its counter in /diagnostics, and no output
-    for the bad frame; then the next good frame is tracked.
+    Expect exactly one log line for this topic and kind, and its counter in /diagnostics.
+
+    No output for the bad frame; then the next good frame is tracked.
     """
     key = f'{topic}: {kind}'
     assert h.spin_until(lambda: any(line.startswith(f'{topic}: ') and action in line

@@ -1,7 +1,7 @@
 # Copyright 2026 mmdff_ros maintainers
 # SPDX-License-Identifier: MIT
 
-"""`colcon build` of a copy of the package gives the layout `ros2 run` needs (docs/reference.md)."""
+"""`colcon build` of a package copy gives the layout `ros2 run` needs (docs/reference.md)."""
 import os
 from pathlib import Path
 import shutil
@@ -66,11 +66,12 @@ def test_installed_package_finds_its_config(colcon_install):
 
 def test_installed_package_carries_the_distilled_trunks(colcon_install):
     """
-    The shipped distilled stream weights (package data) are found, checksum-verified, from the
-    installed library.
+    The shipped distilled stream weights are found from the installed library.
+
+    They are package data, and are checksum-verified.
     """
     script = ('source "$1/setup.bash" && cd / && python -c "from mmdff_ros.features import '
-              'weights as w; p = w.packaged_distilled_path(\'mobilenet_v2\'); print(p); '
+              "weights as w; p = w.packaged_distilled_path('mobilenet_v2'); print(p); "
               'print(sorted(w.read_distilled(\'mobilenet_v2\')[\'streams\']))"')
     env = dict(os.environ, PATH=f'{Path(sys.executable).parent}{os.pathsep}{os.environ["PATH"]}')
     out = subprocess.run(['bash', '-c', script, '_', str(colcon_install)], env=env,

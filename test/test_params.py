@@ -27,7 +27,8 @@ def test_overrides_are_type_checked_and_names_must_exist():
 
 def test_ros_style_and_plain_files(tmp_path):
     ros = tmp_path / 'ros.yaml'
-    ros.write_text('tracker:\n  ros__parameters:\n    slop: 0.5\n    ccot:\n      search_area_scale: 3.0\n')
+    ros.write_text('tracker:\n  ros__parameters:\n    slop: 0.5\n'
+                   '    ccot:\n      search_area_scale: 3.0\n')
     assert read_params_file(ros) == {'slop': 0.5, 'ccot.search_area_scale': 3.0}
     plain = tmp_path / 'plain.yaml'
     plain.write_text('features:\n  backbone: vgg16\n')

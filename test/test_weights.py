@@ -107,7 +107,7 @@ def test_no_weights_is_a_clear_error(tmp_path, monkeypatch):
 # ------------------------------------------------------------------ formats
 
 def _torchvision_mobilenet_state_dict(ours):
-    """torchvision's MobileNetV2 key names (nested Conv2dNormActivation), written out by hand."""
+    """Return torchvision's MobileNetV2 key names (nested Conv2dNormActivation), by hand."""
     tv = {}
     for k, v in ours.items():
         p = k.split('.')
