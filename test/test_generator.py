@@ -46,9 +46,11 @@ def test_deterministic_with_the_seed():
     b = generate_sequence('translation', n_frames=3, size=SIZE)
     c = generate_sequence('translation', n_frames=3, size=SIZE, seed=1)
     assert all(np.array_equal(f.color, g.color) for f, g in zip(a.frames, b.frames))
-    assert all(np.array_equal(f.depth, g.depth, equal_nan=True) for f, g in zip(a.frames, b.frames))
+    assert all(np.array_equal(f.depth, g.depth, equal_nan=True)
+               for f, g in zip(a.frames, b.frames))
     assert a.boxes == b.boxes
-    assert c.name == 'translation_seed1' and not np.array_equal(a.frames[0].color, c.frames[0].color)
+    assert c.name == 'translation_seed1'
+    assert not np.array_equal(a.frames[0].color, c.frames[0].color)
 
 
 def test_box_is_the_tight_extent_of_the_visible_target(sequences):
@@ -102,9 +104,12 @@ def test_motion_scale_illumination_camera_and_size_attributes(sequences):
     assert max(brightness) / min(brightness) > 2.5
     assert max(b[2] for b in sequences['small_target'].boxes) < 15
     # The camera pans: the static room moves in the image, unlike the static-camera sequence.
+
     def background_change(seq):
-        return np.abs(seq.frames[8].color.astype(int) - seq.frames[0].color.astype(int))[:60].mean()
-    assert background_change(sequences['camera_motion']) > 5 * background_change(sequences['translation'])
+        change = np.abs(seq.frames[8].color.astype(int) - seq.frames[0].color.astype(int))
+        return change[:60].mean()
+    assert (background_change(sequences['camera_motion'])
+            > 5 * background_change(sequences['translation']))
 
 
 def absent_runs(seq):
@@ -146,6 +151,7 @@ def test_handheld_shakes_blurs_drops_frames_and_has_an_invalid_depth_band(sequen
     assert all(np.isnan(f.depth[:, :band]).all() for f in seq.frames)
     assert all(np.isfinite(f.depth[:, band:]).mean() > 0.8 for f in seq.frames)
     # The static room jumps between frames: the camera shakes.
+
     def median_jump(s):   # mean colour change of the top rows between consecutive frames
         return np.median([np.abs(b.color.astype(int) - a.color.astype(int))[:60].mean()
                           for a, b in zip(s.frames, s.frames[1:])])
@@ -210,8 +216,9 @@ def test_kinect_like_depth():
 
 def test_depth_noise_comes_from_the_parameters():
     """
-    The generator's sigma(z) is the parameters' occlusion.noise_model: 3x the coefficients,
-    3x the noise on a flat wall.
+    The generator's sigma(z) is the parameters' occlusion.noise_model.
+
+    3x the coefficients, 3x the noise on a flat wall.
     """
     loud = load_params({'occlusion.noise_model': [3 * c for c in NOISE]})
     quiet = generate_sequence('translation', n_frames=1, size=(160, 120))
@@ -253,7 +260,7 @@ def test_write_vot_rgbd_and_cli(tmp_path):
 
 
 def inside(box, margin=1):
-    """The box does not touch the image border."""
+    """Tell whether the box does not touch the image border."""
     x, y, w, h = box
     return x >= margin and y >= margin and x + w <= SIZE[0] - margin and y + h <= SIZE[1] - margin
 
@@ -286,6 +293,7 @@ def test_person_walks_in_at_the_bottom_edge_grows_into_view_and_leaves_at_a_corn
     last = seq.boxes[runs[-1][0] - 1]                    # ... through the bottom-left corner
     assert last[0] == 0 and last[1] + last[3] == SIZE[1]
     # It crosses people at other depths: partly hidden by a nearer one while in view.
+
     def nearer_inside_box(k):
         x, y, w, h = (int(v) for v in seq.boxes[k])
         region = seq.frames[k].depth[y:y + h, x:x + w][~seq.masks[k][y:y + h, x:x + w]]
@@ -303,8 +311,10 @@ def test_person_turning_changes_the_aspect_ratio_2x(sequences):
 
 def test_people_touch_at_equal_depth(sequences):
     """
-    Some frames show another person touching the target at its depth: the pixels right
-    around the target's mask (upper body rows) are at the target's depth, not background.
+    Some frames show another person touching the target at its depth.
+
+    The pixels right around the target's mask (upper body rows) are at the target's depth, not
+    background.
     """
     seq = sequences['people_touching']
     touching = []
@@ -332,6 +342,8 @@ def _ring(mask, width=6):
 
 def test_colour_weak_scenes(sequences):
     """
+    Colour is weak in dim_light, camouflage and motion_blur.
+
     dim_light is dark and noisy; the camouflaged target matches its background in colour but
     not in depth; motion_blur smears the target (no sharp edges) while the camera stands still.
     """
