@@ -64,7 +64,7 @@ class Camera:
         return self.stamp
 
     def diagnostics(self, predicate, timeout=WAIT):
-        """The first /diagnostics status (from now on) whose values satisfy ``predicate``."""
+        """Await the first /diagnostics status (from now on) whose values meet ``predicate``."""
         start = len(self.driver.diagnostics)
 
         def match():
@@ -125,7 +125,7 @@ def camera(ros_context, ros_executor, spin_until):
 
 
 def pinhole(u, v, z, k):
-    """The 3-D point of pixel (u, v) at depth z (colour optical frame: x right, y down)."""
+    """Return the 3-D point of pixel (u, v) at depth z (colour optical frame: x right, y down)."""
     return ((u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z)
 
 
@@ -218,6 +218,8 @@ def test_diagnostics_levels_and_problem_counters(camera, scripted):
 
 def test_diagnostics_rates_are_counts_per_second_of_each_interval(camera):
     """
+    Each diagnostics rate is the count per second of its interval.
+
     rate_i x (stamp_i - stamp_i-1) = total_i - total_i-1 for every input, message by
     message (rates and totals of one message are taken together in the executor thread).
     """
@@ -302,8 +304,10 @@ def test_debug_image_false_publishes_no_debug_image(camera):
 
 def test_target_point_against_ground_truth_and_absent_while_occluded(camera):
     """
-    ~/target: the centre of the true box back-projected at the target's true depth (the
-    median over its visible pixels of the generated depth), and nothing while it is hidden.
+    ~/target is the true box centre at the target's true depth, and nothing while hidden.
+
+    The centre of the true box back-projected at the target's true depth (the median over its
+    visible pixels of the generated depth).
     """
     seq = generate_sequence('full_occlusion', n_frames=20, size=(160, 120), return_masks=True)
     k = seq.frames[0].intrinsics
@@ -342,9 +346,10 @@ def _track(cam, frames, start_ns):
 
 def test_reset_and_reinit_start_the_real_tracker_afresh(camera):
     """
-    A node re-initialised on a new target (by ~/init_roi while tracking, or after ~/reset)
-    gives exactly the outputs of a new node started on that target: nothing of the previous
-    target (C-COT sample memory and filter, depth model, velocity) carries over.
+    A re-initialised node gives exactly the outputs of a new node started on that target.
+
+    Re-initialised on a new target by ~/init_roi while tracking, or after ~/reset: nothing of
+    the previous target (C-COT sample memory and filter, depth model, velocity) carries over.
     """
     first = generate_sequence('translation', n_frames=24, size=(160, 120), seed=1)
     # The new target is hidden for two frames: re-detection searches along its velocity.
