@@ -79,7 +79,8 @@ def test_packaged_trunks_reproduce_the_training_runs_final_check(teacher):
         np.testing.assert_allclose(got, obj['fingerprint'][stream], rtol=1e-4, atol=1e-4)
         assert not np.allclose(got, imagenet, rtol=1e-2)   # the trunk really was replaced
     # Loaded into the feature model (BN folded, channels-last): the same trunk features.
-    params = load_params({'features.distilled_streams': ['depth', 'motion'], 'device': 'cpu'})
+    params = load_params({'features.distilled_streams': ['depth', 'motion'], 'device': 'cpu',
+                          'features.modalities': ['rgb', 'depth', 'correlated', 'motion']})
     model = MMDFFFeatures(params)
     x = preprocess.apply(torch.from_numpy(D.probe_image()).permute(0, 3, 1, 2))
     for stream in ('depth', 'motion'):

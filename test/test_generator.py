@@ -340,12 +340,14 @@ def _ring(mask, width=6):
     return grown & ~mask
 
 
-def test_colour_weak_scenes(sequences):
+def test_colour_weak_scenes(sequences, monkeypatch):
     """
     Colour is weak in dim_light, camouflage and motion_blur.
 
     dim_light is dark and noisy; the camouflaged target matches its background in colour but
-    not in depth; motion_blur smears the target (no sharp edges) while the camera stands still.
+    not in depth; motion_blur smears the target (no sharp edges) while the camera stands still:
+    against the same scene rendered with a single exposure sample, not another scene (the
+    textures of two scenes differ by more than the blur does).
     """
     k = 12
     bright = sequences['translation'].frames[k].color.astype(float)
@@ -365,4 +367,7 @@ def test_colour_weak_scenes(sequences):
         grey = [cv2.cvtColor(f.color, cv2.COLOR_RGB2GRAY).astype(float) for f in seq.frames]
         return np.mean([np.abs(np.diff(g, axis=1))[m[:, 1:]].mean()
                         for g, m in zip(grey, seq.masks)])
-    assert edge_energy(sequences['motion_blur']) < 0.7 * edge_energy(sequences['fast_motion'])
+    monkeypatch.setattr(generator, 'OBJECT_BLUR_STEPS', 1)   # no averaging over the exposure
+    sharp = generate_sequence('motion_blur', n_frames=24, size=SIZE, return_masks=True)
+    # measured 0.69-0.77 over seeds 0-2; without the averaging it is exactly 1
+    assert edge_energy(sequences['motion_blur']) < 0.85 * edge_energy(sharp)

@@ -232,7 +232,7 @@ def test_bad_inputs_raise_input_error():
 
 def test_real_hha_and_motion_end_to_end():
     prev, frame = frames()
-    m = create_feature_model(load_params({'device': 'cpu'}))
+    m = create_feature_model(load_params({'device': 'cpu', 'features.modalities': ALL}))
     assert m.modalities == tuple(ALL)
     out = m.extract(frame, prev, [(320.0, 220.0, 200.0)], 80)
     assert all(torch.isfinite(b).all() and b.std() > 0 for b in out.blocks)
