@@ -149,12 +149,15 @@ def test_cli_with_the_real_tracker(tmp_path, monkeypatch, capsys):
     """`demo` as the README runs it, on a few small frames with the real MMDFF tracker."""
     monkeypatch.setenv('XDG_CACHE_HOME', str(tmp_path / 'cache'))
     out = tmp_path / 'out'
-    assert main(['--frames', '3', '--size', '128x96', '--output', str(out)]) == 0
+    assert main(['--frames', '3', '--size', '128x96', '--attribute', 'translation',
+                 '--output', str(out)]) == 0
     printed = capsys.readouterr().out
     assert 'pacing: lock-step' in printed and 'success rate' in printed
     s = json.loads((out / 'summary.json').read_text())
     assert s['processed'] == 3 and s['frames'] == 3
-    assert 0.0 <= s['accuracy']['success_rate'] <= 1.0
+    # the real tracker on 3 easy frames: on the target every frame (the old bound, 0 <= SR <= 1,
+    # held for any box at all)
+    assert s['accuracy']['success_rate'] == 1.0 and s['accuracy']['mean_iou'] > 0.6, s['accuracy']
     assert np.isfinite(s['accuracy']['mean_iou'])
     assert (out / 'demo.mp4').stat().st_size > 0
     assert len((out / 'predictions.txt').read_text().splitlines()) == 3
