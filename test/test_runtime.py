@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 import torch
 
-pytest.importorskip('onnxruntime')
 
 
 @pytest.fixture(scope='module')
