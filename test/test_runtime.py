@@ -10,7 +10,6 @@ import pytest
 import torch
 
 
-
 @pytest.fixture(scope='module')
 def fused():
     cache = load_params().features.weights_cache
