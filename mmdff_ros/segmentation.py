@@ -144,10 +144,11 @@ def _interval_iou(a0: float, a1: float, b0: float, b1: float) -> float:
 def cut_to_box(mask: np.ndarray, lo: float, hi: float, axis: int, growth: float,
                closeness: float) -> bool:
     """
-    Cut ``mask`` (in place) where it extends beyond [lo, hi) (cell units along ``axis``: 1 =
-    columns, 0 = rows) by more than ``growth`` cells: at the weakest line (fewest mask cells)
-    within ``growth`` of the box edge, ties broken towards the edge by ``closeness`` (cost per
-    box length of distance). Returns True if it cut.
+    Cut ``mask`` (in place) where it extends beyond [lo, hi) by more than ``growth`` cells.
+
+    Cell units along ``axis`` (1 = columns, 0 = rows). The cut is at the weakest line (fewest
+    mask cells) within ``growth`` of the box edge, ties broken towards the edge by
+    ``closeness`` (cost per box length of distance). Returns True if it cut.
     """
     profile = mask.sum(axis=1 - axis).astype(np.float64)
     idx = np.flatnonzero(profile)
@@ -175,8 +176,10 @@ def cut_to_box(mask: np.ndarray, lo: float, hi: float, axis: int, growth: float,
 
 class DepthSegmenter:
     """
-    Segments the target from the depth image (see the module doc); parameters in
-    ``segmentation.*``. Stateless: the tracker passes the prediction, depth model and floor.
+    Segment the target from the depth image (see the module doc).
+
+    Parameters in ``segmentation.*``. Stateless: the tracker passes the prediction, depth model
+    and floor.
     """
 
     def __init__(self, params=None):
@@ -210,7 +213,7 @@ class DepthSegmenter:
                 target_depth: float, target_std: float,
                 floor: Optional[FloorPlane] = None, reference=None) -> Segment:
         """
-        The target's connected depth region around ``box`` (the predicted / filter box).
+        Find the target's connected depth region around ``box`` (the predicted / filter box).
 
         target_depth, target_std (m): the depth model (NaN std: band_min alone).
         floor: the floor plane (None: no floor removal). reference: the box the extent should
@@ -298,9 +301,11 @@ class DepthSegmenter:
 
     def _floor_contact(self, z, mask, last_row, x0, y0, step, intrinsics, floor, bottom, H):
         """
-        Box bottom moved down over what the floor test removed: a target standing on the
-        floor loses its lowest floor_margin, so its lowest cells, if they are within
-        2 x floor_margin of the floor, are lowered by up to floor_margin and projected.
+        Move the box bottom down over what the floor test removed.
+
+        A target standing on the floor loses its lowest floor_margin, so its lowest cells, if
+        they are within 2 x floor_margin of the floor, are lowered by up to floor_margin and
+        projected.
         """
         cols = np.flatnonzero(mask[last_row] & (z[last_row] > 0))
         if cols.size == 0:
@@ -320,9 +325,11 @@ class DepthSegmenter:
 
     def blend(self, filter_box, segment: Segment) -> Box:
         """
-        Reported box: each of the x and y intervals is the filter's moved towards the
-        segment's by blend_weight x depth agreement x that interval's agreement; the filter box
-        itself when the segment is implausible or missing.
+        Return the reported box: the filter box blended towards the segment.
+
+        Each of the x and y intervals is the filter's moved towards the segment's by
+        blend_weight x depth agreement x that interval's agreement; the filter box itself when
+        the segment is implausible or missing.
         """
         fx, fy, fw, fh = (float(v) for v in filter_box)
         if segment.box is None or not segment.plausible:

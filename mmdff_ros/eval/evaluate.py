@@ -302,7 +302,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--modalities', help='comma-separated streams, e.g. rgb,depth (Table 1 '
                     'ablation); default: features.modalities of the config')
     ap.add_argument('--config', help='parameters YAML (config/tracker.yaml format, any subset)')
-    ap.add_argument('--device', choices=('cpu', 'cuda', 'auto'), help='default: the config\'s')
+    ap.add_argument('--device', choices=('cpu', 'cuda', 'auto'), help="default: the config's")
     ap.add_argument('--groundtruth', help='ground-truth file for a rosbag2 recording')
     for kind in ('color', 'depth', 'info'):
         ap.add_argument(f'--{kind}-topic', help=f'rosbag2: the {kind} topic (default: detected)')

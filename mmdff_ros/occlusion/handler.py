@@ -85,7 +85,7 @@ class OcclusionHandler:
         return SearchPlan(scale_factors=factors, centers=centers, peaks=self.peaks)
 
     def judge(self, frame: Frame, detection: Detection) -> tuple[Detection, Decision]:
-        """The candidate to use among the detection's peaks, and what to do with it."""
+        """Choose the candidate among the detection's peaks and decide what to do with it."""
         chosen, assessment = self._rank_by_depth(frame.depth, detection)
         decision = self._decide(frame.depth, chosen, assessment)
         self.redetector.observe(decision, chosen.center, frame.stamp)

@@ -55,7 +55,7 @@ class ReDetector:
         self.reset()
 
     def reset(self, stamp: float = 0.0) -> None:
-        """The target was just confirmed at ``stamp`` (s): nothing hidden, normal search."""
+        """Mark the target confirmed at ``stamp`` (s): nothing hidden, normal search."""
         self.hidden = False            # the last decision asked for re-detection
         self.search_factor = 1.0       # search area relative to the normal one
         self.hidden_frames = 0         # frames searched since the target was last confirmed
@@ -69,7 +69,7 @@ class ReDetector:
         self.slack = 0.0               # m added to every depth tolerance this frame
 
     def begin(self, stamp: float, center: Point) -> None:
-        """A new frame at ``stamp``, searched around the tracker's position ``center``."""
+        """Start a new frame at ``stamp``, searched around the tracker's position ``center``."""
         if stamp > self.stamp:        # a repeated or out-of-order stamp keeps the last interval
             self.frame_interval = stamp - self.stamp
         self.stamp = stamp
@@ -175,7 +175,7 @@ class ReDetector:
         return sorted(tiles, key=lambda c: ((c[0] - cx) ** 2 + (c[1] - cy) ** 2, c))
 
     def observe(self, decision: Decision, chosen: Point, stamp: float) -> None:
-        """The decision on this frame's candidate at ``chosen`` (its centre)."""
+        """Take the decision on this frame's candidate at ``chosen`` (its centre)."""
         dt = stamp - self.center_stamp
         if decision.update_model and dt > 0:   # trained implies committed: it moved to ``chosen``
             a = self.velocity_smoothing
