@@ -2,8 +2,9 @@
 # SPDX-License-Identifier: MIT
 
 """
-Target depth model, state machine, depth-aided scale, re-detection and their façade
-(mmdff_ros.occlusion).
+Test the occlusion package (mmdff_ros.occlusion).
+
+Target depth model, state machine, depth-aided scale, re-detection and their façade.
 """
 import math
 from types import SimpleNamespace
@@ -38,7 +39,7 @@ def scene(target=2.0, background=4.0, bg_fraction=0.4, noise=0.005, seed=0):
 
 
 def occlude(d, depth=1.0, fraction=0.6, from_left=True):
-    """A near panel covering ``fraction`` of BOX's width (full height, beyond the box margin)."""
+    """Return ``d`` with a near panel over ``fraction`` of BOX's width (full height, wide)."""
     d = d.copy()
     x, y, w, h = BOX
     cut = int(round(w * fraction))
@@ -48,7 +49,7 @@ def occlude(d, depth=1.0, fraction=0.6, from_left=True):
 
 
 def frame_of(depth, stamp=0.0):
-    """A frame with this depth image (the handler reads depth and stamp only)."""
+    """Return a frame with this depth image (the handler reads depth and stamp only)."""
     h, w = depth.shape
     return Frame(np.zeros((h, w, 3), np.uint8), depth.astype(np.float32),
                  Intrinsics.default_for(w, h), stamp)
@@ -56,8 +57,10 @@ def frame_of(depth, stamp=0.0):
 
 def step(handler, frame, box, score, scale=1.0):
     """
-    One frame through the façade as the tracker drives it: plan with the tracker at ``box``,
-    then judge a detection (a single candidate) at ``box`` with ``score``.
+    Run one frame through the façade as the tracker drives it.
+
+    Plan with the tracker at ``box``, then judge a detection (a single candidate) at ``box``
+    with ``score``.
     """
     handler.plan(frame, SimpleNamespace(pos=box_center(box), scale=scale,
                                         target_size=(float(box[2]), float(box[3]))))
@@ -206,7 +209,7 @@ def test_box_outside_image_and_bad_input(params):
 # ----------------------------------------------------------------------- state machine
 
 def A(p=0.0, found=True, evidence=True, depth=2.0, nearest=None, hole=0.0, inside=1.0):
-    """A scripted assessment of the candidate box."""
+    """Return a scripted assessment of the candidate box."""
     nearest = depth if nearest is None else nearest
     return DepthAssessment(
         evidence=evidence, target_depth=depth, target_std=0.05,
@@ -425,6 +428,8 @@ def test_hidden_time_slack_is_capped(params):
 
 def test_redetection_tiles_cover_the_enlarged_area_in_turn(params):
     """
+    Check that the re-detection tiles cover the enlarged area in turn.
+
     While hidden, every frame searches the last position, the predicted one and the next
     tiles_per_frame tiles; after enough frames every tile of the enlarged area was searched.
     """
@@ -452,6 +457,8 @@ def test_redetection_tiles_cover_the_enlarged_area_in_turn(params):
 @pytest.mark.parametrize('fps', [15.0, 20.0, 30.0])
 def test_search_centre_is_predicted_every_frame_in_px_per_second(params, fps):
     """
+    Check that the search centre is predicted every frame, in px/s.
+
     A target moving at a steady 600 px/s: the velocity is measured in px/s whatever the
     frame rate, the search centre of the next frame is its constant-velocity prediction, and
     extra samples along the motion appear once the predicted displacement is large against the
@@ -513,6 +520,8 @@ def test_handler_tracks_depth_scale_and_freezes_on_occlusion(params):
 @pytest.mark.parametrize('hidden_s', [1 / 30, 1.5])
 def test_target_back_at_another_depth_after_a_gap(params, hidden_s):
     """
+    Check that a target hidden for a while may come back at another depth.
+
     Hidden for a while, the target may come back 0.3 m farther: the depth match widens with
     the time since it was last seen and, once re-detected, the model adopts the new depth; a
     frame later it would not be recognised at the new depth.
@@ -599,6 +608,8 @@ def test_generated_partial_occlusion_keeps_reporting_the_target(params):
 
 def test_real_sr300_depth_stable_then_synthetic_occluder(params):
     """
+    Check real SR300 depth: no false occlusion, then a synthetic occluder is detected.
+
     Real RealSense SR300 frames (holes, edge noise, a moving gantry camera), fixed box on the
     castle tower: no false occlusion; a pasted near occluder over 60% of it is detected.
     """
@@ -612,7 +623,8 @@ def test_real_sr300_depth_stable_then_synthetic_occluder(params):
         assert d.state == TRACKING and d.update_model and d.assessment.occluder_fraction < 0.1
     depth = read_visp_depth(files[-1])
     x, y, w, hh = box
-    depth[:, :x + int(0.6 * w)] = 0.15 + np.random.default_rng(0).normal(0, 0.002, (480, x + int(0.6 * w)))
+    depth[:, :x + int(0.6 * w)] = 0.15 + np.random.default_rng(0).normal(
+        0, 0.002, (480, x + int(0.6 * w)))
     d = step(h, frame_of(depth), box, 0.1)
     assert d.assessment.occluder_fraction == pytest.approx(0.6, abs=0.08)
     assert d.state == OCCLUDED and not d.update_model

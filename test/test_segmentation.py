@@ -19,8 +19,10 @@ TOLERANCE = 4   # px on every side of the box (work step 2 at this size plus edg
 
 def render(people, seed=0):
     """
-    (sensor depth, intrinsics, target mask, visible-extent box) of people standing in the
-    room under the high camera; people[0] is the target: (x, z, heading, leg swing).
+    Render people standing in the room under the high camera.
+
+    Return (sensor depth, intrinsics, target mask, visible-extent box); people[0] is the
+    target; each person is (x, z, heading, leg swing).
     """
     rng = np.random.default_rng(seed)
     K = g.default_intrinsics(*SIZE)
@@ -38,7 +40,7 @@ def render(people, seed=0):
 
 
 def predicted(box, dx=0.08, dy=-0.04, scale=0.85):
-    """A filter box off the truth: shifted and uniformly smaller."""
+    """Return a filter box off the truth: shifted and uniformly smaller."""
     x, y, w, h = box
     return (x + dx * w + (1 - scale) * w / 2, y + dy * h + (1 - scale) * h / 2,
             scale * w, scale * h)

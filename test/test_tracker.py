@@ -67,8 +67,9 @@ def test_plain_ccot_without_occlusion_handling_never_reports_absent(occlusion):
 
 def test_one_frame_plans_then_judges(occlusion):
     """
-    track() asks the occlusion package exactly twice per frame, plan then judge, also
-    while the target is hidden.
+    Check that track() asks the occlusion package exactly twice per frame.
+
+    It plans then judges, also while the target is hidden.
     """
     tracker = fake_tracker()
     handler, calls = tracker.occlusion, []
@@ -153,6 +154,8 @@ def test_redetection_search_follows_the_last_motion(translation):
 
 def test_real_sr300_frames_hold_the_target():
     """
+    Check that the tracker holds the target on real SR300 frames.
+
     Real RealSense SR300 frames (ViSP castel, slowly moving camera): the tracker stays on the
     round plate of the tower, whose centre in image_0029 is at (520, 152) (checked by eye).
     """
@@ -207,6 +210,8 @@ def _lookalike_frames():
 @pytest.mark.parametrize('peaks', [1, 3])
 def test_response_peaks_are_ranked_by_depth(peaks):
     """
+    Check that response peaks are ranked by depth.
+
     With several peaks per response the tracker takes the lower one at the target's depth
     over a look-alike's higher one at another depth; with the maximum alone it takes the copy.
     """
@@ -224,6 +229,8 @@ def test_response_peaks_are_ranked_by_depth(peaks):
 
 def test_segmentation_off_reports_the_filter_box_and_never_moves_the_filter(translation):
     """
+    Check that the segmentation changes only the reported box, never the filter.
+
     Frame by frame, side by side: with segmentation.enabled false the reported box is C-COT's
     (clipped), as without the segmentation; switched on, it changes only the reported box:
     C-COT's position, scale, score and the state are the same on every frame.
@@ -250,6 +257,8 @@ def turning():
 
 def test_depth_segmented_box_follows_a_turning_person(turning):
     """
+    Check that the depth-segmented box follows a turning person.
+
     A person turning and walking under the high camera: the box's aspect ratio changes by
     far more than a uniform-scale box can follow. With the segmentation the reported box
     follows it (mean IoU over the aspect-changing frames); the filter's box alone does not.
