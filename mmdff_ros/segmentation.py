@@ -37,15 +37,9 @@ import numpy as np
 
 from .features.hha import _ray_dot, estimate_gravity, gravity_prior, GravityEstimate
 from .frame import InputError, Intrinsics
+from .params import params_or_default
 
 Box = tuple[float, float, float, float]
-
-
-def _params_or_default(params):
-    if params is None:
-        from .params import load_params
-        params = load_params()
-    return params
 
 
 @dataclass(frozen=True)
@@ -73,7 +67,7 @@ def estimate_floor(depth_m: np.ndarray, intrinsics: Intrinsics, params=None,
     noise sigmas below a far, noisy floor), and its support counted within
     ``segmentation.floor_margin``.
     """
-    params = _params_or_default(params)
+    params = params_or_default(params)
     f, s = params.features, params.segmentation
     est = gravity if gravity is not None else estimate_gravity(
         depth_m, intrinsics, work_width=int(f.hha_gravity_width),
@@ -183,7 +177,7 @@ class DepthSegmenter:
     """
 
     def __init__(self, params=None):
-        params = _params_or_default(params)
+        params = params_or_default(params)
         p = params.segmentation
         self.roi_margin = float(p.roi_margin)
         self.work_pixels = int(p.work_pixels)

@@ -45,7 +45,7 @@ from typing import Optional
 import cv2
 import numpy as np
 
-from ..frame import Frame, InputError, Intrinsics
+from ..frame import check_depth, Frame, InputError, Intrinsics
 
 # saveHHA.m constants.
 DISPARITY_NUMERATOR = 31000.0  # cm: disparity = 31000 / Z_cm
@@ -78,15 +78,6 @@ class GravityEstimate:
     direction: np.ndarray
     floor: float
     normals: int = 0
-
-
-def _check_depth(depth_m, name: str = 'depth') -> np.ndarray:
-    if (not isinstance(depth_m, np.ndarray) or depth_m.ndim != 2 or depth_m.size == 0
-            or not np.issubdtype(depth_m.dtype, np.floating)):
-        kind = getattr(depth_m, 'dtype', type(depth_m))
-        raise InputError(f'{name} must be a non-empty H x W float array in metres, got '
-                         f'{getattr(depth_m, "shape", None)} {kind}')
-    return depth_m
 
 
 def _check_intrinsics(intrinsics) -> Intrinsics:
@@ -125,7 +116,7 @@ def _normal_planes(depth_m: np.ndarray, intrinsics: Intrinsics, radius: int):
     window centre, whose moments are separable filters of the validity mask (exact integers) and
     of 1/Z; the 3x3 system is solved with its adjugate.
     """
-    depth = _check_depth(depth_m)
+    depth = check_depth(depth_m)
     intrinsics = _check_intrinsics(intrinsics)
     if isinstance(radius, bool) or not isinstance(radius, (int, np.integer)) or radius < 1:
         raise InputError(f'normal radius must be an int >= 1, got {radius!r}')
@@ -225,7 +216,7 @@ def estimate_gravity(depth_m: np.ndarray, intrinsics: Intrinsics, *,
     behaviour; HHAEncoder passes ``features.hha_gravity_width``, ``hha_floor_percentile`` and
     ``hha_gravity_prior_pitch``.
     """
-    depth = _check_depth(depth_m)
+    depth = check_depth(depth_m)
     intrinsics = _check_intrinsics(intrinsics)
     if not 0.0 <= floor_percentile <= 100.0:
         raise InputError(f'floor_percentile must be in [0, 100], got {floor_percentile!r}')
@@ -261,7 +252,7 @@ def _to_uint8(channels: np.ndarray) -> np.ndarray:
 def encode_hha(depth_m: np.ndarray, intrinsics: Intrinsics, gravity: GravityEstimate,
                radius: int) -> np.ndarray:
     """HHA image (H, W, 3) uint8 of a depth image with a given gravity/floor (saveHHA.m)."""
-    depth = _check_depth(depth_m)
+    depth = check_depth(depth_m)
     if not isinstance(gravity, GravityEstimate):
         raise InputError(f'gravity must be a GravityEstimate, got {type(gravity).__name__}')
     nx, ny, nz = _normal_planes(depth, intrinsics, radius)
@@ -336,7 +327,7 @@ class HHAEncoder:
         """
         if not isinstance(frame, Frame):
             raise InputError(f'frame must be a Frame, got {type(frame).__name__}')
-        _check_depth(depth_crop_m, 'depth crop')
+        check_depth(depth_crop_m, 'depth crop')
         _check_intrinsics(crop_intrinsics)
         self._update_gravity(frame)
         return encode_hha(depth_crop_m, crop_intrinsics, self.gravity, self.radius)
