@@ -46,6 +46,7 @@ import cv2
 import numpy as np
 
 from ..frame import check_depth, Frame, InputError, Intrinsics
+from ..params import params_or_default
 
 # saveHHA.m constants.
 DISPARITY_NUMERATOR = 31000.0  # cm: disparity = 31000 / Z_cm
@@ -277,9 +278,7 @@ class HHAEncoder:
     """
 
     def __init__(self, params=None):
-        if params is None:
-            from ..params import load_params
-            params = load_params()
+        params = params_or_default(params)
         f = params.features
         self.radius = int(f.hha_normal_radius)
         self.gravity_interval = int(f.hha_gravity_interval)

@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 
 from ..frame import InputError
+from ..params import params_or_default
 
 MAX_FLOW = 8.0                 # compute_flow.m: max_flow = 8 px
 FLOW_SCALE = 128.0 / MAX_FLOW  # = 16
@@ -65,9 +66,7 @@ class MotionImage:
     """Motion images of consecutive crops; one DIS instance is reused for the whole sequence."""
 
     def __init__(self, params=None):
-        if params is None:
-            from ..params import load_params
-            params = load_params()
+        params = params_or_default(params)
         f = params.features
         self.method = str(f.flow_method)
         if self.method not in FLOW_METHODS:

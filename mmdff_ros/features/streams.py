@@ -45,6 +45,7 @@ from .runtime import build_engine
 from .sampling import sample_patch
 from .weights import DISTILLED_STREAMS, load_backbone, stream_backbones
 from ..frame import elapsed_ms, Frame, InputError
+from ..params import params_or_default
 
 MODALITIES = ('rgb', 'depth', 'correlated', 'motion')
 CROP_STREAMS = ('rgb', 'depth', 'motion')   # streams that start from an image crop (the trunk)
@@ -96,9 +97,7 @@ class MMDFFFeatures:
     """
 
     def __init__(self, params=None, hha_encoder=None, motion_image=None):
-        if params is None:
-            from ..params import load_params
-            params = load_params()
+        params = params_or_default(params)
         f = params.features
         self.modalities = check_modalities(f.modalities)
         self.device = resolve_device(params.device)
