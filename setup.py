@@ -40,7 +40,7 @@ setup(
             'benchmark_report = mmdff_ros.eval.report:main',
             'generate_sequences = mmdff_ros.eval.generator:main',
             'fetch_weights = mmdff_ros.features.weights:main',
-            'train_streams = mmdff_ros.features.distill:main',
+            'train_streams = mmdff_ros.eval.distill:main',
         ],
     },
 )

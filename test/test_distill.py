@@ -9,8 +9,8 @@ in mmdff_ros/data/.
 """
 import shutil
 
+from mmdff_ros.eval import distill as D
 from mmdff_ros.eval.generator import generate_sequence
-from mmdff_ros.features import distill as D
 from mmdff_ros.features import weights as W
 from mmdff_ros.features.streams import FeatureConfigError, MMDFFFeatures
 from mmdff_ros.params import load_params

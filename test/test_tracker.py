@@ -236,7 +236,7 @@ def test_segmentation_off_reports_the_filter_box_and_never_moves_the_filter(tran
     C-COT's position, scale, score and the state are the same on every frame.
     """
     off = fake_tracker(**{'segmentation.enabled': False})
-    on = fake_tracker()
+    on = fake_tracker(**{'segmentation.enabled': True})
     for t in (off, on):
         t.initialize(translation.frames[0], translation.boxes[0])
     differs = 0
@@ -274,5 +274,5 @@ def test_depth_segmented_box_follows_a_turning_person(turning):
         return np.mean([iou(results[i - 1].box, gt[i]) if results[i - 1].box is not None
                         else 0.0 for i in changing])
     uniform = aspect_iou(fake_tracker(**{'segmentation.enabled': False}))
-    segmented = aspect_iou(fake_tracker())
+    segmented = aspect_iou(fake_tracker(**{'segmentation.enabled': True}))
     assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: 0.78, 0.54

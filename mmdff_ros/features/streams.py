@@ -21,7 +21,7 @@ All streams use the same ImageNet-derived backbone weights (``weights.py``): the
 motion-specific net (UCF101 flow net) and an HHA-finetuned depth net are not available offline.
 The streams in ``features.distilled_streams`` (depth, motion) instead run their own trunk (stem ..
 stride 4), trained by cross-modal distillation from the RGB stream (``train_streams``,
-``features/distill.py``); conv3 onwards is shared.
+``eval/distill.py``); conv3 onwards is shared.
 Each tapped level (backbone ``strides``, finest first) of the enabled streams is fused per
 position and channel with eq. (1)-(2) (``fusion.fuse``).
 

@@ -22,7 +22,7 @@ RGB preprocessing). Nothing found -> :class:`WeightsNotFoundError` (never random
 
 Distilled stream trunks (``features.distilled_streams``): the depth and motion streams may replace
 the backbone's trunk (``Backbone.trunk``) by one trained with ``train_streams``
-(``features/distill.py``). The file ships with the package (``mmdff_ros/data/``, next to its
+(``eval/distill.py``). The file ships with the package (``mmdff_ros/data/``, next to its
 sha256 side file) or is named by ``features.distilled_path``; its sha256 is checked at every load.
 """
 from __future__ import annotations

@@ -39,9 +39,9 @@ from typing import Optional, Sequence
 import numpy as np
 import torch
 
-from .backbones import Backbone
-from .weights import DISTILLED_FORMAT, DISTILLED_STREAMS, load_backbone, packaged_distilled_path, \
-    sha256_file, trunk_state_dict, WeightsError
+from ..features.backbones import Backbone
+from ..features.weights import DISTILLED_FORMAT, DISTILLED_STREAMS, load_backbone, \
+    packaged_distilled_path, sha256_file, trunk_state_dict, WeightsError
 from ..frame import Frame
 
 # The 12 scenes of the generated set; the colour-weak ones appended after them stay unseen.
@@ -71,11 +71,11 @@ def _regions(box, width: int, height: int, rng: np.random.Generator, count: int)
 
 def _sequence_pairs(job) -> dict:
     """Pairs of one generated sequence; its own random stream (order-independent workers)."""
-    from .hha import HHAEncoder
-    from .motion import MotionImage
-    from .sampling import sample_patch
-    from .streams import _crop_intrinsics
-    from ..eval.generator import ATTRIBUTES, generate_sequence
+    from ..features.hha import HHAEncoder
+    from ..features.motion import MotionImage
+    from ..features.sampling import sample_patch
+    from ..features.streams import _crop_intrinsics
+    from .generator import ATTRIBUTES, generate_sequence
     from ..params import load_params
 
     attribute, seq_seed, frames, size, crop, regions_per_frame, seed = job
