@@ -226,7 +226,8 @@ def test_diagnostics_rates_are_counts_per_second_of_each_interval(camera):
     cam = camera(initial_bbox=[10, 10, 20, 20], diagnostics_period=0.1)
     cam.camera_info()
     frame = synthetic_frame()
-    start = len(cam.driver.diagnostics)
+    cam.diagnostics(lambda v: True)   # the last message before the frames is the baseline
+    start = len(cam.driver.diagnostics) - 1
     for i in range(12):
         cam.send(frame)
         if i % 4 == 3:
@@ -314,6 +315,7 @@ def test_target_point_against_ground_truth_and_absent_while_occluded(camera):
     cam = camera(tracker_factory=None, initial_bbox=[int(round(v)) for v in seq.boxes[0]])
     cam.camera_info(k, 160, 120)
     checked = absent = 0
+    full = max(int(m.sum()) for m in seq.masks)
     for frame, gt, mask in zip(seq.frames, seq.boxes, seq.masks):
         box, point, status = cam.outputs(cam.send(frame, timeout=REAL_WAIT))
         if box is None:
@@ -321,7 +323,9 @@ def test_target_point_against_ground_truth_and_absent_while_occluded(camera):
             absent += gt is None
             continue
         assert point is not None
-        if gt is None or iou(box, gt) < 0.5:
+        # x/y only while the target is in full view: half hidden, its visible centre is not
+        # the centre of its box (and the tracker's box lags the occluder's edge)
+        if gt is None or iou(box, gt) < 0.5 or mask.sum() < 0.9 * full:
             continue
         z = float(np.nanmedian(frame.depth[mask]))
         want = pinhole(*centre(gt), z, k)
@@ -334,13 +338,20 @@ def test_target_point_against_ground_truth_and_absent_while_occluded(camera):
 
 
 def _track(cam, frames, start_ns):
-    """Frames at 30 Hz from ``start_ns``: [(box, (x, y, z) or None, score)] per frame."""
+    """
+    Send frames at 32 Hz from ``start_ns``: [(box, (x, y, z) or None, score)] per frame.
+
+    32 Hz: stamps of k / 32 s are exact in float seconds, so the intervals the tracker's
+    velocity (px/s) divides by are the same whatever the start (at 30 Hz they differ in the last
+    bits between a start at 1000 s and one at 2000 s, and re-detection amplifies that).
+    """
     out = []
     for i, frame in enumerate(frames):
-        box, point, status = cam.outputs(cam.send(frame, stamp=start_ns + i * 33_333_333,
+        box, point, status = cam.outputs(cam.send(frame, stamp=start_ns + i * 31_250_000,
                                                   timeout=REAL_WAIT))
-        out.append((box, None if point is None else (point.x, point.y, point.z),
-                    status['score']))
+        # the point to 1 nm: the same box can reach it through different float rounding
+        xyz = None if point is None else tuple(round(v, 9) for v in (point.x, point.y, point.z))
+        out.append((box, xyz, status['score']))
     return out
 
 
