@@ -48,7 +48,7 @@
       learning_rate: 0.012       # sample-weight learning rate (CNN_HOG 0.012, ECCV2016 0.0075)
       n_samples: 50              # training samples kept in memory (gmm: mixture components L; C-COT reference 400, ECO 50)
       sample_space: gmm          # gmm (ECO's compact generative sample space: merges samples into n_samples components) | lowest_prior (C-COT: replace the lowest weight)
-      train_skipping: 6          # train the filter every this many updates, the memory takes every sample (ECO N_s = 6; C-COT: 1)
+      train_skipping: 1          # train the filter every this many updates, the memory takes every sample (ECO N_s = 6; C-COT: 1). 1: with 6 the fake-feature occlusion test reported a fully hidden target present on 78 % of the hidden frames with 1 torch thread (6 % with 2)
       skip_after_frame: 10       # ... but train on every update before this frame (ECO 10)
       projection: true           # factorized convolution (ECO): per-block projection P learned in frame 1, filter and memory on compressed_dim channels (C-COT: false)
       compressed_dim: [16, 32]   # channels per block after projection (fused maps: 32 and 96 for mobilenet_v2, 256 and 512 for vgg16; ECO 16 shallow / 64 deep)
