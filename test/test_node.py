@@ -593,9 +593,11 @@ def test_diagnostics_name_the_device_the_weights_are_on(harness):
     assert h.driver.diagnostics[-1].status[0].hardware_id == values['device']
 
 
-def _run_main(*ros_args, until=None, timeout=60.0):
-    """Run the ``tracker`` entry point in a subprocess; SIGINT once ``until`` was printed."""
-    env = dict(os.environ, PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0')
+def _run_main(*ros_args, until=None, timeout=60.0, stop=signal.SIGINT):
+    """Run the ``tracker`` entry point in a subprocess; send ``stop`` once ``until`` printed."""
+    # PYTHONFAULTHANDLER: a crash prints the Python stacks of all threads into the output
+    env = dict(os.environ, PYTHONUNBUFFERED='1', RCUTILS_LOGGING_BUFFERED_STREAM='0',
+               PYTHONFAULTHANDLER='1')
     proc = subprocess.Popen([sys.executable, '-m', 'mmdff_ros.ros.node', '--ros-args',
                              *ros_args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True, env=env)
@@ -612,16 +614,18 @@ def _run_main(*ros_args, until=None, timeout=60.0):
                             break
                         out.append(line)
             assert any(until in line for line in out), ''.join(out)
-            proc.send_signal(signal.SIGINT)
+            proc.send_signal(stop)
         rest, _ = proc.communicate(timeout=timeout)
     finally:  # never leave a node running behind a failed test
         proc.kill()
     return proc.returncode, ''.join(out) + rest
 
 
-def test_main_runs_until_ctrl_c_and_exits_cleanly():
-    rc, out = _run_main('-r', '__node:=tracker_main', until='tracking on')
-    assert rc == 0 and 'Traceback' not in out, out
+@pytest.mark.parametrize('stop', [signal.SIGINT, signal.SIGTERM], ids=['ctrl_c', 'sigterm'])
+def test_main_runs_until_ctrl_c_and_exits_cleanly(stop):
+    """Ctrl-C and ros2 launch's SIGTERM end the node with status 0 and no traceback."""
+    rc, out = _run_main('-r', '__node:=tracker_main', until='tracking on', stop=stop)
+    assert rc == 0 and 'Traceback' not in out and 'Fatal Python error' not in out, out
 
 
 def test_main_rejects_a_bad_parameter_with_a_clear_message():

@@ -28,6 +28,7 @@ gives it to the tracker before the next frame.
 from __future__ import annotations
 
 import array
+import signal
 import sys
 import time
 from typing import Any, Callable, Optional
@@ -57,10 +58,12 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image, RegionOfInterest
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
+SPIN_PERIOD = 0.1  # s: the longest main waits before it sees a Ctrl-C
 OUTPUT_QOS = QoSProfile(depth=10)  # reliable: results must not be lost
 # image_transport parameter value -> (message type, suffix of the base topic name)
 COLOR_TRANSPORTS = {'raw': (Image, ''), 'compressed': (CompressedImage, COLOR_SUFFIX)}
@@ -362,16 +365,37 @@ class TrackerNode(Node):
         super().destroy_node()
 
 
+class _StopSignals:
+    """
+    SIGINT / SIGTERM ask the spin loop in ``main`` to stop; a second one interrupts at once.
+
+    rclpy's own handlers shut the context down from their own thread while the main thread tears
+    the node down (a Ctrl-C once ended the process with SIGSEGV in CI); with these, the whole
+    shutdown runs in the main thread, in order.
+    """
+
+    def __init__(self):
+        self.requested = False
+        for number in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(number, self._handle)
+
+    def _handle(self, number, _frame) -> None:
+        if self.requested:  # the shutdown hangs: a second Ctrl-C must still end the process
+            raise KeyboardInterrupt
+        self.requested = True
+
+
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = _StopSignals()
     node = None
-    # The executor exists before the node: a Ctrl-C right after start-up must not interrupt
-    # the executor's own constructor (rclpy then prints a traceback from its __del__).
     executor = SingleThreadedExecutor()
     try:
         node = TrackerNode()
         executor.add_node(node)
-        executor.spin()
+        # Python runs the signal handler only between waits: SPIN_PERIOD bounds the reaction.
+        while not stop.requested and rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, ParameterException) as exc:  # NodeConfigError, ParamError, ...
