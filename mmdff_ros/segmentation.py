@@ -177,7 +177,10 @@ class DepthSegmenter:
     """
 
     def __init__(self, params=None):
-        params = params_or_default(params)
+        self.update_params(params_or_default(params))
+
+    def update_params(self, params) -> None:
+        """Take new settings (``segmentation.*``, the valid depth range) between frames."""
         p = params.segmentation
         self.roi_margin = float(p.roi_margin)
         self.work_pixels = int(p.work_pixels)

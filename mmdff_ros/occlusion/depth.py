@@ -150,7 +150,12 @@ class TargetDepthModel:
     """
 
     def __init__(self, params: Optional[Params] = None):
-        p = params_or_default(params).occlusion
+        self.update_params(params_or_default(params))
+        self.reset()
+
+    def update_params(self, params: Params) -> None:
+        """Take new settings (``occlusion.*``) between frames; the stored depth stays."""
+        p = params.occlusion
         self.box_enlarge = float(p.box_enlarge)
         self.depth_min = float(p.depth_min)
         self.depth_max = float(p.depth_max)
@@ -167,7 +172,6 @@ class TargetDepthModel:
         self.occluder_std = float(p.occluder_std)
         self.min_tolerance = float(p.min_tolerance)
         self.init_centre_fraction = float(p.init_centre_fraction)
-        self.reset()
 
     def reset(self) -> None:
         self.depth: Optional[float] = None   # m; None until a frame with valid depth

@@ -46,13 +46,22 @@ class OcclusionHandler:
 
     def __init__(self, params: Optional[Params] = None):
         params = params_or_default(params)
-        self.enabled = bool(params.occlusion.enabled)
-        self.peaks = int(params.occlusion.peaks)
-        self.peak_score_ratio = float(params.occlusion.peak_score_ratio)
         self.depth_model = TargetDepthModel(params)
         self.machine = OcclusionStateMachine(params)
         self.depth_scale = DepthScale(params)
         self.redetector = ReDetector(params)
+        self._configure(params)
+
+    def update_params(self, params: Params) -> None:
+        """Take new settings between frames: each part its own; every state stays."""
+        self._configure(params)
+        for part in (self.depth_model, self.machine, self.depth_scale, self.redetector):
+            part.update_params(params)
+
+    def _configure(self, params: Params) -> None:
+        self.enabled = bool(params.occlusion.enabled)
+        self.peaks = int(params.occlusion.peaks)
+        self.peak_score_ratio = float(params.occlusion.peak_score_ratio)
 
     @property
     def state(self) -> str:

@@ -40,7 +40,11 @@ class ReDetector:
     """
 
     def __init__(self, params: Optional[Params] = None):
-        params = params_or_default(params)
+        self.update_params(params_or_default(params))
+        self.reset()
+
+    def update_params(self, params: Params) -> None:
+        """Take new settings (``redetection.*``, the depth drift) between frames; state stays."""
         p = params.redetection
         self.tile_spacing = float(p.tile_spacing)
         self.tiles_per_frame = int(p.tiles_per_frame)
@@ -52,7 +56,6 @@ class ReDetector:
         self.search_area_scale = float(params.ccot.search_area_scale)
         self.depth_drift_speed = float(params.occlusion.depth_drift_speed)
         self.depth_drift_max = float(params.occlusion.depth_drift_max)
-        self.reset()
 
     def reset(self, stamp: float = 0.0) -> None:
         """Mark the target confirmed at ``stamp`` (s): nothing hidden, normal search."""

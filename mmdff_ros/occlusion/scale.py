@@ -40,7 +40,11 @@ class DepthScale:
     """Depth-aided scale state: reference (depth, scale) and the smoothed factor."""
 
     def __init__(self, params: Optional[Params] = None):
-        params = params_or_default(params)
+        self.update_params(params_or_default(params))
+        self.reset()
+
+    def update_params(self, params: Params) -> None:
+        """Take new settings (``depth_scale.*``) between frames; reference and factor stay."""
         p = params.depth_scale
         if p.mode not in ('off', 'replace', 'combine'):
             raise ValueError(f'depth_scale.mode must be off, replace or combine, got {p.mode!r}')
@@ -50,7 +54,6 @@ class DepthScale:
         # combine: C-COT's own scale pyramid (ccot.scale_step, ccot.number_of_scales), re-centred
         self.combine = scale_pyramid(int(params.ccot.number_of_scales),
                                      float(params.ccot.scale_step))
-        self.reset()
 
     def reset(self) -> None:
         self.reference_depth: Optional[float] = None

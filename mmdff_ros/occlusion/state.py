@@ -73,7 +73,14 @@ class OcclusionStateMachine:
     """
 
     def __init__(self, params: Optional[Params] = None):
-        p = params_or_default(params).occlusion
+        params = params_or_default(params)
+        self._scores: deque = deque(maxlen=int(params.occlusion.score_window))  # restart only
+        self.update_params(params)
+        self.reset()
+
+    def update_params(self, params: Params) -> None:
+        """Take new thresholds (``occlusion.*``) between frames; state and scores stay."""
+        p = params.occlusion
         self.occluder_threshold = float(p.occluder_threshold)
         self.holes_as_occluder = bool(p.holes_as_occluder)
         self.occlusion_score_ratio = float(p.occlusion_score_ratio)
@@ -91,8 +98,6 @@ class OcclusionStateMachine:
         self.lost_search_factor = float(p.lost_search_factor)
         self.min_tolerance = float(p.min_tolerance)
         self.match_std = float(p.match_std)
-        self._scores: deque = deque(maxlen=int(p.score_window))
-        self.reset()
 
     def reset(self) -> None:
         """Start of a sequence: TRACKING, empty score history."""
