@@ -12,7 +12,8 @@ controller decides: reset if asked, initialise if a box is pending, else track, 
 discarded, since the command already made it obsolete. It also gives the 3-D target point.
 
 New parameters (:meth:`TrackingController.update_params`, e.g. from ``ros2 param set``) are
-handed to the tracker between two frames by :func:`reconfigure`.
+checked at once by the tracker's ``check_params`` and handed to its ``update_params`` between two
+frames (a tracker without ``update_params`` keeps the parameters it was built with).
 """
 from __future__ import annotations
 
@@ -59,51 +60,6 @@ def target_point(box, depth_m: float, intrinsics: Intrinsics) -> tuple[float, fl
             (v - intrinsics.cy) * depth_m / intrinsics.fy, float(depth_m))
 
 
-def _copy_settings(live, new, leaves: set[str]) -> None:
-    """
-    Copy the settings of component ``new`` onto ``live``, then of the parts they hold.
-
-    A setting is an attribute named after a parameter (``occluder_threshold``); a part is an
-    attribute of an ``mmdff_ros.occlusion`` type (``depth_model``).
-    """
-    for name, value in vars(new).items():
-        if name in leaves:
-            setattr(live, name, value)
-        elif type(value).__module__.startswith('mmdff_ros.occlusion'):
-            part = getattr(live, name, None)
-            if type(part) is type(value) and hasattr(part, '__dict__'):
-                _copy_settings(part, value, leaves)
-
-
-def reconfigure(tracker, params: Params) -> Callable[[], None]:
-    """
-    Check ``params`` for ``tracker`` now; return what applies them (call it between frames).
-
-    The seam between run-time parameters and a tracker. A tracker with
-    ``update_params(params)`` gets them through it between frames (checking them is then its
-    own business). Otherwise: ``tracker.params`` is replaced (the MMDFF tracker builds C-COT
-    from it at each initialisation and reads a few values from it per frame), and the
-    ``occlusion`` handler's
-    settings, copied from the parameters when it was built, are replaced by those of a handler
-    built from ``params`` (its constructor validates them) while its state (depth model, score
-    history, state machine) is kept: each setting is an attribute named after its parameter.
-    Raises ValueError (from the components' checks) when ``params`` are unusable.
-    """
-    update = getattr(tracker, 'update_params', None)
-    if callable(update):
-        return lambda: update(params)
-    handler = getattr(tracker, 'occlusion', None)
-    fresh = type(handler)(params) if handler is not None else None
-    leaves = {name.rsplit('.', 1)[-1] for name in params.flat()}
-
-    def apply() -> None:
-        if hasattr(tracker, 'params'):
-            tracker.params = params
-        if handler is not None:
-            _copy_settings(handler, fresh, leaves)
-    return apply
-
-
 @dataclass
 class Step:
     """The outcome of one frame: the tracker's result and what follows from it."""
@@ -145,8 +101,8 @@ class TrackingController:
     """
     Reset / initialise / track / idle for one tracker, with stale-result discarding.
 
-    ``tracker``: initialize(frame, box) / track(frame) / reset() -> TrackResult, and a ``debug``
-    attribute it may read. ``report(source, kind, detail, action)``: bad requests and frames the
+    ``tracker``: initialize(frame, box) / track(frame) / reset() -> TrackResult, a ``debug``
+    attribute it may read, optionally check_params(params) / update_params(params). ``report(source, kind, detail, action)``: bad requests and frames the
     tracker rejects (default: a warning). ``info``: one line per accepted initialisation.
     Thread-safe: commands from any thread, :meth:`step` from one worker.
     """
@@ -163,7 +119,7 @@ class TrackingController:
         self._request: Optional[_Request] = None
         self._epoch = 0
         self._image_size: Optional[tuple[int, int]] = None  # (width, height) of the last frame
-        self._reconfigure: Optional[Callable[[], None]] = None  # new parameters, not applied yet
+        self._params: Optional[Params] = None  # new parameters, not given to the tracker yet
 
     # ------------------------------------------------------------------ commands
     def request_init(self, box, source: str) -> bool:
@@ -187,11 +143,13 @@ class TrackingController:
         """
         Give the tracker ``params`` before the next frame (any thread).
 
-        Raises ValueError at once when the tracker cannot use them (see :func:`reconfigure`).
+        Raises ValueError at once when the tracker's ``check_params`` refuses them.
         """
-        apply = reconfigure(self.tracker, params)
+        check = getattr(self.tracker, 'check_params', None)
+        if check is not None:
+            check(params)
         with self._lock:
-            self._reconfigure = apply
+            self._params = params
 
     def _command(self, reset: bool, request: Optional[_Request]) -> None:
         with self._lock:
@@ -220,9 +178,10 @@ class TrackingController:
             reset, self._reset = self._reset, False
             request, self._request = self._request, None
             epoch = self._epoch
-            apply, self._reconfigure = self._reconfigure, None
-        if apply is not None:
-            apply()
+            params, self._params = self._params, None
+        update = getattr(self.tracker, 'update_params', None)
+        if params is not None and update is not None:
+            update(params)
         self._image_size = (frame.width, frame.height)
         if reset:
             self.tracker.reset()

@@ -23,7 +23,7 @@ from .features.base import FeatureModel
 from .frame import box_center, box_from_center, clip_box, elapsed_ms, Frame, IDLE, InputError, \
     TRACKING, TrackResult, validate_box
 from .occlusion import Decision, OcclusionHandler
-from .params import Params, params_or_default
+from .params import applies, check_ranges, ParamError, Params, params_or_default
 from .segmentation import DepthSegmenter, estimate_floor, FloorPlane
 
 
@@ -45,6 +45,7 @@ class MMDFFTracker:
     ``params``: a :class:`Params` (default: config/tracker.yaml). ``feature_model``: any
     :class:`FeatureModel` (default: the MMDFF four-stream model built from ``params``).
     Set ``debug = True`` to get ``TrackResult.debug`` panels (fused deep features, response).
+    New parameters between frames: :meth:`update_params` (:meth:`check_params` checks them).
     """
 
     def __init__(self, params: Optional[Params] = None,
@@ -57,6 +58,7 @@ class MMDFFTracker:
         self.floor_interval = int(self.params.features.hha_gravity_interval)
         self.debug = False
         self.ccot: Optional[CCOT] = None
+        self._target_params = self.params  # what the running C-COT was built from
         self._prev: Optional[Frame] = None
         self._shape: Optional[_BoxShape] = None
         self._floor: Optional[FloorPlane] = None
@@ -73,6 +75,50 @@ class MMDFFTracker:
     def state(self) -> str:
         return IDLE if self.ccot is None else self.occlusion.state
 
+    def check_params(self, params: Params) -> None:
+        """
+        Raise ValueError, naming the parameter, when ``params`` cannot replace the current ones.
+
+        Restart-only ones (``params.RESTART``: the feature model, ...) must keep their values;
+        the others must lie in range and suit every component (their constructors check them).
+        """
+        now = self.params.flat()
+        fixed = [name for name, value in params.flat().items()
+                 if applies(name) == 'restart' and value != now.get(name)]
+        if fixed:
+            raise ParamError(f'{", ".join(fixed)}: read at start-up only (build a new tracker '
+                             'to change it)')
+        check_ranges(params)
+        OcclusionHandler(params)
+        if params.segmentation.enabled:
+            DepthSegmenter(params)
+
+    def update_params(self, params: Params) -> None:
+        """
+        Take new parameters between frames (ValueError from :meth:`check_params`: none taken).
+
+        Next-frame ones reach the components now, which keep their state; next-init ones
+        (``ccot.*``) take effect at the next initialize: until then the components keep the
+        values the running C-COT was built from (the re-detector's tiles follow its search area).
+        """
+        self.check_params(params)
+        self.params = params
+        if self.ccot is not None:
+            params = params.with_overrides({
+                name: value for name, value in self._target_params.flat().items()
+                if applies(name) == 'next init'})
+        self._configure(params)
+
+    def _configure(self, params: Params) -> None:
+        """Give the components ``params``; segmentation switched off forgets its box shape."""
+        self.occlusion.update_params(params)
+        if not params.segmentation.enabled:
+            self.segmenter, self._shape, self._floor = None, None, None
+        elif self.segmenter is None:
+            self.segmenter = DepthSegmenter(params)
+        else:
+            self.segmenter.update_params(params)
+
     def reset(self) -> None:
         """Forget the target; the next call must be initialize()."""
         self.ccot = None
@@ -86,6 +132,8 @@ class MMDFFTracker:
         t0 = time.perf_counter()
         box = validate_box(box, frame.width, frame.height)
         self.reset()
+        self._target_params = self.params
+        self._configure(self.params)
         ccot = CCOT(self.params, self.features)
         timings = ccot.initialize(frame, box)
         assessment = self.occlusion.initialize(frame, box, ccot.scale)
@@ -148,7 +196,10 @@ class MMDFFTracker:
                 return None
             return clip_box(self.ccot.box, frame.width, frame.height)
         t0 = time.perf_counter()
-        self._update_floor(frame)
+        started = self._shape is None   # segmentation switched on while tracking
+        self._update_floor(frame, force=started)
+        if started:
+            self._shape = _BoxShape.of(self.ccot.box, self.ccot)
         box = self._shape.carried(self.ccot)
         a = decision.assessment   # the target's depth and std found in C-COT's box
         if (decision.report_box and decision.state == TRACKING

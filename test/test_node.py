@@ -62,6 +62,9 @@ class IdentityTracker:
                      'response': np.linspace(0, 1, 64, dtype=np.float32).reshape(8, 8)}
         return TrackResult(self.box, score, TRACKING, timings={'total': 0.5}, debug=debug)
 
+    def update_params(self, params):
+        self.params = params
+
     def initialize(self, frame, box):
         self.box = tuple(box)
         return self._result(1.0)
