@@ -102,8 +102,9 @@ class TrackingController:
     Reset / initialise / track / idle for one tracker, with stale-result discarding.
 
     ``tracker``: initialize(frame, box) / track(frame) / reset() -> TrackResult, a ``debug``
-    attribute it may read, optionally check_params(params) / update_params(params). ``report(source, kind, detail, action)``: bad requests and frames the
-    tracker rejects (default: a warning). ``info``: one line per accepted initialisation.
+    attribute it may read, optionally check_params(params) / update_params(params).
+    ``report(source, kind, detail, action)``: bad requests and frames the tracker rejects
+    (default: a warning). ``info``: one line per accepted initialisation.
     Thread-safe: commands from any thread, :meth:`step` from one worker.
     """
 
