@@ -208,7 +208,7 @@ class Harness:
         self.executor.add_node(self.driver)
 
     def connected(self, inputs=True):
-        d, n = self.driver, self.node
+        d, n = self.driver, self.node.outputs
         pubs = [d.pub_color, d.pub_depth, d.pub_info] if inputs else []
         outs = [n.pub_bbox, n.pub_status, n.pub_target, n.pub_diagnostics]
         return (all(p.get_subscription_count() > 0 for p in pubs)
@@ -361,7 +361,7 @@ def test_debug_image_only_while_subscribed(harness):
     h.send()
     assert not any(h.tracker.debug_calls) and not h.driver.debug
     h.driver.subscribe_debug()
-    assert h.spin_until(lambda: h.node.pub_debug.get_subscription_count() > 0, WAIT)
+    assert h.spin_until(lambda: h.node.outputs.pub_debug.get_subscription_count() > 0, WAIT)
     stamp = h.send()
     assert h.spin_until(lambda: h.driver.debug, WAIT)
     image = h.driver.debug[-1]
@@ -666,7 +666,7 @@ def test_real_tracker_follows_a_generated_sequence(harness):
     frames, truth = seq.frames[::4], seq.boxes[::4]  # ~2.5 px per frame
     h = _real_harness(harness, truth[0])
     h.driver.subscribe_debug()
-    assert h.spin_until(lambda: h.node.pub_debug.get_subscription_count() > 0, WAIT)
+    assert h.spin_until(lambda: h.node.outputs.pub_debug.get_subscription_count() > 0, WAIT)
     results = _track(h, frames)
     ious = [iou(box, gt) if box else 0.0 for (_, box, _), gt in zip(results, truth)]
     static = [iou(truth[0], gt) for gt in truth]  # a tracker that never moves

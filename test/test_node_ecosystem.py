@@ -213,7 +213,7 @@ def test_without_vision_msgs_the_node_says_so_once(ros_context, monkeypatch):
     monkeypatch.setattr(detections, 'AVAILABLE', False)
     node = TrackerNode(tracker_factory=IdentityTracker, context=ros_context)
     try:
-        assert node.pub_detections is None
+        assert node.outputs.pub_detections is None
         names = {name for name, _ in node.get_topic_names_and_types()}
         assert '/tracker/detections' not in names and '/tracker/bbox' in names
     finally:

@@ -33,6 +33,33 @@ def stamp_ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
+class StampCheck:
+    """
+    The colour stream's stamp checks (the only work its callback does on a message).
+
+    A zero stamp cannot be matched with depth; a stamp that jumps back means the source
+    restarted (a bag loop): the caller resets the synchronizer and the tracker.
+    """
+
+    def __init__(self, topic: str, report: Report):
+        self.topic, self.report = topic, report
+        self._last: Optional[int] = None
+
+    def jumped_back(self, stamp: int) -> bool:
+        """Report a zero or backward ``stamp`` (ns); True when it jumped back."""
+        if stamp == 0:
+            self.report(self.topic, 'zero_stamp', 'header stamp is zero, so it cannot be '
+                        'matched with depth (driver bug?)', 'frame kept')
+            return False
+        last, self._last = self._last, stamp
+        if last is None or stamp >= last:
+            return False
+        self.report(self.topic, 'stamp_backwards', f'stamp jumped back by '
+                    f'{(last - stamp) / 1e9:.3f} s (bag loop or restarted source)',
+                    'synchronizer and tracker reset')
+        return True
+
+
 def _compressed(msg) -> bool:
     return hasattr(msg, 'format')  # CompressedImage; a raw Image has encoding, step instead
 

@@ -18,7 +18,8 @@ Topics (relative, remap per driver; see the README):
 Callbacks keep each message with its stamp (checking only the stamp) and feed the synchronizer; a
 worker thread takes the newest synchronized pair (a size-1 slot: older unprocessed pairs are
 dropped and counted, never decoded), decodes it into a Frame (``ros.inputs``) and steps the
-``TrackingController``, which decides reset / initialise / track; the node publishes the outcome.
+``TrackingController``, which decides reset / initialise / track; the node publishes the outcome
+(``ros.outputs``).
 The executor stays responsive when tracking is slower than the camera (the camera_calibration
 design). Every parameter of config/tracker.yaml is declared here; the tracker gets them through
 ``mmdff_ros.params``. Parameters that need a restart (``params.RESTART``) are read-only; a
@@ -32,23 +33,19 @@ import sys
 import time
 from typing import Any, Callable, Optional
 
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Point, Point32, PointStamped, PolygonStamped
-from mmdff_ros.controller import Step, TrackingController
+from mmdff_ros.controller import TrackingController
 from mmdff_ros.params import applies, check_ranges, load_params, ParamError, \
     parameter_descriptions, Params
-from mmdff_ros.ros import detections
-from mmdff_ros.ros.diagnostics import frame_status, make_array, NodeStats, ProblemLog, \
-    summary_status
-from mmdff_ros.ros.image_conversion import ImageConversionError, numpy_to_image
+from mmdff_ros.ros.diagnostics import NodeStats, ProblemLog
+from mmdff_ros.ros.image_conversion import ImageConversionError
 from mmdff_ros.ros.input_qos import CHECK_PERIOD, InputSubscription, MODES
-from mmdff_ros.ros.inputs import CameraModel, input_events, Pair, pair_to_frame, stamp_ns
-from mmdff_ros.ros.topics import BBOX_TOPIC, COLOR_SUFFIX, COLOR_TOPIC, DEBUG_TOPIC, \
-    DEPTH_SUFFIX, DEPTH_TOPIC, DETECTIONS_TOPIC, DIAGNOSTICS_TOPIC, INFO_TOPIC, RESET_SERVICE, \
-    ROI_TOPIC, STATUS_TOPIC, TARGET_TOPIC
+from mmdff_ros.ros.inputs import CameraModel, input_events, Pair, pair_to_frame, stamp_ns, \
+    StampCheck
+from mmdff_ros.ros.outputs import OUTPUT_QOS, Outputs
+from mmdff_ros.ros.topics import COLOR_SUFFIX, COLOR_TOPIC, DEPTH_SUFFIX, DEPTH_TOPIC, \
+    INFO_TOPIC, RESET_SERVICE, ROI_TOPIC
 from mmdff_ros.ros.worker import describe_exception, NewestWorker
 from mmdff_ros.sync import ApproximateTimeSync
-from mmdff_ros.viz import render_debug
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -56,12 +53,9 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image, RegionOfInterest
-from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
-OUTPUT_QOS = QoSProfile(depth=10)  # reliable: results must not be lost
 # image_transport parameter value -> (message type, suffix of the base topic name)
 COLOR_TRANSPORTS = {'raw': (Image, ''), 'compressed': (CompressedImage, COLOR_SUFFIX)}
 DEPTH_TRANSPORTS = {'raw': (Image, ''), 'compressedDepth': (CompressedImage, DEPTH_SUFFIX)}
@@ -126,11 +120,10 @@ def _report_unknown_overrides(node: Node, problems: ProblemLog, inputs: list[str
                             'subscriptions only)', 'ignored')
 
 
-def box_corners(box) -> list[Point32]:
-    """List the corners of box (x, y, w, h) clockwise from the top-left (the ~/bbox polygon)."""
-    x, y, w, h = box
-    return [Point32(x=float(px), y=float(py), z=0.0)
-            for px, py in ((x, y), (x + w, y), (x + w, y + h), (x, y + h))]
+def _initial_box(p: Params) -> Optional[list]:
+    """Return initial_bbox, None when it is empty (wait for ~/init_roi)."""
+    box = list(p.initial_bbox)
+    return None if box[2] == 0 or box[3] == 0 else box
 
 
 class TrackerNode(Node):
@@ -166,13 +159,12 @@ class TrackerNode(Node):
         self.stats = NodeStats(['dropped_pairs', 'processed'] + [
             f'lost {label}' for _, label, _, _ in self._inputs])  # lost: reported by the DDS
         self._camera: Optional[CameraModel] = None  # latest valid camera_info
-        self._last_color_stamp: Optional[int] = None
-        initial = self._initial_box()
+        self._color_stamps = StampCheck(self._labels[0], self.problems.report)
+        initial = _initial_box(p)
         if initial is not None:
             self.controller.request_init(initial, 'initial_bbox')
 
         self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair)
-        self._detections = detections.DetectionBuilder() if detections.AVAILABLE else None
         self._create_interfaces(p)
         _report_unknown_overrides(self, self.problems, [
             name for sub in self._input_subscriptions for name in sub.override_names])
@@ -200,20 +192,7 @@ class TrackerNode(Node):
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_subscription(RegionOfInterest, ROI_TOPIC, self._on_init_roi, OUTPUT_QOS)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
-        self.pub_detections = None
-        if self._detections is not None:
-            self.pub_detections = self.create_publisher(detections.Detection2DArray,
-                                                        DETECTIONS_TOPIC, OUTPUT_QOS)
-        else:
-            self.get_logger().warning(
-                f'vision_msgs is not installed: {DETECTIONS_TOPIC} is not published '
-                '(install ros-jazzy-vision-msgs); ~/bbox and ~/target are')
-        self.pub_bbox = self.create_publisher(PolygonStamped, BBOX_TOPIC, OUTPUT_QOS)
-        self.pub_target = self.create_publisher(PointStamped, TARGET_TOPIC, OUTPUT_QOS)
-        self.pub_status = self.create_publisher(DiagnosticArray, STATUS_TOPIC, OUTPUT_QOS)
-        self.pub_debug = self.create_publisher(Image, DEBUG_TOPIC, QoSProfile(depth=1))
-        self.pub_diagnostics = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
-                                                     OUTPUT_QOS)
+        self.outputs = Outputs(self, self.device)
         self._diagnostics_timer = self.create_timer(p.diagnostics_period,
                                                     self._publish_diagnostics)
 
@@ -225,27 +204,14 @@ class TrackerNode(Node):
         """Name ``base`` (raw), else the remapped, fully qualified ``base`` + ``suffix``."""
         return base + suffix if not suffix else self.resolve_topic_name(base) + suffix
 
-    def _initial_box(self) -> Optional[list]:
-        box = list(self.params.initial_bbox)
-        return None if box[2] == 0 or box[3] == 0 else box
-
     # ------------------------------------------------------------------ callbacks
     # They keep messages undecoded: only the pair the worker takes is converted (inputs.py).
     def _on_color(self, msg) -> None:  # Image or CompressedImage
         self.stats.rates['color'].tick()
         stamp = stamp_ns(msg.header.stamp)
-        if stamp == 0:
-            self.problems.report(self._labels[0], 'zero_stamp', 'header stamp is zero, so it '
-                                 'cannot be matched with depth (driver bug?)', 'frame kept')
-        else:
-            last, self._last_color_stamp = self._last_color_stamp, stamp
-            if last is not None and stamp < last:
-                self.problems.report(self._labels[0], 'stamp_backwards',
-                                     f'stamp jumped back by {(last - stamp) / 1e9:.3f} s (bag '
-                                     'loop or restarted source)',
-                                     'synchronizer and tracker reset')
-                self.sync.reset()
-                self.controller.request_reset(self._initial_box(), 'initial_bbox')
+        if self._color_stamps.jumped_back(stamp):
+            self.sync.reset()
+            self.controller.request_reset(_initial_box(self.params), 'initial_bbox')
         self.sync.add(0, stamp, msg)
 
     def _on_depth(self, msg) -> None:
@@ -315,47 +281,20 @@ class TrackerNode(Node):
         if frame is None:
             return
         decoded = time.perf_counter()
-        want_debug = self.params.debug_image and self.pub_debug.get_subscription_count() > 0
+        want_debug = self.params.debug_image and self.outputs.debug_wanted()
         step = self.controller.step(frame, want_debug)
         if step is not None:
-            self._publish(pair.color.header, step, want_debug, {
+            latency_ms = self.outputs.publish(pair.color.header, step, want_debug, {
                 'queue_wait': (started - pair.synced_at) * 1e3,
                 'decode': (decoded - started) * 1e3, 'tracker': step.tracker_ms})
+            self.stats.frame_done(latency_ms, step.tracker_ms)
 
     # ------------------------------------------------------------------ outputs
-    def _publish(self, header: Header, step: Step, want_debug: bool,
-                 node_timings: dict[str, float]) -> None:
-        result = step.result
-        polygon = PolygonStamped(header=header)
-        if result.box is not None:
-            polygon.polygon.points = box_corners(result.box)
-        latency_ms = (self.get_clock().now().nanoseconds - stamp_ns(header.stamp)) / 1e6
-        self.pub_bbox.publish(polygon)
-        point = None if step.target is None else Point(
-            x=step.target[0], y=step.target[1], z=step.target[2])
-        if point is not None:
-            self.pub_target.publish(PointStamped(header=header, point=point))
-        if self._detections is not None:
-            if step.initialized:
-                self._detections.new_target()
-            self.pub_detections.publish(
-                self._detections.build(header, result.box, result.score, point))
-        if want_debug:
-            self.pub_debug.publish(numpy_to_image(render_debug(step.frame.color, result),
-                                                  'bgr8', header))
-        self.pub_status.publish(make_array(header, [frame_status(
-            f'{self.get_name()}: frame', result, step.target_depth, latency_ms, node_timings,
-            self.device)]))
-        self.stats.frame_done(latency_ms, step.tracker_ms)
-
     def _publish_diagnostics(self) -> None:
         values = {'device': self.device, 'model': self.model, **self.stats.period(),
                   'discarded_results': self.controller.discarded}
         values['sync_unmatched_color'], values['sync_unmatched_depth'] = self.sync.dropped
-        header = Header(stamp=self.get_clock().now().to_msg())
-        self.pub_diagnostics.publish(make_array(header, [summary_status(
-            f'{self.get_name()}: MMDFF tracker', self.controller.state, values,
-            self.problems.snapshot(), self.device)]))
+        self.outputs.publish_summary(self.controller.state, values, self.problems.snapshot())
 
     def destroy_node(self) -> None:
         self._worker.stop()
