@@ -54,9 +54,8 @@ def target_point(box, depth_m: float, intrinsics: Intrinsics) -> tuple[float, fl
     OpenCV/ROS convention of K), hence the 0.5 shift.
     """
     x, y, w, h = box
-    u, v = x + w / 2.0 - 0.5, y + h / 2.0 - 0.5
-    return ((u - intrinsics.cx) * depth_m / intrinsics.fx,
-            (v - intrinsics.cy) * depth_m / intrinsics.fy, float(depth_m))
+    return tuple(float(c) for c in intrinsics.back_project(x + w / 2.0 - 0.5, y + h / 2.0 - 0.5,
+                                                           depth_m))
 
 
 def _copy_settings(live, new, leaves: set[str]) -> None:

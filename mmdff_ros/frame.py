@@ -6,7 +6,8 @@ ROS-free data types and conventions shared by the tracker, the node, the evaluat
 
 One home each for: the box <-> centre convention (:func:`box_center`, :func:`box_from_center`),
 the box and depth-image checks (:func:`validate_box`, :func:`check_depth`), the scale pyramid
-(:func:`scale_pyramid`) and the tracker contract (:class:`Tracker`, :class:`TrackResult`).
+(:func:`scale_pyramid`), the pinhole back-projection (:meth:`Intrinsics.back_project`,
+:meth:`Intrinsics.rays`) and the tracker contract (:class:`Tracker`, :class:`TrackResult`).
 
 Pixel convention: pixel i covers [i - 0.5, i + 0.5] around its integer centre, so a box
 (x, y, w, h) (top-left x, y) covers [x - 0.5, x + w - 0.5] and has its centre at
@@ -65,6 +66,31 @@ class Intrinsics:
     def default_for(cls, width: int, height: int) -> 'Intrinsics':
         """Kinect-v1 style defaults (575.8 px focal, centred principal point)."""
         return cls(575.8, 575.8, width / 2.0, height / 2.0)
+
+    def rays(self, u, v) -> tuple[np.ndarray, np.ndarray]:
+        """
+        X/Z and Y/Z of the rays through pixels (u, v): (u - cx) / fx, (v - cy) / fy (float64).
+
+        u and v are numbers or arrays (e.g. a row and a column of pixel indices: the results
+        broadcast to the grid).
+        """
+        return ((np.asarray(u, np.float64) - self.cx) / self.fx,
+                (np.asarray(v, np.float64) - self.cy) / self.fy)
+
+    def back_project(self, u, v, z) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """
+        Pinhole back-projection: the point (X, Y, Z) at camera depth z seen at pixel (u, v).
+
+        X = (u - cx) / fx * Z, Y = (v - cy) / fy * Z, in the optical frame (x right, y down,
+        z forward, REP 103); u, v, z numbers or arrays that broadcast.
+        """
+        x, y = self.rays(u, v)
+        z = np.asarray(z, np.float64)
+        return x * z, y * z, z
+
+    def project(self, x, y, z) -> tuple[np.ndarray, np.ndarray]:
+        """Pinhole projection (inverse of :meth:`back_project`): u = fx X / Z + cx, v likewise."""
+        return self.fx * x / z + self.cx, self.fy * y / z + self.cy
 
     def crop_resize(self, x0: float, y0: float, scale: float) -> 'Intrinsics':
         """Intrinsics of the crop at top-left (x0, y0) resized by ``scale`` (out px per in px)."""

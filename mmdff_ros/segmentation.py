@@ -307,14 +307,13 @@ class DepthSegmenter:
         u = x0 + cols * step          # the cells are the full-frame pixels sampled
         v = y0 + last_row * step
         d = z[last_row, cols].astype(np.float64)
-        P = np.stack([(u - intrinsics.cx) / intrinsics.fx * d,
-                      np.full_like(d, (v - intrinsics.cy) / intrinsics.fy) * d, d], axis=1)
+        P = np.stack(intrinsics.back_project(u, v, d), axis=1)
         g = floor.gravity
         above = -(P @ g) - floor.height
         if float(np.median(above)) > 2 * self.floor_margin:
             return bottom
         low = P + np.clip(above, 0.0, self.floor_margin)[:, None] * g[None, :]
-        v_floor = intrinsics.fy * low[:, 1] / low[:, 2] + intrinsics.cy
+        _, v_floor = intrinsics.project(low[:, 0], low[:, 1], low[:, 2])
         return min(max(bottom, float(np.median(v_floor)) + 0.5), float(H))
 
     def blend(self, filter_box, segment: Segment) -> Box:

@@ -1,9 +1,9 @@
 # Copyright 2026 mmdff_ros maintainers
 # SPDX-License-Identifier: MIT
 
-"""The conventions of mmdff_ros.frame: box <-> centre, box and depth checks, scale pyramid."""
-from mmdff_ros.frame import box_center, box_from_center, check_depth, InputError, scale_pyramid, \
-    validate_box
+"""The conventions of mmdff_ros.frame: box <-> centre, box and depth checks, scale pyramid, K."""
+from mmdff_ros.frame import box_center, box_from_center, check_depth, InputError, Intrinsics, \
+    scale_pyramid, validate_box
 from mmdff_ros.params import load_params, params_or_default
 import numpy as np
 import pytest
@@ -28,6 +28,27 @@ def test_scale_pyramid_is_ccots_scale_set():
     for bad in [(0, 1.02), (3, 1.0), (3, float('nan'))]:
         with pytest.raises(ValueError):
             scale_pyramid(*bad)
+
+
+def test_back_projection_against_the_pinhole_formula():
+    k = Intrinsics(fx=525.0, fy=520.0, cx=319.5, cy=239.5)
+    rng = np.random.default_rng(3)
+    u, v = rng.uniform(-10, 650, 50), rng.uniform(-10, 490, 50)
+    z = rng.uniform(0.3, 8.0, 50)
+    X, Y, Z = k.back_project(u, v, z)
+    for i in range(50):   # one point at a time, the textbook formula in plain floats
+        assert X[i] == pytest.approx((u[i] - 319.5) * z[i] / 525.0, rel=1e-12, abs=1e-12)
+        assert Y[i] == pytest.approx((v[i] - 239.5) * z[i] / 520.0, rel=1e-12, abs=1e-12)
+        assert Z[i] == z[i]
+    # the principal point looks straight ahead; the projection inverts the back-projection
+    assert k.back_project(319.5, 239.5, 2.0) == (0.0, 0.0, 2.0)
+    pu, pv = k.project(X, Y, Z)
+    np.testing.assert_allclose(pu, u, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(pv, v, rtol=0, atol=1e-9)
+    # rays of a row and a column of pixels broadcast to the grid, as the HHA encoder uses them
+    rx, ry = k.rays(np.arange(4)[None, :], np.arange(3)[:, None])
+    assert (rx + 0 * ry).shape == (3, 4)
+    assert rx[0, 2] == pytest.approx((2 - 319.5) / 525.0) and ry[1, 0] == (1 - 239.5) / 520.0
 
 
 def test_validate_box():

@@ -242,8 +242,7 @@ class Renderer:
         self.width, self.height, self.K = width, height, intrinsics
         u, v = np.meshgrid(np.arange(width, dtype=np.float64), np.arange(height, dtype=np.float64))
         # Rays through pixel centres, scaled so that the ray parameter t is the camera z.
-        self.rays = np.stack([(u - intrinsics.cx) / intrinsics.fx,
-                              (v - intrinsics.cy) / intrinsics.fy, np.ones_like(u)], axis=2)
+        self.rays = np.stack(intrinsics.back_project(u, v, np.ones_like(u)), axis=2)
         self.tex = room_textures
         self._room_cache = None
 
@@ -252,8 +251,7 @@ class Renderer:
         pc = (points - scene.cam_pos) @ scene.cam_rot
         if np.any(pc[:, 2] < 0.05):
             return None
-        return np.stack([self.K.fx * pc[:, 0] / pc[:, 2] + self.K.cx,
-                         self.K.fy * pc[:, 1] / pc[:, 2] + self.K.cy], axis=1)
+        return np.stack(self.K.project(pc[:, 0], pc[:, 1], pc[:, 2]), axis=1)
 
     def _background(self, scene: Scene):
         """

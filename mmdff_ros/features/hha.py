@@ -95,8 +95,7 @@ def _valid(depth: np.ndarray) -> np.ndarray:
 def _rays(shape, intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
     """X/Z and Y/Z of each pixel's ray (row vector, column vector; broadcast them)."""
     h, w = shape
-    x = (np.arange(w, dtype=np.float64) - intrinsics.cx) / intrinsics.fx
-    y = (np.arange(h, dtype=np.float64) - intrinsics.cy) / intrinsics.fy
+    x, y = intrinsics.rays(np.arange(w), np.arange(h))
     return x[None, :], y[:, None]
 
 
