@@ -8,7 +8,7 @@ import cv2
 from fakes import FakeFeatures
 from mmdff_ros.ccot.ccot import CCOT
 from mmdff_ros.ccot.cg import blocks_ip, ConjugateGradient
-from mmdff_ros.ccot.fourier import frequencies, HalfSpectrum, inner_product, \
+from mmdff_ros.ccot.fourier import block_scores, frequencies, HalfSpectrum, inner_product, \
     sample_fourier_series, shift_sample
 from mmdff_ros.ccot.interpolation import cubic_kernel_fourier, interpolation_coefficients
 from mmdff_ros.ccot.label import gaussian_label
@@ -80,6 +80,26 @@ def test_half_spectrum_and_inner_product_match_full_spectrum():
             np.testing.assert_allclose(full_a.numpy(), cfft.numpy(), atol=1e-4)
             assert float(inner_product(af, bf)) == pytest.approx(
                 float(torch.sum(torch.conj(torch.fft.fft2(a)) * torch.fft.fft2(b)).real), rel=1e-5)
+
+
+def test_block_scores_are_the_channel_sums_of_eq4():
+    torch.manual_seed(4)
+    hf = [torch.randn(3, 7, 4, dtype=torch.complex64), torch.randn(2, 5, 3, dtype=torch.complex64)]
+    xf = [torch.randn(4, 3, 7, 4, dtype=torch.complex64),
+          torch.randn(4, 2, 5, 3, dtype=torch.complex64)]
+    for h, x, got in zip(hf, xf, block_scores(hf, xf)):
+        assert got.shape == (4,) + h.shape[1:]
+        for s in range(4):
+            for i in range(h.shape[1]):
+                for j in range(h.shape[2]):   # S[k] = sum_d h^d[k] x^d[k], one frequency k
+                    want = sum(complex(h[d, i, j]) * complex(x[s, d, i, j])
+                               for d in range(h.shape[0]))
+                    assert complex(got[s, i, j]) == pytest.approx(want, rel=1e-5, abs=1e-5)
+    # no batch axis, and a strided (frequency-major) view as CCOT._lhs passes the memory
+    assert torch.allclose(block_scores(hf[:1], [xf[0][2]])[0], block_scores(hf, xf)[0][2])
+    memory = xf[0].flatten(2).permute(2, 1, 0).contiguous()          # (F, C, m)
+    view = memory.permute(2, 1, 0).unflatten(-1, (7, 4))
+    assert torch.allclose(block_scores(hf[:1], [view])[0], block_scores(hf, xf)[0])
 
 
 def test_shift_sample_by_one_cell_is_a_roll():

@@ -74,7 +74,7 @@ import numpy as np
 import torch
 
 from .cg import ConjugateGradient
-from .fourier import cosine_window, HalfSpectrum, odd_size, shift_sample
+from .fourier import block_scores, cosine_window, HalfSpectrum, odd_size, shift_sample
 from .interpolation import interpolation_coefficients
 from .label import gaussian_label
 from .localization import optimize_scores, score_peaks
@@ -291,8 +291,7 @@ class CCOT:
         t0 = time.perf_counter()
         self._check_blocks(sample.blocks, len(regions))
         xf = self._transform(sample.blocks)
-        scores_f = self._sum_blocks([torch.einsum('schw,chw->shw', x, h)
-                                     for x, h in zip(xf, self.hf)])
+        scores_f = self._sum_blocks(block_scores(self.hf, xf))
         if peaks > 1:
             half_target = max(1, round(scores_f.shape[1] / (2.0 * self.p.search_area_scale)))
             score, dy, dx, grid = score_peaks(scores_f, peaks, half_target,
@@ -433,16 +432,16 @@ class CCOT:
         """
         (A^H Gamma A + W^H W) h of the normal equations of eq. (6) (``lhs_operation.m``).
 
-        Per frequency: s_j = sum_blocks sum_d x_j^d h^d (smaller blocks land on block 1's centre
-        frequencies), then out^d = sum_j conj(x_j^d) alpha_j s_j.
+        Per frequency: s_j = the score of memory sample j (eq. 4, ``block_scores`` summed over
+        the blocks), then out^d = sum_j conj(x_j^d) alpha_j s_j.
         """
         samples = self.memory.matrices()                       # (F_b, C_b, m)
-        alpha = self.memory.weights[:samples[0].shape[-1]].to(self.device, torch.float32)
-        flat = [h.reshape(h.shape[0], -1).T.unsqueeze(1) for h in hf]   # (F_b, 1, C_b)
-        scores = torch.bmm(flat[0], samples[0])                 # (F_1, 1, m)
-        for b in range(1, len(hf)):
-            scores.index_add_(0, self.freq_index[b], torch.bmm(flat[b], samples[b]))
-        weighted = torch.conj(scores * alpha).transpose(1, 2)   # (F_1, m, 1)
+        m = samples[0].shape[-1]
+        alpha = self.memory.weights[:m].to(self.device, torch.float32)
+        # the frequency-major memory seen sample-major (m, C_b, N_b, Nh_b), without a copy
+        views = [x.permute(2, 1, 0).unflatten(-1, h.shape[-2:]) for x, h in zip(samples, hf)]
+        scores = self._sum_blocks(block_scores(hf, views))     # (m, N_1, Nh_1)
+        weighted = torch.conj(scores * alpha[:, None, None]).reshape(m, -1).T.unsqueeze(-1)
         out = []
         for b, (x, h) in enumerate(zip(samples, hf)):
             w = weighted if b == 0 else weighted.index_select(0, self.freq_index[b])

@@ -53,6 +53,20 @@ class HalfSpectrum:
         return torch.fft.rfft2(x).index_select(-2, self.row_index)
 
 
+def block_scores(hf: list[torch.Tensor], xf: list[torch.Tensor]) -> list[torch.Tensor]:
+    """
+    Score spectra of eq. (4) per feature block: sum_d h_b^d[k] x_b^d[k] at each frequency k.
+
+    hf[b]: a filter (D_b, N_b, Nh_b); xf[b]: interpolated sample spectra (..., D_b, N_b, Nh_b),
+    any leading batch axes (strided views are fine). Returns per block (..., N_b, Nh_b); eq. (4)'s
+    sum over the blocks adds them on block 1's grid (``CCOT._sum_blocks``).
+    """
+    # eq. (4): S_f{x} = sum_d f^d * J_d{x^d}, in the Fourier domain a product per frequency.
+    # The filter is the left operand: one (1 x D) (D x S) product per frequency, the memory's
+    # layout in CCOT._lhs, so that the hot path runs as one batched matrix product.
+    return [torch.einsum('dhw,...dhw->...hw', h, x) for h, x in zip(hf, xf)]
+
+
 def inner_product(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     """
     Real inner product <a, b> of the full spectra, computed from half spectra (pcg_ccot.m ip).

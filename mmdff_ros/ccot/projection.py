@@ -22,7 +22,7 @@ from typing import Callable
 
 import torch
 
-from .fourier import inner_product
+from .fourier import block_scores, inner_product
 
 Blocks = list[torch.Tensor]
 
@@ -93,9 +93,10 @@ class FactorizedProblem:
         """J v = A f + B dP on block 1's grid (the linearised score of eq. 10)."""
         nb = len(self.xf)
         f, dp = v[:nb], v[nb:]
-        return self.sum_blocks([torch.einsum('dhw,dhw->hw', z, h)                  # A f
-                                + torch.einsum('chw,chw->hw', x, project(f0, d.T))   # x^T dP f_0
-                                for z, h, x, f0, d in zip(self.z, f, self.xf, self.f0, dp)])
+        a_f = block_scores(f, self.z)                        # the score of z = P^T x under f
+        # x^T dP f_0: the score of x under the filter dP f_0 (eq. 4 linearised in P)
+        b_dp = block_scores([project(f0, d.T) for f0, d in zip(self.f0, dp)], self.xf)
+        return self.sum_blocks([a + b for a, b in zip(a_f, b_dp)])
 
     def __call__(self, v: Blocks) -> Blocks:
         """(J^H J + reg) v with J = [A B] at the current linearisation point."""
