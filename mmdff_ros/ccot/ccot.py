@@ -191,13 +191,18 @@ class CCOT:
     def initialize(self, frame: Frame, box,
                    prev_frame: Optional[Frame] = None) -> dict[str, float]:
         """Set up all sizes and operators for this target and train on the first frame."""
-        p = self.p
         x, y, w, h = validate_box(box, frame.width, frame.height)
         self.model.reset()
         self.image_size = (frame.height, frame.width)
         self._pos = box_center((x, y, w, h))
-        target_sz = np.array([h, w], dtype=np.float64)
-        # Scale normalisation: the search area lies within [min, max]_image_sample_size.
+        self._normalize_scale(np.array([h, w], dtype=np.float64))
+        self._init_operators(self._init_sizes())
+        self._init_learning()
+        return self._train_first_frame(frame, prev_frame)
+
+    def _normalize_scale(self, target_sz: np.ndarray) -> None:
+        """Normalise the scale (tracker.m): the search area within [min, max]_image_sample_size."""
+        p = self.p
         search_area = float(np.prod(target_sz * p.search_area_scale))
         if search_area > p.max_image_sample_size:
             scale = math.sqrt(search_area / p.max_image_sample_size)
@@ -207,10 +212,17 @@ class CCOT:
             scale = 1.0
         self.base_target_sz = target_sz / scale
         self._scale0 = self._scale = scale
-        side = math.sqrt(float(np.prod(self.base_target_sz * p.search_area_scale)))
+
+    def _init_sizes(self) -> list[tuple[int, int]]:
+        """
+        Size the sample ('odd_cells'), the per-block filters and block 1's output grid.
+
+        Also where each block's frequencies lie on block 1's grid (row_offset, freq_index), where
+        the blocks' scores are added (eq. 4). Returns the feature map sizes.
+        """
+        side = math.sqrt(float(np.prod(self.base_target_sz * self.p.search_area_scale)))
         self.input_size = self._odd_cells_input(side)
         self.support = float(self.input_size)  # img_support_sz (see the module docstring)
-
         feature_sz = [tuple(s) for s in self.model.map_sizes(self.input_size)]
         self.filter_sz = [odd_size(max(s)) for s in feature_sz]
         if any(hh != ww for hh, ww in feature_sz):
@@ -218,7 +230,16 @@ class CCOT:
         if self.filter_sz[0] != max(self.filter_sz):
             raise CCOTError(f'block 1 must be the finest (largest map), got maps {feature_sz}')
         self.output_sz = self.filter_sz[0]
-        dev = self.device
+        self.row_offset = [(self.output_sz - n) // 2 for n in self.filter_sz]
+        half1 = self.output_sz // 2 + 1
+        self.freq_index = [((torch.arange(n)[:, None] + off) * half1
+                            + torch.arange(n // 2 + 1)[None, :]).reshape(-1).to(self.device)
+                           for n, off in zip(self.filter_sz, self.row_offset)]
+        return feature_sz
+
+    def _init_operators(self, feature_sz: list[tuple[int, int]]) -> None:
+        """Cosine windows, DFTs, interpolation (eq. 3), label (eq. 7), regularisation (eq. 5)."""
+        p, dev = self.p, self.device
         self.windows = [cosine_window(hh, ww, dev) for hh, ww in feature_sz]
         self.spectra = [HalfSpectrum(hh, ww, dev) for hh, ww in feature_sz]
         a = p.interpolation_bicubic_a
@@ -237,11 +258,10 @@ class CCOT:
         self._min_scale = step ** math.ceil(math.log(5.0 / self.support) / math.log(step))
         fit = float(np.min(np.array(self.image_size) / self.base_target_sz))
         self._max_scale = step ** math.floor(math.log(fit) / math.log(step))
-        self.row_offset = [(self.output_sz - n) // 2 for n in self.filter_sz]
-        half1 = self.output_sz // 2 + 1
-        self.freq_index = [((torch.arange(n)[:, None] + off) * half1
-                            + torch.arange(n // 2 + 1)[None, :]).reshape(-1).to(dev)
-                           for n, off in zip(self.filter_sz, self.row_offset)]
+
+    def _init_learning(self) -> None:
+        """An empty sample memory (weights of eq. 5), a zero filter and a fresh CG."""
+        p, dev = self.p, self.device
         shapes = [(c, n, n // 2 + 1) for c, n in zip(self.dims, self.filter_sz)]
         memory = GaussianMixtureMemory if p.sample_space == 'gmm' else SampleMemory
         self.memory = memory(p.n_samples, shapes, p.learning_rate, dev)
@@ -253,15 +273,17 @@ class CCOT:
         self._since_train = 0         # update() calls since the filter was last trained
         self._initialized = True
 
+    def _train_first_frame(self, frame: Frame, prev_frame: Optional[Frame]) -> dict[str, float]:
+        """Train on the first sample: filter and projection (ECO) or the filter alone (C-COT)."""
         sample = self.model.extract(frame, prev_frame, [self._region(self._pos, 1.0)],
                                     self.input_size)
         t1 = time.perf_counter()
         self._check_blocks(sample.blocks, 1)
-        if p.projection:
+        if self.p.projection:
             self._train_joint(sample.blocks)
         else:
             self._remember([b[0] for b in self._transform(sample.blocks)])
-            self._solve(p.init_cg_iter)
+            self._solve(self.p.init_cg_iter)
         timings = dict(sample.timings)
         timings['ccot_update'] = elapsed_ms(t1)
         return timings
