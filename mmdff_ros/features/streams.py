@@ -157,23 +157,26 @@ class MMDFFFeatures:
 
     def extract(self, frame: Frame, prev_frame: Optional[Frame], regions: Sequence[Region],
                 input_size: int) -> FeatureSample:
-        if not isinstance(frame, Frame):
-            raise InputError(f'frame must be a Frame, got {type(frame).__name__}')
-        if prev_frame is not None and (not isinstance(prev_frame, Frame)
-                                       or prev_frame.color.shape != frame.color.shape):
-            raise InputError('prev_frame must be a Frame of the same size as frame (or None)')
-        if isinstance(input_size, bool) or not isinstance(input_size, (int, np.integer)) \
-                or input_size < MIN_INPUT_SIZE:
-            raise InputError(f'input_size must be an int >= {MIN_INPUT_SIZE}, got {input_size!r}')
-        regions = list(regions)
-        if not regions:
-            raise InputError('extract: no regions')
+        regions = _checked_regions(frame, prev_frame, regions, input_size)
         n, S = int(input_size), len(regions)
         timings = dict.fromkeys(('flow', 'hha', 'streams', 'fusion'), 0.0)
         images, net_in = self._buffer(len(self.crop_streams) * S, n)
         # first batch index per stream
         slots = {m: k * S for k, m in enumerate(self.crop_streams)}
+        self._stream_inputs(frame, prev_frame, regions, n, images, slots, timings)
+        t0 = time.perf_counter()
+        taps = self._forward(images, net_in, slots, S)
+        timings['streams'] += elapsed_ms(t0)
+        t0 = time.perf_counter()
+        blocks = self._fuse(taps, S)
+        timings['fusion'] = elapsed_ms(t0)
+        return FeatureSample(blocks=blocks, timings=timings)
 
+    def _stream_inputs(self, frame: Frame, prev_frame: Optional[Frame], regions: list[Region],
+                       n: int, images: np.ndarray, slots: dict[str, int],
+                       timings: dict[str, float]) -> None:
+        """Fill ``images`` with each crop stream's n x n input: colour, HHA, motion image."""
+        S = len(regions)
         t0 = time.perf_counter()
         rgb = ([sample_patch(frame.color, r, n, 'linear') for r in regions]
                if {'rgb', 'motion'} & set(slots) else [])   # motion needs the current crop too
@@ -196,7 +199,9 @@ class MMDFFFeatures:
             timings['flow'] = elapsed_ms(t0)
         self.last_inputs = {m: images[k].copy() for m, k in slots.items()}
 
-        t0 = time.perf_counter()
+    def _forward(self, images: np.ndarray, net_in: torch.Tensor, slots: dict[str, int],
+                 S: int) -> list[torch.Tensor]:
+        """Run the four streams in one batch (Figure 1); the taps (J * S, C, H, W) per level."""
         with torch.inference_mode():
             self.preprocess.apply(torch.from_numpy(images).to(self.device).permute(0, 3, 1, 2),
                                   out=net_in)
@@ -213,11 +218,12 @@ class MMDFFFeatures:
             taps = self.engine.rest(x)
             if self.device.type == 'cuda':
                 torch.cuda.synchronize(self.device)
-        timings['streams'] += elapsed_ms(t0)
+        return taps
 
-        # Fusion outside inference mode: the blocks are ordinary tensors that C-COT may modify
-        # in place (inference tensors refuse in-place updates outside inference mode).
-        t0 = time.perf_counter()
+    def _fuse(self, taps: list[torch.Tensor], S: int) -> list[torch.Tensor]:
+        """Fuse the modalities per position and channel (eq. 1-2): one (S, C, H, W) per level."""
+        # Outside inference mode: the blocks are ordinary tensors that C-COT may modify in place
+        # (inference tensors refuse in-place updates outside inference mode).
         J = len(self.modalities)
         with torch.no_grad():
             blocks = []
@@ -232,8 +238,24 @@ class MMDFFFeatures:
                               if fused.is_inference() or not fused.is_contiguous() else fused)
         if self.device.type == 'cuda':
             torch.cuda.synchronize(self.device)
-        timings['fusion'] = elapsed_ms(t0)
-        return FeatureSample(blocks=blocks, timings=timings)
+        return blocks
+
+
+def _checked_regions(frame: Frame, prev_frame: Optional[Frame], regions: Sequence[Region],
+                     input_size: int) -> list[Region]:
+    """Check the arguments of :meth:`MMDFFFeatures.extract`; the regions as a list."""
+    if not isinstance(frame, Frame):
+        raise InputError(f'frame must be a Frame, got {type(frame).__name__}')
+    if prev_frame is not None and (not isinstance(prev_frame, Frame)
+                                   or prev_frame.color.shape != frame.color.shape):
+        raise InputError('prev_frame must be a Frame of the same size as frame (or None)')
+    if isinstance(input_size, bool) or not isinstance(input_size, (int, np.integer)) \
+            or input_size < MIN_INPUT_SIZE:
+        raise InputError(f'input_size must be an int >= {MIN_INPUT_SIZE}, got {input_size!r}')
+    regions = list(regions)
+    if not regions:
+        raise InputError('extract: no regions')
+    return regions
 
 
 def _crop_intrinsics(frame: Frame, region: Region, n: int):
