@@ -227,44 +227,17 @@ class DepthSegmenter:
         step = max(1, int(math.ceil(math.sqrt((x1 - x0) * (y1 - y0) / self.work_pixels))))
         if not math.isfinite(target_depth):
             return self._none((x0, y0), step, 'no target depth')
-        z = np.asarray(depth_m[y0:y1:step, x0:x1:step], np.float32)
-        with np.errstate(invalid='ignore'):
-            valid = np.isfinite(z) & (z >= self.depth_min) & (z <= self.depth_max)
-        z = np.where(valid, z, np.float32(0))
-        # Structured-light holes along edges (also inside the target: an arm in front of the
-        # torso) would cut the region: small holes take their farthest valid neighbour.
-        holes = ~valid
-        z = np.where(holes, cv2.dilate(z, np.ones((5, 5), np.uint8)), z)
-        valid = z > 0
+        z, holes = self._work_depth(depth_m[y0:y1:step, x0:x1:step])
         std = target_std if math.isfinite(target_std) else 0.0
-        band = max(self.band_std * std, self.band_min)
-        candidate = valid & (np.abs(z - np.float32(target_depth)) <= band)
-        # Depth discontinuities: the depth range over the 4-neighbourhood exceeds the jump.
-        cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
-        spread = cv2.dilate(z, cross) - cv2.erode(z, cross)
-        edge = spread > np.maximum(np.float32(self.jump_relative) * z, np.float32(self.jump_min))
-        if floor is not None:
-            # Height above the floor from a median-filtered depth (noise would eat the feet).
-            smooth = cv2.medianBlur(z, 5)
-            K = intrinsics.crop_resize(x0, y0, 1.0 / step)
-            height = -smooth * _ray_dot(z.shape, K, floor.gravity) - np.float32(floor.height)
-            candidate &= ~((smooth > 0) & (height < self.floor_margin))
-        core = (candidate & ~edge).astype(np.uint8)
-        n, labels = cv2.connectedComponents(core, connectivity=4)
-        # The component with the most cells inside the predicted box is the target.
+        work_k = intrinsics.crop_resize(x0, y0, 1.0 / step) if floor is not None else None
+        candidate, edge = self._candidates(z, target_depth, std, floor, work_k)
+        # The predicted box in cells of the work grid.
         bx0, by0 = (x - x0) / step, (y - y0) / step
         bx1, by1 = bx0 + w / step, by0 + h / step
-        inner = labels[max(int(by0), 0):int(math.ceil(by1)), max(int(bx0), 0):int(math.ceil(bx1))]
-        counts = np.bincount(inner.ravel(), minlength=n)
-        counts[0] = 0
-        if n < 2 or counts.max() == 0:
+        mask, split = self._target_region(candidate, edge, holes, (bx0, by0, bx1, by1),
+                                          (self.growth * w / step, self.growth * h / step))
+        if mask is None:
             return self._none((x0, y0), step, 'no region at the target depth')
-        mask = labels == int(np.argmax(counts))
-        split = cut_to_box(mask, bx0, bx1, 1, self.growth * w / step, self.cut_closeness)
-        split |= cut_to_box(mask, by0, by1, 0, self.growth * h / step, self.cut_closeness)
-        # Give back the ring of edge cells the discontinuity test took off (and holes there).
-        ring = cv2.dilate(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
-        mask |= ring & ((edge & candidate) | holes)
         if np.count_nonzero(mask) < self.min_fill * (w / step) * (h / step):
             return self._none((x0, y0), step, 'region too small')
         rows = np.flatnonzero(mask.any(axis=1))
@@ -274,17 +247,7 @@ class DepthSegmenter:
         if floor is not None:
             sy1 = self._floor_contact(z, mask, rows[-1], x0, y0, step, intrinsics, floor, sy1, H)
         seg_box = (float(sx0), float(sy0), float(sx1 - sx0), float(sy1 - sy0))
-        measured = mask & ~holes
-        nan = float('nan')
-        lo, d, hi = (np.percentile(z[measured], (10, 50, 90)) if measured.any()
-                     else (nan, nan, nan))
-        # The depth model is the nearest part of the target (a person's head and shoulders
-        # under a high camera, 0.5 m nearer than the median of the whole body): the distance
-        # is to the mask's central depth range (10th-90th percentile), 0 inside it.
-        gap = max(lo - target_depth, target_depth - hi, 0.0)
-        s = max(std, self.min_std)
-        a_d = math.exp(-0.5 * (gap / s) ** 2) if math.isfinite(d) else 0.0
-        d = float(d)
+        a_d, d = self._depth_agreement(z[mask & ~holes], target_depth, std)
         rx, ry, rw, rh = (float(v) for v in (reference if reference is not None else box))
         a_w = _interval_iou(sx0, sx1, rx, rx + rw)
         a_h = _interval_iou(sy0, sy1, ry, ry + rh)
@@ -292,6 +255,83 @@ class DepthSegmenter:
         plausible = conf >= self.min_confidence
         return Segment(mask, (x0, y0), step, seg_box, d, a_d, a_w, a_h, conf, plausible, split,
                        '' if plausible else 'disagrees with the depth model or the box')
+
+    def _work_depth(self, sub: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Return the subsampled depth with 0 where invalid and small holes filled, and the holes.
+
+        Structured-light holes along edges (also inside the target: an arm in front of the
+        torso) would cut the region: small holes take their farthest valid neighbour.
+        """
+        z = np.asarray(sub, np.float32)
+        with np.errstate(invalid='ignore'):
+            valid = np.isfinite(z) & (z >= self.depth_min) & (z <= self.depth_max)
+        z = np.where(valid, z, np.float32(0))
+        holes = ~valid
+        return np.where(holes, cv2.dilate(z, np.ones((5, 5), np.uint8)), z), holes
+
+    def _candidates(self, z: np.ndarray, target_depth: float, std: float,
+                    floor: Optional[FloorPlane],
+                    K: Optional[Intrinsics]) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Return the cells in the depth band off the floor, and the depth discontinuities.
+
+        K: the intrinsics of the work grid ``z`` (used with a floor only).
+        """
+        valid = z > 0
+        band = max(self.band_std * std, self.band_min)
+        candidate = valid & (np.abs(z - np.float32(target_depth)) <= band)
+        # Depth discontinuities: the depth range over the 4-neighbourhood exceeds the jump.
+        cross = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+        spread = cv2.dilate(z, cross) - cv2.erode(z, cross)
+        edge = spread > np.maximum(np.float32(self.jump_relative) * z, np.float32(self.jump_min))
+        if floor is not None:
+            # Height above the floor from a median-filtered depth (noise would eat the feet).
+            smooth = cv2.medianBlur(z, 5)
+            height = -smooth * _ray_dot(z.shape, K, floor.gravity) - np.float32(floor.height)
+            candidate &= ~((smooth > 0) & (height < self.floor_margin))
+        return candidate, edge
+
+    def _target_region(self, candidate: np.ndarray, edge: np.ndarray, holes: np.ndarray,
+                       cells: tuple[float, float, float, float],
+                       growth: tuple[float, float]) -> tuple[Optional[np.ndarray], bool]:
+        """
+        Return the target's component (None if there is none) and whether it was cut.
+
+        cells: the predicted box (x0, y0, x1, y1) in work-grid cells; growth: the cut margins
+        (cells) along x and y (:func:`cut_to_box`).
+        """
+        bx0, by0, bx1, by1 = cells
+        n, labels = cv2.connectedComponents((candidate & ~edge).astype(np.uint8), connectivity=4)
+        # The component with the most cells inside the predicted box is the target.
+        inner = labels[max(int(by0), 0):int(math.ceil(by1)), max(int(bx0), 0):int(math.ceil(bx1))]
+        counts = np.bincount(inner.ravel(), minlength=n)
+        counts[0] = 0
+        if n < 2 or counts.max() == 0:
+            return None, False
+        mask = labels == int(np.argmax(counts))
+        split = cut_to_box(mask, bx0, bx1, 1, growth[0], self.cut_closeness)
+        split |= cut_to_box(mask, by0, by1, 0, growth[1], self.cut_closeness)
+        # Give back the ring of edge cells the discontinuity test took off (and holes there).
+        ring = cv2.dilate(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+        mask |= ring & ((edge & candidate) | holes)
+        return mask, split
+
+    def _depth_agreement(self, measured: np.ndarray, target_depth: float,
+                         std: float) -> tuple[float, float]:
+        """
+        Return the depth agreement of the mask's measured depths and their median (m).
+
+        The depth model is the nearest part of the target (a person's head and shoulders under
+        a high camera, 0.5 m nearer than the median of the whole body): the distance is to the
+        mask's central depth range (10th-90th percentile), 0 inside it.
+        """
+        nan = float('nan')
+        lo, d, hi = np.percentile(measured, (10, 50, 90)) if measured.size else (nan, nan, nan)
+        gap = max(lo - target_depth, target_depth - hi, 0.0)
+        s = max(std, self.min_std)
+        a_d = math.exp(-0.5 * (gap / s) ** 2) if math.isfinite(d) else 0.0
+        return a_d, float(d)
 
     def _floor_contact(self, z, mask, last_row, x0, y0, step, intrinsics, floor, bottom, H):
         """
