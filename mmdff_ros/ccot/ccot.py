@@ -238,7 +238,7 @@ class CCOT:
         return feature_sz
 
     def _init_operators(self, feature_sz: list[tuple[int, int]]) -> None:
-        """Cosine windows, DFTs, interpolation (eq. 3), label (eq. 7), regularisation (eq. 5)."""
+        """Build windows, DFTs, interpolation (eq. 3), label (eq. 7), regularisation (eq. 5)."""
         p, dev = self.p, self.device
         self.windows = [cosine_window(hh, ww, dev) for hh, ww in feature_sz]
         self.spectra = [HalfSpectrum(hh, ww, dev) for hh, ww in feature_sz]
@@ -260,7 +260,7 @@ class CCOT:
         self._max_scale = step ** math.floor(math.log(fit) / math.log(step))
 
     def _init_learning(self) -> None:
-        """An empty sample memory (weights of eq. 5), a zero filter and a fresh CG."""
+        """Start an empty sample memory (weights of eq. 5), a zero filter and a fresh CG."""
         p, dev = self.p, self.device
         shapes = [(c, n, n // 2 + 1) for c, n in zip(self.dims, self.filter_sz)]
         memory = GaussianMixtureMemory if p.sample_space == 'gmm' else SampleMemory
