@@ -463,7 +463,8 @@ class CCOT:
         # the frequency-major memory seen sample-major (m, C_b, N_b, Nh_b), without a copy
         views = [x.permute(2, 1, 0).unflatten(-1, h.shape[-2:]) for x, h in zip(samples, hf)]
         scores = self._sum_blocks(block_scores(hf, views))     # (m, N_1, Nh_1)
-        weighted = torch.conj(scores * alpha[:, None, None]).reshape(m, -1).T.unsqueeze(-1)
+        # back to frequency-major (F_1, m, 1), a view: block_scores returns that layout
+        weighted = torch.conj(scores.reshape(m, -1).T.unsqueeze(1) * alpha).transpose(1, 2)
         out = []
         for b, (x, h) in enumerate(zip(samples, hf)):
             w = weighted if b == 0 else weighted.index_select(0, self.freq_index[b])

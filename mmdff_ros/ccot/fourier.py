@@ -61,10 +61,16 @@ def block_scores(hf: list[torch.Tensor], xf: list[torch.Tensor]) -> list[torch.T
     any leading batch axes (strided views are fine). Returns per block (..., N_b, Nh_b); eq. (4)'s
     sum over the blocks adds them on block 1's grid (``CCOT._sum_blocks``).
     """
-    # eq. (4): S_f{x} = sum_d f^d * J_d{x^d}, in the Fourier domain a product per frequency.
-    # The filter is the left operand: one (1 x D) (D x S) product per frequency, the memory's
-    # layout in CCOT._lhs, so that the hot path runs as one batched matrix product.
-    return [torch.einsum('dhw,...dhw->...hw', h, x) for h, x in zip(hf, xf)]
+    out = []
+    for h, x in zip(hf, xf):
+        d, n, nh = h.shape
+        rows = h.reshape(d, -1).T.unsqueeze(1)                    # (F, 1, D)
+        cols = x.reshape(-1, d, n * nh).permute(2, 1, 0)          # (F, D, S), frequency-major
+        # eq. (4): S_f{x} = sum_d f^d * J_d{x^d}, in the Fourier domain a product per frequency:
+        # one (1 x D)(D x S) product per frequency, as the memory is laid out for CCOT._lhs.
+        scores = torch.bmm(rows, cols)                            # (F, 1, S)
+        out.append(scores[:, 0, :].T.reshape(*x.shape[:-3], n, nh))
+    return out
 
 
 def inner_product(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
