@@ -74,7 +74,7 @@ import numpy as np
 import torch
 
 from .cg import ConjugateGradient
-from .fourier import cosine_window, HalfSpectrum, odd_size, shift_sample
+from .fourier import block_scores, cosine_window, HalfSpectrum, odd_size, shift_sample
 from .interpolation import interpolation_coefficients
 from .label import gaussian_label
 from .localization import optimize_scores, score_peaks
@@ -191,13 +191,18 @@ class CCOT:
     def initialize(self, frame: Frame, box,
                    prev_frame: Optional[Frame] = None) -> dict[str, float]:
         """Set up all sizes and operators for this target and train on the first frame."""
-        p = self.p
         x, y, w, h = validate_box(box, frame.width, frame.height)
         self.model.reset()
         self.image_size = (frame.height, frame.width)
         self._pos = box_center((x, y, w, h))
-        target_sz = np.array([h, w], dtype=np.float64)
-        # Scale normalisation: the search area lies within [min, max]_image_sample_size.
+        self._normalize_scale(np.array([h, w], dtype=np.float64))
+        self._init_operators(self._init_sizes())
+        self._init_learning()
+        return self._train_first_frame(frame, prev_frame)
+
+    def _normalize_scale(self, target_sz: np.ndarray) -> None:
+        """Normalise the scale (tracker.m): the search area within [min, max]_image_sample_size."""
+        p = self.p
         search_area = float(np.prod(target_sz * p.search_area_scale))
         if search_area > p.max_image_sample_size:
             scale = math.sqrt(search_area / p.max_image_sample_size)
@@ -207,10 +212,17 @@ class CCOT:
             scale = 1.0
         self.base_target_sz = target_sz / scale
         self._scale0 = self._scale = scale
-        side = math.sqrt(float(np.prod(self.base_target_sz * p.search_area_scale)))
+
+    def _init_sizes(self) -> list[tuple[int, int]]:
+        """
+        Size the sample ('odd_cells'), the per-block filters and block 1's output grid.
+
+        Also where each block's frequencies lie on block 1's grid (row_offset, freq_index), where
+        the blocks' scores are added (eq. 4). Returns the feature map sizes.
+        """
+        side = math.sqrt(float(np.prod(self.base_target_sz * self.p.search_area_scale)))
         self.input_size = self._odd_cells_input(side)
         self.support = float(self.input_size)  # img_support_sz (see the module docstring)
-
         feature_sz = [tuple(s) for s in self.model.map_sizes(self.input_size)]
         self.filter_sz = [odd_size(max(s)) for s in feature_sz]
         if any(hh != ww for hh, ww in feature_sz):
@@ -218,7 +230,16 @@ class CCOT:
         if self.filter_sz[0] != max(self.filter_sz):
             raise CCOTError(f'block 1 must be the finest (largest map), got maps {feature_sz}')
         self.output_sz = self.filter_sz[0]
-        dev = self.device
+        self.row_offset = [(self.output_sz - n) // 2 for n in self.filter_sz]
+        half1 = self.output_sz // 2 + 1
+        self.freq_index = [((torch.arange(n)[:, None] + off) * half1
+                            + torch.arange(n // 2 + 1)[None, :]).reshape(-1).to(self.device)
+                           for n, off in zip(self.filter_sz, self.row_offset)]
+        return feature_sz
+
+    def _init_operators(self, feature_sz: list[tuple[int, int]]) -> None:
+        """Build windows, DFTs, interpolation (eq. 3), label (eq. 7), regularisation (eq. 5)."""
+        p, dev = self.p, self.device
         self.windows = [cosine_window(hh, ww, dev) for hh, ww in feature_sz]
         self.spectra = [HalfSpectrum(hh, ww, dev) for hh, ww in feature_sz]
         a = p.interpolation_bicubic_a
@@ -237,11 +258,10 @@ class CCOT:
         self._min_scale = step ** math.ceil(math.log(5.0 / self.support) / math.log(step))
         fit = float(np.min(np.array(self.image_size) / self.base_target_sz))
         self._max_scale = step ** math.floor(math.log(fit) / math.log(step))
-        self.row_offset = [(self.output_sz - n) // 2 for n in self.filter_sz]
-        half1 = self.output_sz // 2 + 1
-        self.freq_index = [((torch.arange(n)[:, None] + off) * half1
-                            + torch.arange(n // 2 + 1)[None, :]).reshape(-1).to(dev)
-                           for n, off in zip(self.filter_sz, self.row_offset)]
+
+    def _init_learning(self) -> None:
+        """Start an empty sample memory (weights of eq. 5), a zero filter and a fresh CG."""
+        p, dev = self.p, self.device
         shapes = [(c, n, n // 2 + 1) for c, n in zip(self.dims, self.filter_sz)]
         memory = GaussianMixtureMemory if p.sample_space == 'gmm' else SampleMemory
         self.memory = memory(p.n_samples, shapes, p.learning_rate, dev)
@@ -253,15 +273,17 @@ class CCOT:
         self._since_train = 0         # update() calls since the filter was last trained
         self._initialized = True
 
+    def _train_first_frame(self, frame: Frame, prev_frame: Optional[Frame]) -> dict[str, float]:
+        """Train on the first sample: filter and projection (ECO) or the filter alone (C-COT)."""
         sample = self.model.extract(frame, prev_frame, [self._region(self._pos, 1.0)],
                                     self.input_size)
         t1 = time.perf_counter()
         self._check_blocks(sample.blocks, 1)
-        if p.projection:
+        if self.p.projection:
             self._train_joint(sample.blocks)
         else:
             self._remember([b[0] for b in self._transform(sample.blocks)])
-            self._solve(p.init_cg_iter)
+            self._solve(self.p.init_cg_iter)
         timings = dict(sample.timings)
         timings['ccot_update'] = elapsed_ms(t1)
         return timings
@@ -291,8 +313,7 @@ class CCOT:
         t0 = time.perf_counter()
         self._check_blocks(sample.blocks, len(regions))
         xf = self._transform(sample.blocks)
-        scores_f = self._sum_blocks([torch.einsum('schw,chw->shw', x, h)
-                                     for x, h in zip(xf, self.hf)])
+        scores_f = self._sum_blocks(block_scores(self.hf, xf))
         if peaks > 1:
             half_target = max(1, round(scores_f.shape[1] / (2.0 * self.p.search_area_scale)))
             score, dy, dx, grid = score_peaks(scores_f, peaks, half_target,
@@ -433,16 +454,17 @@ class CCOT:
         """
         (A^H Gamma A + W^H W) h of the normal equations of eq. (6) (``lhs_operation.m``).
 
-        Per frequency: s_j = sum_blocks sum_d x_j^d h^d (smaller blocks land on block 1's centre
-        frequencies), then out^d = sum_j conj(x_j^d) alpha_j s_j.
+        Per frequency: s_j = the score of memory sample j (eq. 4, ``block_scores`` summed over
+        the blocks), then out^d = sum_j conj(x_j^d) alpha_j s_j.
         """
         samples = self.memory.matrices()                       # (F_b, C_b, m)
-        alpha = self.memory.weights[:samples[0].shape[-1]].to(self.device, torch.float32)
-        flat = [h.reshape(h.shape[0], -1).T.unsqueeze(1) for h in hf]   # (F_b, 1, C_b)
-        scores = torch.bmm(flat[0], samples[0])                 # (F_1, 1, m)
-        for b in range(1, len(hf)):
-            scores.index_add_(0, self.freq_index[b], torch.bmm(flat[b], samples[b]))
-        weighted = torch.conj(scores * alpha).transpose(1, 2)   # (F_1, m, 1)
+        m = samples[0].shape[-1]
+        alpha = self.memory.weights[:m].to(self.device, torch.float32)
+        # the frequency-major memory seen sample-major (m, C_b, N_b, Nh_b), without a copy
+        views = [x.permute(2, 1, 0).unflatten(-1, h.shape[-2:]) for x, h in zip(samples, hf)]
+        scores = self._sum_blocks(block_scores(hf, views))     # (m, N_1, Nh_1)
+        # back to frequency-major (F_1, m, 1), a view: block_scores returns that layout
+        weighted = torch.conj(scores.reshape(m, -1).T.unsqueeze(1) * alpha).transpose(1, 2)
         out = []
         for b, (x, h) in enumerate(zip(samples, hf)):
             w = weighted if b == 0 else weighted.index_select(0, self.freq_index[b])
