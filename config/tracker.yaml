@@ -48,7 +48,7 @@
       learning_rate: 0.012       # sample-weight learning rate (CNN_HOG 0.012, ECCV2016 0.0075)
       n_samples: 50              # training samples kept in memory (gmm: mixture components L; C-COT reference 400, ECO 50)
       sample_space: gmm          # gmm (ECO's compact generative sample space: merges samples into n_samples components) | lowest_prior (C-COT: replace the lowest weight)
-      train_skipping: 1          # train the filter every this many updates, the memory takes every sample (ECO N_s = 6; C-COT: 1). 1: with 6 the fake-feature occlusion test reported a fully hidden target present on 78 % of the hidden frames with 1 torch thread (6 % with 2)
+      train_skipping: 6          # train the filter every this many updates, the memory takes every sample (ECO N_s = 6; C-COT: 1). Generated set, 1 thread: 6 gives SR 97.2 % and a median update of 4.9 ms, 1 gives 96.8 % and 48.7 ms
       skip_after_frame: 10       # ... but train on every update before this frame (ECO 10)
       projection: true           # factorized convolution (ECO): per-block projection P learned in frame 1, filter and memory on compressed_dim channels (C-COT: false)
       compressed_dim: [16, 32]   # channels per block after projection (fused maps: 32 and 96 for mobilenet_v2, 256 and 512 for vgg16; ECO 16 shallow / 64 deep)
@@ -100,6 +100,7 @@
       score_window: 50           # frames: confident scores in the running median (the reference score)
       occlusion_score_ratio: 0.5 # enter OCCLUDED if p > occluder_threshold and score < this * reference (ref 0.4 absolute)
       visible_score_ratio: 0.25  # while OCCLUDED the box is still reported if score >= this * ref and the target cluster is seen (ref 0.15 absolute)
+      visible_reach: 0.5         # ... and only if the candidate lies within this x the target's side (sqrt(w h)) of the predicted centre (not in ref: a far candidate at the target's depth, e.g. the floor, is not the partly visible target)
       resume_score_ratio: 0.5    # leave OCCLUDED/LOST: score >= this * ref AND target depth found AND p <= threshold (ref 0.2 absolute)
       resume_score_ratio_no_depth: 0.7  # the same when the box has no depth evidence: appearance alone, stricter
       update_score_ratio: 0.3    # C-COT trains only if score >= this * ref (not in ref; 0.3 beat 0.4 and 0.5 on generated full_occlusion with C-COT on test/fakes features)

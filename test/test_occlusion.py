@@ -517,6 +517,39 @@ def test_handler_tracks_depth_scale_and_freezes_on_occlusion(params):
     assert h.depth_model.depth == pytest.approx(1.6, abs=0.02)   # not learned from the occluder
 
 
+def test_partly_visible_report_only_near_the_prediction(params):
+    """
+    Check that while OCCLUDED only a candidate near the prediction counts as partly visible.
+
+    The target at BOX is fully covered; a surface at the target's depth elsewhere (a wall, the
+    floor) that the weakened filter scores must not be reported as the target (the box then
+    wandered off with it), while the same evidence at the target's place is. The score (1/3 of
+    the reference) is above visible_score_ratio, below resume_score_ratio.
+    """
+    h = OcclusionHandler(params)
+    h.initialize(frame_of(scene(target=2.0)), BOX, scale=1.0)
+    for i in range(10):
+        step(h, frame_of(scene(target=2.0, seed=i), (i + 1) / 30), BOX, 0.6)
+    hidden = occlude(scene(target=2.0), 1.0, 1.0)
+    assert step(h, frame_of(hidden, 11 / 30), BOX, 0.1).state == OCCLUDED
+    far = (180, 10, 100, 120)                     # one target side right of and above BOX
+    look_alike = hidden.copy()
+    look_alike[far[1]:far[1] + far[3], far[0]:far[0] + far[2]] = 2.0
+    tracker_at = SimpleNamespace(pos=box_center(BOX), scale=1.0, target_size=(100.0, 120.0))
+
+    def judge_at(box, depth, stamp):
+        h.plan(frame_of(depth, stamp), tracker_at)
+        det = Detection(center=box_center(box), size=(100.0, 120.0), scale=1.0, score=0.2,
+                        response=np.zeros((1, 1)))
+        return h.judge(frame_of(depth, stamp), det)[1]
+    d = judge_at(far, look_alike, 12 / 30)
+    assert d.assessment.target_found                  # the depth alone would accept it
+    assert d.state == OCCLUDED and not d.report_box and not d.commit
+    partly = occlude(scene(target=2.0), 1.0, 0.5)     # half of the target uncovered at BOX
+    d = judge_at(BOX, partly, 13 / 30)
+    assert d.state == OCCLUDED and d.report_box and d.commit
+
+
 @pytest.mark.parametrize('hidden_s', [1 / 30, 1.5])
 def test_target_back_at_another_depth_after_a_gap(params, hidden_s):
     """

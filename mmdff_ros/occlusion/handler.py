@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+import math
 from typing import Optional, TYPE_CHECKING
 
 import numpy as np
@@ -62,6 +63,7 @@ class OcclusionHandler:
         self.enabled = bool(params.occlusion.enabled)
         self.peaks = int(params.occlusion.peaks)
         self.peak_score_ratio = float(params.occlusion.peak_score_ratio)
+        self.visible_reach = float(params.occlusion.visible_reach)
 
     @property
     def state(self) -> str:
@@ -140,7 +142,7 @@ class OcclusionHandler:
             a = self._assess(depth_m, det)
         was_hidden = self.machine.state != TRACKING
         if self.enabled:
-            d = self.machine.step(det.score, a)
+            d = self.machine.step(det.score, a, near=self._near_prediction(depth_m, det))
         else:
             d = Decision(state=TRACKING, report_box=True, commit=True, update_model=True,
                          redetect=False, search_factor=1.0, reference_score=float(det.score),
@@ -149,6 +151,12 @@ class OcclusionHandler:
             a = self._learn_depth(depth_m, det, d, a,
                                   resumed=self.enabled and was_hidden and d.state == TRACKING)
         return replace(d, depth_scale=self.depth_scale.scale, assessment=a)
+
+    def _near_prediction(self, depth_m: np.ndarray, det: Detection) -> bool:
+        """Whether ``det`` lies within visible_reach x the target's side of the prediction."""
+        px, py = self.redetector.predicted(depth_m.shape[1], depth_m.shape[0])
+        side = math.sqrt(det.size[0] * det.size[1])
+        return math.hypot(det.center[0] - px, det.center[1] - py) <= self.visible_reach * side
 
     def _learn_depth(self, depth_m: np.ndarray, det: Detection, d: Decision,
                      a: DepthAssessment, resumed: bool) -> DepthAssessment:

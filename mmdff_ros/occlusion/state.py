@@ -128,8 +128,14 @@ class OcclusionStateMachine:
         return (a is not None and a.evidence and a.target_found
                 and self.occluder_evidence(a) <= self.occluder_threshold)
 
-    def step(self, score: float, assessment: Optional[DepthAssessment]) -> Decision:
-        """One frame: ``score`` of the candidate, ``assessment`` of its box (None: no depth)."""
+    def step(self, score: float, assessment: Optional[DepthAssessment],
+             near: bool = True) -> Decision:
+        """
+        One frame: ``score`` of the candidate, ``assessment`` of its box (None: no depth).
+
+        ``near``: the candidate lies where the target is predicted (occlusion.visible_reach);
+        only such a candidate may be reported as the partly visible target while OCCLUDED.
+        """
         score = float(score) if math.isfinite(float(score)) else 0.0
         ref = self.reference_score(score)
         a = assessment
@@ -137,7 +143,7 @@ class OcclusionStateMachine:
         cues = _Cues(score=score, rel=score / ref, ref=ref, a=a, occluder=occluder,
                      heavy=occluder > self.occluder_threshold,
                      depth_known=(a is not None and a.evidence
-                                  and math.isfinite(a.target_depth)))
+                                  and math.isfinite(a.target_depth)), near=bool(near))
         d = self._step_tracking(cues) if self.state == TRACKING else self._step_hidden(cues)
         self._prev_occluded = self.state != TRACKING
         return d
@@ -149,7 +155,7 @@ class OcclusionStateMachine:
                      and not (a.evidence and a.target_found))
         if c.heavy and rel < self.occlusion_score_ratio:
             self.state, self.occluded_frames = OCCLUDED, 1
-            visible = self._visible(rel, a)
+            visible = self._visible(c)
             return self._decide(c.ref, 'occluder in front of the target', report=visible,
                                 commit=visible)
         if left_view and rel < self.occlusion_score_ratio:
@@ -195,14 +201,20 @@ class OcclusionStateMachine:
             if self.occluded_frames > self.lost_after_frames:
                 self.state = LOST
         if self.state == OCCLUDED:
-            visible = self._visible(c.rel, c.a)
+            visible = self._visible(c)
             return self._decide(c.ref, 'occluded', report=visible, commit=visible)
         return self._decide(c.ref, 'lost: re-detecting')
 
-    def _visible(self, rel: float, a: Optional[DepthAssessment]) -> bool:
-        """Partly occluded target still seen: report its box (absent when fully covered)."""
-        return (a is not None and a.evidence and a.target_found
-                and rel >= self.visible_score_ratio)
+    def _visible(self, c: _Cues) -> bool:
+        """
+        Partly occluded target still seen: report its box (absent when fully covered).
+
+        Only near the prediction: a far candidate at the target's depth (the floor, a wall) that
+        a hidden target's weak filter scores is no part of the target; committing to it made
+        the box wander off while the target was fully covered.
+        """
+        return (c.near and c.a is not None and c.a.evidence and c.a.target_found
+                and c.rel >= self.visible_score_ratio)
 
     def _resume(self, rel: float, a: Optional[DepthAssessment], depth_known: bool) -> bool:
         """Leave OCCLUDED/LOST only when appearance AND depth agree."""
@@ -260,3 +272,4 @@ class _Cues:
     occluder: float
     heavy: bool
     depth_known: bool
+    near: bool = True
