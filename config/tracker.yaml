@@ -43,7 +43,7 @@
     ccot:
       search_area_scale: 4.5     # square search region side = sqrt(prod(target_sz * this)) (CNN_HOG: 4.5, ECCV2016: 5.0)
       min_image_sample_size: 22500  # px^2: smaller search areas are upscaled to this area (reference 200^2)
-      max_image_sample_size: 40000  # px^2: larger search areas are downscaled to this area (reference 300^2; smaller here for speed)
+      max_image_sample_size: 22500  # px^2: larger search areas are downscaled to this area (reference 300^2). 150^2 for speed: generated set, 1 thread, SR 97.6 % at 150^2 and 170^2, 97.2 % at 200^2; median frame 40 / 46 / 69 ms
       output_sigma_factor: 0.0833333  # label sigma / sqrt(target area) (reference 1/12)
       learning_rate: 0.012       # sample-weight learning rate (CNN_HOG 0.012, ECCV2016 0.0075)
       n_samples: 50              # training samples kept in memory (gmm: mixture components L; C-COT reference 400, ECO 50)
