@@ -16,6 +16,7 @@ import subprocess
 import sys
 import threading
 import time
+from types import SimpleNamespace
 
 import cv2
 from diagnostic_msgs.msg import DiagnosticArray
@@ -29,6 +30,7 @@ from mmdff_ros.ros.input_qos import CHECK_PERIOD
 from mmdff_ros.ros.node import TrackerNode
 import numpy as np
 import pytest
+from rclpy.event_handler import QoSSubscriptionEventType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
@@ -582,6 +584,24 @@ def test_diagnostics_report_rates_device_and_model(harness):
                 'dropped_pairs', 'sync_unmatched_color', 'errors_total', 'latency_mean_ms'):
         assert key in values
     assert values['errors_total'] == '0'
+
+
+def test_messages_the_middleware_reports_lost_are_counted_per_topic(harness):
+    """
+    A message_lost event of an input (DDS dropped samples) shows in /diagnostics per topic.
+
+    The event is raised through the handler rclpy registered on the node's own subscription (a
+    real loss cannot be provoked deterministically in one process).
+    """
+    h = harness(initial_bbox=[10, 10, 20, 20])
+    sub = next(s for s in h.node._input_subscriptions if s.topic.endswith('color/image_raw'))
+    lost = [e for e in sub.subscription.event_handlers
+            if e.event_type == QoSSubscriptionEventType.RCL_SUBSCRIPTION_MESSAGE_LOST]
+    assert len(lost) == 1
+    lost[0].callback(SimpleNamespace(total_count=3, total_count_change=3))
+    lost[0].callback(SimpleNamespace(total_count=5, total_count_change=2))
+    values = h.diagnostics(lambda v: v.get('lost color/image_raw') == '5')
+    assert values['lost depth/image_raw'] == '0' and values['errors_total'] == '0'
 
 
 def test_diagnostics_name_the_device_the_weights_are_on(harness):
