@@ -182,6 +182,12 @@ class DepthSegmenter:
     def update_params(self, params) -> None:
         """Take new settings (``segmentation.*``, the valid depth range) between frames."""
         p = params.segmentation
+        # checked before any is taken: refused settings leave the current ones whole
+        if int(p.work_pixels) < 100 or float(p.roi_margin) < 0 \
+                or not 0 <= float(p.blend_weight) <= 1:
+            raise InputError('segmentation: need work_pixels >= 100, roi_margin >= 0 and '
+                             f'0 <= blend_weight <= 1; got {int(p.work_pixels)}, '
+                             f'{float(p.roi_margin)}, {float(p.blend_weight)}')
         self.roi_margin = float(p.roi_margin)
         self.work_pixels = int(p.work_pixels)
         self.band_std = float(p.band_std)
@@ -197,10 +203,6 @@ class DepthSegmenter:
         self.blend_weight = float(p.blend_weight)
         self.depth_min = float(params.occlusion.depth_min)
         self.depth_max = float(params.occlusion.depth_max)
-        if self.work_pixels < 100 or self.roi_margin < 0 or not 0 <= self.blend_weight <= 1:
-            raise InputError('segmentation: need work_pixels >= 100, roi_margin >= 0 and '
-                             f'0 <= blend_weight <= 1; got {self.work_pixels}, '
-                             f'{self.roi_margin}, {self.blend_weight}')
 
     def _none(self, origin, step, reason: str) -> Segment:
         nan = float('nan')

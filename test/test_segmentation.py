@@ -162,3 +162,14 @@ def test_bad_input():
         seg.segment(depth, K, (1, 2, 0, 5), 1.0, 0.1)
     with pytest.raises(InputError, match='depth'):
         seg.segment(np.ones(5), K, (1, 2, 3, 5), 1.0, 0.1)
+
+
+def test_refused_settings_leave_the_current_ones_whole():
+    seg = DepthSegmenter(load_params({'segmentation.growth': 0.4}))
+    before = dict(vars(seg))
+    with pytest.raises(InputError, match='work_pixels >= 100'):
+        seg.update_params(load_params({'segmentation.growth': 0.9,
+                                       'segmentation.work_pixels': 50}))
+    assert vars(seg) == before
+    seg.update_params(load_params({'segmentation.growth': 0.9}))
+    assert seg.growth == 0.9

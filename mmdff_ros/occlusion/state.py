@@ -272,4 +272,4 @@ class _Cues:
     occluder: float
     heavy: bool
     depth_known: bool
-    near: bool = True
+    near: bool
