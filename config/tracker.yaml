@@ -15,6 +15,7 @@
     debug_image: true            # allow ~/debug_image (computed only while someone subscribes)
     diagnostics_period: 1.0      # s between /diagnostics messages
     log_throttle: 5.0            # s between repeated log lines about the same bad input
+    catch_up_frames: 10          # after a (re-)initialisation (several camera frames long) the tracker takes up to this many of the pairs that came meanwhile in order, oldest first, before the newest again: a fast target is not lost over the jump (generated fast_motion: 10 frames skipped after the first loses it, 6 in order then 10 skipped holds it). 0 = the newest pair only
     worker_niceness: 5           # added to the tracking thread's nice value (its torch threads inherit it): on a busy CPU the driver and the middleware preempt tracking (0 = same priority)
 
     # ---------------------------------------------------------------- tracker (ROS-free)

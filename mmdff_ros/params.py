@@ -33,7 +33,8 @@ class ParamError(ValueError):
 # C-COT is built from ccot.* at each (re-)initialisation. Every other parameter applies from the
 # next frame.
 RESTART = ('image_transport', 'depth_image_transport', 'input_qos', 'queue_size',
-           'initial_bbox', 'worker_niceness', 'device', 'num_threads', 'features.*',
+           'initial_bbox', 'catch_up_frames', 'worker_niceness', 'device', 'num_threads',
+           'features.*',
            'occlusion.score_window')
 NEXT_INIT = ('ccot.*',)
 # Numbers that may be negative; every other number must be >= 0 (finite).

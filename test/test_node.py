@@ -556,6 +556,42 @@ def test_slow_tracker_processes_the_newest_pair_and_counts_drops(harness):
     assert values['dropped_pairs'] == '10'  # 11 offered while busy, one kept
 
 
+class SlowInitTracker(IdentityTracker):
+    """Stand-in whose ``initialize`` waits until the test sets ``release`` (C-COT's training)."""
+
+    def __init__(self, params=None):
+        super().__init__(params)
+        self.busy, self.release = threading.Event(), threading.Event()
+
+    def initialize(self, frame, box):
+        self.busy.set()
+        if not self.release.wait(WAIT):
+            raise RuntimeError('SlowInitTracker was never released')
+        return super().initialize(frame, box)
+
+
+def test_pairs_that_came_during_the_initialisation_are_caught_up_in_order(harness):
+    """catch_up_frames of them in order, then the newest: no jump right after the first box."""
+    h = harness(tracker_factory=SlowInitTracker, initial_bbox=[10, 10, 20, 20],
+                catch_up_frames=4)
+    synced = h.node.stats.rates['synced']
+    stamps = [h.next_stamp()]
+    h.driver.publish_frame(synthetic_frame(), stamps[0])
+    assert h.spin_until(h.tracker.busy.is_set, WAIT)
+    for _ in range(9):   # while initialising
+        before = synced.total
+        stamps.append(h.next_stamp())
+        h.driver.publish_frame(synthetic_frame(), stamps[-1])
+        assert h.spin_until(lambda: synced.total > before, WAIT), 'pair not synchronized'
+    h.tracker.release.set()
+    assert h.spin_until(lambda: h.driver.status_for(stamps[-1]), WAIT)
+    processed = [s for s in stamps if h.driver.status_for(s)]
+    assert processed == stamps[:5] + [stamps[-1]]   # init, 4 in order, the newest
+    assert h.tracker.tracked == 5
+    values = h.diagnostics(lambda v: v['processed'] == '6')
+    assert values['dropped_pairs'] == '4'
+
+
 def test_only_the_pairs_the_worker_takes_are_decoded(harness, monkeypatch):
     from mmdff_ros.ros import inputs
     decoded = {'color': [], 'depth': []}

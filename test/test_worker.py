@@ -44,3 +44,87 @@ def test_refused_niceness_is_reported_and_processing_goes_on(monkeypatch):
     finally:
         worker.stop()
     assert len(errors) == 1 and isinstance(errors[0], PermissionError)
+
+
+class _Gated:
+    """A process() that records items and blocks on each until released (the tracker busy)."""
+
+    def __init__(self, catch_up_on=None, items=0):
+        self.seen, self.started = [], threading.Semaphore(0)
+        self.gate = threading.Semaphore(0)
+        self.catch_up_on, self.items, self.worker = catch_up_on, items, None
+        self.drops = 0
+
+    def __call__(self, item):
+        self.seen.append(item)
+        if item == self.catch_up_on:
+            self.worker.catch_up(self.items)
+        self.started.release()
+        assert self.gate.acquire(timeout=10.0)
+
+    def make(self, backlog):
+        def drop():
+            self.drops += 1
+        self.worker = NewestWorker(self, drop, lambda exc: None, 'test', backlog=backlog)
+        return self.worker
+
+    def step(self):
+        """Wait until the worker is inside process(), then let it finish that item."""
+        assert self.started.acquire(timeout=10.0)
+        self.gate.release()
+
+
+def test_a_busy_worker_takes_the_newest_item_and_counts_the_others_dropped():
+    g = _Gated()
+    worker = g.make(backlog=4)
+    try:
+        worker.offer('a')
+        assert g.started.acquire(timeout=10.0)   # busy with 'a'
+        for item in 'bcdef':                     # 'f' replaces 'e' in the full backlog
+            worker.offer(item)
+        g.gate.release()
+        g.step()                                  # the next one taken
+        assert g.seen == ['a', 'f'] and g.drops == 4
+    finally:
+        g.gate.release()
+        worker.stop()
+
+
+def test_catch_up_takes_the_items_that_came_during_a_long_item_in_order():
+    g = _Gated(catch_up_on='init', items=3)
+    worker = g.make(backlog=4)
+    try:
+        worker.offer('init')
+        assert g.started.acquire(timeout=10.0)   # initialising; frames keep coming
+        for item in range(1, 7):                  # 1, 2, 3 kept; 6 replaces 4, then 5
+            worker.offer(item)
+        g.gate.release()
+        for _ in range(4):
+            g.step()
+        assert g.seen == ['init', 1, 2, 3, 6] and g.drops == 2
+        worker.offer(7)                           # newest-item policy again
+        worker.offer(8)
+        g.step()
+        assert g.seen[-1] in (7, 8)
+    finally:
+        g.gate.release()
+        worker.stop()
+
+
+def test_catch_up_ends_once_the_worker_has_caught_up():
+    g = _Gated(catch_up_on='init', items=5)
+    worker = g.make(backlog=6)
+    try:
+        worker.offer('init')
+        assert g.started.acquire(timeout=10.0)
+        worker.offer(1)
+        g.gate.release()
+        assert g.started.acquire(timeout=10.0)   # busy with 1: nothing waits, caught up
+        for item in (2, 3, 4):
+            worker.offer(item)
+        g.gate.release()
+        g.step()
+        assert g.seen == ['init', 1, 4] and g.drops == 2
+    finally:
+        g.gate.release()
+        worker.stop()

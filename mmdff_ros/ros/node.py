@@ -16,8 +16,9 @@ Topics (relative, remap per driver; see the README):
   srv  ~/reset (std_srvs/Trigger)
 
 Callbacks keep each message with its stamp (checking only the stamp) and feed the synchronizer; a
-worker thread takes the newest synchronized pair (a size-1 slot: older unprocessed pairs are
-dropped and counted, never decoded), decodes it into a Frame (``ros.inputs``) and steps the
+worker thread takes the newest synchronized pair (older unprocessed pairs are dropped and
+counted, never decoded; after a (re-)initialisation it first takes up to ``catch_up_frames``
+pairs that came meanwhile, in order), decodes it into a Frame (``ros.inputs``) and steps the
 ``TrackingController``, which decides reset / initialise / track; the node publishes the outcome
 (``ros.outputs``).
 The executor stays responsive when tracking is slower than the camera (the camera_calibration
@@ -175,7 +176,8 @@ class TrackerNode(Node):
         self._worker = NewestWorker(
             self._process, lambda: self.stats.count('dropped_pairs'), self._on_worker_error,
             'mmdff_tracker', p.worker_niceness, lambda exc: self.problems.report(
-                'worker_niceness', 'refused', str(exc), 'tracking at normal priority'))
+                'worker_niceness', 'refused', str(exc), 'tracking at normal priority'),
+            backlog=p.catch_up_frames + 1)
         self.get_logger().info(
             f'tracking on {self.device}, model {self.model}; input_qos {p.input_qos}, sync '
             f'queue {p.queue_size}, slop {p.slop} s; inputs '
@@ -286,6 +288,8 @@ class TrackerNode(Node):
         decoded = time.perf_counter()
         want_debug = self.params.debug_image and self.outputs.debug_wanted()
         step = self.controller.step(frame, want_debug)
+        if step is not None and step.initialized:
+            self._worker.catch_up(self.params.catch_up_frames)
         if step is not None:
             latency_ms = self.outputs.publish(pair.color.header, step, want_debug, {
                 'queue_wait': (started - pair.synced_at) * 1e3,
