@@ -638,6 +638,8 @@ def test_messages_the_middleware_reports_lost_are_counted_per_topic(harness):
     lost[0].callback(SimpleNamespace(total_count=5, total_count_change=2))
     values = h.diagnostics(lambda v: v.get('lost color/image_raw') == '5')
     assert values['lost depth/image_raw'] == '0' and values['errors_total'] == '0'
+    warned = [line for line in h.logs if 'middleware lost 3 message(s)' in line]
+    assert len(warned) == 1 and 'fastdds_large_frames.xml' in warned[0]   # then throttled
 
 
 def test_diagnostics_name_the_device_the_weights_are_on(harness):

@@ -82,9 +82,15 @@ class ProblemLog:
 
     def report(self, topic: str, kind: str, detail: str, action: str) -> None:
         """Count one problem; log ``topic: detail; action`` unless this kind was logged lately."""
+        with self._lock:
+            key = f'{topic}: {kind}'
+            self.counts[key] = self.counts.get(key, 0) + 1
+        self.warn(topic, kind, detail, action)
+
+    def warn(self, topic: str, kind: str, detail: str, action: str) -> None:
+        """Log as :meth:`report` does, counting nothing (what has its own counter elsewhere)."""
         key = f'{topic}: {kind}'
         with self._lock:
-            self.counts[key] = self.counts.get(key, 0) + 1
             now = self._clock()
             last = self._last_logged.get(key)
             if last is not None and now - last < self.throttle_s:

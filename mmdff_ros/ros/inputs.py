@@ -81,15 +81,26 @@ def decode_depth(msg) -> np.ndarray:
     return depth
 
 
+# Why raw frames get lost between processes, and the remedies (README, "Input reliability").
+LOST_HINT = ('for raw frames between processes under Fast DDS give the driver (and the tracker) '
+             'FASTRTPS_DEFAULT_PROFILES_FILE=<mmdff_ros share>/config/fastdds_large_frames.xml '
+             '(the default 512 KiB shared-memory segment is smaller than one frame), or let the '
+             'driver publish RELIABLE, or use compressed transport')
+
+
 def input_events(topic: str, count_lost: Callable[[str, int], Any], report: Report,
-                 hint: Callable[[], str]) -> SubscriptionEventCallbacks:
+                 hint: Callable[[], str], warn: Report) -> SubscriptionEventCallbacks:
     """
     Event callbacks of an input subscription: count lost messages, report QoS mismatches.
 
     ``hint()``: what to do about an incompatible publisher (``InputSubscription.hint``).
+    ``warn``: ``report``'s log without its count (lost messages are no error of the input; they
+    have their own counter).
     """
     def lost(info) -> None:
         count_lost(f'lost {topic}', int(info.total_count_change))
+        warn(topic, 'messages_lost', f'the middleware lost {info.total_count_change} '
+             f'message(s) before the node got them ({info.total_count} in all)', LOST_HINT)
 
     def incompatible(info) -> None:
         policy = QoSPolicyKind(info.last_policy_kind).name

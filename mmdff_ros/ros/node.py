@@ -189,7 +189,8 @@ class TrackerNode(Node):
         self._input_subscriptions = [InputSubscription(
             self, msg_type, topic, callback, p.input_qos,
             lambda hint, label=label: input_events(label, self.stats.count,
-                                                   self.problems.report, hint),
+                                                   self.problems.report, hint,
+                                                   self.problems.warn),
             self.get_logger().info) for msg_type, label, topic, callback in self._inputs]
         if any(sub.auto for sub in self._input_subscriptions):  # auto follows the publishers
             # on the steady clock: simulated time stands still until a player it waits for runs
