@@ -95,6 +95,7 @@
       occluder_std: 1.5          # occluder = nearer than target depth - this * std, outside the target cluster (ref 1.5)
       min_tolerance: 0.1         # m: floor of the depth tolerances above (not in ref: frame drops at 2 CPU cores, RealSense noise)
       init_centre_fraction: 0.5  # first frame: the target cluster must cover min_region_fraction of the central (this x box side) region (not in ref; 0 = DS-KCF nearest cluster)
+      depth_prediction_max: 0.5  # s: the target depth's constant-velocity prediction (velocity in m/s from the stamps) looks at most this far ahead of the stored depth (not in ref: DS-KCF steps one frame; the node skips frames when busy)
       # state machine TRACKING -> OCCLUDED -> LOST -> TRACKING
       occluder_threshold: 0.35   # occluder fraction p above which the target counts as occluded (ref 0.35)
       holes_as_occluder: true    # valid depth lost since the last model update adds to p (occluder nearer than the minimum range; not in ref)

@@ -157,14 +157,34 @@ def test_sparse_far_samples_do_not_inflate_the_target_std(params):
 
 def test_fast_depth_change_is_followed_by_constant_velocity_prediction(params):
     m = TargetDepthModel(params)
+    m.begin(0.0)
     m.initialize(scene(target=1.5), BOX)
     steps = [0.03, 0.06, 0.09, 0.12] + [0.15] * 6                # 0.15 m per frame > tolerance
     for i, z in enumerate(1.5 + np.cumsum(steps)):
+        m.begin((i + 1) / 30)
         a = m.assess(scene(target=float(z), seed=i), BOX)
         assert a.consistent, z
         m.update(a)
     assert m.depth == pytest.approx(1.5 + sum(steps), abs=0.03)
     assert not m.assess(scene(target=m.depth - 0.3), BOX).consistent   # a jump is still a jump
+
+
+def test_depth_prediction_runs_on_the_stamps_over_skipped_frames(params):
+    """A target receding at 1.2 m/s seen on irregular 30 Hz frames (the node skipped others)."""
+    m = TargetDepthModel(params)
+    m.begin(0.0)
+    m.initialize(scene(target=1.5), BOX)
+    for k, n in enumerate([1, 2, 3, 4, 8, 9, 13, 14, 15, 19, 20]):   # 4-frame gaps: 0.16 m
+        t = n / 30
+        m.begin(t)
+        a = m.assess(scene(target=1.5 + 1.2 * t, seed=k), BOX)
+        assert a.consistent, n
+        m.update(a)
+    assert m.velocity == pytest.approx(1.2, rel=0.15)   # m/s
+    m.begin(20 / 30 + 10.0)   # ten seconds on: the prediction looks depth_prediction_max ahead
+    ahead = m.depth + m.velocity * params.occlusion.depth_prediction_max
+    assert m.assess(scene(target=ahead), BOX).consistent
+    assert not m.assess(scene(target=m.depth + m.velocity * 2.0), BOX).consistent
 
 
 def test_nan_holes_and_zero_depth_are_ignored(params):

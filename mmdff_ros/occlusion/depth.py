@@ -172,12 +172,25 @@ class TargetDepthModel:
         self.occluder_std = float(p.occluder_std)
         self.min_tolerance = float(p.min_tolerance)
         self.init_centre_fraction = float(p.init_centre_fraction)
+        self.depth_prediction_max = float(p.depth_prediction_max)
 
     def reset(self) -> None:
         self.depth: Optional[float] = None   # m; None until a frame with valid depth
         self.std: Optional[float] = None     # m
-        self.velocity = 0.0                  # m per update, running average of depth changes
+        self.velocity = 0.0                  # m/s, running average of the depth's changes
+        self.stamp: Optional[float] = None   # s: stamp of the frame the depth is from
         self.reference_valid_fraction = 0.0
+        self.now: Optional[float] = None     # s: stamp of the frame being assessed
+
+    def begin(self, stamp: float) -> None:
+        """Assess the frame stamped ``stamp`` (s) next: the prediction looks this far ahead."""
+        self.now = float(stamp)
+
+    def _ahead(self) -> float:
+        """Seconds from the stored depth to this frame (0 without stamps), at most the cap."""
+        if self.stamp is None or self.now is None:
+            return 0.0
+        return min(max(self.now - self.stamp, 0.0), self.depth_prediction_max)
 
     @property
     def has_depth(self) -> bool:
@@ -228,12 +241,12 @@ class TargetDepthModel:
         """
         Measure the distance to the stored depth or its constant-velocity prediction, the nearer.
 
-        With the prediction, fast approach/retreat (hand-held camera, dropped frames) stays
-        consistent.
+        With the prediction, fast approach/retreat (hand-held camera) stays consistent; it
+        runs on the stamps, so frames the node skipped widen the step it expects.
         """
         centres = np.asarray(centres)
         return np.minimum(np.abs(centres - self.depth),
-                          np.abs(centres - (self.depth + self.velocity)))
+                          np.abs(centres - (self.depth + self.velocity * self._ahead())))
 
     def assess(self, depth_m, box, slack: float = 0.0) -> DepthAssessment:
         """
@@ -306,7 +319,9 @@ class TargetDepthModel:
 
     def initialize(self, depth_m, box) -> DepthAssessment:
         """Forget the model and take the nearest significant cluster of ``box``."""
+        now = self.now   # this frame's stamp (begin) stays
         self.reset()
+        self.now = now
         assessment = self.assess(depth_m, box)
         self.update(assessment)
         return assessment
@@ -315,10 +330,12 @@ class TargetDepthModel:
         """Adopt the assessed depth if the nearest cluster is the target; True if adopted."""
         if not (assessment.evidence and assessment.consistent):
             return False
-        if self.has_depth:
+        dt = self._ahead()
+        if self.has_depth and dt > 0:
             change = assessment.nearest_depth - self.depth
-            self.velocity = 0.5 * (self.velocity + change)
+            self.velocity = 0.5 * (self.velocity + change / dt)
         self.depth, self.std = assessment.nearest_depth, assessment.nearest_std
+        self.stamp = self.now
         self.reference_valid_fraction = assessment.valid_fraction
         return True
 
@@ -331,4 +348,4 @@ class TargetDepthModel:
         """
         if assessment.evidence and assessment.target_found:
             self.depth, self.std = assessment.target_depth, assessment.target_std
-            self.velocity = 0.0
+            self.velocity, self.stamp = 0.0, self.now

@@ -79,6 +79,7 @@ class OcclusionHandler:
         """Learn the target's depth in ``box`` of the first frame (C-COT's ``scale``)."""
         self.reset()
         self.redetector.reset(frame.stamp)
+        self.depth_model.begin(frame.stamp)
         return self._seed(frame.depth, box, scale)
 
     def plan(self, frame: Frame, ccot: CCOT) -> SearchPlan:
@@ -89,6 +90,7 @@ class OcclusionHandler:
         while hidden.
         """
         self.redetector.begin(frame.stamp, ccot.pos)
+        self.depth_model.begin(frame.stamp)
         factors = self.depth_scale.search_factors(ccot.scale)
         centers = self.redetector.centers(frame.width, frame.height, ccot.target_size)
         if self.redetector.search_factor > 1.0:   # one scale per tile: the middle one
