@@ -590,6 +590,7 @@ def run(args) -> dict[str, Any]:
                            'series': [(round(t, 1), round(r, 1)) for t, r in rss[::20]]},
         'load_avg': list(os.getloadavg()),
         'stream_s': stream_s,
+        'frames': records,   # per sent frame: index, stamp, answered, box, latency_ms, state
     })
     if rss_first:
         report['tracker_rss_mb']['growth_from_first_result_pct'] = \
