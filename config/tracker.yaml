@@ -114,7 +114,7 @@
       reacquire_frames: 15       # LOST: frames at a steady depth with score >= resume_score_ratio_no_depth * ref (new depth, re-seeds), or with the target depth nearest and score >= lost_score_ratio * ref (changed appearance), before TRACKING (0 = never)
       peaks: 3                   # response peaks per sample (at least half a target apart) ranked by depth (DS-KCF bestResponses); 1 = the maximum only
       peak_score_ratio: 0.5      # a lower peak whose box shows the target depth unoccluded wins over the maximum if it scores at least this fraction of it
-      depth_drift_speed: 0.2     # m/s: while OCCLUDED/LOST every depth tolerance widens by this x the time since the target was last seen (it moves in depth while hidden; not in ref) ...
+      depth_drift_speed: 0.2     # m/s: every depth tolerance widens by this x the time since the target was last seen while OCCLUDED/LOST (it moves in depth while hidden), and since its depth was stored while TRACKING (frames the busy node skipped; the prediction does not know the acceleration); not in ref ...
       depth_drift_max: 0.3       # m: ... up to this much (a look-alike 0.5 m nearer must stay apart); on re-detection the depth model adopts the depth found
       occluded_search_factor: 2.0  # search area multiplier while OCCLUDED (re-detection)
       lost_search_factor: 3.0    # search area multiplier while LOST

@@ -598,6 +598,25 @@ def test_target_back_at_another_depth_after_a_gap(params, hidden_s):
     assert d.state == TRACKING and d.update_model and d.assessment.consistent
 
 
+def test_depth_followed_across_frames_a_busy_node_skipped(params):
+    """
+    A target receding with acceleration, then a 0.4 s gap (the node dropped frames).
+
+    The constant-velocity prediction falls short of the accelerating target; the tolerance
+    widens with the time since the stored depth (depth_drift_speed), so it is still the target.
+    """
+    h = OcclusionHandler(params)
+    h.initialize(frame_of(scene(target=2.0)), BOX, scale=1.0)
+    z = lambda t: 2.0 + 0.8 * t * t   # noqa: E731  (m; 1.6 m/s^2)
+    for i in range(1, 11):
+        d = step(h, frame_of(scene(target=z(i / 30), seed=i), i / 30), BOX, 0.6)
+        assert d.state == TRACKING and d.update_model
+    t = 10 / 30 + 0.4
+    d = step(h, frame_of(scene(target=z(t), seed=11), t), BOX, 0.6)
+    assert d.state == TRACKING and d.assessment.consistent
+    assert h.depth_model.depth == pytest.approx(z(t), abs=0.03)
+
+
 def test_handler_seeds_depth_late_and_disabled_mode(params):
     h = OcclusionHandler(params)
     h.initialize(frame_of(np.full((H, W), np.nan, np.float32)), BOX, scale=1.0)

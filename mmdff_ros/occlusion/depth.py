@@ -186,11 +186,15 @@ class TargetDepthModel:
         """Assess the frame stamped ``stamp`` (s) next: the prediction looks this far ahead."""
         self.now = float(stamp)
 
-    def _ahead(self) -> float:
-        """Seconds from the stored depth to this frame (0 without stamps), at most the cap."""
+    @property
+    def age(self) -> float:
+        """Seconds from the stored depth to this frame (0 without stamps)."""
         if self.stamp is None or self.now is None:
             return 0.0
-        return min(max(self.now - self.stamp, 0.0), self.depth_prediction_max)
+        return max(self.now - self.stamp, 0.0)
+
+    def _ahead(self) -> float:
+        return min(self.age, self.depth_prediction_max)
 
     @property
     def has_depth(self) -> bool:

@@ -130,7 +130,10 @@ class OcclusionHandler:
 
     def _assess(self, depth_m: np.ndarray, det: Detection) -> DepthAssessment:
         box = box_from_center(det.center, det.size)
-        return self.depth_model.assess(depth_m, box, self.redetector.slack)
+        # The depth may have drifted since it was stored: while hidden, and over the frames a
+        # busy node skipped (the constant-velocity prediction does not know the acceleration).
+        slack = max(self.redetector.slack, self.redetector.depth_slack(self.depth_model.age))
+        return self.depth_model.assess(depth_m, box, slack)
 
     def _decide(self, depth_m: np.ndarray, det: Detection,
                 assessment: Optional[DepthAssessment]) -> Decision:
