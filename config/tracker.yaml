@@ -156,3 +156,7 @@
       min_confidence: 0.3        # segments with a lower depth x extent agreement are implausible (filter box kept)
       min_fill: 0.1              # segments covering less than this fraction of the predicted box are implausible
       blend_weight: 0.8          # weight of the segment's extent in the reported box at full agreement
+      min_measured_fraction: 0.5 # no segment when less of the predicted box has measured depth (the region would follow structured light's holes, not the target)
+      colour_bins: 16            # CSR-DCF's colour histograms of the target and its surroundings: levels per RGB channel
+      colour_rate: 0.04          # weight of the newest segment in those running histograms (CSR-DCF's 0.04)
+      colour_threshold: 0.4      # a region keeps its run of columns / rows of largest summed P(target | colour) - this over their cells; the rest (a touching person in other clothes) is trimmed off

@@ -18,9 +18,13 @@ al. 2018 / 2019), bounded by
 mask's depth with the depth model and of its extent with a reference box);
 :meth:`DepthSegmenter.blend` mixes the mask's extent into the filter's box, width and height
 independently, falling back to the filter box when depth is missing or the segment implausible.
-Two regions that touch at the same depth (people side by side) form one component; it is cut
-along the weakest column / row near the predicted box where it outgrows that box by more than a
-frame's growth (:func:`cut_to_box`).
+Two regions that touch at the same depth (people side by side) form one component; it is
+separated by appearance, the columns / rows whose colours are the background's being trimmed
+(CSR-DCF's colour histograms, Lukezic et al. CVPR 2017: :class:`ColourModel`,
+:func:`trim_by_colour`), and cut along the weakest column / row near the predicted box where it
+outgrows that box by more than a frame's growth (:func:`cut_to_box`). A box with too little
+measured depth (structured light leaves dark or oblique surfaces blank) gives no segment: the
+region would follow the holes, not the target.
 
 Work is done on the region of interest subsampled (nearest neighbour: no mixing across edges) to
 about ``segmentation.work_pixels``; boxes are therefore accurate to about that step.
@@ -111,7 +115,8 @@ class Segment:
       height_agreement: 1-D IoU of the box's x / y interval with the reference box's.
     confidence: depth_agreement x sqrt(width_agreement x height_agreement).
     plausible: confidence >= segmentation.min_confidence and the mask has enough pixels.
-    split: the component was cut where it outgrew the predicted box (a touching neighbour).
+    split: the component was trimmed by colour or cut where it outgrew the predicted box (a
+      touching neighbour).
     reason: why there is no plausible segment ('' when there is).
     """
 
@@ -168,6 +173,77 @@ def cut_to_box(mask: np.ndarray, lo: float, hi: float, axis: int, growth: float,
     return cut
 
 
+class ColourModel:
+    """
+    CSR-DCF's colour histograms of the target (its segments) and of its surroundings.
+
+    RGB quantised to ``bins`` levels per channel; each histogram is a running average with
+    weight ``rate`` for the newest frame. :meth:`likelihood` is the back-projection
+    P(target | colour) = h_fg / (h_fg + h_bg) (equal priors; 0.5 for a colour neither has seen).
+    """
+
+    def __init__(self, bins: int, rate: float):
+        self.bins, self.rate = int(bins), float(rate)
+        self.fg: Optional[np.ndarray] = None
+        self.bg: Optional[np.ndarray] = None
+
+    def index(self, rgb: np.ndarray) -> np.ndarray:
+        """Return the histogram bin of each pixel of an ... x 3 uint8 array."""
+        q = (rgb.astype(np.int32) * self.bins) >> 8
+        return (q[..., 0] * self.bins + q[..., 1]) * self.bins + q[..., 2]
+
+    def likelihood(self, rgb: np.ndarray) -> Optional[np.ndarray]:
+        """Return P(target | colour) per pixel (float32), None before anything was learnt."""
+        if self.fg is None:
+            return None
+        idx = self.index(rgb)
+        fg, bg = self.fg[idx], self.bg[idx]
+        total = fg + bg
+        return np.where(total > 0, fg / np.maximum(total, 1e-12), 0.5).astype(np.float32)
+
+    def learn(self, rgb: np.ndarray, mask: np.ndarray) -> None:
+        """Learn the colours of ``mask`` (target) and of the rest of ``rgb`` beyond its rim."""
+        idx = self.index(rgb)
+        rim = cv2.dilate(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+        n = self.bins ** 3
+        fg = np.bincount(idx[mask], minlength=n).astype(np.float64)
+        bg = np.bincount(idx[~rim], minlength=n).astype(np.float64)
+        if fg.sum() == 0 or bg.sum() == 0:
+            return
+        fg, bg = fg / fg.sum(), bg / bg.sum()
+        if self.fg is None:
+            self.fg, self.bg = fg, bg
+        else:
+            self.fg = (1 - self.rate) * self.fg + self.rate * fg
+            self.bg = (1 - self.rate) * self.bg + self.rate * bg
+
+
+def trim_by_colour(mask: np.ndarray, likelihood: np.ndarray, axis: int,
+                   threshold: float) -> bool:
+    """
+    Keep (in place) the run of columns (axis 1) / rows (0) of ``mask`` most of the target's colour.
+
+    Each line scores the sum over its mask cells of (likelihood - threshold); the kept run is the
+    one of largest total score, the lines beyond it (another region's colours) are cleared.
+    Nothing is cleared when no line scores above 0 (the colours tell nothing). Returns True if
+    it cleared mask cells.
+    """
+    score = np.where(mask, likelihood - np.float32(threshold), 0).sum(axis=1 - axis)
+    run = np.concatenate(([0.0], np.cumsum(score, dtype=np.float64)))
+    lowest = np.minimum.accumulate(run)
+    end = int(np.argmax(run[1:] - lowest[:-1]))          # the run ends at line ``end``
+    if run[end + 1] - lowest[end] <= 0:
+        return False
+    start = int(np.argmin(run[:end + 1]))               # ... and starts at line ``start``
+    sl = [slice(None), slice(None)]
+    trimmed = False
+    for part in (slice(0, start), slice(end + 1, None)):
+        sl[axis] = part
+        trimmed |= bool(mask[tuple(sl)].any())
+        mask[tuple(sl)] = False
+    return trimmed
+
+
 class DepthSegmenter:
     """
     Segment the target from the depth image (see the module doc).
@@ -184,10 +260,13 @@ class DepthSegmenter:
         p = params.segmentation
         # checked before any is taken: refused settings leave the current ones whole
         if int(p.work_pixels) < 100 or float(p.roi_margin) < 0 \
-                or not 0 <= float(p.blend_weight) <= 1:
-            raise InputError('segmentation: need work_pixels >= 100, roi_margin >= 0 and '
-                             f'0 <= blend_weight <= 1; got {int(p.work_pixels)}, '
-                             f'{float(p.roi_margin)}, {float(p.blend_weight)}')
+                or not 0 <= float(p.blend_weight) <= 1 or not 1 <= int(p.colour_bins) <= 64 \
+                or not 0 <= float(p.colour_rate) <= 1:
+            raise InputError('segmentation: need work_pixels >= 100, roi_margin >= 0, '
+                             '0 <= blend_weight <= 1, 1 <= colour_bins <= 64 and '
+                             f'0 <= colour_rate <= 1; got {int(p.work_pixels)}, '
+                             f'{float(p.roi_margin)}, {float(p.blend_weight)}, '
+                             f'{int(p.colour_bins)}, {float(p.colour_rate)}')
         self.roi_margin = float(p.roi_margin)
         self.work_pixels = int(p.work_pixels)
         self.band_std = float(p.band_std)
@@ -201,8 +280,24 @@ class DepthSegmenter:
         self.min_confidence = float(p.min_confidence)
         self.min_fill = float(p.min_fill)
         self.blend_weight = float(p.blend_weight)
+        self.min_measured = float(p.min_measured_fraction)
+        self.colour_bins = int(p.colour_bins)
+        self.colour_rate = float(p.colour_rate)
+        self.colour_threshold = float(p.colour_threshold)
         self.depth_min = float(params.occlusion.depth_min)
         self.depth_max = float(params.occlusion.depth_max)
+
+    def colour_model(self) -> ColourModel:
+        """Return an empty colour model with the current ``colour_bins`` and ``colour_rate``."""
+        return ColourModel(self.colour_bins, self.colour_rate)
+
+    def learn_colours(self, colours: ColourModel, color: np.ndarray, segment: Segment) -> None:
+        """Learn the target's colours from a plausible ``segment`` of the colour image."""
+        if segment.mask is None or not segment.plausible:
+            return
+        (x0, y0), step, (rows, cols) = segment.origin, segment.step, segment.mask.shape
+        cells = color[y0::step, x0::step][:rows, :cols]
+        colours.learn(cells, segment.mask)
 
     def _none(self, origin, step, reason: str) -> Segment:
         nan = float('nan')
@@ -210,50 +305,74 @@ class DepthSegmenter:
 
     def segment(self, depth_m: np.ndarray, intrinsics: Intrinsics, box,
                 target_depth: float, target_std: float,
-                floor: Optional[FloorPlane] = None, reference=None) -> Segment:
+                floor: Optional[FloorPlane] = None, reference=None,
+                color: Optional[np.ndarray] = None,
+                colours: Optional[ColourModel] = None) -> Segment:
         """
         Find the target's connected depth region around ``box`` (the predicted / filter box).
 
         target_depth, target_std (m): the depth model (NaN std: band_min alone).
         floor: the floor plane (None: no floor removal). reference: the box the extent should
-        agree with (the previous reported box; default ``box``).
+        agree with (the previous reported box; default ``box``). color (H x W x 3 RGB) and
+        colours: the target's colour model, which trims other regions' colours off the mask
+        (none before it has learnt anything).
         """
         if not isinstance(depth_m, np.ndarray) or depth_m.ndim != 2 or depth_m.size == 0:
             raise InputError('depth must be a non-empty H x W array in metres')
         x, y, w, h = (float(v) for v in box)
         if not all(map(math.isfinite, (x, y, w, h))) or w <= 0 or h <= 0:
             raise InputError(f'box {box!r} must be finite with positive width and height')
-        H, W = depth_m.shape
-        mx, my = self.roi_margin * w, self.roi_margin * h
-        x0, y0 = max(0, int(math.floor(x - mx))), max(0, int(math.floor(y - my)))
-        x1, y1 = min(W, int(math.ceil(x + w + mx))), min(H, int(math.ceil(y + h + my)))
+        x0, y0, x1, y1, step = self._roi(x, y, w, h, depth_m.shape)
         if x1 - x0 < 2 or y1 - y0 < 2:
             return self._none((x0, y0), 1, 'outside the image')
-        step = max(1, int(math.ceil(math.sqrt((x1 - x0) * (y1 - y0) / self.work_pixels))))
         if not math.isfinite(target_depth):
             return self._none((x0, y0), step, 'no target depth')
         z, holes = self._work_depth(depth_m[y0:y1:step, x0:x1:step])
+        # The predicted box in cells of the work grid.
+        cells = ((x - x0) / step, (y - y0) / step, (x + w - x0) / step, (y + h - y0) / step)
+        inner = ~holes[max(int(cells[1]), 0):int(math.ceil(cells[3])),
+                       max(int(cells[0]), 0):int(math.ceil(cells[2]))]
+        if inner.size == 0 or np.count_nonzero(inner) < self.min_measured * inner.size:
+            return self._none((x0, y0), step, 'too little measured depth in the box')
         std = target_std if math.isfinite(target_std) else 0.0
         work_k = intrinsics.crop_resize(x0, y0, 1.0 / step) if floor is not None else None
         candidate, edge = self._candidates(z, target_depth, std, floor, work_k)
-        # The predicted box in cells of the work grid.
-        bx0, by0 = (x - x0) / step, (y - y0) / step
-        bx1, by1 = bx0 + w / step, by0 + h / step
-        mask, split = self._target_region(candidate, edge, holes, (bx0, by0, bx1, by1),
+        likely = (colours.likelihood(color[y0:y1:step, x0:x1:step])
+                  if colours is not None and color is not None else None)
+        mask, split = self._target_region(candidate, edge, holes, likely, cells,
                                           (self.growth * w / step, self.growth * h / step))
         if mask is None:
             return self._none((x0, y0), step, 'no region at the target depth')
         if np.count_nonzero(mask) < self.min_fill * (w / step) * (h / step):
             return self._none((x0, y0), step, 'region too small')
+        return self._measure(z, holes, mask, split, (x0, y0, x1, y1, step), intrinsics, floor,
+                             target_depth, std, reference if reference is not None else box,
+                             depth_m.shape[0])
+
+    def _roi(self, x, y, w, h, shape) -> tuple[int, int, int, int, int]:
+        """Return the searched region (x0, y0, x1, y1) clipped to the image, and its step."""
+        H, W = shape
+        mx, my = self.roi_margin * w, self.roi_margin * h
+        x0, y0 = max(0, int(math.floor(x - mx))), max(0, int(math.floor(y - my)))
+        x1, y1 = min(W, int(math.ceil(x + w + mx))), min(H, int(math.ceil(y + h + my)))
+        step = max(1, int(math.ceil(math.sqrt(max(x1 - x0, 1) * max(y1 - y0, 1)
+                                              / self.work_pixels))))
+        return x0, y0, x1, y1, step
+
+    def _measure(self, z, holes, mask, split, roi, intrinsics, floor, target_depth, std,
+                 reference, height: int) -> Segment:
+        """Return the Segment of ``mask`` (image ``height``): its box and model agreement."""
+        x0, y0, x1, y1, step = roi
         rows = np.flatnonzero(mask.any(axis=1))
         cols = np.flatnonzero(mask.any(axis=0))
         sx0, sx1 = x0 + cols[0] * step, min(x0 + (cols[-1] + 1) * step, x1)
         sy0, sy1 = y0 + rows[0] * step, min(y0 + (rows[-1] + 1) * step, y1)
         if floor is not None:
-            sy1 = self._floor_contact(z, mask, rows[-1], x0, y0, step, intrinsics, floor, sy1, H)
+            sy1 = self._floor_contact(z, mask, rows[-1], x0, y0, step, intrinsics, floor, sy1,
+                                      height)
         seg_box = (float(sx0), float(sy0), float(sx1 - sx0), float(sy1 - sy0))
         a_d, d = self._depth_agreement(z[mask & ~holes], target_depth, std)
-        rx, ry, rw, rh = (float(v) for v in (reference if reference is not None else box))
+        rx, ry, rw, rh = (float(v) for v in reference)
         a_w = _interval_iou(sx0, sx1, rx, rx + rw)
         a_h = _interval_iou(sy0, sy1, ry, ry + rh)
         conf = a_d * math.sqrt(a_w * a_h)
@@ -298,13 +417,14 @@ class DepthSegmenter:
         return candidate, edge
 
     def _target_region(self, candidate: np.ndarray, edge: np.ndarray, holes: np.ndarray,
-                       cells: tuple[float, float, float, float],
+                       likely: Optional[np.ndarray], cells: tuple[float, float, float, float],
                        growth: tuple[float, float]) -> tuple[Optional[np.ndarray], bool]:
         """
         Return the target's component (None if there is none) and whether it was cut.
 
-        cells: the predicted box (x0, y0, x1, y1) in work-grid cells; growth: the cut margins
-        (cells) along x and y (:func:`cut_to_box`).
+        likely: P(target | colour) per cell (None: no colour model yet); cells: the predicted
+        box (x0, y0, x1, y1) in work-grid cells; growth: the cut margins (cells) along x and y
+        (:func:`cut_to_box`).
         """
         bx0, by0, bx1, by1 = cells
         n, labels = cv2.connectedComponents((candidate & ~edge).astype(np.uint8), connectivity=4)
@@ -315,7 +435,11 @@ class DepthSegmenter:
         if n < 2 or counts.max() == 0:
             return None, False
         mask = labels == int(np.argmax(counts))
-        split = cut_to_box(mask, bx0, bx1, 1, growth[0], self.cut_closeness)
+        split = False
+        if likely is not None:   # appearance first: a touching region of other colours
+            split = trim_by_colour(mask, likely, 1, self.colour_threshold)
+            split |= trim_by_colour(mask, likely, 0, self.colour_threshold)
+        split |= cut_to_box(mask, bx0, bx1, 1, growth[0], self.cut_closeness)
         split |= cut_to_box(mask, by0, by1, 0, growth[1], self.cut_closeness)
         # Give back the ring of edge cells the discontinuity test took off (and holes there).
         ring = cv2.dilate(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)

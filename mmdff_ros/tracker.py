@@ -24,7 +24,7 @@ from .frame import box_center, box_from_center, clip_box, elapsed_ms, Frame, IDL
     TRACKING, TrackResult, validate_box
 from .occlusion import Decision, OcclusionHandler
 from .params import applies, check_ranges, ParamError, Params, params_or_default
-from .segmentation import DepthSegmenter, estimate_floor, FloorPlane
+from .segmentation import ColourModel, DepthSegmenter, estimate_floor, FloorPlane
 
 
 class TrackerError(RuntimeError):
@@ -62,6 +62,7 @@ class MMDFFTracker:
         self._prev: Optional[Frame] = None
         self._shape: Optional[_BoxShape] = None
         self._floor: Optional[FloorPlane] = None
+        self._colours: Optional[ColourModel] = None
         self._frames_since_floor = 0
 
     @property
@@ -113,11 +114,15 @@ class MMDFFTracker:
         """Give the components ``params``; segmentation switched off forgets its box shape."""
         self.occlusion.update_params(params)
         if not params.segmentation.enabled:
-            self.segmenter, self._shape, self._floor = None, None, None
+            self.segmenter, self._shape, self._floor, self._colours = None, None, None, None
         elif self.segmenter is None:
             self.segmenter = DepthSegmenter(params)
         else:
             self.segmenter.update_params(params)
+            if self._colours is not None and self._colours.bins != self.segmenter.colour_bins:
+                self._colours = None   # relearnt in the new bins from the next segment
+            elif self._colours is not None:
+                self._colours.rate = self.segmenter.colour_rate
 
     def reset(self) -> None:
         """Forget the target; the next call must be initialize()."""
@@ -125,6 +130,7 @@ class MMDFFTracker:
         self._prev = None
         self._shape = None
         self._floor = None
+        self._colours = None
         self.occlusion.reset()
 
     def initialize(self, frame: Frame, box) -> TrackResult:
@@ -142,12 +148,22 @@ class MMDFFTracker:
             t1 = time.perf_counter()
             self._shape = _BoxShape.of(box, ccot)
             self._update_floor(frame, force=True)
+            self._learn_first_colours(frame, box, assessment)
             timings['segmentation'] = elapsed_ms(t1)
         timings['total'] = elapsed_ms(t0)
         found = assessment.target_found and math.isfinite(assessment.target_depth)
         return TrackResult(box=box, score=1.0, state=TRACKING,
                            target_depth=assessment.target_depth if found else None,
                            timings=timings)
+
+    def _learn_first_colours(self, frame: Frame, box, assessment) -> None:
+        """Start the colour model from the segment in the initial box (if there is one)."""
+        self._colours = self.segmenter.colour_model()
+        if math.isfinite(assessment.target_depth):
+            segment = self.segmenter.segment(frame.depth, frame.intrinsics, box,
+                                             assessment.target_depth, assessment.target_std,
+                                             self._floor)
+            self.segmenter.learn_colours(self._colours, frame.color, segment)
 
     def track(self, frame: Frame) -> TrackResult:
         """Locate the target in the next frame: localise -> judge -> update."""
@@ -201,25 +217,38 @@ class MMDFFTracker:
         if started:
             self._shape = _BoxShape.of(self.ccot.box, self.ccot)
         box = self._shape.carried(self.ccot)
-        a = decision.assessment   # the target's depth and std found in C-COT's box
         if (decision.report_box and decision.state == TRACKING
                 and decision.target_depth is not None):
-            # Around the carried box, else (the filter jumped back onto the target, or the
-            # segment is lost) around C-COT's own position with the carried size, which is also
-            # the fallback: the reported box never stays away from the filter without a segment.
-            for box in (box, self._shape.carried(self.ccot, offset=False)):
-                segment = self.segmenter.segment(frame.depth, frame.intrinsics, box,
-                                                 a.target_depth, a.target_std, self._floor)
-                if segment.plausible:
-                    break
-            box = self.segmenter.blend(box, segment)
-            self._shape = _BoxShape.of(box, self.ccot)
+            box = self._segmented(frame, decision, box)
         inside = clip_box(box, frame.width, frame.height)
         if inside is None:   # the carried shape left the image: start again from C-COT's box
             self._shape = _BoxShape.of(self.ccot.box, self.ccot)
             inside = clip_box(self.ccot.box, frame.width, frame.height)
         timings['segmentation'] = elapsed_ms(t0)
         return inside if decision.report_box else None
+
+    def _segmented(self, frame: Frame, decision: Decision, box):
+        """
+        Return the carried ``box`` blended with the target's depth segment; learn its colours.
+
+        The segment is searched around the carried box, else (the filter jumped back onto the
+        target, or the segment is lost) around C-COT's own position with the carried size, which
+        is also the fallback: the reported box never stays away from the filter without a
+        segment.
+        """
+        a = decision.assessment   # the target's depth and std found in C-COT's box
+        if self._colours is None:   # segmentation switched on, or new colour bins
+            self._colours = self.segmenter.colour_model()
+        for box in (box, self._shape.carried(self.ccot, offset=False)):
+            segment = self.segmenter.segment(frame.depth, frame.intrinsics, box,
+                                             a.target_depth, a.target_std, self._floor,
+                                             color=frame.color, colours=self._colours)
+            if segment.plausible:
+                break
+        self.segmenter.learn_colours(self._colours, frame.color, segment)
+        box = self.segmenter.blend(box, segment)
+        self._shape = _BoxShape.of(box, self.ccot)
+        return box
 
     def _update_floor(self, frame: Frame, force: bool = False) -> None:
         """
