@@ -205,7 +205,8 @@ class MMDFFTracker:
         The tracker's box: the detection when committed, else the held position. With the
         segmentation, the box of the last report carried along by C-COT (position and scale),
         then blended with the target's depth segment when the target is tracked and its depth
-        found (``segmentation.*``; the blend falls back to the carried box).
+        found (``segmentation.*``; the blend falls back to the carried box); C-COT's box while
+        the target is occluded or lost.
         """
         if self.segmenter is None:
             if not decision.report_box:
@@ -216,10 +217,15 @@ class MMDFFTracker:
         self._update_floor(frame, force=started)
         if started:
             self._shape = _BoxShape.of(self.ccot.box, self.ccot)
-        box = self._shape.carried(self.ccot)
-        if (decision.report_box and decision.state == TRACKING
-                and decision.target_depth is not None):
-            box = self._segmented(frame, decision, box)
+        if decision.state != TRACKING:
+            # Occluded or lost: the shape is stale (an occluder narrowed it): report the filter's
+            # box, from which the shape is relearnt once the target is tracked again.
+            self._shape = _BoxShape.of(self.ccot.box, self.ccot)
+            box = self.ccot.box
+        else:
+            box = self._shape.carried(self.ccot)
+            if decision.report_box and decision.target_depth is not None:
+                box = self._segmented(frame, decision, box)
         inside = clip_box(box, frame.width, frame.height)
         if inside is None:   # the carried shape left the image: start again from C-COT's box
             self._shape = _BoxShape.of(self.ccot.box, self.ccot)
