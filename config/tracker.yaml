@@ -141,7 +141,7 @@
     # CSR-DCF-RGBD++ / OTR depth masks): the connected region at the target depth around the
     # predicted box, bounded by depth jumps, the floor plane and the image border.
     segmentation:
-      enabled: false             # opt-in (people, non-rigid targets): report the depth segment's extent blended with the filter box (free aspect ratio; false: the filter's uniform-scale box, exactly as without segmentation). Off by default: on real SR300 frames of a rigid object (test_tracker) it narrowed the box from 90x90 to 36x103
+      enabled: true              # report the depth segment's extent blended with the filter box (free aspect ratio: people, non-rigid targets); false: the filter's uniform-scale box, exactly as without segmentation
       roi_margin: 0.5            # the region searched: the predicted box grown by this fraction of its size on each side
       work_pixels: 25000         # the region is subsampled (nearest, integer step) to about this many cells (cost: ~3 ms at 640x480 for a person)
       band_std: 4.0              # depth band around the model depth: +- max(this x model std, band_min)

@@ -110,7 +110,7 @@ def test_predict_every_frame_switched_off_searches_at_the_position_alone(seq):
 
 
 def test_segmentation_switched_on_and_off_while_tracking(seq):
-    tracker, controller = tracking(seq, {})
+    tracker, controller = tracking(seq, {'segmentation.enabled': False})
     assert 'segmentation' not in controller.step(seq.frames[3]).result.timings
     controller.update_params(tracker.params.with_overrides({'segmentation.enabled': True}))
     step = controller.step(seq.frames[4])
