@@ -7,7 +7,8 @@ import math
 from mmdff_ros.eval import generator as g
 from mmdff_ros.frame import InputError
 from mmdff_ros.params import load_params
-from mmdff_ros.segmentation import cut_to_box, DepthSegmenter, estimate_floor, Segment
+from mmdff_ros.segmentation import ColourModel, cut_to_box, DepthSegmenter, estimate_floor, \
+    Segment, trim_by_colour
 import numpy as np
 import pytest
 
@@ -21,8 +22,8 @@ def render(people, seed=0):
     """
     Render people standing in the room under the high camera.
 
-    Return (sensor depth, intrinsics, target mask, visible-extent box); people[0] is the
-    target; each person is (x, z, heading, leg swing).
+    Return (sensor depth, intrinsics, target mask, visible-extent box, sensor colour);
+    people[0] is the target; each person is (x, z, heading, leg swing).
     """
     rng = np.random.default_rng(seed)
     K = g.default_intrinsics(*SIZE)
@@ -32,11 +33,11 @@ def render(people, seed=0):
         objects += g.person_parts(*pose, g._clothes(rng))
     scene = g.Scene(np.array(g.HIGH_CAMERA['pos']), g.camera_rotation(0.0, g.HIGH_CAMERA['pitch']),
                     objects, target_parts=g.N_PARTS)
-    _, depth, ids, silhouettes = renderer.render(scene)
+    colour, depth, ids, silhouettes = renderer.render(scene)
     target = (ids >= 0) & (ids < g.N_PARTS)
     box, _ = g.visible_extent(target, silhouettes[:g.N_PARTS], *SIZE)
     return (g.sensor_depth(depth, np.random.default_rng(seed + 1), PARAMS.occlusion.noise_model),
-            K, target, box)
+            K, target, box, g.sensor_colour(colour, np.random.default_rng(seed + 2)))
 
 
 def predicted(box, dx=0.08, dy=-0.04, scale=0.85):
@@ -61,7 +62,7 @@ def alone():
 
 @pytest.fixture(scope='module')
 def floor(alone):
-    depth, K, _, _ = alone
+    depth, K, _, _, _ = alone
     return estimate_floor(depth, K, PARAMS)
 
 
@@ -75,7 +76,7 @@ def test_floor_plane_from_gravity(alone, floor):
 
 
 def test_person_against_floor_and_wall(alone, floor):
-    depth, K, target, truth = alone
+    depth, K, target, truth, _ = alone
     seg = DepthSegmenter(PARAMS)
     pred = predicted(truth)
     z = float(np.nanmedian(depth[target]))
@@ -95,7 +96,7 @@ def test_two_touching_people_at_the_same_depth_are_cut_apart(floor):
     seg = DepthSegmenter(PARAMS)
     for people in ([(-0.115, 2.7, 0.5 * math.pi, 0.0), (0.115, 2.7, -0.5 * math.pi, 0.0)],
                    [(-0.29, 2.8, math.pi, 0.0), (0.29, 2.8, math.pi, 0.0)]):  # side by side
-        depth, K, target, truth = render(people, seed=3)
+        depth, K, target, truth, _ = render(people, seed=3)
         z = float(np.nanmedian(depth[target]))
         s = seg.segment(depth, K, predicted(truth, dx=0.05, dy=0.0, scale=0.9), z, 0.1, floor)
         assert s.plausible and s.split
@@ -110,7 +111,7 @@ def test_target_cut_by_the_image_border(floor):
     seg = DepthSegmenter(PARAMS)
     for person in ((0.25, 1.3, 0.0, 0.2),       # entering at the bottom edge: head and shoulders
                    (-1.4, 2.9, math.pi, 0.2)):   # partly out at the left edge
-        depth, K, target, truth = render([person], seed=5)
+        depth, K, target, truth, _ = render([person], seed=5)
         assert truth[0] == 0 or truth[1] + truth[3] == SIZE[1]
         z = float(np.nanmedian(depth[target]))
         s = seg.segment(depth, K, predicted(truth), z, 0.1, floor)
@@ -119,7 +120,7 @@ def test_target_cut_by_the_image_border(floor):
 
 
 def test_missing_depth_or_an_implausible_segment_falls_back_to_the_filter_box(alone, floor):
-    depth, K, target, truth = alone
+    depth, K, target, truth, _ = alone
     seg = DepthSegmenter(PARAMS)
     pred = predicted(truth)
     z = float(np.nanmedian(depth[target]))
@@ -129,6 +130,92 @@ def test_missing_depth_or_an_implausible_segment_falls_back_to_the_filter_box(al
               seg.segment(depth, K, pred, z + 3.0, 0.1, floor)):   # the model is elsewhere
         assert not s.plausible and s.reason
         assert seg.blend(pred, s) == pytest.approx(pred)
+
+
+def test_touching_people_in_other_clothes_are_separated_by_colour(floor):
+    """
+    Check that the colour model separates a touching person the predicted box already covers.
+
+    The predicted box spans both people (it grew over the neighbour while they merged): depth
+    and the box cannot separate them. The colour model, learnt on another frame where the
+    neighbour was background, trims the neighbour off.
+    """
+    seg = DepthSegmenter(PARAMS)
+    touching = [(-0.115, 2.7, 0.5 * math.pi, 0.0), (0.115, 2.7, -0.5 * math.pi, 0.0)]
+    apart = [(-0.5, 2.6, 0.5 * math.pi, 0.3), (0.6, 2.9, -0.5 * math.pi, 0.3)]  # same clothes
+    colours = seg.colour_model()
+    _, _, target_apart, _, colour_apart = render(apart, seed=3)
+    colours.learn(colour_apart, target_apart)
+    depth, K, target, truth, colour = render(touching, seed=3)
+    both = np.flatnonzero(np.isfinite(depth[int(truth[1] + truth[3] / 2)])
+                          & (depth[int(truth[1] + truth[3] / 2)] < 3.0))
+    pred = (float(both[0]), truth[1], float(both[-1] + 1 - both[0]), truth[3])
+    assert pred[2] > 1.6 * truth[2]    # the box covers both people
+    z = float(np.nanmedian(depth[target]))
+    merged = seg.segment(depth, K, pred, z, 0.1, floor)
+    assert merged.box[2] > 1.6 * truth[2]
+    s = seg.segment(depth, K, pred, z, 0.1, floor, color=colour, colours=colours)
+    assert s.plausible and s.split
+    assert_close(s.box, truth)
+
+
+def test_colour_model_is_the_histogram_back_projection():
+    """P(target | colour) = h_fg / (h_fg + h_bg), running histograms with weight rate."""
+    model = ColourModel(bins=4, rate=0.25)
+    assert model.likelihood(np.zeros((2, 2, 3), np.uint8)) is None   # nothing learnt yet
+    rgb = np.zeros((4, 8, 3), np.uint8)
+    rgb[:, :4] = (200, 0, 0)           # target: red; surroundings: blue, and red on one cell
+    rgb[:, 4:] = (0, 0, 200)
+    rgb[0, 7] = (200, 0, 0)
+    mask = np.zeros((4, 8), bool)
+    mask[:, :4] = True
+    model.learn(rgb, mask)
+    # Beyond the mask's rim (column 4 is the rim): 12 cells, 11 blue and 1 red.
+    red, blue = 1.0 / (1.0 + 1.0 / 12), 0.0
+    probe = np.array([[(200, 0, 0), (0, 0, 200), (0, 200, 0)]], np.uint8)
+    assert model.likelihood(probe)[0] == pytest.approx([red, blue, 0.5], abs=1e-6)
+    model.learn(np.full((4, 8, 3), (0, 0, 200), np.uint8), mask)   # now all blue
+    fg_blue, bg_blue = 0.25, 0.75 * 11 / 12 + 0.25
+    assert model.likelihood(probe)[0, 1] == pytest.approx(fg_blue / (fg_blue + bg_blue))
+
+
+def test_trim_keeps_the_run_of_target_colours():
+    mask = np.zeros((10, 30), bool)
+    mask[:, 2:28] = True
+    likely = np.full((10, 30), 0.9, np.float32)
+    likely[:, 18:] = 0.1                # a touching region in background colours
+    likely[:, 8] = 0.2                  # one weak column inside the target: kept
+    trimmed = mask.copy()
+    assert trim_by_colour(trimmed, likely, 1, 0.4)
+    assert np.array_equal(np.flatnonzero(trimmed.any(axis=0)), np.arange(2, 18))
+    assert np.array_equal(trimmed[:, 2:18], mask[:, 2:18])
+    unknown = mask.copy()               # the colours tell nothing: nothing trimmed
+    assert not trim_by_colour(unknown, np.full((10, 30), 0.3, np.float32), 1, 0.4)
+    assert np.array_equal(unknown, mask)
+
+
+def test_too_little_measured_depth_gives_no_segment(alone, floor):
+    """
+    Check that a box mostly without depth gives no segment, a partly blank one a segment.
+
+    Structured light leaves dark and oblique surfaces blank (the SR300 castel box: 7-25 %
+    measured): the region would be the few measured pixels, not the target.
+    """
+    depth, K, target, truth, _ = alone
+    seg = DepthSegmenter(PARAMS)
+    pred = predicted(truth)
+    z = float(np.nanmedian(depth[target]))
+    x, y, w, h = (int(round(v)) for v in pred)
+    drop = np.random.default_rng(7).random((h, w))
+    for fraction, found in ((0.7, False), (0.3, True)):
+        blank = depth.copy()
+        blank[y:y + h, x:x + w][drop < fraction] = np.nan
+        s = seg.segment(blank, K, pred, z, 0.1, floor)
+        assert s.plausible == found, (fraction, s.reason)
+        if found:
+            assert_close(s.box, truth)
+        else:
+            assert 'measured depth' in s.reason and seg.blend(pred, s) == pytest.approx(pred)
 
 
 def test_blend_moves_width_and_height_independently():

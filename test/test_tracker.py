@@ -60,6 +60,24 @@ def test_reports_absent_while_fully_occluded_and_recovers(occlusion):
     assert len(after) >= 10 and np.mean(recovered[-10:]) >= 0.7
 
 
+def test_segmented_box_is_the_filter_box_while_occluded(occlusion):
+    """
+    Check that an occluded target is reported with C-COT's box, not the segment's shape.
+
+    The occluder narrows the segment while it slides over the target: that shape, carried on,
+    stayed narrow after the occlusion (distractor_crossing: 81 % SR instead of 89 %).
+    """
+    tracker = fake_tracker(**{'segmentation.enabled': True})
+    tracker.initialize(occlusion.frames[0], occlusion.boxes[0])
+    hidden = 0
+    for frame in occlusion.frames[1:]:
+        result = tracker.track(frame)
+        if result.state != TRACKING and result.box is not None:
+            hidden += 1
+            assert result.box == clip_box(tracker.ccot.box, frame.width, frame.height)
+    assert hidden >= 3
+
+
 def test_plain_ccot_without_occlusion_handling_never_reports_absent(occlusion):
     _, results = run(fake_tracker(**{'occlusion.enabled': False}), occlusion)
     assert all(r.box is not None and r.state == TRACKING for r in results)
@@ -168,6 +186,11 @@ def test_real_sr300_frames_hold_the_target():
     x, y, w, h = results[-1].box
     assert abs(x + w / 2 - 520) < 8 and abs(y + h / 2 - 152) < 8
     assert abs(460 + 90 / 2 - 520) > 8  # a tracker that stays put fails
+    # The box stays square (the object is rigid): with the segmentation (on by default) the
+    # plate's sparse SR300 depth (7-25 % of the box measured) gives no segment; a segment of
+    # the few measured pixels narrowed the box to 36 x 103.
+    assert tracker.segmenter is not None
+    assert all(80 <= r.box[2] <= 100 and 80 <= r.box[3] <= 100 for r in results)
 
 
 def test_clip_box_keeps_the_part_inside_the_image():
