@@ -299,3 +299,30 @@ def test_depth_segmented_box_follows_a_turning_person(turning):
     uniform = aspect_iou(fake_tracker(**{'segmentation.enabled': False}))
     segmented = aspect_iou(fake_tracker(**{'segmentation.enabled': True}))
     assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: 0.78, 0.54
+
+
+@pytest.fixture(scope='module')
+def touching():
+    return generate_sequence('people_touching', n_frames=60, seed=0, size=SIZE)
+
+
+def test_depth_segmented_box_stays_on_a_person_touching_another(touching):
+    """
+    Check that the reported box stays on the target while it stands touching another person.
+
+    Two people walk up to each other at the same depth and stand touching (sequence fractions
+    0.3 - 0.6). The uniform-scale box spans both; the depth segment alone merges them; with the
+    colour trim the box stays on the target (success rate over those frames).
+    """
+    def touching_sr(tracker):
+        _, results = run(tracker, touching)
+        frames = range(int(0.3 * len(touching.boxes)), int(0.6 * len(touching.boxes)))
+        return np.mean([results[i - 1].box is not None and iou(results[i - 1].box,
+                                                                touching.boxes[i]) > 0.5
+                        for i in frames])
+    segmented = touching_sr(fake_tracker(**{'segmentation.enabled': True}))
+    uniform = touching_sr(fake_tracker(**{'segmentation.enabled': False}))
+    no_colour = touching_sr(fake_tracker(**{'segmentation.enabled': True,
+                                            'segmentation.colour_threshold': 0.0}))
+    assert segmented >= 0.8 and uniform < 0.5 and no_colour < 0.5, \
+        (segmented, uniform, no_colour)   # measured: 1.0, 0.33, 0.33
