@@ -317,9 +317,9 @@ def test_depth_segmented_box_stays_on_a_person_touching_another(touching):
     def touching_sr(tracker):
         _, results = run(tracker, touching)
         frames = range(int(0.3 * len(touching.boxes)), int(0.6 * len(touching.boxes)))
-        return np.mean([results[i - 1].box is not None and iou(results[i - 1].box,
-                                                                touching.boxes[i]) > 0.5
-                        for i in frames])
+        boxes = [results[i - 1].box for i in frames]
+        return np.mean([b is not None and iou(b, touching.boxes[i]) > 0.5
+                        for b, i in zip(boxes, frames)])
     segmented = touching_sr(fake_tracker(**{'segmentation.enabled': True}))
     uniform = touching_sr(fake_tracker(**{'segmentation.enabled': False}))
     no_colour = touching_sr(fake_tracker(**{'segmentation.enabled': True,
