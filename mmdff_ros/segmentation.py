@@ -186,20 +186,16 @@ class ColourModel:
         self.bins, self.rate = int(bins), float(rate)
         self.fg: Optional[np.ndarray] = None
         self.bg: Optional[np.ndarray] = None
+        self._table: Optional[np.ndarray] = None   # P(target | bin), updated by learn
 
     def index(self, rgb: np.ndarray) -> np.ndarray:
         """Return the histogram bin of each pixel of an ... x 3 uint8 array."""
-        q = (rgb.astype(np.int32) * self.bins) >> 8
+        q = ((rgb.astype(np.uint16) * self.bins) >> 8).astype(np.int32)
         return (q[..., 0] * self.bins + q[..., 1]) * self.bins + q[..., 2]
 
     def likelihood(self, rgb: np.ndarray) -> Optional[np.ndarray]:
         """Return P(target | colour) per pixel (float32), None before anything was learnt."""
-        if self.fg is None:
-            return None
-        idx = self.index(rgb)
-        fg, bg = self.fg[idx], self.bg[idx]
-        total = fg + bg
-        return np.where(total > 0, fg / np.maximum(total, 1e-12), 0.5).astype(np.float32)
+        return None if self._table is None else self._table[self.index(rgb)]
 
     def learn(self, rgb: np.ndarray, mask: np.ndarray) -> None:
         """Learn the colours of ``mask`` (target) and of the rest of ``rgb`` beyond its rim."""
@@ -216,6 +212,9 @@ class ColourModel:
         else:
             self.fg = (1 - self.rate) * self.fg + self.rate * fg
             self.bg = (1 - self.rate) * self.bg + self.rate * bg
+        total = self.fg + self.bg
+        self._table = np.where(total > 0, self.fg / np.maximum(total, 1e-12),
+                               0.5).astype(np.float32)
 
 
 def trim_by_colour(mask: np.ndarray, likelihood: np.ndarray, axis: int,
@@ -315,7 +314,8 @@ class DepthSegmenter:
         floor: the floor plane (None: no floor removal). reference: the box the extent should
         agree with (the previous reported box; default ``box``). color (H x W x 3 RGB) and
         colours: the target's colour model, which trims other regions' colours off the mask
-        (none before it has learnt anything).
+        and finds no segment where the region is, on average, of its surroundings' colours (a
+        neighbour the filter jumped onto); none before it has learnt anything.
         """
         if not isinstance(depth_m, np.ndarray) or depth_m.ndim != 2 or depth_m.size == 0:
             raise InputError('depth must be a non-empty H x W array in metres')
@@ -345,6 +345,8 @@ class DepthSegmenter:
             return self._none((x0, y0), step, 'no region at the target depth')
         if np.count_nonzero(mask) < self.min_fill * (w / step) * (h / step):
             return self._none((x0, y0), step, 'region too small')
+        if likely is not None and float(likely[mask].mean()) < self.colour_threshold:
+            return self._none((x0, y0), step, 'colours of the surroundings, not the target')
         return self._measure(z, holes, mask, split, (x0, y0, x1, y1, step), intrinsics, floor,
                              target_depth, std, reference if reference is not None else box,
                              depth_m.shape[0])

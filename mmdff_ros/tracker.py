@@ -237,15 +237,16 @@ class MMDFFTracker:
         """
         Return the carried ``box`` blended with the target's depth segment; learn its colours.
 
-        The segment is searched around the carried box, else (the filter jumped back onto the
-        target, or the segment is lost) around C-COT's own position with the carried size, which
-        is also the fallback: the reported box never stays away from the filter without a
-        segment.
+        The segment is searched around the carried box, else around the last reported box
+        (the filter jumped onto a neighbour: its segment is of the surroundings' colours), else
+        (the filter jumped back onto the target, or the segment is lost) around C-COT's own
+        position with the carried size, which is also the fallback: the reported box never stays
+        away from the filter without a segment.
         """
         a = decision.assessment   # the target's depth and std found in C-COT's box
         if self._colours is None:   # segmentation switched on, or new colour bins
             self._colours = self.segmenter.colour_model()
-        for box in (box, self._shape.carried(self.ccot, offset=False)):
+        for box in (box, self._shape.box, self._shape.carried(self.ccot, offset=False)):
             segment = self.segmenter.segment(frame.depth, frame.intrinsics, box,
                                              a.target_depth, a.target_std, self._floor,
                                              color=frame.color, colours=self._colours)
@@ -295,7 +296,8 @@ class _BoxShape:
     only the segment moves that side off the border.
     """
 
-    def __init__(self, offset, size, border: tuple[bool, bool, bool, bool], image_size):
+    def __init__(self, box, offset, size, border: tuple[bool, bool, bool, bool], image_size):
+        self.box = box   # the reported box it was taken from (image coordinates)
         self.offset, self.size, self.border, self.image_size = offset, size, border, image_size
 
     @classmethod
@@ -304,7 +306,8 @@ class _BoxShape:
         height, width = ccot.image_size
         x, y, w, h = box
         border = (x <= 0.5, y <= 0.5, x + w >= width - 0.5, y + h >= height - 0.5)
-        return cls(((bx - px) / s, (by - py) / s), (w / s, h / s), border, (width, height))
+        return cls(tuple(box), ((bx - px) / s, (by - py) / s), (w / s, h / s), border,
+                   (width, height))
 
     def carried(self, ccot: CCOT, offset: bool = True) -> tuple[float, float, float, float]:
         """Return the box at C-COT's position and scale (``offset`` False: centred on it)."""

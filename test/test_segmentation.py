@@ -18,12 +18,12 @@ NO_CUT = PARAMS.with_overrides({'segmentation.growth': 10.0})
 TOLERANCE = 4   # px on every side of the box (work step 2 at this size plus edge holes)
 
 
-def render(people, seed=0):
+def render(people, seed=0, target_index=0):
     """
     Render people standing in the room under the high camera.
 
     Return (sensor depth, intrinsics, target mask, visible-extent box, sensor colour);
-    people[0] is the target; each person is (x, z, heading, leg swing).
+    people[target_index] is the target; each person is (x, z, heading, leg swing).
     """
     rng = np.random.default_rng(seed)
     K = g.default_intrinsics(*SIZE)
@@ -34,8 +34,9 @@ def render(people, seed=0):
     scene = g.Scene(np.array(g.HIGH_CAMERA['pos']), g.camera_rotation(0.0, g.HIGH_CAMERA['pitch']),
                     objects, target_parts=g.N_PARTS)
     colour, depth, ids, silhouettes = renderer.render(scene)
-    target = (ids >= 0) & (ids < g.N_PARTS)
-    box, _ = g.visible_extent(target, silhouettes[:g.N_PARTS], *SIZE)
+    parts = slice(target_index * g.N_PARTS, (target_index + 1) * g.N_PARTS)
+    target = (ids >= parts.start) & (ids < parts.stop)
+    box, _ = g.visible_extent(target, silhouettes[parts], *SIZE)
     return (g.sensor_depth(depth, np.random.default_rng(seed + 1), PARAMS.occlusion.noise_model),
             K, target, box, g.sensor_colour(colour, np.random.default_rng(seed + 2)))
 
@@ -157,6 +158,43 @@ def test_touching_people_in_other_clothes_are_separated_by_colour(floor):
     s = seg.segment(depth, K, pred, z, 0.1, floor, color=colour, colours=colours)
     assert s.plausible and s.split
     assert_close(s.box, truth)
+
+
+def test_a_region_of_the_surroundings_colours_is_no_segment(floor):
+    """
+    Check that a neighbour whose colours the model saw around the target gives no segment.
+
+    The filter may jump onto a neighbour at the target's depth; its region is found by depth
+    alone, but the colour model (the neighbour was background) rejects it.
+    """
+    seg = DepthSegmenter(PARAMS)
+    apart = [(-0.5, 2.6, 0.5 * math.pi, 0.3), (0.6, 2.9, -0.5 * math.pi, 0.3)]
+    depth, K, target, truth, colour = render(apart, seed=3)
+    colours = seg.colour_model()
+    colours.learn(colour, target)
+    _, _, other, box, _ = render(apart, seed=3, target_index=1)   # the same frame
+    z = float(np.nanmedian(depth[other]))
+    assert seg.segment(depth, K, box, z, 0.1, floor).plausible    # depth alone takes it
+    s = seg.segment(depth, K, box, z, 0.1, floor, color=colour, colours=colours)
+    assert not s.plausible    # trimmed to a sliver, or all of the surroundings' colours
+    # A region wholly of the surroundings' colours: the trim keeps it (no run of the target's
+    # colours), the mean P(target | colour) rejects it.
+    block = np.full((120, 160), 4.0, np.float32)
+    block[30:90, 50:110] = 2.0
+    rgb = np.zeros((120, 160, 3), np.uint8)
+    rgb[30:90, 50:110] = (200, 30, 30)                  # the block: red
+    seen = np.zeros((120, 160, 3), np.uint8)
+    seen[:, :80] = (30, 30, 200)                        # the target was blue, red around it
+    seen[:, 80:] = (200, 30, 30)
+    red_around = seg.colour_model()
+    red_around.learn(seen, np.broadcast_to(np.arange(160) < 70, (120, 160)))
+    Kb = g.default_intrinsics(160, 120)
+    assert seg.segment(block, Kb, (50, 30, 60, 60), 2.0, 0.05).plausible
+    s = seg.segment(block, Kb, (50, 30, 60, 60), 2.0, 0.05, color=rgb, colours=red_around)
+    assert not s.plausible and 'colours' in s.reason
+    mine = seg.segment(depth, K, truth, float(np.nanmedian(depth[target])), 0.1, floor,
+                       color=colour, colours=colours)
+    assert mine.plausible    # the target itself is
 
 
 def test_colour_model_is_the_histogram_back_projection():
