@@ -143,7 +143,7 @@
     # CSR-DCF-RGBD++ / OTR depth masks): the connected region at the target depth around the
     # predicted box, bounded by depth jumps, the floor plane and the image border.
     segmentation:
-      enabled: false             # opt-in (people, non-rigid targets): report the depth segment's extent blended with the filter box (free aspect ratio; false: the filter's uniform-scale box, exactly as without segmentation). Off by default: on real SR300 frames of a rigid object (test_tracker) it narrowed the box from 90x90 to 36x103
+      enabled: true              # report the depth segment's extent blended with the filter box (free aspect ratio: people, non-rigid targets); false: the filter's uniform-scale box, exactly as without segmentation
       roi_margin: 0.5            # the region searched: the predicted box grown by this fraction of its size on each side
       work_pixels: 25000         # the region is subsampled (nearest, integer step) to about this many cells (cost: ~3 ms at 640x480 for a person)
       band_std: 4.0              # depth band around the model depth: +- max(this x model std, band_min)
@@ -158,3 +158,7 @@
       min_confidence: 0.3        # segments with a lower depth x extent agreement are implausible (filter box kept)
       min_fill: 0.1              # segments covering less than this fraction of the predicted box are implausible
       blend_weight: 0.8          # weight of the segment's extent in the reported box at full agreement
+      min_measured_fraction: 0.5 # no segment when less of the predicted box has measured depth (the region would follow structured light's holes, not the target)
+      colour_bins: 16            # CSR-DCF's colour histograms of the target and its surroundings: levels per RGB channel
+      colour_rate: 0.04          # weight of the newest segment in those running histograms (CSR-DCF's 0.04)
+      colour_threshold: 0.4      # a region keeps its run of columns / rows of largest summed P(target | colour) - this over their cells; the rest (a touching person in other clothes) is trimmed off

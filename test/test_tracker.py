@@ -60,6 +60,24 @@ def test_reports_absent_while_fully_occluded_and_recovers(occlusion):
     assert len(after) >= 10 and np.mean(recovered[-10:]) >= 0.7
 
 
+def test_segmented_box_is_the_filter_box_while_occluded(occlusion):
+    """
+    Check that an occluded target is reported with C-COT's box, not the segment's shape.
+
+    The occluder narrows the segment while it slides over the target: that shape, carried on,
+    stayed narrow after the occlusion (distractor_crossing: 81 % SR instead of 89 %).
+    """
+    tracker = fake_tracker(**{'segmentation.enabled': True})
+    tracker.initialize(occlusion.frames[0], occlusion.boxes[0])
+    hidden = 0
+    for frame in occlusion.frames[1:]:
+        result = tracker.track(frame)
+        if result.state != TRACKING and result.box is not None:
+            hidden += 1
+            assert result.box == clip_box(tracker.ccot.box, frame.width, frame.height)
+    assert hidden >= 3
+
+
 def test_plain_ccot_without_occlusion_handling_never_reports_absent(occlusion):
     _, results = run(fake_tracker(**{'occlusion.enabled': False}), occlusion)
     assert all(r.box is not None and r.state == TRACKING for r in results)
@@ -168,6 +186,11 @@ def test_real_sr300_frames_hold_the_target():
     x, y, w, h = results[-1].box
     assert abs(x + w / 2 - 520) < 8 and abs(y + h / 2 - 152) < 8
     assert abs(460 + 90 / 2 - 520) > 8  # a tracker that stays put fails
+    # The box stays square (the object is rigid): with the segmentation (on by default) the
+    # plate's sparse SR300 depth (7-25 % of the box measured) gives no segment; a segment of
+    # the few measured pixels narrowed the box to 36 x 103.
+    assert tracker.segmenter is not None
+    assert all(80 <= r.box[2] <= 100 and 80 <= r.box[3] <= 100 for r in results)
 
 
 def test_clip_box_keeps_the_part_inside_the_image():
@@ -276,3 +299,30 @@ def test_depth_segmented_box_follows_a_turning_person(turning):
     uniform = aspect_iou(fake_tracker(**{'segmentation.enabled': False}))
     segmented = aspect_iou(fake_tracker(**{'segmentation.enabled': True}))
     assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: 0.78, 0.54
+
+
+@pytest.fixture(scope='module')
+def touching():
+    return generate_sequence('people_touching', n_frames=60, seed=0, size=SIZE)
+
+
+def test_depth_segmented_box_stays_on_a_person_touching_another(touching):
+    """
+    Check that the reported box stays on the target while it stands touching another person.
+
+    Two people walk up to each other at the same depth and stand touching (sequence fractions
+    0.3 - 0.6). The uniform-scale box spans both; the depth segment alone merges them; with the
+    colour trim the box stays on the target (success rate over those frames).
+    """
+    def touching_sr(tracker):
+        _, results = run(tracker, touching)
+        frames = range(int(0.3 * len(touching.boxes)), int(0.6 * len(touching.boxes)))
+        boxes = [results[i - 1].box for i in frames]
+        return np.mean([b is not None and iou(b, touching.boxes[i]) > 0.5
+                        for b, i in zip(boxes, frames)])
+    segmented = touching_sr(fake_tracker(**{'segmentation.enabled': True}))
+    uniform = touching_sr(fake_tracker(**{'segmentation.enabled': False}))
+    no_colour = touching_sr(fake_tracker(**{'segmentation.enabled': True,
+                                            'segmentation.colour_threshold': 0.0}))
+    assert segmented >= 0.8 and uniform < 0.5 and no_colour < 0.5, \
+        (segmented, uniform, no_colour)   # measured: 1.0, 0.33, 0.33
