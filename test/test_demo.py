@@ -88,7 +88,8 @@ def test_camera_pacing_counts_drops_and_holds_the_last_box(tmp_path, seq, monkey
     """
     30 Hz pacing against a node that is busy with frame 0 until all frames are synchronized.
 
-    Events, no clock, keep it busy: frames 1 .. n-2 are dropped, n-1 (the newest) is processed.
+    Events, no clock, keep it busy: after that initialisation the node catches up on frames
+    1 .. 3 (catch_up_frames 3), drops 4 .. n-2 and processes n-1 (the newest).
     """
     n, rate, wait = len(seq), 30.0, 60.0
     synced = threading.Condition()
@@ -121,17 +122,20 @@ def test_camera_pacing_counts_drops_and_holds_the_last_box(tmp_path, seq, monkey
     monkeypatch.setattr(TrackerNode, '_on_pair', on_pair)
     monkeypatch.setattr(DemoCamera, 'publish_frame', publish_frame)
     oracle = OracleTracker(seq, hold)
+    params = tmp_path / 'catch_up.yaml'
+    params.write_text('/**:\n  ros__parameters:\n    catch_up_frames: 3\n')
     result = run_demo(seq, tmp_path / 'out', rate=rate, tracker_factory=oracle, video=False,
-                      save_frames=True, frame_timeout=wait, log=lambda _: None)
+                      save_frames=True, frame_timeout=wait, params_file=str(params),
+                      log=lambda _: None)
     s = result.summary
     assert s['pacing'] == '30 Hz' and s['published'] == n
     # Paced by the camera clock: frame i leaves no earlier than i / rate after frame 0 (half a
     # period of slack for frame 0's own start); load can only delay it.
     assert all(t - published[0] >= (i - 0.5) / rate for i, t in enumerate(published)), \
         np.diff(published)
-    assert (s['processed'], s['dropped_by_node'], s['lost_or_unanswered']) == (2, n - 2, 0)
-    assert result.processed == [True] + [False] * (n - 2) + [True]
-    assert oracle.calls == 2  # the node's counts match what the tracker really saw
+    assert (s['processed'], s['dropped_by_node'], s['lost_or_unanswered']) == (5, n - 5, 0)
+    assert result.processed == [True] * 4 + [False] * (n - 5) + [True]
+    assert oracle.calls == 5  # the node's counts match what the tracker really saw
     for i, done in enumerate(result.processed):
         if done:
             assert result.predictions[i] == pytest.approx(seq.groundtruth[i], abs=1e-3) \
