@@ -67,6 +67,7 @@ DEFAULT_ATTRIBUTE = 'camera_motion'
 DEFAULT_FRAMES = 150
 START_TIMEOUT_S = 180.0  # model loading on a loaded 2-core machine
 STOP_TIMEOUT_S = 10.0    # SIGINT -> exit, before SIGTERM then SIGKILL
+SETTLE_S = 1.0          # after the camera sees the subscriptions, before the first frame
 CDR_LE = b'\x00\x01'     # CDR little-endian encapsulation: header stamp at bytes 4..12
 
 
@@ -261,6 +262,9 @@ def run_camera(args) -> int:
             print('camera: the tracker did not subscribe', file=sys.stderr, flush=True)
             return 1
         time.sleep(0.05)
+    # The tracker's readers match these writers a moment after the writers see them; frames
+    # sent in between are lost (best effort), and the initial box would land on a later frame.
+    time.sleep(SETTLE_S)
     print('ready', flush=True)
     if sys.stdin.readline().strip() != 'go':
         return 1
