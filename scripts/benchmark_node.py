@@ -9,10 +9,11 @@ Three processes, as on a robot:
   tracker   ``python -m mmdff_ros.ros.node`` (what the installed ``tracker`` executable runs),
             its parameters and namespace given on its command line;
   camera    publishes a sequence at --rate Hz like a registered RGB-D driver: raw 640x480 rgb8,
-            aligned 16UC1 depth and camera_info, sensor-data QoS, each frame stamped with its
-            capture time (the clock when it is sent). Every frame is encoded and serialized
-            before the clock starts; sending one only patches the stamp into the serialized
-            message (what a C++ driver costs, not a Python one);
+            aligned 16UC1 depth and camera_info, sensor-data QoS (``--camera-qos reliable``: as
+            realsense2_camera), each frame stamped with its capture time (the clock when it is
+            sent). Every frame is encoded and serialized before the clock starts; sending one
+            only patches the stamp into the serialized message (what a C++ driver costs, not a
+            Python one);
   listener  this process: ~/bbox, ~/status and /diagnostics, CPU and memory of the other two
             (/proc), then the report. It is not the camera process so that its callbacks never
             delay the camera's pacing, and it measures its own CPU, which is small (two small
@@ -233,7 +234,7 @@ def run_camera(args) -> int:
     from mmdff_ros.eval.datasets import load_sequence
     from mmdff_ros.ros.seq2bag import frame_messages
     import rclpy
-    from rclpy.qos import qos_profile_sensor_data, QoSProfile
+    from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 
@@ -251,7 +252,9 @@ def run_camera(args) -> int:
 
     rclpy.init(args=['--ros-args', '-r', f'__ns:={NAMESPACE}'])
     node = rclpy.create_node('benchmark_camera')
-    pubs = [node.create_publisher(t, topic, qos_profile_sensor_data)
+    qos = (qos_profile_sensor_data if args.camera_qos == 'sensor_data'
+           else QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE))
+    pubs = [node.create_publisher(t, topic, qos)
             for t, topic in zip((CameraInfo, Image, Image), INPUTS)]
     roi_pub = node.create_publisher(RegionOfInterest, f'{NODE_NAME}/init_roi',
                                     QoSProfile(depth=10))
@@ -478,11 +481,13 @@ def run(args) -> dict[str, Any]:
                   '--sequence', str(seq.path),
                   '--frames', str(n), '--rate', str(args.rate), '--count', str(count),
                   '--init-pos', str(init_pos if args.init == 'topic' else -1),
-                  '--init-box', *map(str, init_box), '--sent-out', str(sent_file)]
+                  '--init-box', *map(str, init_box), '--sent-out', str(sent_file),
+                  '--camera-qos', args.camera_qos]
     log = lambda text: print(f'benchmark_node: {text}', flush=True)  # noqa: E731
     load_start = list(os.getloadavg())
     log(f'{seq.name}: {count} frames ({n} per pass) at {args.rate:g} Hz, init box {init_box} '
-        f'by {"initial_bbox" if args.init == "param" else "~/init_roi"}; Fast DDS profile '
+        f'by {"initial_bbox" if args.init == "param" else "~/init_roi"}; camera QoS '
+        f'{args.camera_qos}; Fast DDS profile '
         f'{os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") or "default"}; load '
         f'{load_start[0]:.2f}')
 
@@ -573,6 +578,7 @@ def run(args) -> dict[str, Any]:
     camera_cpu = camera_sent['cpu_pct']
     report.update({
         'sequence': seq.name, 'frames_per_pass': n, 'rate_hz': args.rate, 'init': args.init,
+        'camera_qos': args.camera_qos,
         'init_box': init_box, 'num_threads': args.num_threads, 'params': args.param,
         'node_command': node_cmd, 'load_avg_start': load_start,
         'fastdds_profile': os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE'),
@@ -656,6 +662,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f'frames per pass (default {DEFAULT_FRAMES})')
     p.add_argument('--seed', type=int, default=0, help='generated sequence seed')
     p.add_argument('--rate', type=float, default=30.0, help='camera rate, Hz (default 30)')
+    p.add_argument('--camera-qos', choices=('sensor_data', 'reliable'), default='sensor_data',
+                   help="the camera's publishers: sensor data (best effort, default) or "
+                   "reliable (realsense2_camera's and openni2's default)")
     length = p.add_mutually_exclusive_group()
     length.add_argument('--loops', type=int, default=1,
                         help='passes over the sequence, alternately forwards and backwards')
