@@ -2,6 +2,7 @@
 # SPDX-License-Identifier: MIT
 
 """NewestWorker: newest-item slot, drop counting, error survival and the thread's niceness."""
+import contextlib
 import os
 import threading
 
@@ -62,69 +63,54 @@ class _Gated:
         self.started.release()
         assert self.gate.acquire(timeout=10.0)
 
-    def make(self, backlog):
+    @contextlib.contextmanager
+    def running(self, backlog):
+        """Run a NewestWorker around this process(); stop (and release) it afterwards."""
         def drop():
             self.drops += 1
         self.worker = NewestWorker(self, drop, lambda exc: None, 'test', backlog=backlog)
-        return self.worker
+        try:
+            yield self.worker
+        finally:
+            self.gate.release()
+            self.worker.stop()
 
-    def step(self):
-        """Wait until the worker is inside process(), then let it finish that item."""
+    def meanwhile(self, items=()):
+        """Wait until the worker is inside process(), offer ``items``, let that item finish."""
         assert self.started.acquire(timeout=10.0)
+        for item in items:
+            self.worker.offer(item)
         self.gate.release()
 
 
 def test_a_busy_worker_takes_the_newest_item_and_counts_the_others_dropped():
     g = _Gated()
-    worker = g.make(backlog=4)
-    try:
+    with g.running(backlog=4) as worker:
         worker.offer('a')
-        assert g.started.acquire(timeout=10.0)   # busy with 'a'
-        for item in 'bcdef':                     # 'f' replaces 'e' in the full backlog
-            worker.offer(item)
-        g.gate.release()
-        g.step()                                  # the next one taken
+        g.meanwhile('bcdef')   # busy with 'a'; 'f' replaces 'e' in the full backlog
+        g.meanwhile()          # the next one taken
         assert g.seen == ['a', 'f'] and g.drops == 4
-    finally:
-        g.gate.release()
-        worker.stop()
 
 
 def test_catch_up_takes_the_items_that_came_during_a_long_item_in_order():
     g = _Gated(catch_up_on='init', items=3)
-    worker = g.make(backlog=4)
-    try:
+    with g.running(backlog=4) as worker:
         worker.offer('init')
-        assert g.started.acquire(timeout=10.0)   # initialising; frames keep coming
-        for item in range(1, 7):                  # 1, 2, 3 kept; 6 replaces 4, then 5
-            worker.offer(item)
-        g.gate.release()
+        g.meanwhile(range(1, 7))   # initialising: 1, 2, 3 kept; 6 replaces 4, then 5
         for _ in range(4):
-            g.step()
+            g.meanwhile()
         assert g.seen == ['init', 1, 2, 3, 6] and g.drops == 2
         worker.offer(7)                           # newest-item policy again
         worker.offer(8)
-        g.step()
+        g.meanwhile()
         assert g.seen[-1] in (7, 8)
-    finally:
-        g.gate.release()
-        worker.stop()
 
 
 def test_catch_up_ends_once_the_worker_has_caught_up():
     g = _Gated(catch_up_on='init', items=5)
-    worker = g.make(backlog=6)
-    try:
+    with g.running(backlog=6) as worker:
         worker.offer('init')
-        assert g.started.acquire(timeout=10.0)
-        worker.offer(1)
-        g.gate.release()
-        assert g.started.acquire(timeout=10.0)   # busy with 1: nothing waits, caught up
-        for item in (2, 3, 4):
-            worker.offer(item)
-        g.gate.release()
-        g.step()
+        g.meanwhile([1])
+        g.meanwhile((2, 3, 4))   # busy with 1: nothing waited, caught up
+        g.meanwhile()
         assert g.seen == ['init', 1, 4] and g.drops == 2
-    finally:
-        g.gate.release()
-        worker.stop()
