@@ -190,6 +190,69 @@ def test_ptb_malformed(tmp_path):
         D.load_ptb(folder)
 
 
+def _ptb_partial(folder):
+    """
+    A folder like PTB's bear_front: frames.json lists 5 frames, the image stream repeats a frame
+    (same id and timestamp twice), ground truth has 5 columns, a NaN row and only 3 rows.
+    """
+    (folder / 'rgb').mkdir(parents=True)
+    (folder / 'depth').mkdir()
+    ids, its = [1, 2, 2, 3, 4], [1000000, 1033333, 1033333, 1066666, 1100000]
+    dids, dts = [1, 2, 3, 4, 5], [1000500, 1033833, 1050000, 1067166, 1100500]
+    for n, t in zip(ids, its):
+        cv2.imwrite(str(folder / 'rgb' / f'r-{t}-{n}.png'), _rgb(n)[..., ::-1])
+    for n, t in zip(dids, dts):
+        mm = _mm(n).astype(np.uint32)
+        cv2.imwrite(str(folder / 'depth' / f'd-{t}-{n}.png'),
+                    (((mm << 3) | (mm >> 13)) & 0xFFFF).astype(np.uint16))
+    meta = {'K': [[520.0, 0, 19.0], [0, 521.0, 14.0], [0, 0, 1]], 'length': 5,
+            'imageTimestamp': its, 'imageFrameID': ids, 'depthTimestamp': dts,
+            'depthFrameID': dids}
+    (folder / 'frames.json').write_text(json.dumps(meta))
+    (folder / f'{folder.name}.txt').write_text('3,4,10,12,0\nNaN,NaN,NaN,NaN,1\n5,4,10,12,0\n')
+    return folder
+
+
+def test_ptb_fewer_groundtruth_rows_than_frames_scores_the_labelled_frames(tmp_path):
+    folder = _ptb_partial(tmp_path / 'bear_front')
+    with pytest.warns(UserWarning, match='3 ground-truth rows for 5 frames; the last 2 frames'):
+        seq = D.load_sequence(folder)
+    assert len(seq) == 3 and seq.left_out == 2
+    assert seq.groundtruth == [(3, 4, 10, 12), None, (5, 4, 10, 12)]
+    items = list(seq)
+    assert len(items) == 3
+    # the repeated image (id 2 listed twice) is read for both entries; depth keeps its own ids
+    assert np.array_equal(items[1][0].color, _rgb(2)) and np.array_equal(items[2][0].color,
+                                                                          _rgb(2))
+    assert items[2][0].depth[2, 2] == pytest.approx(1.03)
+    assert [f.stamp for f, _ in items] == pytest.approx([0, 0.033333, 0.033333])
+
+    from mmdff_ros.eval import evaluate as E
+    from mmdff_ros.frame import TrackResult, TRACKING
+
+    class Still:
+        def initialize(self, frame, box):
+            self.box = tuple(box)
+            return TrackResult(box=self.box, score=1.0, state=TRACKING)
+
+        def track(self, frame):
+            return TrackResult(box=self.box, score=1.0, state=TRACKING)
+    summary = E.evaluate([seq], tmp_path / 'out', 'still', E.build_params(device='cpu'),
+                         tracker_factory=lambda name, params: Still(), progress=False,
+                         quiet=True)
+    assert summary['sequences']['bear_front']['frames'] == 3
+    assert summary['sequences']['bear_front']['frames_left_out'] == 2
+    assert summary['overall']['frames_left_out'] == 2
+    assert 'left out (no ground truth): bear_front 2 frames' in E.format_table(summary)
+
+
+def test_ptb_more_groundtruth_rows_than_frames_is_refused(tmp_path):
+    folder = _ptb_partial(tmp_path / 'x')
+    (folder / 'x.txt').write_text('3,4,10,12\n' * 6)
+    with pytest.raises(D.DatasetError, match='6 ground-truth rows for 5 frames'):
+        D.load_ptb(folder)
+
+
 # ----------------------------------------------------------------------------- rosbag2
 
 def _write_bag(path, storage, *, depth_encoding='16UC1', drop_depth=(), info=True):

@@ -76,8 +76,8 @@ def test_summary_format_files_and_metrics(seq_dir, tmp_path):
     assert summary['config']['device'] == 'cpu'
     assert set(summary['sequences']) == {'full_occlusion', 'translation'}
     for m in summary['sequences'].values():
-        assert set(m) == KEYS and m['frames'] == 12
-    assert set(summary['overall']) == KEYS | {'stages_ms'}
+        assert set(m) == KEYS | {'frames_left_out'} and m['frames'] == 12
+    assert set(summary['overall']) == KEYS | {'frames_left_out', 'stages_ms'}
     assert set(summary['overall']['stages_ms']) == STAGES
     assert summary['overall']['frames'] == 24
     assert summary['overall']['stages_ms']['total'] == pytest.approx(np.median(np.arange(11, 22)))

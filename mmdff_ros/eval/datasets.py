@@ -55,6 +55,7 @@ class RGBDSequence:
     groundtruth: list[Optional[Box]]
     init_box: Box                        # the box to initialise the tracker with (frame 0)
     _frames: Callable[[], Iterator[Frame]]
+    left_out: int = 0                    # trailing frames without ground truth, not scored
 
     def __len__(self) -> int:
         return len(self.groundtruth)
@@ -245,16 +246,23 @@ def load_ptb(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSeq
         colors = _numbered(path / 'rgb', ('.png',))
         depths = _numbered(path / 'depth', ('.png',))
         stamps = [i / VOT_FPS for i in range(len(colors))]
-    missing = [p for p in colors + depths if not p.is_file()]
-    if missing or not colors:
-        raise DatasetError(f'{path}: {len(missing)} of the PTB images listed in frames.json are '
-                           f'missing (first: {missing[0] if missing else "rgb/ is empty"})')
     if len(colors) != len(depths):
         raise DatasetError(f'{path}: {len(colors)} colour images but {len(depths)} depth images')
     gt_file = Path(groundtruth) if groundtruth else path / f'{path.name}.txt'
     gt = read_groundtruth(gt_file)
-    if len(gt) != len(colors):
+    if len(gt) > len(colors):
         raise DatasetError(f'{path}: {len(gt)} ground-truth rows for {len(colors)} frames')
+    # PTB's own folders may list more frames than they label (bear_front: 281 rows for 295
+    # frames): the trailing frames cannot be scored and are left out, not refused.
+    left_out = len(colors) - len(gt)
+    if left_out:
+        warnings.warn(f'{path}: {len(gt)} ground-truth rows for {len(colors)} frames; the last '
+                      f'{left_out} frames have no ground truth and are left out', stacklevel=2)
+        colors, depths, stamps = colors[:len(gt)], depths[:len(gt)], stamps[:len(gt)]
+    missing = [p for p in colors + depths if not p.is_file()]
+    if missing or not colors:
+        raise DatasetError(f'{path}: {len(missing)} of the PTB images listed in frames.json are '
+                           f'missing (first: {missing[0] if missing else "rgb/ is empty"})')
     init_file = path / 'init.txt'
     init = read_groundtruth(init_file)[0] if init_file.is_file() else _first_box(path.name, gt)
     if init is None:
@@ -263,7 +271,7 @@ def load_ptb(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSeq
     def frames() -> Iterator[Frame]:
         for c, d, t in zip(colors, depths, stamps):
             yield _make_frame(_read_color(c), ptb_depth_to_metres(_read_depth_png(d)), K, t, c)
-    return RGBDSequence(path.name, path, 'ptb', gt, init, frames)
+    return RGBDSequence(path.name, path, 'ptb', gt, init, frames, left_out)
 
 
 # ----------------------------------------------------------------------------- rosbag2

@@ -55,9 +55,12 @@ class SequenceResult:
     seconds: list = field(default_factory=list)     # wall time of each track() call
     timings: list = field(default_factory=list)     # TrackResult.timings of each track() call
     bad_frames: int = 0                              # frames the tracker rejected (InputError)
+    left_out: int = 0                                # frames without ground truth, not run
 
     def summary(self) -> dict:
-        return metrics.summarize(self.boxes, self.groundtruth, self.scores, self.seconds)
+        out = metrics.summarize(self.boxes, self.groundtruth, self.scores, self.seconds)
+        out['frames_left_out'] = self.left_out
+        return out
 
 
 def run_sequence(tracker, seq: RGBDSequence, max_frames: Optional[int] = None,
@@ -70,7 +73,7 @@ def run_sequence(tracker, seq: RGBDSequence, max_frames: Optional[int] = None,
     """
     from tqdm import tqdm
     n = len(seq) if max_frames is None else min(len(seq), max_frames)
-    result = SequenceResult(seq.name)
+    result = SequenceResult(seq.name, left_out=seq.left_out)
     problems: list[str] = []
     controller = TrackingController(tracker, lambda source, kind, detail, action:
                                     problems.append(detail))
@@ -124,6 +127,7 @@ def overall(results: Sequence[SequenceResult]) -> dict:
     scores = [s for r in results for s in r.scores]
     seconds = [s for r in results for s in r.seconds]
     summary = metrics.summarize(boxes, gts, scores, seconds)
+    summary['frames_left_out'] = sum(r.left_out for r in results)
     summary['stages_ms'] = stage_medians(results)
     return summary
 
@@ -285,6 +289,11 @@ def format_table(summary: dict) -> str:
         rows.append(f'{name:<24} {m["frames"]:>6} {_pct(m["success_rate"]):>6} '
                     f'{_pct(m["auc"]):>6} '
                     f'{_pct(m["precision_20px"]):>6} {_pct(m["f_score"]):>6} {fps}')
+    left_out = {name: m['frames_left_out'] for name, m in summary['sequences'].items()
+                if m.get('frames_left_out')}
+    if left_out:
+        rows.append('left out (no ground truth): ' + ', '.join(
+            f'{name} {n} frames' for name, n in left_out.items()))
     stages = summary['overall']['stages_ms']
     rows.append('median ms per frame: ' + ', '.join(
         f'{k} {"-" if v is None else f"{v:.1f}"}' for k, v in stages.items()))
