@@ -41,6 +41,8 @@ setup(
             'generate_sequences = mmdff_ros.eval.generator:main',
             'fetch_weights = mmdff_ros.features.weights:main',
             'train_streams = mmdff_ros.eval.distill:main',
+            'real_set = mmdff_ros.eval.realset:main',
+            'label_sequence = mmdff_ros.eval.labelling:main',
         ],
     },
 )

@@ -192,8 +192,10 @@ def test_ptb_malformed(tmp_path):
 
 def _ptb_partial(folder):
     """
-    A folder like PTB's bear_front: frames.json lists 5 frames, the image stream repeats a frame
-    (same id and timestamp twice), ground truth has 5 columns, a NaN row and only 3 rows.
+    Write a folder like PTB's bear_front.
+
+    frames.json lists 5 frames, the image stream repeats a frame (same id and timestamp twice),
+    ground truth has 5 columns, a NaN row and only 3 rows.
     """
     (folder / 'rgb').mkdir(parents=True)
     (folder / 'depth').mkdir()
@@ -222,8 +224,8 @@ def test_ptb_fewer_groundtruth_rows_than_frames_scores_the_labelled_frames(tmp_p
     items = list(seq)
     assert len(items) == 3
     # the repeated image (id 2 listed twice) is read for both entries; depth keeps its own ids
-    assert np.array_equal(items[1][0].color, _rgb(2)) and np.array_equal(items[2][0].color,
-                                                                          _rgb(2))
+    assert np.array_equal(items[1][0].color, _rgb(2))
+    assert np.array_equal(items[2][0].color, _rgb(2))
     assert items[2][0].depth[2, 2] == pytest.approx(1.03)
     assert [f.stamp for f, _ in items] == pytest.approx([0, 0.033333, 0.033333])
 
@@ -231,6 +233,7 @@ def test_ptb_fewer_groundtruth_rows_than_frames_scores_the_labelled_frames(tmp_p
     from mmdff_ros.frame import TrackResult, TRACKING
 
     class Still:
+
         def initialize(self, frame, box):
             self.box = tuple(box)
             return TrackResult(box=self.box, score=1.0, state=TRACKING)

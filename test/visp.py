@@ -11,12 +11,9 @@ does ``apt-get download visp-images-data`` and ``dpkg -x`` into
 ``$XDG_CACHE_HOME/mmdff_ros/visp-images-data`` (default ``~/.cache``). A test that needs the
 frames fails, with these instructions, when neither is there.
 """
-import os
 from pathlib import Path
-import shutil
 import subprocess
 import sys
-import tempfile
 
 import numpy as np
 
@@ -31,8 +28,8 @@ HOW = (f'the tests need the Debian package {PACKAGE}: run `python test/visp.py` 
 
 def cache_root() -> Path:
     """Where ``fetch`` unpacks the package (its /usr/share/visp-images-data inside)."""
-    base = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
-    return Path(base) / 'mmdff_ros' / PACKAGE
+    from mmdff_ros.eval.realset import cache_dir
+    return cache_dir() / PACKAGE
 
 
 def data_root() -> Path:
@@ -51,30 +48,10 @@ def visp_path(relative: str) -> Path:
     return path
 
 
-def fetch(dest: Path) -> Path:
-    """``apt-get download`` the package and ``dpkg -x`` it into ``dest`` (no root needed)."""
-    target = dest / DATA
-    if (target / 'ViSP-images').is_dir():
-        return target
-    dest.mkdir(parents=True, exist_ok=True)
-    # Download and unpack beside dest, so that the final rename stays on one file system.
-    with tempfile.TemporaryDirectory(dir=dest) as tmp:
-        subprocess.run(['apt-get', 'download', '-q', PACKAGE], cwd=tmp, check=True,
-                       stdout=subprocess.DEVNULL, timeout=600)
-        (deb,) = Path(tmp).glob(f'{PACKAGE}_*.deb')
-        subprocess.run(['dpkg', '-x', str(deb), str(Path(tmp) / 'root')], check=True,
-                       timeout=600)
-        shutil.rmtree(dest / 'usr', ignore_errors=True)
-        (Path(tmp) / 'root' / 'usr').rename(dest / 'usr')
-    return target
-
-
 def read_visp_depth(path):
-    """Read ViSP .bin: uint32 LE height, width, then height*width uint16 LE depth (0 = missing)."""
-    raw = Path(path).read_bytes()
-    h, w = np.frombuffer(raw[:8], '<u4')
-    d = np.frombuffer(raw[8:8 + 2 * h * w], '<u2').reshape(h, w).astype(np.float32)
-    d *= SR300_DEPTH_SCALE
+    """Read a ViSP depth .bin as metres (NaN = missing)."""
+    from mmdff_ros.eval.realset import read_visp_bin
+    d = read_visp_bin(Path(path).read_bytes()).astype(np.float32) * SR300_DEPTH_SCALE
     d[d == 0] = np.nan
     return d
 
@@ -111,6 +88,7 @@ if __name__ == '__main__':  # python test/visp.py: make the frames available (./
     if (data_root() / 'ViSP-images').is_dir():
         sys.exit(0)
     try:
-        print(f'{PACKAGE}: unpacked into {fetch(cache_root())}')
+        from mmdff_ros.eval.realset import fetch_debian_package
+        print(f'{PACKAGE}: unpacked into {fetch_debian_package(cache_root(), PACKAGE)}')
     except (OSError, ValueError, subprocess.SubprocessError) as exc:
         sys.exit(f'could not fetch {PACKAGE} ({exc}); {HOW}')

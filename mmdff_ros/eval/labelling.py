@@ -79,9 +79,11 @@ def foreground_mask(depth: np.ndarray, background: np.ndarray, min_diff: float =
 def flow_box(previous_grey: np.ndarray, grey: np.ndarray, box: Box,
              min_points: int = 8) -> Optional[Box]:
     """
-    Move ``box`` with the object: corners tracked inside it (pyramidal Lucas-Kanade, kept only
-    when tracking them back lands within 1 px), a RANSAC similarity fitted to them, the box's
-    centre moved and its size scaled by it. None when fewer than ``min_points`` survive.
+    Move ``box`` with the object seen in ``previous_grey`` and then ``grey``.
+
+    Corners inside it are tracked (pyramidal Lucas-Kanade, kept only when tracking them back
+    lands within 1 px), a RANSAC similarity is fitted to them, and the box's centre is moved and
+    its size scaled by it. None when fewer than ``min_points`` survive.
     """
     x, y, w, h = box
     mask = np.zeros_like(previous_grey)
@@ -89,7 +91,7 @@ def flow_box(previous_grey: np.ndarray, grey: np.ndarray, box: Box,
     p0 = cv2.goodFeaturesToTrack(previous_grey, 300, 0.01, 5, mask=mask)
     if p0 is None or len(p0) < min_points:
         return None
-    lk = dict(winSize=(21, 21), maxLevel=3)
+    lk = {'winSize': (21, 21), 'maxLevel': 3}
     p1, ok1, _ = cv2.calcOpticalFlowPyrLK(previous_grey, grey, p0, None, **lk)
     back, ok2, _ = cv2.calcOpticalFlowPyrLK(grey, previous_grey, p1, None, **lk)
     good = (ok1[:, 0] == 1) & (ok2[:, 0] == 1) & (np.linalg.norm(back - p0, axis=2)[:, 0] < 1.0)
@@ -108,7 +110,7 @@ def flow_box(previous_grey: np.ndarray, grey: np.ndarray, box: Box,
 
 def pick(candidates: Sequence[Box], previous: Box, max_jump: float) -> Optional[Box]:
     """
-    The candidate that continues ``previous``: the largest IoU, else the nearest centre.
+    Return the candidate that continues ``previous``: the largest IoU, else the nearest centre.
 
     None (the target left) when no candidate overlaps and the nearest centre is farther than
     ``max_jump`` times the previous box's diagonal.
@@ -317,10 +319,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             write_groundtruth(args.groundtruth, boxes)
             keys = read_keyframes(args.keyframes)
             sheet = args.sheet or args.groundtruth.with_name('groundtruth.png')
-            contact_sheet(colors, sheet, [[b] for b in boxes],
-                          [f'{n}{" key" if n in keys else ""}' for n in range(1, len(colors)
-                                                                             + 1)],
-                          crop=args.crop)
+            captions = [f'{n}{" key" if n in keys else ""}' for n in range(1, len(colors) + 1)]
+            contact_sheet(colors, sheet, [[b] for b in boxes], captions, crop=args.crop)
         print(sheet)
     except LabelError as exc:
         print(f'label_sequence: error: {exc}', file=sys.stderr)

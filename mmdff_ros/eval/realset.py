@@ -114,7 +114,7 @@ def register_depth(depth_m: np.ndarray, k_depth: np.ndarray, k_color: np.ndarray
                    rotation: np.ndarray, translation: np.ndarray,
                    shape: tuple[int, int]) -> np.ndarray:
     """
-    Map a depth image (metres, 0 or NaN invalid) into the colour camera: depth registered to colour.
+    Map a depth image (metres, 0 or NaN invalid) into the colour camera (registered depth).
 
     Each depth pixel is back-projected with ``k_depth``, moved by ``X_c = R X_d + t`` and
     projected with ``k_color`` (3x3, 0-based pixels); where several land on one colour pixel the
@@ -228,7 +228,7 @@ def visp_root(local: Optional[Path]) -> Path:
 
 
 def fetch_debian_package(dest: Path, package: str = VISP_PACKAGE) -> Path:
-    """``apt-get download`` ``package`` and ``dpkg -x`` it into ``dest``; return its data folder."""
+    """Download ``package`` (apt-get download) and unpack it (dpkg -x) into ``dest``."""
     target = dest / VISP_DATA
     if (target / 'ViSP-images').is_dir():
         return target
@@ -262,13 +262,14 @@ def load_spec(folder: Path) -> dict:
 class Checked:
     """A reader that checks every file it returns against the committed sha256 list."""
 
-    def __init__(self, read: Callable[[str], bytes], checksums: dict[str, str], prefix: str):
-        self.read, self.checksums, self.prefix = read, checksums, prefix
+    def __init__(self, read: Callable[[str], bytes], checksums: dict[str, str], prefix: str,
+                 where: Path):
+        self.read, self.checksums, self.prefix, self.where = read, checksums, prefix, where
 
     def __call__(self, name: str) -> bytes:
         key = f'{self.prefix}/{name}'
         if key not in self.checksums:
-            raise RealSetError(f'{key}: not in {DATA / "sources.sha256"}')
+            raise RealSetError(f'{key}: not in {self.where}')
         data = self.read(name)
         if sha256(data) != self.checksums[key]:
             raise RealSetError(f'{key}: sha256 {sha256(data)} does not match the committed '
@@ -311,6 +312,14 @@ def _visp_camera(xml: str) -> np.ndarray:
     return np.array([[px, 0, u0], [0, py, v0], [0, 0, 1]])
 
 
+def read_visp_bin(raw: bytes) -> np.ndarray:
+    """Read a ViSP depth .bin: uint32 LE height, width, then uint16 LE depth (0 = missing)."""
+    h, w = (int(v) for v in np.frombuffer(raw[:8], '<u4'))
+    if len(raw) < 8 + 2 * h * w:
+        raise RealSetError(f'ViSP depth file: {len(raw)} bytes for {h} x {w}')
+    return np.frombuffer(raw[8:8 + 2 * h * w], '<u2').reshape(h, w)
+
+
 def visp_frames(spec: dict, read: Callable[[str], bytes]):
     """
     Yield (rgb, depth metres registered to colour) for ViSP's mbt-depth/castel (SR300).
@@ -328,9 +337,7 @@ def visp_frames(spec: dict, read: Callable[[str], bytes]):
     for n in spec['frames']:
         grey = cv2.imdecode(np.frombuffer(read(f'mbt-depth/castel/castel/image_{n:04d}.pgm'),
                                           np.uint8), cv2.IMREAD_GRAYSCALE)
-        raw = read(f'mbt-depth/castel/castel/depth_image_{n:04d}.bin')
-        h, w = (int(v) for v in np.frombuffer(raw[:8], '<u4'))
-        depth = np.frombuffer(raw[8:8 + 2 * h * w], '<u2').reshape(h, w) * scale
+        depth = read_visp_bin(read(f'mbt-depth/castel/castel/depth_image_{n:04d}.bin')) * scale
         yield cv2.cvtColor(grey, cv2.COLOR_GRAY2RGB), register_depth(
             depth, k_depth, k_rgb, color_m_depth[:3, :3], color_m_depth[:3, 3], grey.shape)
 
@@ -349,9 +356,13 @@ def frame_digest(rgb: np.ndarray, depth_mm: np.ndarray) -> str:
                   + np.ascontiguousarray(depth_mm, '<u2').tobytes())
 
 
-def readers(spec: dict, sources: dict[str, Path]) -> Callable[[str], bytes]:
-    """The checked reader for a sequence's source (``sources``: local folders by source name)."""
-    checksums = read_checksums(DATA / 'sources.sha256')
+def readers(spec: dict, sources: dict[str, Path], checksums: Path) -> Callable[[str], bytes]:
+    """
+    Return the reader for a sequence's source, checked against the sha256 list ``checksums``.
+
+    ``sources``: local folders by source name (else the network, see the module docstring).
+    """
+    sums = read_checksums(checksums)
     name = spec['source']
     if name == 'piv':
         read = github_reader(spec['repository'], spec['commit'], sources.get('piv'))
@@ -365,7 +376,7 @@ def readers(spec: dict, sources: dict[str, Path]) -> Callable[[str], bytes]:
                 raise RealSetError(f'{root}: {exc}') from None
     else:
         raise RealSetError(f'unknown source {name!r} (known: {sorted(SOURCES)})')
-    return Checked(read, checksums, name)
+    return Checked(read, sums, name, checksums)
 
 
 def convert(folder: Path, output: Path, sources: dict[str, Path],
@@ -373,11 +384,12 @@ def convert(folder: Path, output: Path, sources: dict[str, Path],
     """
     Convert one data/real/<sequence> into ``output/<sequence>`` (VOT-RGBD layout).
 
+    The source checksums are ``sources.sha256`` beside the sequence folder.
     The frames are written to a temporary folder and moved into place only when every source file
     and (``check_frames``) every converted frame matched its committed sha256.
     """
     spec = load_spec(folder)
-    read = readers(spec, sources)
+    read = readers(spec, sources, folder.parent / 'sources.sha256')
     frames_of, intrinsics_of = SOURCES[spec['source']]
     # A sequence being labelled has no ground truth yet: its frames are converted alone.
     gt = read_groundtruth(folder / 'groundtruth.txt') if (folder / 'groundtruth.txt').is_file() \
@@ -417,7 +429,7 @@ def convert(folder: Path, output: Path, sources: dict[str, Path],
 
 
 def sequence_folders(names: Sequence[str] = ()) -> list[Path]:
-    """The data/real/<sequence> folders, all or the named ones."""
+    """Return the data/real/<sequence> folders, all or the named ones."""
     found = sorted(p.parent for p in DATA.glob('*/sequence.yaml'))
     if not names:
         return found
@@ -433,7 +445,7 @@ def default_output() -> Path:
 
 
 def real_sequences(output: Optional[Path] = None) -> list[Path]:
-    """Converted real sequences under ``output`` (default the cache), converting what is missing."""
+    """Return the converted real sequences in ``output`` (default the cache); convert missing."""
     output = output or default_output()
     for folder in sequence_folders():
         if not (output / folder.name / 'groundtruth.txt').is_file():
