@@ -35,7 +35,7 @@ import cv2
 import numpy as np
 import yaml
 
-from .datasets import find_sequences, read_groundtruth, write_groundtruth
+from .datasets import read_groundtruth, write_groundtruth
 
 REPO = Path(__file__).resolve().parents[2]
 DATA = REPO / 'data' / 'real'
@@ -444,13 +444,35 @@ def default_output() -> Path:
     return cache_dir() / 'real'
 
 
-def real_sequences(output: Optional[Path] = None) -> list[Path]:
-    """Return the converted real sequences in ``output`` (default the cache); convert missing."""
+def is_current(folder: Path, target: Path) -> bool:
+    """Whether ``target`` holds the conversion of ``folder``'s present frames and ground truth."""
+    try:
+        return all((target / name).read_bytes() == (folder / name).read_bytes()
+                   for name in ('groundtruth.txt', 'frames.sha256'))
+    except OSError:
+        return False
+
+
+def real_sequences(output: Optional[Path] = None,
+                   sources: Optional[dict[str, Path]] = None) -> tuple[list[Path], list[str]]:
+    """
+    Return the set's converted sequences in ``output`` (default the cache), converting missing ones.
+
+    A sequence whose source cannot be had (no network, no package) is left out; the second
+    value says which and why, one line each.
+    """
     output = output or default_output()
+    paths, problems = [], []
     for folder in sequence_folders():
-        if not (output / folder.name / 'groundtruth.txt').is_file():
-            convert(folder, output, {})
-    return find_sequences(output)
+        target = output / folder.name
+        if not is_current(folder, target):
+            try:
+                convert(folder, output, sources or {})
+            except (RealSetError, OSError, subprocess.SubprocessError) as exc:
+                problems.append(f'{folder.name}: {exc}')
+                continue
+        paths.append(target)
+    return paths, problems
 
 
 def _source_arg(text: str) -> tuple[str, Path]:

@@ -6,9 +6,11 @@
 
 Runs MMDFF (default config; the paper's VGG-16 backbone on fewer frames; the Table 1 ablation
 [rgb], [rgb, depth], [rgb, depth, correlated] -- "all four" is the default row), then OpenCV's
-CSRT and KCF, over the generated set (``generate_sequences``) and any real sequences given with
-``--real``, and writes ``docs/benchmark.md`` (one results table, stage timings, the machine) plus
-plots under ``docs/``. The report is rewritten after each tracker, so an interrupted run still
+CSRT and KCF, over the generated set (``generate_sequences``), and MMDFF with and without
+segmentation, CSRT and KCF over the real development set (``data/real``, fetched and converted by
+``real_set``; ``--real`` adds sequence folders to it), and writes ``docs/benchmark.md`` (results
+tables, stage timings, the machine) plus plots under ``docs/``. ``--real-only`` scores the real
+set alone and rewrites only its section of an existing report. The report is rewritten after each tracker, so an interrupted run still
 leaves the rows done so far; ``--resume`` reuses finished runs from the work folder.
 
 CSRT/KCF need opencv-contrib, which must not enter the runtime environment: they run through
@@ -35,6 +37,7 @@ from . import metrics
 from .datasets import find_sequences, load_sequence, RGBDSequence
 from .evaluate import build_params, evaluate, STAGES
 from .generator import ATTRIBUTES, generate_sequence, write_vot_rgbd
+from .realset import real_sequences
 from .trackers import available, TRACKERS
 
 REPO = Path(__file__).resolve().parents[2]
@@ -63,11 +66,18 @@ def default_runs(vgg_frames: int) -> list[Run]:
             overrides={'features.modalities': ['rgb', 'depth']}),
         Run('ablation-rgb-depth-correlated', 'ablation: [rgb, depth, correlated]',
             overrides={'features.modalities': ['rgb', 'depth', 'correlated']}),
+        Run('segmentation-off', 'MMDFF, segmentation off',
+            overrides={'segmentation.enabled': False}),
         Run('csrt', 'OpenCV CSRT (RGB)', tracker='csrt'),
         Run('kcf', 'OpenCV KCF (RGB)', tracker='kcf'),
         Run('mmdff-vgg16', 'MMDFF, VGG-16 backbone (paper)',
             overrides={'features.backbone': 'vgg16'}, frames=vgg_frames),
     ]
+
+
+# The rows run on the real set: the default, what the default changed last, the two peers.
+REAL_RUNS = ('mmdff', 'segmentation-off', 'csrt', 'kcf')
+REAL_HEADING = '## Real RGB-D development set'
 
 
 # ----------------------------------------------------------------------------- machine
@@ -267,9 +277,62 @@ NODE_BENCHMARK = [
     '']
 
 
+def render_real(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequence],
+                problems: Sequence[str], machine: dict, command: str) -> list[str]:
+    """Return the real-set section: SR and AUC per sequence and tracker, and pooled."""
+    keys = [k for k in REAL_RUNS if k in runs]
+    lines = [REAL_HEADING, '',
+             f'Scored by `{command}` on {datetime.datetime.now():%Y-%m-%d %H:%M}, commit '
+             f'{machine.get("commit")}, {machine.get("cpu")} (load average '
+             f'{machine.get("load_start") or 0:.1f}). Real recordings (`data/real/*/SOURCE.md`: '
+             'static Asus Xtion in a classroom, people; hand-held RealSense SR300 over a castle '
+             'model), fetched and converted by `real_set`, ground truth labelled from depth / '
+             'flow proposals and checked by eye (`label_sequence`). Every frame of each '
+             'sequence. SR: PTB success rate (IoU > 0.5; an absent target counts if the tracker '
+             'reports it absent); AUC: OTB success-plot area (visible-target frames); in %. '
+             '"all": every frame pooled (frame-weighted).', '',
+             '| sequence | frames | absent | ' + ' | '.join(f'{runs[k].label}: SR | AUC'
+                                                          for k in keys) + ' |',
+             '|---|---:|---:|' + '---:|---:|' * len(keys)]
+
+    def cells(metrics_of) -> str:
+        out = []
+        for k in keys:
+            m = metrics_of(done[k]) if k in done else None
+            out += [_f(m.get('success_rate')), _f(m.get('auc'))] if m else ['–', '–']
+        return ' | '.join(out)
+    for s in seqs:
+        absent = sum(b is None for b in s.groundtruth)
+        lines.append(f'| {s.name} | {len(s)} | {absent} | '
+                     + cells(lambda d, n=s.name: d['sequences'].get(n)) + ' |')
+    lines.append(f'| **all** | {sum(len(s) for s in seqs)} | '
+                 f'{sum(b is None for s in seqs for b in s.groundtruth)} | '
+                 + cells(lambda d: d['overall']) + ' |')
+    notes = [f'- {runs[k].label}: not run: {skipped[k]}' for k in keys if k in skipped]
+    notes += [f'- left out (source not available): {p}' for p in problems]
+    return lines + [''] + (notes + [''] if notes else [])
+
+
+def replace_section(text: str, section: Sequence[str]) -> str:
+    """
+    Put ``section`` (its first line a '## ' heading) in place of the same section of ``text``.
+
+    Without one it goes before '## Plots', else at the end.
+    """
+    lines = text.splitlines()
+    heading = section[0]
+    if heading in lines:
+        start = lines.index(heading)
+        end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith('## ')),
+                   len(lines))
+    else:
+        start = end = lines.index('## Plots') if '## Plots' in lines else len(lines)
+    return '\n'.join(lines[:start] + list(section) + lines[end:]) + '\n'
+
+
 def render_markdown(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequence],
                     machine: dict, frames: int, command: str, plots: list[str],
-                    elapsed_s: float) -> str:
+                    elapsed_s: float, real: Sequence[str] = ()) -> str:
     seq_names = [s.name for s in seqs]
     lines = ['# Benchmark report', '',
              f'Generated by `{command}` on {datetime.datetime.now():%Y-%m-%d %H:%M} '
@@ -333,7 +396,7 @@ def render_markdown(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequen
             o = done[k]['overall']
             lines.append(f'| {runs[k].label} | {PAPER_TABLE1[k] * 100:.0f} | '
                          f'{_f(o["success_rate"])} | {_f(o["auc"])} |')
-    lines += ['', '## Plots', ''] + [f'![{p}]({p})' for p in plots]
+    lines += [''] + list(real) + ['## Plots', ''] + [f'![{p}]({p})' for p in plots]
     lines += [''] + NODE_BENCHMARK + ['## Caveats', '']
     mmdff_sr = [done[k]['overall']['success_rate'] for k in done if runs[k].tracker == 'mmdff']
     if len(mmdff_sr) > 1 and min(v or 0 for v in mmdff_sr) > 0.95:
@@ -367,7 +430,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--attributes', default=','.join(ATTRIBUTES), help='generated sequences')
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--real', nargs='*', default=[],
-                    help='real sequence folders (or folders of them)')
+                    help='more real sequence folders (or folders of them) for the real-set table')
+    ap.add_argument('--no-real-set', action='store_true',
+                    help='leave out the committed real set (data/real)')
+    ap.add_argument('--real-only', action='store_true', help='score the real set alone and '
+                    'rewrite only its section of --output (the rest stays as it is)')
     ap.add_argument('--runs', help='comma-separated subset of: ' + ', '.join(
         r.key for r in default_runs(0)))
     ap.add_argument('--device', choices=('cpu', 'cuda', 'auto'), default=None)
@@ -399,41 +466,49 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     peers = Path(args.peers_python)
     peers = peers if peers.is_file() else None
 
-    seq_paths = prepare_generated(work / 'sequences', args.frames, (width, height), attributes,
-                                  args.seed)
+    if args.real_only and not output.is_file():
+        ap.error(f'--real-only rewrites a section of an existing report; {output} is missing')
+    seq_paths = [] if args.real_only else prepare_generated(
+        work / 'sequences', args.frames, (width, height), attributes, args.seed)
+    real_paths, problems = ([], []) if args.no_real_set else real_sequences()
     for r in args.real:
         found = find_sequences(r)
         if not found:
             ap.error(f'--real {r}: no PTB or VOT-RGBD sequence there')
-        seq_paths += found
+        real_paths += found
     seqs = [load_sequence(p) for p in seq_paths]
+    real_seqs = [load_sequence(p) for p in real_paths]
     machine = machine_description(args.device or 'auto', peers)
     command = 'benchmark_report ' + ' '.join(argv if argv is not None else sys.argv[1:])
-    done, skipped = {}, {}
+    done, skipped, done_real, skipped_real = {}, {}, {}, {}
 
     def write_report():
         machine['load_end'] = os.getloadavg()[0] if hasattr(os, 'getloadavg') else None
+        real = render_real(done_real, all_runs, skipped_real, real_seqs, problems, machine,
+                           command.strip()) if real_seqs or problems else []
+        if args.real_only:
+            output.write_text(replace_section(output.read_text(), real))
+            return
         plots = write_plots(done, all_runs, seqs, work, docs) if done else []
         output.write_text(render_markdown(done, all_runs, skipped, seqs, machine, args.frames,
-                                          command.strip(), plots, time.time() - t_start))
+                                          command.strip(), plots, time.time() - t_start, real))
 
-    for key in keys:
+    def score(key: str, sequences: list[RGBDSequence], paths: list[Path], out: Path,
+              frames: int, into: dict, skipped: dict) -> None:
         run = all_runs[key]
-        out = work / key
-        frames = run.frames or args.frames
         t0 = time.time()
-        print(f'== {key}: {run.label}, {frames} frames x {len(seqs)} sequences', flush=True)
+        print(f'== {key}: {run.label}, {frames} frames x {len(sequences)} sequences', flush=True)
         try:
-            previous = _reusable(out, seqs, frames) if args.resume else None
+            previous = _reusable(out, sequences, frames) if args.resume else None
             if previous is not None:
-                done[key] = previous
+                into[key] = previous
             elif args.max_minutes and time.time() - t_start > 60 * args.max_minutes:
                 skipped[key] = f'time budget of {args.max_minutes:g} min used up'
             elif available(run.tracker):
                 params = build_params(device=args.device, overrides=run.overrides)
-                done[key] = evaluate(seqs, out, run.tracker, params, max_frames=frames)
+                into[key] = evaluate(sequences, out, run.tracker, params, max_frames=frames)
             elif TRACKERS[run.tracker].environment == 'peers' and peers is not None:
-                done[key] = run_peers(run, seq_paths, out, frames, peers)
+                into[key] = run_peers(run, paths, out, frames, peers)
             else:
                 entry = TRACKERS[run.tracker]
                 skipped[key] = f'{entry.needs} not available' + (
@@ -444,8 +519,20 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f'{key} failed: {skipped[key]}', file=sys.stderr, flush=True)
         print(f'== {key} took {time.time() - t0:.0f} s', flush=True)
         write_report()
+
+    for key in keys:
+        if seqs:
+            score(key, seqs, seq_paths, work / key, all_runs[key].frames or args.frames, done,
+                  skipped)
+        if real_seqs and key in REAL_RUNS:  # every frame: the real sequences are short
+            score(key, real_seqs, real_paths, work / 'real' / key, max(map(len, real_seqs)),
+                  done_real, skipped_real)
+    if args.real_only and not real_seqs:
+        write_report()   # says why nothing was scored
     print(f'wrote {output} ({(time.time() - t_start) / 60:.1f} min)')
-    return 0 if not skipped else 1
+    for problem in problems:
+        print(f'real set: left out {problem}', file=sys.stderr)
+    return 0 if not skipped and not skipped_real else 1
 
 
 if __name__ == '__main__':
