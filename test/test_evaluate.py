@@ -196,8 +196,8 @@ def test_benchmark_report_writes_markdown_even_when_a_tracker_cannot_run(tmp_pat
 
 def test_benchmark_report_real_only_rewrites_just_its_section(tmp_path):
     from mmdff_ros.eval import report
-    real = write_vot_rgbd(generate_sequence('translation', n_frames=4, size=(160, 120)),
-                          tmp_path / 'real' / 'walker')
+    write_vot_rgbd(generate_sequence('translation', n_frames=4, size=(160, 120)),
+                   tmp_path / 'real' / 'walker')
     md = tmp_path / 'benchmark.md'
     md.write_text('# Benchmark report\n\n## Results\n\nkept\n\n## Plots\n\nplots\n')
     args = ['--output', str(md), '--work', str(tmp_path / 'work'), '--real-only',

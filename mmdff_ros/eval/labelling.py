@@ -315,9 +315,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             contact_sheet(colors, sheet, [[b] for b in boxes], labels,
                           colours=[PROPOSAL_COLOUR], crop=args.crop)
         else:
-            boxes = interpolate(read_keyframes(args.keyframes), len(colors))
-            write_groundtruth(args.groundtruth, boxes)
             keys = read_keyframes(args.keyframes)
+            boxes = interpolate(keys, len(colors))
+            write_groundtruth(args.groundtruth, boxes)
             sheet = args.sheet or args.groundtruth.with_name('groundtruth.png')
             captions = [f'{n}{" key" if n in keys else ""}' for n in range(1, len(colors) + 1)]
             contact_sheet(colors, sheet, [[b] for b in boxes], captions, crop=args.crop)

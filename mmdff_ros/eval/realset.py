@@ -430,6 +430,8 @@ def convert(folder: Path, output: Path, sources: dict[str, Path],
 
 def sequence_folders(names: Sequence[str] = ()) -> list[Path]:
     """Return the data/real/<sequence> folders, all or the named ones."""
+    if not DATA.is_dir():
+        raise RealSetError(f'{DATA} not found: the real set is read from a source checkout')
     found = sorted(p.parent for p in DATA.glob('*/sequence.yaml'))
     if not names:
         return found
@@ -456,7 +458,7 @@ def is_current(folder: Path, target: Path) -> bool:
 def real_sequences(output: Optional[Path] = None,
                    sources: Optional[dict[str, Path]] = None) -> tuple[list[Path], list[str]]:
     """
-    Return the set's converted sequences in ``output`` (default the cache), converting missing ones.
+    Return the set's converted sequences in ``output`` (default the cache); convert missing ones.
 
     A sequence whose source cannot be had (no network, no package) is left out; the second
     value says which and why, one line each.

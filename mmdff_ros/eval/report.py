@@ -10,8 +10,9 @@ CSRT and KCF, over the generated set (``generate_sequences``), and MMDFF with an
 segmentation, CSRT and KCF over the real development set (``data/real``, fetched and converted by
 ``real_set``; ``--real`` adds sequence folders to it), and writes ``docs/benchmark.md`` (results
 tables, stage timings, the machine) plus plots under ``docs/``. ``--real-only`` scores the real
-set alone and rewrites only its section of an existing report. The report is rewritten after each tracker, so an interrupted run still
-leaves the rows done so far; ``--resume`` reuses finished runs from the work folder.
+set alone and rewrites only its section of an existing report. The report is rewritten after
+each tracker, so an interrupted run still leaves the rows done so far; ``--resume`` reuses
+finished runs from the work folder.
 
 CSRT/KCF need opencv-contrib, which must not enter the runtime environment: they run through
 ``evaluate`` in the interpreter given by ``--peers-python`` (default ``.venv-peers``, made by
@@ -291,8 +292,8 @@ def render_real(done: dict, runs: dict, skipped: dict, seqs: list[RGBDSequence],
              'sequence. SR: PTB success rate (IoU > 0.5; an absent target counts if the tracker '
              'reports it absent); AUC: OTB success-plot area (visible-target frames); in %. '
              '"all": every frame pooled (frame-weighted).', '',
-             '| sequence | frames | absent | ' + ' | '.join(f'{runs[k].label}: SR | AUC'
-                                                          for k in keys) + ' |',
+             '| sequence | frames | absent | '
+             + ' | '.join(f'{runs[k].label}: SR | AUC' for k in keys) + ' |',
              '|---|---:|---:|' + '---:|---:|' * len(keys)]
 
     def cells(metrics_of) -> str:
