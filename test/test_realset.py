@@ -245,3 +245,60 @@ def test_castel_converts_to_the_committed_frames(tmp_path):
     inside = np.nanmedian(frame.depth[y + h // 4:y + 3 * h // 4, x + w // 4:x + 3 * w // 4])
     assert 0.2 < inside < 1.0
     assert Path(out / 'intrinsics.txt').read_text().split()[0] == '615.167480'
+
+
+def test_without_a_local_source_files_come_from_github_at_the_commit(tmp_path, monkeypatch):
+    monkeypatch.setenv('XDG_CACHE_HOME', str(tmp_path))
+    asked = []
+
+    class Response:
+
+        def __init__(self, url):
+            asked.append(url)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def read(self):
+            return b'frame bytes'
+    monkeypatch.setattr(R.urllib.request, 'urlopen', lambda url, timeout: Response(url))
+    read = R.github_reader('someone/piv', 'c' * 40, None)
+    assert read('images2/depth1_1.mat') == b'frame bytes'
+    assert read('images2/depth1_1.mat') == b'frame bytes'   # from the download cache
+    assert asked == [f'https://raw.githubusercontent.com/someone/piv/{"c" * 40}/'
+                     'images2/depth1_1.mat']
+
+    def offline(url, timeout):
+        raise OSError('network unreachable')
+    monkeypatch.setattr(R.urllib.request, 'urlopen', offline)
+    with pytest.raises(R.RealSetError, match='cannot download .*give a local clone'):
+        read('images2/depth1_2.mat')
+
+
+def test_real_sequences_convert_what_is_stale_and_list_what_is_missing(tmp_path, monkeypatch):
+    calls = []
+
+    def convert(folder, output, sources):
+        calls.append(folder.name)
+        if folder.name.startswith('piv'):
+            raise R.RealSetError('cannot download (offline)')
+        target = output / folder.name
+        target.mkdir(parents=True)
+        for name in ('groundtruth.txt', 'frames.sha256'):
+            (target / name).write_bytes((folder / name).read_bytes())
+        return target
+    monkeypatch.setattr(R, 'convert', convert)
+    paths, problems = R.real_sequences(tmp_path)
+    visp_names = [f.name for f in COMMITTED if f.name.startswith('visp')]
+    assert [p.name for p in paths] == visp_names
+    assert len(problems) == len(COMMITTED) - len(visp_names)
+    assert all('offline' in p for p in problems)
+    calls.clear()
+    R.real_sequences(tmp_path)   # current conversions are kept
+    assert not [c for c in calls if c.startswith('visp')]
+    (tmp_path / visp_names[0] / 'groundtruth.txt').write_text('1,2,3,4\n')   # stale
+    R.real_sequences(tmp_path)
+    assert visp_names[0] in calls
