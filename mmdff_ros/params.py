@@ -104,6 +104,17 @@ def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     return flat
 
 
+class _RclLikeLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, which also reads ``1e-7`` as a float, as rcl's parser does."""
+
+
+# YAML 1.1 (PyYAML) wants a dot in the mantissa (1.0e-7); 1e-7 would load as a string here but
+# as a double in the node.
+_RclLikeLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float', re.compile(r'^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$'),
+    list('-+0123456789.'))
+
+
 def read_params_file(path: str | Path) -> dict[str, Any]:
     """
     Flat dotted parameters from a YAML file.
@@ -113,7 +124,7 @@ def read_params_file(path: str | Path) -> dict[str, Any]:
     """
     path = Path(path)
     try:
-        doc = yaml.safe_load(path.read_text())
+        doc = yaml.load(path.read_text(), Loader=_RclLikeLoader)
     except (OSError, yaml.YAMLError) as exc:
         raise ParamError(f'cannot read parameters file {path}: {exc}') from exc
     if doc is None:

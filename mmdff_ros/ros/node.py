@@ -77,10 +77,35 @@ def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, (array.array, tuple, list)) else value
 
 
+def _type_rcl_overrides(node: Node, defaults: dict[str, Any]) -> None:
+    """
+    Give the overrides rcl's YAML parser typed loosely the type of their tracker.yaml default.
+
+    rcl leaves an empty list (``[]``, from --params-file or ``-p``) untyped, so it would arrive
+    unset, and reads ``35`` / ``[1, 2]`` as integers, which a float parameter refuses; the
+    library takes both (``params._coerce``). rclpy applies overrides from this dict when
+    declaring; every other mismatch is left to the declaration's and the params' checks.
+    """
+    overrides = getattr(node, '_parameter_overrides', {})
+    for name, default in defaults.items():
+        given = overrides.get(name)
+        if given is None:
+            continue
+        kind = Parameter.Type.from_parameter_value(default)
+        if given.type_ == Parameter.Type.NOT_SET and isinstance(default, list):
+            overrides[name] = Parameter(name, kind, [])
+        elif (kind, given.type_) in ((Parameter.Type.DOUBLE, Parameter.Type.INTEGER),
+                                     (Parameter.Type.DOUBLE_ARRAY, Parameter.Type.INTEGER_ARRAY)):
+            value = given.value
+            overrides[name] = Parameter(name, kind, float(value) if kind == Parameter.Type.DOUBLE
+                                        else [float(v) for v in value])
+
+
 def declare_all_parameters(node: Node) -> Params:
     """Declare every entry of tracker.yaml (defaults from the yaml only) and read them back."""
     defaults = load_params().flat()
     comments = parameter_descriptions()
+    _type_rcl_overrides(node, defaults)
     for name, value in defaults.items():
         when = applies(name)
         descriptor = ParameterDescriptor(
