@@ -76,21 +76,30 @@ def check_ranges(params: 'Params') -> None:
         raise ParamError('depth_scale.min_factor must not exceed depth_scale.max_factor')
 
 
-def default_config_path() -> Path:
-    """Locate tracker.yaml: source tree / editable install, then an installed share/ folder."""
+def config_path(name: str) -> Path:
+    """
+    Locate a file of config/ (tracker.yaml, fastdds_large_frames.xml).
+
+    Source tree / editable install, then a pip install's share/ folder, then colcon's.
+    """
     here = Path(__file__).resolve().parent
-    candidates = [here.parent / 'config' / 'tracker.yaml',
-                  Path(sys.prefix) / 'share' / PACKAGE / 'config' / 'tracker.yaml']
+    candidates = [here.parent / 'config' / name,
+                  Path(sys.prefix) / 'share' / PACKAGE / 'config' / name]
     try:  # colcon install: <prefix>/share/mmdff_ros/config
         from ament_index_python.packages import get_package_share_directory
-        candidates.append(Path(get_package_share_directory(PACKAGE)) / 'config' / 'tracker.yaml')
+        candidates.append(Path(get_package_share_directory(PACKAGE)) / 'config' / name)
     except Exception:  # ament index absent or package not registered: other candidates remain
         pass
     for path in candidates:
         if path.is_file():
             return path
-    raise FileNotFoundError('config/tracker.yaml not found; looked in: '
+    raise FileNotFoundError(f'config/{name} not found; looked in: '
                             + ', '.join(str(c) for c in candidates))
+
+
+def default_config_path() -> Path:
+    """Locate tracker.yaml (:func:`config_path`)."""
+    return config_path('tracker.yaml')
 
 
 def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:

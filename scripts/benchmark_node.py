@@ -62,6 +62,7 @@ from typing import Any, Optional, Sequence
 import numpy as np
 
 NAMESPACE = '/mmdff_bench'
+DEFAULT_MODULE = 'mmdff_ros.ros.node'
 NODE_NAME = 'tracker'  # the node's default name: its private topics are NAMESPACE/tracker/...
 INPUTS = ('color/camera_info', 'color/image_raw', 'depth/image_raw')  # sent in this order
 DEFAULT_ATTRIBUTE = 'camera_motion'
@@ -398,13 +399,22 @@ def _node_counters(diagnostics: dict[str, str]) -> dict[str, float]:
     return out
 
 
-def _stop(proc: subprocess.Popen, timeout: float = STOP_TIMEOUT_S) -> dict[str, Any]:
-    """SIGINT, then SIGTERM, then SIGKILL: how the process ended and how long it took."""
+def _stop(proc: subprocess.Popen, timeout: float = STOP_TIMEOUT_S,
+          group: bool = False) -> dict[str, Any]:
+    """
+    SIGINT, then SIGTERM, then SIGKILL: how the process ended and how long it took.
+
+    ``group``: to its whole process group (its own session), as Ctrl-C in a terminal does:
+    ``ros2 run`` leaves the signal to its child.
+    """
     t0 = time.monotonic()
     for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
         if proc.poll() is not None:
             break
-        proc.send_signal(sig)
+        if group:
+            os.killpg(proc.pid, sig)
+        else:
+            proc.send_signal(sig)
         try:
             proc.wait(wait)
             return {'signal': sig.name, 'returncode': proc.returncode,
@@ -443,6 +453,50 @@ def _image_box(box, width: int, height: int) -> list[int]:
     return [int(round(x)), int(round(y)), max(1, int(round(w))), max(1, int(round(h)))]
 
 
+def tracker_command(args, init_box: list[int]) -> list[str]:
+    """Return the tracker's command line for ``--start`` (in NAMESPACE, on the camera's topics)."""
+    box = json.dumps(init_box) if args.init == 'param' else None
+    if args.start == 'ros2-launch':  # the launch file's arguments; inputs under NAMESPACE
+        if args.num_threads is not None or args.param or args.node_module != DEFAULT_MODULE:
+            raise BenchmarkError('--start ros2-launch takes no --num-threads, --param or '
+                                 '--node-module (the launch file has no such arguments)')
+        cmd = ['ros2', 'launch', 'mmdff_ros', 'tracker.launch.py', f'namespace:={NAMESPACE}',
+               f'camera:={NAMESPACE}', 'color_topic:=color/image_raw',
+               'depth_topic:=depth/image_raw', 'camera_info_topic:=color/camera_info']
+        if args.params_file:
+            cmd.append(f'params_file:={args.params_file}')
+        return cmd + ([f'initial_bbox:={box}'] if box else [])
+    if args.start == 'ros2-run':
+        if args.node_module != DEFAULT_MODULE:
+            raise BenchmarkError('--start ros2-run runs the installed tracker, not --node-module')
+        cmd = ['ros2', 'run', 'mmdff_ros', 'tracker', '--ros-args']
+    else:
+        cmd = [sys.executable, '-m', args.node_module, '--ros-args']
+    cmd += ['-r', f'__ns:={NAMESPACE}']
+    if args.params_file:
+        cmd += ['--params-file', args.params_file]
+    if box:
+        cmd += ['-p', f'initial_bbox:={box}']
+    if args.num_threads is not None:
+        cmd += ['-p', f'num_threads:={args.num_threads}']
+    for item in args.param:
+        cmd += ['-p', item]
+    return cmd
+
+
+def node_pid(pid: int) -> int:
+    """Return the tracker's pid: ``pid``, or the leaf process ``ros2 run`` / ``launch`` started."""
+    while True:
+        try:
+            with open(f'/proc/{pid}/task/{pid}/children') as f:
+                children = [int(c) for c in f.read().split()]
+        except OSError:
+            return pid
+        if not children:
+            return pid
+        pid = children[0]
+
+
 def run(args) -> dict[str, Any]:
     """Run the three processes and return the report (see the module docstring)."""
     seq = _sequence(args)
@@ -466,16 +520,7 @@ def run(args) -> dict[str, Any]:
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # the listener too
 
-    node_cmd = [sys.executable, '-m', args.node_module, '--ros-args', '-r',
-                f'__ns:={NAMESPACE}']
-    if args.params_file:
-        node_cmd += ['--params-file', args.params_file]
-    if args.init == 'param':
-        node_cmd += ['-p', f'initial_bbox:={json.dumps(init_box)}']
-    if args.num_threads is not None:
-        node_cmd += ['-p', f'num_threads:={args.num_threads}']
-    for item in args.param:
-        node_cmd += ['-p', item]
+    node_cmd = tracker_command(args, init_box)
     sent_file = Path(tempfile.mkstemp(prefix='sent-', suffix='.json', dir=out_dir)[1])
     camera_cmd = [sys.executable, os.path.abspath(__file__), '--role', 'camera',
                   '--sequence', str(seq.path),
@@ -514,15 +559,16 @@ def run(args) -> dict[str, Any]:
                 ready = ready or lines.get(timeout=0.1) == 'ready'
             except queue.Empty:
                 pass
-        procs = {'tracker': tracker.pid, 'listener': os.getpid()}
+        tracker_pid = node_pid(tracker.pid)
+        procs = {'tracker': tracker_pid, 'listener': os.getpid()}
         start = {k: proc_sample(pid) for k, pid in procs.items()}
-        log(f'tracker pid {tracker.pid} ready (RSS {start["tracker"]["rss_mb"]:.0f} MB); '
+        log(f'tracker pid {tracker_pid} ready (RSS {start["tracker"]["rss_mb"]:.0f} MB); '
             'streaming')
         camera.stdin.write('go\n')
         camera.stdin.flush()
         stream_s = count / args.rate
         if args.py_spy:
-            spy = subprocess.Popen(_py_spy_command(args, tracker.pid, stream_s),
+            spy = subprocess.Popen(_py_spy_command(args, tracker_pid, stream_s),
                                    stdout=files['py-spy'], stderr=subprocess.STDOUT)
         rss = [(0.0, start['tracker']['rss_mb'])]
         rss_first = None
@@ -534,7 +580,7 @@ def run(args) -> dict[str, Any]:
             if time.monotonic() - t0 > stream_s + 60.0:
                 raise BenchmarkError('the camera did not finish its stream')
             time.sleep(0.5)
-            sample = proc_sample(tracker.pid)
+            sample = proc_sample(tracker_pid)
             rss.append((sample['wall'] - start['tracker']['wall'], sample['rss_mb']))
             if rss_first is None and listener.first_at is not None:
                 rss_first = sample['rss_mb']
@@ -542,7 +588,7 @@ def run(args) -> dict[str, Any]:
                 log(f'{time.monotonic() - t0:.0f} s: {len(listener.bboxes)} results, tracker '
                     f'RSS {sample["rss_mb"]:.0f} MB')
         # The camera has exited: it measured its own CPU over the stream.
-        end = {'tracker': proc_sample(tracker.pid), 'listener': proc_sample(os.getpid())}
+        end = {'tracker': proc_sample(tracker_pid), 'listener': proc_sample(os.getpid())}
         camera_sent = json.loads(sent_file.read_text())
         sent = [tuple(s) for s in camera_sent['sent']]
         # Drain: the newest frame is processed; wait for it and for a fresh /diagnostics.
@@ -560,7 +606,7 @@ def run(args) -> dict[str, Any]:
                 spy.wait(timeout=30.0)  # it writes its file when its --duration is over
             except subprocess.TimeoutExpired:
                 pass
-        report['tracker_stop'] = _stop(tracker)
+        report['tracker_stop'] = _stop(tracker, group=args.start == 'ros2-run')
     finally:
         for proc in (spy, camera, tracker):
             if proc is not None and proc.poll() is None:
@@ -680,8 +726,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help='with --init topic: seconds of stream before the box is sent')
     p.add_argument('--drain', type=float, default=5.0, metavar='S',
                    help='after the stream, wait up to S s for the last result')
-    p.add_argument('--node-module', default='mmdff_ros.ros.node',
+    p.add_argument('--node-module', default=DEFAULT_MODULE,
                    help='module run as the node (python -m; default the tracker)')
+    p.add_argument('--start', choices=('module', 'ros2-run', 'ros2-launch'), default='module',
+                   help='start the tracker by python -m --node-module (default), `ros2 run '
+                   'mmdff_ros tracker` or `ros2 launch mmdff_ros tracker.launch.py` (installed '
+                   'package and ros2 CLI: scripts/check_real_launch.sh)')
     p.add_argument('--output', default='out/benchmark_node', metavar='DIR',
                    help='logs of the node and the camera (default ./out/benchmark_node)')
     p.add_argument('--json', metavar='FILE', help='also write the report as JSON')

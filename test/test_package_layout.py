@@ -54,14 +54,17 @@ def test_executables_where_ros2_run_looks(colcon_install):
 
 
 def test_installed_package_finds_its_config(colcon_install):
-    """The installed library (not the source tree) loads the installed tracker.yaml."""
+    """The installed library (not the source tree) finds the installed config files."""
     script = ('source "$1/setup.bash" && cd / && python -c "import mmdff_ros.params as p; '
-              'print(p.__file__); print(p.default_config_path())"')
+              'print(p.__file__); print(p.default_config_path()); '
+              "print(p.config_path('fastdds_large_frames.xml'))\"")
     env = dict(os.environ, PATH=f'{Path(sys.executable).parent}{os.pathsep}{os.environ["PATH"]}')
     out = subprocess.run(['bash', '-c', script, '_', str(colcon_install)], env=env,
                          capture_output=True, text=True, check=True).stdout.split()
     assert out[0].startswith(str(colcon_install))
     assert out[1] == str(colcon_install / 'mmdff_ros/share/mmdff_ros/config/tracker.yaml')
+    assert out[2] == str(colcon_install / 'mmdff_ros/share/mmdff_ros/config/'
+                         'fastdds_large_frames.xml')  # replay's profile
 
 
 def test_installed_package_carries_the_distilled_trunks(colcon_install):

@@ -3,6 +3,7 @@
 
 """replay: a small bag played through real rclpy topics in one process (timing, remap, /clock)."""
 import os
+from pathlib import Path
 import random
 import subprocess
 import sys
@@ -19,7 +20,6 @@ from mmdff_ros.ros.replay import BagPlayer, message_class, parse_remaps, ReplayE
 from mmdff_ros.ros.seq2bag import write_bag
 import numpy as np
 import pytest
-import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
@@ -216,13 +216,57 @@ def test_loop_repeats_until_stopped(ros_context, ros_executor, bag):
     assert stamps[:2 * N] == 2 * stamps[:N]  # the second pass repeats the recorded stamps
 
 
-def test_qos_choices(ros_context, ros_executor, bag):
+def test_qos_choices(ros_context, ros_executor, bag, tmp_path):
+    """The recorded offer by default (seq2bag's: reliable, or sensor data), else the one named."""
     path, _ = bag
+    sensor_bag = tmp_path / 'sensor_bag'
+    write_bag(_frames(), sensor_bag, stamps='synthetic', qos='sensor_data')
     node = Node('replay', context=ros_context)
-    for mode, reliable in (('sensor', False), ('reliable', True), ('recorded', False)):
-        pubs = BagPlayer(node, path, qos=mode, clock=False).publishers
-        profile = pubs['/camera/color/image_raw'].qos_profile
-        assert (profile.reliability == rclpy.qos.ReliabilityPolicy.RELIABLE) == reliable, mode
+    for bag_path, kw, reliable in ((path, {}, True), (sensor_bag, {}, False),
+                                   (path, {'qos': 'sensor'}, False),
+                                   (sensor_bag, {'qos': 'reliable'}, True)):
+        pubs = BagPlayer(node, bag_path, clock=False, **kw).publishers
+        topic = next(t for t in pubs if t.endswith('color/image_raw'))
+        profile = pubs[topic].qos_profile
+        assert (profile.reliability == ReliabilityPolicy.RELIABLE) == reliable, (bag_path, kw)
+    assert replay.build_parser().parse_args(['b']).qos == 'recorded'
+
+
+def test_large_frames_profile_unless_the_user_set_one(tmp_path):
+    """
+    The replay participant gets the shipped profile; a profile the user named is kept.
+
+    Checked in a fresh process with the wheel's rclpy: the 32 MiB shared-memory segment of
+    config/fastdds_large_frames.xml is mapped (Fast DDS's default: 512 KiB).
+    """
+    env = {}
+    assert 'fastdds_large_frames.xml' in replay.use_large_frames_profile(env)
+    assert Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).is_file()
+    for name in replay.PROFILE_VARIABLES:
+        mine = {name: '/my/profile.xml'}
+        assert '/my/profile.xml (kept)' in replay.use_large_frames_profile(mine)
+        assert mine == {name: '/my/profile.xml'}
+    script = """
+import os, sys
+from mmdff_ros.ros.replay import use_large_frames_profile
+use_large_frames_profile()
+import rclpy
+rclpy.init()
+node = rclpy.create_node('segment_check')
+sizes = {}
+for line in open('/proc/self/maps'):
+    parts = line.split()
+    if len(parts) >= 6 and os.path.basename(parts[5]).startswith('fastrtps_') \
+            and 'port' not in parts[5]:
+        start, end = (int(x, 16) for x in parts[0].split('-'))
+        sizes[parts[5]] = sizes.get(parts[5], 0) + end - start
+print(max(sizes.values()))
+"""
+    env = {k: v for k, v in os.environ.items() if k not in replay.PROFILE_VARIABLES}
+    out = subprocess.run([sys.executable, '-c', script], env=env, capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert int(out.stdout.split()[-1]) >= 32 * 2**20
 
 
 def test_bad_input(ros_context, tmp_path, bag):
@@ -333,7 +377,7 @@ def test_replay_into_the_tracker_node_with_sim_time(ros_context, ros_executor, t
 
 def test_looping_bag_reinitialises_the_node(ros_context, ros_executor, tmp_path, tracker_node):
     """
-    Reset the node at each pass of --loop (default best-effort QoS on both sides).
+    Reset the node at each pass of --loop (the recorded reliable offer, the node follows it).
 
     Stamps jump back at each pass; the node starts again from its initial box instead of tracking
     across.

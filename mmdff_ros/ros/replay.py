@@ -15,24 +15,31 @@ The bag is a rosbag2 folder or a bare ``.mcap`` / ``.db3`` file. Topics whose me
 not installed here are skipped with one warning that names them, and the rest plays (as
 ``ros2 bag play`` does); naming such a topic in ``--topics`` is an error.
 
-QoS: sensor data (best effort) by default, which every subscriber can receive; ``--qos
-reliable``, or ``--qos recorded`` to re-offer the reliability, durability, history and depth
-recorded in the bag when all recorded offers of a topic agree (else a warning and the default,
-as ``ros2 bag play`` does). ``/tf_static`` is always re-offered reliable + transient-local with a
-depth of its message count, so a TF listener that starts later still gets every static
+QoS: by default the offer recorded in the bag (reliability, durability, history and depth) when
+all recorded offers of a topic agree, as ``ros2 bag play`` does; sensor data (best effort) when
+they disagree (with a warning) or the bag has none. ``--qos sensor`` or ``--qos reliable`` set
+one profile for every topic. ``/tf_static`` is always re-offered reliable + transient-local with
+a depth of its message count, so a TF listener that starts later still gets every static
 transform (what tf2's static broadcaster offers).
+
+Fast DDS: unless the environment names a profile (FASTRTPS_DEFAULT_PROFILES_FILE or
+FASTDDS_DEFAULT_PROFILES_FILE), replay's own participant uses the shipped
+``config/fastdds_large_frames.xml``: with the default 512 KiB shared-memory segment the writer
+reuses it before a reader in another process has taken a raw frame, and most frames are lost.
 """
 from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass, field
 import importlib
+import os
 from pathlib import Path
 import sys
 import threading
 import time
 from typing import Callable, Iterator, Mapping, Optional, Sequence
 
+from mmdff_ros.params import config_path
 from mmdff_ros.ros.topics import CLOCK_TOPIC, COLOR_TOPIC, TF_STATIC
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -44,8 +51,10 @@ from rosbags.interfaces import QosDurability, QosHistory, QosReliability
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 
-QOS_CHOICES = ('sensor', 'reliable', 'recorded')
+QOS_CHOICES = ('recorded', 'sensor', 'reliable')
 BAG_FILES = ('.mcap', '.db3')
+PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+LARGE_FRAMES_PROFILE = 'fastdds_large_frames.xml'
 
 
 class ReplayError(ValueError):
@@ -138,6 +147,24 @@ def bag_path(bag: str | Path) -> Path:
                       '.mcap / .db3 file)')
 
 
+def use_large_frames_profile(environ=os.environ) -> str:
+    """
+    Give this process's Fast DDS participant the shipped large-frames profile (before rclpy.init).
+
+    A profile the user set is kept. Returns what to log about the choice.
+    """
+    for name in PROFILE_VARIABLES:
+        if environ.get(name):
+            return f'Fast DDS profile from {name}={environ[name]} (kept)'
+    try:
+        profile = config_path(LARGE_FRAMES_PROFILE)
+    except FileNotFoundError as exc:
+        return f'Fast DDS default profile: raw frames may be lost ({exc})'
+    environ[PROFILE_VARIABLES[0]] = str(profile)
+    return (f'Fast DDS profile {profile} (set {PROFILE_VARIABLES[0]} to choose another): '
+            'raw frames fit its shared-memory segment')
+
+
 @dataclass
 class ReplayStats:
     """What a `BagPlayer.play` call did: messages per output topic, loops, worst lateness (s)."""
@@ -161,7 +188,7 @@ class BagPlayer:
 
     def __init__(self, node: Node, bag: str | Path, *, rate: float = 1.0, loop: bool = False,
                  start_offset: float = 0.0, remap: Optional[Mapping[str, str]] = None,
-                 topics: Optional[Sequence[str]] = None, qos: str = 'sensor',
+                 topics: Optional[Sequence[str]] = None, qos: str = 'recorded',
                  clock: bool = True, clock_rate: float = 100.0):
         if not rate > 0:
             raise ReplayError(f'--rate must be > 0, got {rate}')
@@ -324,10 +351,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--remap', action='append', default=[], metavar='OLD:=NEW',
                    help='publish topic OLD as NEW (repeatable)')
     p.add_argument('--topics', nargs='+', metavar='TOPIC', help='play only these topics')
-    p.add_argument('--qos', choices=QOS_CHOICES, default='sensor',
-                   help='publisher QoS: sensor data (best effort, default), reliable, or the '
-                        "bag's recorded offer (reliability, durability, depth); /tf_static is "
-                        'always reliable + transient-local')
+    p.add_argument('--qos', choices=QOS_CHOICES, default='recorded',
+                   help="publisher QoS: the bag's recorded offer (reliability, durability, "
+                        'depth; default, as ros2 bag play), sensor data (best effort) or '
+                        'reliable; /tf_static is always reliable + transient-local')
     p.add_argument('--no-clock', action='store_true', help='do not publish /clock')
     p.add_argument('--clock-rate', type=float, default=100.0, metavar='HZ',
                    help='/clock ticks between messages (default 100 Hz)')
@@ -341,8 +368,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = build_parser().parse_args(own)
     # Without rclpy's SIGINT handler Ctrl-C raises KeyboardInterrupt here (a clean stop)
     # instead of invalidating the context under a publish.
+    profile = use_large_frames_profile()
     rclpy.init(args=['replay'] + ros, signal_handler_options=SignalHandlerOptions.NO)
     node = Node('replay')
+    node.get_logger().info(profile)
     try:
         player = BagPlayer(node, args.bag, rate=args.rate, loop=args.loop,
                            start_offset=args.start_offset, remap=parse_remaps(args.remap),

@@ -52,11 +52,19 @@ STAMP_MODES = ('auto', 'sequence', 'synthetic')
 MAX_16UC1_M = 65.535  # largest distance a 16UC1 millimetre pixel can hold
 
 _ZERO = QosTime(0, 0)
-# What a sensor-data publisher offers (rclpy qos_profile_sensor_data), recorded per topic so
-# `ros2 bag play` re-offers it (docs/reference.md, 'rosbag2').
-SENSOR_DATA_QOS = Qos(QosHistory.KEEP_LAST, 5, QosReliability.BEST_EFFORT,
-                      QosDurability.VOLATILE, _ZERO, _ZERO, QosLiveliness.AUTOMATIC, _ZERO,
-                      False)
+
+
+def _offer(depth: int, reliability: QosReliability) -> Qos:
+    return Qos(QosHistory.KEEP_LAST, depth, reliability, QosDurability.VOLATILE, _ZERO, _ZERO,
+               QosLiveliness.AUTOMATIC, _ZERO, False)
+
+
+# The driver's offer, recorded per topic (offered_qos_profiles, as ros2 bag record writes it) so
+# that `replay` and `ros2 bag play` re-offer it (docs/reference.md, 'rosbag2'): reliable, as
+# realsense2_camera, openni2 and astra publish by default (rclpy's QoSProfile(depth=10)), or
+# sensor data (rclpy qos_profile_sensor_data).
+OFFERED_QOS = {'reliable': _offer(10, QosReliability.RELIABLE),
+               'sensor_data': _offer(5, QosReliability.BEST_EFFORT)}
 
 
 class Seq2BagError(ValueError):
@@ -124,7 +132,7 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
               namespace: str = '', frame_id: str = DEFAULT_FRAME_ID,
               depth_encoding: str = '16UC1', stamps: str = 'auto', rate: float = 30.0,
               start: float = 1.0, compressed: bool = False,
-              jpeg_quality: int = JPEG_QUALITY) -> BagSummary:
+              jpeg_quality: int = JPEG_QUALITY, qos: str = 'reliable') -> BagSummary:
     """
     Write ``frames`` (streamed: any iterable) as a rosbag2 folder at ``path`` (must not exist).
 
@@ -133,6 +141,7 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
     is > 0 (a zero stamp means "not set" in ROS; VOT-RGBD and generated sequences start at 0)
     and synthesises otherwise. Bag receive times equal the header stamps. ``compressed``: the
     images as image_transport's compressed / compressedDepth (see the module docstring).
+    ``qos``: the offer recorded for every topic (``OFFERED_QOS``).
     Raises Seq2BagError on bad options, an empty sequence or stamps going backwards (nothing is
     left at ``path``).
     """
@@ -148,6 +157,8 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
     path = Path(path)
     if path.exists():
         raise Seq2BagError(f'{path} exists; rosbag2 writes a new folder')
+    if qos not in OFFERED_QOS:
+        raise Seq2BagError(f'qos must be one of {", ".join(OFFERED_QOS)}, got {qos!r}')
     if not 1 <= jpeg_quality <= 100:
         raise Seq2BagError(f'JPEG quality must be 1..100, got {jpeg_quality}')
     topics = input_topics(namespace, compressed)
@@ -157,7 +168,7 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
     try:
         with Writer(path, version=9, storage_plugin=STORAGES[storage]) as writer:
             conns = {key: writer.add_connection(topics[key], msgtype, typestore=typestore,
-                                                offered_qos_profiles=[SENSOR_DATA_QOS])
+                                                offered_qos_profiles=[OFFERED_QOS[qos]])
                      for key, msgtype in (('info', INFO_TYPE), ('color', image_type),
                                           ('depth', image_type))}
             for i, frame in enumerate(frames):
@@ -210,6 +221,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--jpeg-quality', type=int, default=JPEG_QUALITY, metavar='Q',
                    help=f'JPEG quality 1..100 with --compressed (default {JPEG_QUALITY}, '
                         "compressed_image_transport's)")
+    p.add_argument('--qos', choices=tuple(OFFERED_QOS), default='reliable',
+                   help="the publishers' offer recorded in the bag, which replay and ros2 bag "
+                        "play re-offer: reliable (default, RGB-D drivers' default) or "
+                        'sensor_data (best effort)')
     p.add_argument('--rate', type=float, default=30.0, help='synthetic frame rate (Hz)')
     p.add_argument('--start-time', type=float, default=1.0, metavar='S',
                    help='first synthetic stamp (s)')
@@ -227,7 +242,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                             namespace=args.namespace, frame_id=args.frame_id,
                             depth_encoding=args.depth_encoding, stamps=args.stamps,
                             rate=args.rate, start=args.start_time,
-                            compressed=args.compressed, jpeg_quality=args.jpeg_quality)
+                            compressed=args.compressed, jpeg_quality=args.jpeg_quality,
+                            qos=args.qos)
     except (DatasetError, InputError, Seq2BagError) as exc:
         print(f'seq2bag: error: {exc}', file=sys.stderr)
         return 2
