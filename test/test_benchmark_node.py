@@ -118,3 +118,54 @@ def test_cpu_percent_and_thread_rows():
     rows = bench.thread_cpu(before, after)
     assert [(r['tid'], round(r['cpu_pct'])) for r in rows] == [(1, 50), (3, 15), (2, 5)]
     assert bench.cpu_percent(before, before) is None
+
+
+def test_tracker_command_for_each_way_of_starting_it():
+    """python -m, ros2 run and ros2 launch put the node in NAMESPACE on the camera's topics."""
+    def args(*argv):
+        return bench.build_parser().parse_args(list(argv))
+
+    box = [1, 2, 3, 4]
+    module = bench.tracker_command(args('--params-file', 'p.yaml', '--num-threads', '2'), box)
+    assert module[1:3] == ['-m', 'mmdff_ros.ros.node'] and module[3] == '--ros-args'
+    assert module[4:] == ['-r', f'__ns:={bench.NAMESPACE}', '--params-file', 'p.yaml',
+                          '-p', 'initial_bbox:=[1, 2, 3, 4]', '-p', 'num_threads:=2']
+    run = bench.tracker_command(args('--start', 'ros2-run'), box)
+    assert run[:5] == ['ros2', 'run', 'mmdff_ros', 'tracker', '--ros-args']
+    assert run[5:] == module[4:6] + ['-p', 'initial_bbox:=[1, 2, 3, 4]']
+    launch = bench.tracker_command(args('--start', 'ros2-launch', '--params-file', 'p.yaml'), box)
+    assert launch[:4] == ['ros2', 'launch', 'mmdff_ros', 'tracker.launch.py']
+    given = dict(a.split(':=', 1) for a in launch[4:])
+    assert given == {'namespace': bench.NAMESPACE, 'camera': bench.NAMESPACE,
+                     'color_topic': 'color/image_raw', 'depth_topic': 'depth/image_raw',
+                     'camera_info_topic': 'color/camera_info', 'params_file': 'p.yaml',
+                     'initial_bbox': '[1, 2, 3, 4]'}
+    # the camera publishes bench.INPUTS under NAMESPACE: the remapped names are those
+    assert {given[k] for k in ('color_topic', 'depth_topic', 'camera_info_topic')} == \
+        set(bench.INPUTS)
+    with pytest.raises(bench.BenchmarkError, match='no --num-threads'):
+        bench.tracker_command(args('--start', 'ros2-launch', '--num-threads', '1'), box)
+
+
+def test_node_pid_finds_the_process_under_a_wrapper():
+    """As under ros2 run: a Python process that waits for its child."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    wrapper = subprocess.Popen([sys.executable, '-c', 'import subprocess, sys; subprocess.run('
+                                '[sys.executable, "-c", "import time; time.sleep(30)"])'])
+    child = wrapper.pid
+    try:
+        deadline = time.monotonic() + 10
+        while child == wrapper.pid and time.monotonic() < deadline:
+            time.sleep(0.05)
+            child = bench.node_pid(wrapper.pid)
+        assert child != wrapper.pid
+        assert 'time.sleep(30)' in Path(f'/proc/{child}/cmdline').read_text()
+    finally:
+        if child != wrapper.pid:
+            os.kill(child, signal.SIGKILL)
+        wrapper.kill()
+        wrapper.wait()
