@@ -97,4 +97,29 @@ bench() {  # NAME benchmark_node options...
 bench ros2-run --start ros2-run \
   --params-file "$OUT/ws/install/share/mmdff_ros/config/tracker.yaml" "$@"
 bench ros2-launch --start ros2-launch "$@"
+
+# camera_tracker.launch.py for each camera, with stand-in driver packages that provide the real
+# drivers' launch file names, log the arguments they were given and play a seq2bag recording
+# (90 frames) on the driver's topic names: the include, its arguments, the tracker's remaps and
+# the profile in both processes.
+log "camera_tracker.launch.py with stand-in drivers"
+PREFIX="$OUT/fake_drivers"
+rm -rf "$PREFIX"
+"$VENV/bin/python" "$ROOT/scripts/check_real_launch_drivers.py" "$PREFIX"
+export AMENT_PREFIX_PATH="$PREFIX:$AMENT_PREFIX_PATH"
+for camera in realsense openni2 astra; do
+  log "camera_tracker.launch.py camera:=$camera (load $(cut -d' ' -f1 /proc/loadavg))"
+  "$VENV/bin/python" "$ROOT/scripts/check_real_launch_drivers.py" --listen "$OUT/$camera.status" &
+  listener=$!
+  ros2 launch mmdff_ros camera_tracker.launch.py camera:=$camera \
+    initial_bbox:="$(cat "$PREFIX/box")" > "$OUT/$camera.launch.log" 2>&1 &
+  launcher=$!
+  wait $listener || true
+  kill -INT $launcher
+  wait $launcher || true
+  read -r answered tracking < "$OUT/$camera.status" || answered=0
+  grep -h "stand-in\|Fast DDS profile" "$OUT/$camera.launch.log" | sed 's/^/  /' >&2
+  log "$camera: $answered of 90 frames answered, $tracking of them tracking"
+  [ "${answered:-0}" -gt 0 ] && [ "$answered" = "$tracking" ] || status=1
+done
 exit $status

@@ -2,10 +2,11 @@
 # SPDX-License-Identifier: MIT
 
 """
-launch/tracker.launch.py, checked without `launch` (not a wheel).
+launch/tracker.launch.py and camera_tracker.launch.py, checked without `launch` (not a wheel).
 
-It compiles, declares the documented arguments, and, run against stand-ins of the launch API,
-starts the installed `tracker` with the README's RealSense remaps.
+They compile, declare the documented arguments, and, run against stand-ins of the launch API,
+start the installed `tracker` with the README's remaps, camera_tracker after the driver's own
+launch file. scripts/check_real_launch.sh runs them with the real launch packages.
 """
 import ast
 from pathlib import Path
@@ -56,6 +57,16 @@ class _Config:
     def __init__(self, name):
         self.name = name
 
+    def perform(self, context):
+        return context.launch_configurations[self.name]
+
+
+class _Action:
+    """Any launch action: keeps its arguments."""
+
+    def __init__(self, *args, **kw):
+        self.args, self.kw = args, kw
+
 
 def _stub_modules():
     """Minimal stand-ins for the launch / launch_ros names the file imports."""
@@ -74,9 +85,26 @@ def _stub_modules():
         def __init__(self, **kw):
             self.kw = kw
 
+    class PackageNotFoundError(KeyError):
+        pass
+
+    def share(package):
+        if package not in SHARES:
+            raise PackageNotFoundError(package)
+        return SHARES[package]
+
     return {
         'launch': module('launch', LaunchDescription=lambda actions: list(actions)),
-        'launch.actions': module('launch.actions', DeclareLaunchArgument=Declare),
+        'launch.actions': module('launch.actions', DeclareLaunchArgument=Declare,
+                                 **{name: type(name, (_Action,), {}) for name in (
+                                     'GroupAction', 'IncludeLaunchDescription', 'LogInfo',
+                                     'OpaqueFunction', 'SetEnvironmentVariable')}),
+        'launch.launch_description_sources': module(
+            'launch.launch_description_sources', AnyLaunchDescriptionSource=lambda p: p),
+        'ament_index_python': module('ament_index_python'),
+        'ament_index_python.packages': module(
+            'ament_index_python.packages', get_package_share_directory=share,
+            PackageNotFoundError=PackageNotFoundError),
         'launch.substitutions': module('launch.substitutions', LaunchConfiguration=_Config,
                                        PathJoinSubstitution=lambda parts: ('join', parts)),
         'launch_ros': module('launch_ros'),
@@ -94,13 +122,20 @@ def _resolve(value, values):
     return value
 
 
-@pytest.fixture
-def description(monkeypatch):
+SHARES = {}  # installed packages of the ament_index stand-in: name -> share folder
+
+
+def _run_launch_file(monkeypatch, path):
     for name, mod in _stub_modules().items():
         monkeypatch.setitem(sys.modules, name, mod)
-    namespace = {'__name__': 'tracker_launch'}
-    exec(compile(LAUNCH.read_text(), str(LAUNCH), 'exec'), namespace)
+    namespace = {'__name__': path.stem.replace('.', '_'), '__file__': str(path)}
+    exec(compile(path.read_text(), str(path), 'exec'), namespace)
     return namespace['generate_launch_description']()
+
+
+@pytest.fixture
+def description(monkeypatch):
+    return _run_launch_file(monkeypatch, LAUNCH)
 
 
 def test_defaults_give_the_readme_realsense_remaps(description):
@@ -127,3 +162,93 @@ def test_installed_by_setup_py():
     setup = ast.parse((ROOT / 'setup.py').read_text())
     pairs = [ast.unparse(e) for e in ast.walk(setup) if isinstance(e, ast.Tuple)]
     assert any("'/launch'" in p and "glob('launch/*.launch.py')" in p for p in pairs), pairs
+
+
+# ---------------------------------------------------------------------- camera_tracker.launch.py
+CAMERA_LAUNCH = ROOT / 'launch' / 'camera_tracker.launch.py'
+# camera -> (driver package, its launch file, its arguments, the README's remap row)
+DRIVERS = {
+    'realsense': ('realsense2_camera', 'rs_launch.py', {'align_depth.enable': 'true'},
+                  '| realsense2_camera'),
+    'openni2': ('openni2_camera', 'camera_with_cloud.launch.py', {'namespace': 'camera'},
+                '| openni2_camera'),
+    'astra': ('astra_camera', 'astra.launch.xml',
+              {'camera_name': 'camera', 'depth_registration': 'true'}, '| ros2_astra_camera'),
+}
+
+
+def _bring_up(monkeypatch, camera, installed=True):
+    """Run camera_tracker.launch.py's launch-time function for ``camera:=camera``."""
+    shares = {'mmdff_ros': str(ROOT)}
+    if installed:
+        shares.update({pkg: f'/opt/ros/jazzy/share/{pkg}' for pkg, *_ in DRIVERS.values()})
+    monkeypatch.setattr(sys.modules[__name__], 'SHARES', shares)
+    actions = _run_launch_file(monkeypatch, CAMERA_LAUNCH)
+    declared = {a.name: a.default for a in actions if hasattr(a, 'default')}
+    (opaque,) = [a for a in actions if type(a).__name__ == 'OpaqueFunction']
+    values = dict(declared, camera=camera)
+    context = types.SimpleNamespace(launch_configurations=values)
+    return declared, opaque.kw['function'](context)
+
+
+def _of(actions, kind):
+    return [a for a in actions if type(a).__name__ == kind]
+
+
+def test_camera_tracker_declares_camera_and_the_tracker_arguments(monkeypatch):
+    declared, _ = _bring_up(monkeypatch, 'realsense')
+    assert declared['camera'] == 'realsense'
+    assert set(declared) == {'camera', 'initial_bbox', 'namespace', 'node_name', 'params_file'}
+    assert declared['params_file'] == ('join', [('share', 'mmdff_ros'), 'config',
+                                                'tracker.yaml'])
+    assert set(declared) - {'camera'} <= DOCUMENTED  # handed on to tracker.launch.py
+
+
+@pytest.mark.parametrize('camera', list(DRIVERS))
+def test_each_camera_gets_its_driver_launch_and_the_readme_remaps(monkeypatch, camera):
+    for var in ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE'):
+        monkeypatch.delenv(var, raising=False)
+    package, launch_file, arguments, row_start = DRIVERS[camera]
+    _, actions = _bring_up(monkeypatch, camera)
+    (profile,) = _of(actions, 'SetEnvironmentVariable')
+    assert profile.args == ('FASTRTPS_DEFAULT_PROFILES_FILE',
+                            str(ROOT / 'config' / 'fastdds_large_frames.xml'))
+    assert Path(profile.args[1]).is_file()
+    driver_group, tracker_group = _of(actions, 'GroupAction')
+    # the profile is set before either include starts a process
+    assert actions.index(profile) < actions.index(driver_group)
+    assert driver_group.kw == {'forwarding': False}  # the driver sees its own arguments only
+    (driver,) = driver_group.args[0]
+    assert driver.args == (f'/opt/ros/jazzy/share/{package}/launch/{launch_file}',)
+    assert dict(driver.kw['launch_arguments']) == arguments
+    assert tracker_group.kw == {}  # scoped, forwarding: initial_bbox, params_file, ... reach it
+    (tracker,) = tracker_group.args[0]
+    assert tracker.args == (str(LAUNCH),)
+    given = dict(tracker.kw['launch_arguments'])
+    remaps = {'color/image_raw': given['camera'] + '/' + given['color_topic'],
+              'depth/image_raw': given['camera'] + '/' + given['depth_topic'],
+              'color/camera_info': given['camera'] + '/' + given['camera_info_topic']}
+    readme = (ROOT / 'README.md').read_text()
+    row = next(line for line in readme.splitlines() if line.startswith(row_start))
+    assert remaps == dict(re.findall(r'-r ([^\s`]+):=([^\s`]+)', row))
+
+
+@pytest.mark.parametrize('var', ['FASTRTPS_DEFAULT_PROFILES_FILE',
+                                 'FASTDDS_DEFAULT_PROFILES_FILE'])
+def test_camera_tracker_keeps_the_users_profile(monkeypatch, var):
+    monkeypatch.setenv(var, '/home/me/my_profile.xml')
+    _, actions = _bring_up(monkeypatch, 'openni2')
+    assert not _of(actions, 'SetEnvironmentVariable')
+    (log,) = _of(actions, 'LogInfo')
+    assert f'{var}=/home/me/my_profile.xml' in log.kw['msg']
+
+
+def test_a_missing_driver_or_unknown_camera_says_what_to_do(monkeypatch):
+    with pytest.raises(RuntimeError, match='sudo apt install ros-jazzy-realsense2-camera'):
+        _bring_up(monkeypatch, 'realsense', installed=False)
+    with pytest.raises(RuntimeError, match='needs the openni2_camera package'):
+        _bring_up(monkeypatch, 'openni2', installed=False)
+    with pytest.raises(RuntimeError, match='ros2_astra_camera'):
+        _bring_up(monkeypatch, 'astra', installed=False)
+    with pytest.raises(RuntimeError, match=re.escape('not one of realsense | openni2 | astra')):
+        _bring_up(monkeypatch, 'kinect')
