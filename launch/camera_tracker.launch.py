@@ -78,15 +78,14 @@ def _bring_up(context):
     except PackageNotFoundError:
         raise RuntimeError(f'camera:={name} needs the {camera["package"]} package, which is not '
                            f'installed (or not sourced): {camera["install"]}') from None
-    actions = []
     given = [(var, os.environ[var]) for var in PROFILE_VARIABLES if os.environ.get(var)]
     if given:
-        actions.append(LogInfo(msg=f'keeping your Fast DDS profile {given[0][0]}='
-                                   f'{given[0][1]}'))
+        log = LogInfo(msg=f'keeping your Fast DDS profile {given[0][0]}={given[0][1]}')
+        profile = []
     else:
-        profile = os.path.join(os.path.dirname(HERE), 'config', 'fastdds_large_frames.xml')
-        actions += [SetEnvironmentVariable(PROFILE_VARIABLES[0], profile),
-                    LogInfo(msg=f'Fast DDS profile for the driver and the tracker: {profile}')]
+        path = os.path.join(os.path.dirname(HERE), 'config', 'fastdds_large_frames.xml')
+        log = LogInfo(msg=f'Fast DDS profile for the driver and the tracker: {path}')
+        profile = [SetEnvironmentVariable(PROFILE_VARIABLES[0], path)]
     driver = IncludeLaunchDescription(
         AnyLaunchDescriptionSource(os.path.join(share, 'launch', camera['launch'])),
         launch_arguments=camera['arguments'].items())
@@ -94,8 +93,10 @@ def _bring_up(context):
         AnyLaunchDescriptionSource(os.path.join(HERE, 'tracker.launch.py')),
         launch_arguments=camera['topics'].items())
     # Scoped: the driver sees only its own arguments (openni2's `namespace` is not the
-    # tracker's), and neither include's arguments leak into the other.
-    return actions + [GroupAction([driver], forwarding=False), GroupAction([tracker])]
+    # tracker's), and neither include's arguments leak into the other. Without forwarding the
+    # group also starts from the environment launch started with: the profile is set again.
+    return [log] + profile + [GroupAction(profile + [driver], forwarding=False),
+                              GroupAction([tracker])]
 
 
 def generate_launch_description():

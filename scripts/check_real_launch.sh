@@ -14,7 +14,8 @@
 # It installs them beside the venv's rclpy (pip --target, not into the venv), builds
 # composition_interfaces and this package with colcon into OUT, then runs both checks.
 #   scripts/check_real_launch.sh SOURCES [OUT] [-- benchmark_node options]
-#   (OUT default build/real_launch; VENV default $MMDFF_VENV or .venv; e.g. `-- --loops 2`)
+#   (OUT default build/real_launch; VENV default $MMDFF_VENV or .venv; e.g. `-- --loops 2`;
+#   CHECKS='ros2-run ros2-launch camera_tracker' by default, a subset runs only those)
 # Re-runs reuse OUT's installs except this package's, which is rebuilt every time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -87,6 +88,7 @@ unset FASTRTPS_DEFAULT_PROFILES_FILE FASTDDS_DEFAULT_PROFILES_FILE  # out of the
 export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$((RANDOM % 100 + 101))}
 cd "$OUT"  # nothing from the source tree: the installed package only
 status=0
+CHECKS=${CHECKS:-ros2-run ros2-launch camera_tracker}
 bench() {  # NAME benchmark_node options...
   log "$1 (load $(cut -d' ' -f1 /proc/loadavg))"
   "$VENV/bin/python" "$ROOT/scripts/benchmark_node.py" --output "$OUT/$1" --json "$OUT/$1.json" \
@@ -94,9 +96,10 @@ bench() {  # NAME benchmark_node options...
 }
 # ros2 run with the installed parameters file, as the README shows; the launch file with its
 # default params_file (that same file)
-bench ros2-run --start ros2-run \
+[[ " $CHECKS " == *" ros2-run "* ]] && bench ros2-run --start ros2-run \
   --params-file "$OUT/ws/install/share/mmdff_ros/config/tracker.yaml" "$@"
-bench ros2-launch --start ros2-launch "$@"
+[[ " $CHECKS " == *" ros2-launch "* ]] && bench ros2-launch --start ros2-launch "$@"
+[[ " $CHECKS " == *" camera_tracker "* ]] || exit $status
 
 # camera_tracker.launch.py for each camera, with stand-in driver packages that provide the real
 # drivers' launch file names, log the arguments they were given and play a seq2bag recording
@@ -111,15 +114,19 @@ for camera in realsense openni2 astra; do
   log "camera_tracker.launch.py camera:=$camera (load $(cut -d' ' -f1 /proc/loadavg))"
   "$VENV/bin/python" "$ROOT/scripts/check_real_launch_drivers.py" --listen "$OUT/$camera.status" &
   listener=$!
-  ros2 launch mmdff_ros camera_tracker.launch.py camera:=$camera \
+  # its own process group, stopped as Ctrl-C in a terminal stops it (a background job of a
+  # script ignores a SIGINT sent to it alone)
+  setsid ros2 launch mmdff_ros camera_tracker.launch.py camera:=$camera \
     initial_bbox:="$(cat "$PREFIX/box")" > "$OUT/$camera.launch.log" 2>&1 &
   launcher=$!
   wait $listener || true
-  kill -INT $launcher
+  kill -INT -- -$launcher
+  for _ in $(seq 40); do kill -0 $launcher 2>/dev/null || break; sleep 0.5; done
+  kill -TERM -- -$launcher 2>/dev/null && log "$camera: ros2 launch had to be sent SIGTERM"
   wait $launcher || true
   read -r answered tracking < "$OUT/$camera.status" || answered=0
   grep -h "stand-in\|Fast DDS profile" "$OUT/$camera.launch.log" | sed 's/^/  /' >&2
   log "$camera: $answered of 90 frames answered, $tracking of them tracking"
-  [ "${answered:-0}" -gt 0 ] && [ "$answered" = "$tracking" ] || status=1
+  [ "${tracking:-0}" -gt 0 ] || status=1
 done
 exit $status

@@ -215,10 +215,12 @@ def test_each_camera_gets_its_driver_launch_and_the_readme_remaps(monkeypatch, c
                             str(ROOT / 'config' / 'fastdds_large_frames.xml'))
     assert Path(profile.args[1]).is_file()
     driver_group, tracker_group = _of(actions, 'GroupAction')
-    # the profile is set before either include starts a process
-    assert actions.index(profile) < actions.index(driver_group)
+    # the profile is set before the tracker's include starts a process
+    assert actions.index(profile) < actions.index(tracker_group)
     assert driver_group.kw == {'forwarding': False}  # the driver sees its own arguments only
-    (driver,) = driver_group.args[0]
+    # ... and starts from launch's initial environment (the real GroupAction): set it again
+    again, driver = driver_group.args[0]
+    assert type(again).__name__ == 'SetEnvironmentVariable' and again.args == profile.args
     assert driver.args == (f'/opt/ros/jazzy/share/{package}/launch/{launch_file}',)
     assert dict(driver.kw['launch_arguments']) == arguments
     assert tracker_group.kw == {}  # scoped, forwarding: initial_bbox, params_file, ... reach it
@@ -239,6 +241,8 @@ def test_camera_tracker_keeps_the_users_profile(monkeypatch, var):
     monkeypatch.setenv(var, '/home/me/my_profile.xml')
     _, actions = _bring_up(monkeypatch, 'openni2')
     assert not _of(actions, 'SetEnvironmentVariable')
+    driver_group, _ = _of(actions, 'GroupAction')
+    assert [type(a).__name__ for a in driver_group.args[0]] == ['IncludeLaunchDescription']
     (log,) = _of(actions, 'LogInfo')
     assert f'{var}=/home/me/my_profile.xml' in log.kw['msg']
 
