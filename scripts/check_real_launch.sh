@@ -83,7 +83,9 @@ set +u; source "$OUT/ws/install/setup.bash"; set -u
 PY=$("$VENV/bin/python" -c 'import sys; print(f"python{sys.version_info[0]}.{sys.version_info[1]}")')
 export PYTHONPATH="$OUT/site:$OUT/interfaces/install/lib/$PY/site-packages:$PYTHONPATH"
 export PATH="$OUT/site/bin:$PATH"
-export AMENT_PREFIX_PATH="$AMENT_PREFIX_PATH:$OUT/interfaces/install"
+# pip --target puts the packages' share/ (ament index markers, launch's substitution grammar)
+# under site/
+export AMENT_PREFIX_PATH="$AMENT_PREFIX_PATH:$OUT/interfaces/install:$OUT/site"
 unset FASTRTPS_DEFAULT_PROFILES_FILE FASTDDS_DEFAULT_PROFILES_FILE  # out of the box
 export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$((RANDOM % 100 + 101))}
 cd "$OUT"  # nothing from the source tree: the installed package only
@@ -122,7 +124,10 @@ for camera in realsense openni2 astra; do
   wait $listener || true
   kill -INT -- -$launcher
   for _ in $(seq 40); do kill -0 $launcher 2>/dev/null || break; sleep 0.5; done
-  kill -TERM -- -$launcher 2>/dev/null && log "$camera: ros2 launch had to be sent SIGTERM"
+  if kill -0 $launcher 2>/dev/null; then
+    log "$camera: ros2 launch had to be sent SIGTERM"
+    kill -TERM -- -$launcher
+  fi
   wait $launcher || true
   read -r answered tracking < "$OUT/$camera.status" || answered=0
   grep -h "stand-in\|Fast DDS profile" "$OUT/$camera.launch.log" | sed 's/^/  /' >&2
