@@ -47,7 +47,7 @@ def _play_command(prefix: Path, topics: dict) -> list[str]:
 
 
 def _python_launch(package: str, arguments: list[str], play: list[str]) -> str:
-    return f'''from launch import LaunchDescription
+    return f"""from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, ExecuteProcess, LogInfo
 from launch.substitutions import LaunchConfiguration
 
@@ -59,7 +59,7 @@ def generate_launch_description():
         [DeclareLaunchArgument(name, default_value='unset') for name in names]
         + [LogInfo(msg=['stand-in {package}: arguments'] + given),
            ExecuteProcess(cmd={play!r}, output='screen')])
-'''
+"""
 
 
 def _xml_launch(package: str, arguments: list[str], play: list[str]) -> str:

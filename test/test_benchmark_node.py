@@ -121,7 +121,7 @@ def test_cpu_percent_and_thread_rows():
 
 
 def test_tracker_command_for_each_way_of_starting_it():
-    """python -m, ros2 run and ros2 launch put the node in NAMESPACE on the camera's topics."""
+    """Python -m, ros2 run and ros2 launch: the node in NAMESPACE on the camera topics."""
     def args(*argv):
         return bench.build_parser().parse_args(list(argv))
 
