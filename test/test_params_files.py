@@ -151,3 +151,17 @@ def test_the_node_started_with_a_shipped_file_subscribes_and_tracks(path, monkey
     ious = [iou(r.box, gt) if r.box else 0.0 for r, gt in zip(results, truth)]
     assert sum(i > 0.5 for i in ious) >= 0.8 * len(frames), ious
     assert tracker.returncode == 0, out
+
+
+def test_a_file_rcl_cannot_parse_is_refused_with_rcls_reason(tmp_path):
+    """rcl refuses a list of mixed types (the library would take it): no traceback."""
+    path = tmp_path / 'mixed.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    occlusion:\n      noise_model: [2, 0.5]\n')
+    for given, why in ((path, 'Sequence should be of same type'),
+                       (tmp_path / 'none.yaml', 'Error opening YAML file')):
+        proc = subprocess.run([sys.executable, '-m', 'mmdff_ros.ros.node', '--ros-args',
+                               '--params-file', str(given)],
+                              capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 1 and 'Traceback' not in proc.stderr, proc.stderr
+        assert 'tracker: cannot start: ' in proc.stderr and str(given) in proc.stderr
+        assert why in proc.stderr

@@ -53,12 +53,14 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image, RegionOfInterest
 from std_srvs.srv import Trigger
 
+RCLError = rclpy_implementation.RCLError
 SPIN_PERIOD = 0.1  # s: the longest main waits before it sees a Ctrl-C
 # image_transport parameter value -> (message type, suffix of the base topic name)
 COLOR_TRANSPORTS = {'raw': (Image, ''), 'compressed': (CompressedImage, COLOR_SUFFIX)}
@@ -355,7 +357,11 @@ class _StopSignals:
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as exc:  # e.g. a --params-file rcl cannot read: its message names the line
+        print(f'tracker: cannot start: {exc}', file=sys.stderr)
+        return 1
     stop = _StopSignals()
     node = None
     executor = SingleThreadedExecutor()
