@@ -256,3 +256,29 @@ def test_a_missing_driver_or_unknown_camera_says_what_to_do(monkeypatch):
         _bring_up(monkeypatch, 'astra', installed=False)
     with pytest.raises(RuntimeError, match=re.escape('not one of realsense | openni2 | astra')):
         _bring_up(monkeypatch, 'kinect')
+
+
+def test_check_real_launch_stand_in_drivers_are_valid_launch_files():
+    """scripts/check_real_launch_drivers.py: the stand-ins parse and play on the driver topics."""
+    import importlib.util
+    import xml.etree.ElementTree as ET
+    spec = importlib.util.spec_from_file_location(
+        'check_real_launch_drivers', ROOT / 'scripts' / 'check_real_launch_drivers.py')
+    drivers = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(drivers)
+    cameras = drivers.cameras()
+    assert set(cameras) == set(DRIVERS)
+    for name, camera in cameras.items():
+        play = drivers._play_command(Path('/p'), camera['topics'])
+        remaps = [play[i + 1] for i, a in enumerate(play) if a == '--remap']
+        assert [r.split(':=')[1] for r in remaps] == [
+            camera['topics']['camera'] + '/' + camera['topics'][k]
+            for k in ('color_topic', 'depth_topic', 'camera_info_topic')]
+        text = drivers._xml_launch if camera['launch'].endswith('.xml') \
+            else drivers._python_launch
+        source = text(camera['package'], list(camera['arguments']), play)
+        if camera['launch'].endswith('.xml'):
+            root = ET.fromstring(source)
+            assert [a.get('name') for a in root.iter('arg')] == list(camera['arguments'])
+        else:
+            compile(source, camera['launch'], 'exec')

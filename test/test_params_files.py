@@ -154,7 +154,7 @@ def test_the_node_started_with_a_shipped_file_subscribes_and_tracks(path, monkey
 
 
 def test_a_file_rcl_cannot_parse_is_refused_with_rcls_reason(tmp_path):
-    """rcl refuses a list of mixed types (the library would take it): no traceback."""
+    """A list of mixed types, which rcl refuses (the library would take it): no traceback."""
     path = tmp_path / 'mixed.yaml'
     path.write_text('/**:\n  ros__parameters:\n    occlusion:\n      noise_model: [2, 0.5]\n')
     for given, why in ((path, 'Sequence should be of same type'),
