@@ -4,15 +4,17 @@
 #
 # Check the tracker as a ROS user starts it, with the real launch tools: `ros2 run mmdff_ros
 # tracker --ros-args --params-file <installed tracker.yaml>` and `ros2 launch mmdff_ros
-# tracker.launch.py`, each fed by scripts/benchmark_node.py's camera process (CI tests the launch
-# file against stand-ins only: test/test_launch_file.py).
+# tracker.launch.py`, each fed by scripts/benchmark_node.py's camera process, and `ros2 launch
+# mmdff_ros camera_tracker.launch.py camera:=realsense|openni2|astra` with stand-in driver
+# packages (scripts/check_real_launch_drivers.py). CI tests the launch files against stand-ins
+# of the launch API only (test/test_launch_file.py).
 #
 # launch, launch_ros, ros2launch and ros2cli have no wheel, so this needs their sources (jazzy
 # branch) in SOURCES: launch/ (ros2/launch), launch_ros/ (ros2/launch_ros), ros2cli/
 # (ros2/ros2cli) and rcl_interfaces/ (ros2/rcl_interfaces, for composition_interfaces), e.g.
 #   git clone -b jazzy --depth 1 <ros2/launch on GitHub> SOURCES/launch   (and the other three)
 # It installs them beside the venv's rclpy (pip --target, not into the venv), builds
-# composition_interfaces and this package with colcon into OUT, then runs both checks.
+# composition_interfaces and this package with colcon into OUT, then runs the checks.
 #   scripts/check_real_launch.sh SOURCES [OUT] [-- benchmark_node options]
 #   (OUT default build/real_launch; VENV default $MMDFF_VENV or .venv; e.g. `-- --loops 2`;
 #   CHECKS='ros2-run ros2-launch camera_tracker' by default, a subset runs only those)
