@@ -216,6 +216,23 @@ def test_loop_repeats_until_stopped(ros_context, ros_executor, bag):
     assert stamps[:2 * N] == 2 * stamps[:N]  # the second pass repeats the recorded stamps
 
 
+def test_wait_for_acknowledgements_names_what_is_still_in_flight(ros_context, ros_executor,
+                                                                 bag):
+    """The CLI waits for reliable subscribers before exiting (it would drop the last frame)."""
+    path, _ = bag
+    player = BagPlayer(Node('replay', context=ros_context), path, topics=[
+        '/camera/color/image_raw'], qos='reliable', clock=False)
+    listener = Listener(ros_context, '/camera/color/image_raw', '/camera/color/camera_info',
+                        qos=RELIABLE)
+    _play(ros_executor, player, listener, '/camera/color/image_raw')
+    assert player.wait_for_acknowledgements(2.0) == []
+    pub = player.publishers['/camera/color/image_raw']
+    waited = []
+    pub.wait_for_all_acked = lambda timeout: waited.append(timeout) or False
+    assert player.wait_for_acknowledgements(0.5) == ['/camera/color/image_raw']
+    assert 0 < waited[0].nanoseconds <= 0.5e9
+
+
 def test_qos_choices(ros_context, ros_executor, bag, tmp_path):
     """The recorded offer by default (seq2bag's: reliable, or sensor data), else the one named."""
     path, _ = bag

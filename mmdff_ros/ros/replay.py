@@ -42,6 +42,7 @@ from typing import Callable, Iterator, Mapping, Optional, Sequence
 from mmdff_ros.params import config_path
 from mmdff_ros.ros.topics import CLOCK_TOPIC, COLOR_TOPIC, TF_STATIC
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile, \
@@ -55,6 +56,7 @@ QOS_CHOICES = ('recorded', 'sensor', 'reliable')
 BAG_FILES = ('.mcap', '.db3')
 PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 LARGE_FRAMES_PROFILE = 'fastdds_large_frames.xml'
+ACK_TIMEOUT_S = 2.0  # at the end, for reliable subscribers to take the last messages
 
 
 class ReplayError(ValueError):
@@ -266,6 +268,21 @@ class BagPlayer:
             spin() if spin else time.sleep(0.02)
         return False
 
+    def wait_for_acknowledgements(self, timeout: float) -> list[str]:
+        """
+        Wait up to ``timeout`` s until reliable subscribers have acknowledged every message.
+
+        Returns the output topics still unacknowledged. A process that exits right after its
+        last publish would take the messages still in flight with it.
+        """
+        deadline = time.monotonic() + timeout
+        pending = []
+        for out, pub in self._publishers.values():
+            left = max(0.0, deadline - time.monotonic())
+            if not pub.wait_for_all_acked(Duration(seconds=left)):
+                pending.append(out)
+        return pending
+
     def _publish_clock(self, t_ns: int) -> None:
         if self._clock_pub is not None and t_ns != self._last_clock_ns:
             self._last_clock_ns = t_ns
@@ -380,6 +397,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         if args.wait_subscribers > 0 and not player.wait_for_subscribers(args.wait_subscribers):
             node.get_logger().warn('not every topic has a subscriber yet; playing anyway')
         stats = player.play()
+        pending = player.wait_for_acknowledgements(ACK_TIMEOUT_S)
+        if pending:
+            node.get_logger().warn(f'not acknowledged within {ACK_TIMEOUT_S:g} s by every '
+                                   f'subscriber: the last messages of {", ".join(pending)}')
         node.get_logger().info(f'published {stats.total} messages in {stats.loops} pass(es): '
                                + ', '.join(f'{t} {n}' for t, n in stats.published.items()))
     except ReplayError as exc:
