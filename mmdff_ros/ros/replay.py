@@ -26,6 +26,8 @@ Fast DDS: unless the environment names a profile (FASTRTPS_DEFAULT_PROFILES_FILE
 FASTDDS_DEFAULT_PROFILES_FILE), replay's own participant uses the shipped
 ``config/fastdds_large_frames.xml``: with the default 512 KiB shared-memory segment the writer
 reuses it before a reader in another process has taken a raw frame, and most frames are lost.
+Before it exits, ``replay`` waits up to ACK_TIMEOUT_S for reliable subscribers to acknowledge
+the last messages.
 """
 from __future__ import annotations
 
