@@ -6,7 +6,8 @@ The ``tracker`` node: synchronized RGB-D in, MMDFF tracking results out.
 
 Topics (relative, remap per driver; see the README):
   in   color/image_raw (rgb8 | bgr8 | rgba8 | bgra8 | mono8), depth/image_raw (16UC1 mm or 32FC1 m,
-       registered to colour), color/camera_info (latest kept), ~/init_roi (RegionOfInterest);
+       registered to colour), color/camera_info (latest kept; pairs before the first valid
+       one wait camera_info_wait s for it), ~/init_roi (RegionOfInterest);
        with image_transport compressed / depth_image_transport compressedDepth, CompressedImage
        on <remapped base name>/compressed and /compressedDepth (image_transport's names);
        reliability per input from input_qos, by default following the publishers (ros.input_qos)
@@ -30,8 +31,11 @@ gives it to the tracker before the next frame.
 from __future__ import annotations
 
 import array
+from collections import deque
+from dataclasses import dataclass
 import signal
 import sys
+import threading
 import time
 from typing import Any, Callable, Optional
 
@@ -39,6 +43,7 @@ from mmdff_ros.controller import TrackingController
 from mmdff_ros.params import applies, check_ranges, load_params, ParamError, \
     parameter_descriptions, Params
 from mmdff_ros.ros.diagnostics import NodeStats, ProblemLog
+from mmdff_ros.ros.fastdds import apply_default_profile
 from mmdff_ros.ros.image_conversion import ImageConversionError
 from mmdff_ros.ros.input_qos import CHECK_PERIOD, InputSubscription, MODES
 from mmdff_ros.ros.inputs import CameraModel, input_events, Pair, pair_to_frame, stamp_ns, \
@@ -60,6 +65,7 @@ from sensor_msgs.msg import CameraInfo, CompressedImage, Image, RegionOfInterest
 from std_srvs.srv import Trigger
 
 SPIN_PERIOD = 0.1  # s: the longest main waits before it sees a Ctrl-C
+INFO_WAIT_CHECK = 0.05  # s between looks at the pairs waiting for the first camera_info
 # image_transport parameter value -> (message type, suffix of the base topic name)
 COLOR_TRANSPORTS = {'raw': (Image, ''), 'compressed': (CompressedImage, COLOR_SUFFIX)}
 DEPTH_TRANSPORTS = {'raw': (Image, ''), 'compressedDepth': (CompressedImage, DEPTH_SUFFIX)}
@@ -130,6 +136,15 @@ def _initial_box(p: Params) -> Optional[list]:
     return None if box[2] == 0 or box[3] == 0 else box
 
 
+@dataclass(frozen=True)
+class _InitialBox:
+    """initial_bbox and the colour frame it belongs to (``stamp`` None until it comes)."""
+
+    box: list
+    generation: int  # stamp jumps back so far: pairs of an earlier one are not its frame
+    stamp: Optional[int] = None  # ns: the first colour frame of that generation
+
+
 class TrackerNode(Node):
     """RGB-D single-object tracker node (see the module docstring for the interface)."""
 
@@ -163,10 +178,15 @@ class TrackerNode(Node):
         self.stats = NodeStats(['dropped_pairs', 'processed'] + [
             f'lost {label}' for _, label, _, _ in self._inputs])  # lost: reported by the DDS
         self._camera: Optional[CameraModel] = None  # latest valid camera_info
+        # pairs that came before the first valid camera_info (realsense2_camera publishes each
+        # frame's camera_info after its images), oldest first, and the timer that expires them
+        self._waiting_for_info: deque = deque()
+        self._info_timer = None
         self._color_stamps = StampCheck(self._labels[0], self.problems.report)
+        self._generation = 0
         initial = _initial_box(p)
-        if initial is not None:
-            self.controller.request_init(initial, 'initial_bbox')
+        self._initial_lock = threading.Lock()  # _initial: set by callbacks, taken by the worker
+        self._initial = None if initial is None else _InitialBox(initial, 0)
 
         self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair)
         self._create_interfaces(p)
@@ -182,7 +202,7 @@ class TrackerNode(Node):
             f'tracking on {self.device}, model {self.model}; input_qos {p.input_qos}, sync '
             f'queue {p.queue_size}, slop {p.slop} s; inputs '
             + ', '.join(sub.topic for sub in self._input_subscriptions[:2]) + '; '
-            + (f'initial box {list(initial)}' if initial is not None
+            + (f'initial box {list(initial)} for the first colour frame' if initial is not None
                else 'waiting for a box on ' + self.resolve_topic_name(ROI_TOPIC)))
 
     def _create_interfaces(self, p: Params) -> None:
@@ -217,7 +237,15 @@ class TrackerNode(Node):
         stamp = stamp_ns(msg.header.stamp)
         if self._color_stamps.jumped_back(stamp):
             self.sync.reset()
-            self.controller.request_reset(_initial_box(self.params), 'initial_bbox')
+            self._generation += 1
+            self.controller.request_reset()
+            box = _initial_box(self.params)
+            with self._initial_lock:  # the start-up box again, for the first frame of the loop
+                self._initial = None if box is None else _InitialBox(box, self._generation)
+        with self._initial_lock:
+            initial = self._initial
+            if initial is not None and initial.stamp is None:
+                self._initial = _InitialBox(initial.box, initial.generation, stamp)
         self.sync.add(0, stamp, msg)
 
     def _on_depth(self, msg) -> None:
@@ -231,18 +259,45 @@ class TrackerNode(Node):
         except ImageConversionError as exc:
             self.problems.report(INFO_TOPIC, exc.problem, str(exc),
                                  'message ignored (the last valid camera_info stays in use)')
+            return
+        while self._waiting_for_info:  # in order: the first one may carry the initial box
+            self._worker.offer(self._waiting_for_info.popleft())
+        self._expire_waiting()
 
     def _on_pair(self, color, depth) -> None:
         self.stats.rates['synced'].tick()
-        self._worker.offer(Pair(color, depth, time.perf_counter()))
+        pair = Pair(color, depth, time.perf_counter(), self._generation)
+        if self._camera is not None:
+            self._worker.offer(pair)
+            return
+        self._waiting_for_info.append(pair)
+        if self._info_timer is None:
+            self._info_timer = self.create_timer(
+                INFO_WAIT_CHECK, self._expire_waiting,
+                clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _expire_waiting(self) -> None:
+        """Drop the pairs that waited camera_info_wait s for a camera_info in vain."""
+        wait = self.params.camera_info_wait
+        while self._waiting_for_info and (time.perf_counter()
+                                          - self._waiting_for_info[0].synced_at >= wait):
+            self._waiting_for_info.popleft()
+            self.problems.report(INFO_TOPIC, 'missing', f'no valid camera_info within {wait:g} '
+                                 "s of the frame (is the driver's camera_info remapped to "
+                                 f'{self.resolve_topic_name(INFO_TOPIC)}?)', 'frame dropped')
+        if not self._waiting_for_info and self._info_timer is not None:
+            self.destroy_timer(self._info_timer)
+            self._info_timer = None
 
     def _on_init_roi(self, msg: RegionOfInterest) -> None:
         self.stats.rates['init_roi'].tick()
         box = [int(msg.x_offset), int(msg.y_offset), int(msg.width), int(msg.height)]
+        self._forget_initial_box()  # the user's newer box wins
         if self.controller.request_init(box, ROI_TOPIC):
             self.get_logger().info(f'{ROI_TOPIC}: box {box} applies to the next frame')
 
     def _on_reset(self, request, response):
+        self._forget_initial_box()
         self.controller.request_reset()
         self.get_logger().info(f'{RESET_SERVICE}: target forgotten; waiting for {ROI_TOPIC}')
         response.success = True
@@ -281,11 +336,39 @@ class TrackerNode(Node):
     def _on_worker_error(self, exc: Exception) -> None:  # the node survives what tracking raises
         self.problems.report('tracker', 'exception', describe_exception(exc), 'frame dropped')
 
+    def _forget_initial_box(self) -> None:
+        with self._initial_lock:
+            self._initial = None
+
+    def _give_initial_box(self, pair: Pair) -> None:
+        """
+        Hand initial_bbox to the controller with its frame, the first colour frame received.
+
+        When a later frame reaches the tracker first (the box's frame was dropped), the box is
+        not applied to it (the target may have moved; on camera_motion such a box once gave a
+        success of 0.12): the node says so and waits for ~/init_roi.
+        """
+        with self._initial_lock:
+            initial = self._initial
+            if initial is None or initial.generation != pair.generation:
+                return  # no box pending, or a pair from before the stamp jump
+            self._initial = None
+        stamp = stamp_ns(pair.color.header.stamp)
+        if stamp == initial.stamp:
+            self.controller.request_init(initial.box, 'initial_bbox')
+            return
+        self.problems.report(
+            'initial_bbox', 'frame_missed', f'the box is for the first colour frame received '
+            f'(stamp {initial.stamp / 1e9:.6f} s), which never reached the tracker (see the '
+            f'warnings before); the first frame that did is stamped {stamp / 1e9:.6f} s',
+            f'box not applied (the target may have moved); send one on {ROI_TOPIC}')
+
     def _process(self, pair: Pair) -> None:
         started = time.perf_counter()
         frame = pair_to_frame(pair, self._camera, self.problems.report, self._labels)
         if frame is None:
             return
+        self._give_initial_box(pair)
         decoded = time.perf_counter()
         want_debug = self.params.debug_image and self.outputs.debug_wanted()
         step = self.controller.step(frame, want_debug)
@@ -330,12 +413,14 @@ class _StopSignals:
 
 
 def main(args=None) -> int:
+    middleware = apply_default_profile()  # before rclpy creates the participant
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = _StopSignals()
     node = None
     executor = SingleThreadedExecutor()
     try:
         node = TrackerNode()
+        node.get_logger().info(middleware)
         executor.add_node(node)
         # Python runs the signal handler only between waits: SPIN_PERIOD bounds the reaction.
         while not stop.requested and rclpy.ok():
