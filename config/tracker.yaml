@@ -11,7 +11,8 @@
     input_qos: auto              # inputs' reliability: auto (once a topic has publishers: RELIABLE if every one offers it, else BEST_EFFORT; re-checked as they come and go, as ros2 bag record does) | reliable | best_effort (sensor data); an explicit qos_overrides.<topic>.subscription.reliability wins
     queue_size: 10               # ApproximateTime: queue length per input topic
     slop: 0.02                   # ApproximateTime: max colour/depth stamp difference (s)
-    initial_bbox: [0, 0, 0, 0]   # [x, y, w, h] colour px, top-left corner, for the first frame (and after a stamp jump); w or h = 0: wait for ~/init_roi (use it to give a box while running)
+    camera_info_wait: 0.5        # s: a pair that comes before the first valid camera_info waits this long for it (realsense2_camera publishes each frame's camera_info after its images), then is dropped
+    initial_bbox: [0, 0, 0, 0]   # [x, y, w, h] colour px, top-left corner, for the first colour frame received (and the first after a stamp jump); not applied to a later frame when that one never reaches the tracker (warned; send ~/init_roi); w or h = 0: wait for ~/init_roi (use it to give a box while running)
     debug_image: true            # allow ~/debug_image (computed only while someone subscribes)
     diagnostics_period: 1.0      # s between /diagnostics messages
     log_throttle: 5.0            # s between repeated log lines about the same bad input

@@ -308,6 +308,31 @@ def test_unknown_parameter_names_are_reported(harness):
 # ---------------------------------------------------------------------- outputs and control
 
 
+def test_initial_bbox_goes_with_the_first_frame_when_camera_info_follows_its_images(harness):
+    """
+    realsense2_camera publishes each frame's camera_info after its images.
+
+    The first pair, formed before any camera_info, waits for it instead of being dropped, and
+    the initial box applies to that first frame, not to a later one.
+    """
+    h = harness(initial_bbox=[10, 12, 20, 16], camera_info=False, camera_info_wait=WAIT)
+    stamps = []
+    for k in range(3):
+        stamp = h.next_stamp()
+        frame = synthetic_frame(seed=k)
+
+        def images():
+            h.driver.pub_depth.publish(depth_msg(frame, stamp))
+            h.driver.pub_color.publish(color_msg(frame, stamp))
+        h.handled('synced', images)  # the pair is formed: its camera_info comes only now
+        h.driver.publish_camera_info(stamp)
+        assert h.spin_until(lambda: h.driver.status_for(stamp), WAIT), f'frame {k}: no result'
+        stamps.append(stamp)
+    assert status_values(h.driver.status_for(stamps[0])[0])['state'] == TRACKING
+    assert polygon_box(h.bbox_for(stamps[0])) == (10, 12, 20, 16)
+    assert not h.logs  # nothing dropped, nothing missed
+
+
 def test_initial_bbox_outputs_carry_the_colour_header(harness):
     h = harness(initial_bbox=[10, 12, 20, 16])
     frame = synthetic_frame(depth_m=2.0)

@@ -124,14 +124,26 @@ def test_colour_depth_size_mismatch_is_dropped(harness):
 
 
 def test_missing_camera_info_drops_frames_until_one_arrives(harness):
-    h = harness(initial_bbox=BOX, camera_info=False)
+    """
+    A pair waits camera_info_wait s for the first camera_info, then is dropped (reported).
+
+    The initial box belongs to that first frame: it is not applied to the next one (reported);
+    a box on ~/init_roi starts tracking.
+    """
+    h = harness(initial_bbox=BOX, camera_info=False, camera_info_wait=0.2)
     stamp = _publish(h, info=False)
     assert h.spin_until(lambda: h.logs, WAIT)
-    assert h.logs[0].startswith('color/camera_info: no valid camera_info')
-    h.diagnostics(lambda v: int(v.get('error color/camera_info: missing', 0)) >= 1)
+    assert h.logs[0].startswith('color/camera_info: no valid camera_info within 0.2 s')
+    h.diagnostics(lambda v: int(v.get('error color/camera_info: missing', 0)) == 1)
     assert not h.driver.status_for(stamp)
-    good = h.send()  # publishes camera_info first; the initial box applies now
-    assert polygon_box(h.bbox_for(good)) == tuple(BOX)
+    later = h.send()  # publishes camera_info first
+    assert status_values(h.driver.status_for(later)[0])['state'] == IDLE
+    missed = [line for line in h.logs if line.startswith('initial_bbox: ')]
+    assert len(missed) == 1 and f'{stamp / 1e9:.6f}' in missed[0], h.logs
+    assert 'box not applied' in missed[0]
+    h.diagnostics(lambda v: int(v.get('error initial_bbox: frame_missed', 0)) == 1)
+    h.send_roi(BOX)
+    assert polygon_box(h.bbox_for(h.send())) == tuple(BOX)
 
 
 @pytest.mark.parametrize('kind', ['all_zero', 'invalid_k', 'size_mismatch'])

@@ -130,19 +130,16 @@ class Pair:
     color: Any
     depth: Any
     synced_at: float  # time.perf_counter() when the pair was formed
+    generation: int = 0  # the node's count of colour stamp jumps when the pair was formed
 
 
-def pair_to_frame(pair: Pair, camera: Optional[CameraModel], report: Report,
+def pair_to_frame(pair: Pair, camera: CameraModel, report: Report,
                   topics: tuple[str, str] = (COLOR_TOPIC, DEPTH_TOPIC)) -> Optional[Frame]:
     """
-    Decode and check a pair; None (reported) when it is unusable.
+    Decode and check a pair with the latest valid camera model; None (reported) if unusable.
 
     ``topics``: the colour and depth topics as problem reports name them.
     """
-    if camera is None:
-        report(INFO_TOPIC, 'missing', 'no valid camera_info received yet (is the driver'
-               f"'s camera_info remapped to {INFO_TOPIC}?)", 'frame dropped')
-        return None
     decoded = []
     for topic, decode, msg in ((topics[0], decode_color, pair.color),
                                (topics[1], decode_depth, pair.depth)):
