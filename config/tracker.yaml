@@ -12,7 +12,7 @@
     queue_size: 10               # ApproximateTime: queue length per input topic
     slop: 0.02                   # ApproximateTime: max colour/depth stamp difference (s)
     camera_info_wait: 0.5        # s: a pair that comes before the first valid camera_info waits this long for it (realsense2_camera publishes each frame's camera_info after its images), then is dropped
-    initial_bbox: [0, 0, 0, 0]   # [x, y, w, h] colour px, top-left corner, for the first colour frame received (and the first after a stamp jump); not applied to a later frame when that one never reaches the tracker (warned; send ~/init_roi); w or h = 0: wait for ~/init_roi (use it to give a box while running)
+    initial_bbox: [0, 0, 0, 0]   # [x, y, w, h] colour px, top-left corner, for the first synchronized frame (and the first after a stamp jump); not applied to a later frame when that one is dropped (warned; send ~/init_roi); w or h = 0: wait for ~/init_roi (use it to give a box while running)
     debug_image: true            # allow ~/debug_image (computed only while someone subscribes)
     diagnostics_period: 1.0      # s between /diagnostics messages
     log_throttle: 5.0            # s between repeated log lines about the same bad input

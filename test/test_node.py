@@ -317,7 +317,7 @@ def test_initial_bbox_goes_with_the_first_frame_when_camera_info_follows_its_ima
     """
     h = harness(initial_bbox=[10, 12, 20, 16], camera_info=False, camera_info_wait=WAIT)
     stamps = []
-    for k in range(3):
+    for k in range(4):
         stamp = h.next_stamp()
         frame = synthetic_frame(seed=k)
 
@@ -325,9 +325,12 @@ def test_initial_bbox_goes_with_the_first_frame_when_camera_info_follows_its_ima
             h.driver.pub_depth.publish(depth_msg(frame, stamp))
             h.driver.pub_color.publish(color_msg(frame, stamp))
         h.handled('synced', images)  # the pair is formed: its camera_info comes only now
+        stamps.append(stamp)
+        if k == 0:
+            continue  # frame 0's camera_info is late: two pairs wait for it, taken in order
         h.driver.publish_camera_info(stamp)
         assert h.spin_until(lambda: h.driver.status_for(stamp), WAIT), f'frame {k}: no result'
-        stamps.append(stamp)
+    assert all(h.driver.status_for(stamp) for stamp in stamps)
     assert status_values(h.driver.status_for(stamps[0])[0])['state'] == TRACKING
     assert polygon_box(h.bbox_for(stamps[0])) == (10, 12, 20, 16)
     assert not h.logs  # nothing dropped, nothing missed

@@ -138,11 +138,11 @@ def _initial_box(p: Params) -> Optional[list]:
 
 @dataclass(frozen=True)
 class _InitialBox:
-    """initial_bbox and the colour frame it belongs to (``stamp`` None until it comes)."""
+    """initial_bbox and the frame it belongs to (``stamp`` None until that pair forms)."""
 
     box: list
     generation: int  # stamp jumps back so far: pairs of an earlier one are not its frame
-    stamp: Optional[int] = None  # ns: the first colour frame of that generation
+    stamp: Optional[int] = None  # ns: colour stamp of the generation's first pair
 
 
 class TrackerNode(Node):
@@ -202,7 +202,8 @@ class TrackerNode(Node):
             f'tracking on {self.device}, model {self.model}; input_qos {p.input_qos}, sync '
             f'queue {p.queue_size}, slop {p.slop} s; inputs '
             + ', '.join(sub.topic for sub in self._input_subscriptions[:2]) + '; '
-            + (f'initial box {list(initial)} for the first colour frame' if initial is not None
+            + (f'initial box {list(initial)} for the first synchronized frame'
+               if initial is not None
                else 'waiting for a box on ' + self.resolve_topic_name(ROI_TOPIC)))
 
     def _create_interfaces(self, p: Params) -> None:
@@ -242,10 +243,6 @@ class TrackerNode(Node):
             box = _initial_box(self.params)
             with self._initial_lock:  # the start-up box again, for the first frame of the loop
                 self._initial = None if box is None else _InitialBox(box, self._generation)
-        with self._initial_lock:
-            initial = self._initial
-            if initial is not None and initial.stamp is None:
-                self._initial = _InitialBox(initial.box, initial.generation, stamp)
         self.sync.add(0, stamp, msg)
 
     def _on_depth(self, msg) -> None:
@@ -260,13 +257,19 @@ class TrackerNode(Node):
             self.problems.report(INFO_TOPIC, exc.problem, str(exc),
                                  'message ignored (the last valid camera_info stays in use)')
             return
-        while self._waiting_for_info:  # in order: the first one may carry the initial box
+        self._worker.catch_up(len(self._waiting_for_info))  # in order: the first one may be
+        while self._waiting_for_info:                       # the initial box's frame
             self._worker.offer(self._waiting_for_info.popleft())
         self._expire_waiting()
 
     def _on_pair(self, color, depth) -> None:
         self.stats.rates['synced'].tick()
         pair = Pair(color, depth, time.perf_counter(), self._generation)
+        with self._initial_lock:  # the first pair formed is the initial box's frame
+            initial = self._initial
+            if initial is not None and initial.stamp is None:
+                self._initial = _InitialBox(initial.box, initial.generation,
+                                            stamp_ns(color.header.stamp))
         if self._camera is not None:
             self._worker.offer(pair)
             return
@@ -342,9 +345,9 @@ class TrackerNode(Node):
 
     def _give_initial_box(self, pair: Pair) -> None:
         """
-        Hand initial_bbox to the controller with its frame, the first colour frame received.
+        Hand initial_bbox to the controller with its frame, the first synchronized pair.
 
-        When a later frame reaches the tracker first (the box's frame was dropped), the box is
+        When a later pair reaches the tracker first (the box's frame was dropped), the box is
         not applied to it (the target may have moved; on camera_motion such a box once gave a
         success of 0.12): the node says so and waits for ~/init_roi.
         """
@@ -358,7 +361,7 @@ class TrackerNode(Node):
             self.controller.request_init(initial.box, 'initial_bbox')
             return
         self.problems.report(
-            'initial_bbox', 'frame_missed', f'the box is for the first colour frame received '
+            'initial_bbox', 'frame_missed', f'the box is for the first synchronized frame '
             f'(stamp {initial.stamp / 1e9:.6f} s), which never reached the tracker (see the '
             f'warnings before); the first frame that did is stamped {stamp / 1e9:.6f} s',
             f'box not applied (the target may have moved); send one on {ROI_TOPIC}')

@@ -72,8 +72,9 @@ class NewestWorker:
         """
         Take the next ``items`` waiting items oldest first, then only the newest again.
 
-        Call it from ``process`` (the items that arrive while it runs are the ones caught up);
-        once nothing is waiting, the newest-item policy is back at once.
+        Call it from ``process`` (the items that arrive while it runs are the ones caught up),
+        or before offering items that must be taken in order; once nothing is waiting, the
+        newest-item policy is back at once.
         """
         with self._cond:
             self._in_order = max(0, int(items))
