@@ -21,6 +21,7 @@ NS = {'p': 'http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles'}
 def test_the_profile_is_applied_only_when_the_user_chose_none(tmp_path):
     path, why = fastdds.choose_profile({}, tmp_path)
     assert path == fastdds.profile_path() and path.is_file() and 'UDP' in why
+    assert 'rmem_max' not in why  # unknown: nothing to say
     assert fastdds.choose_profile({'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp'}, tmp_path)[0] == path
     for env in ({'RMW_IMPLEMENTATION': 'rmw_cyclonedds_cpp'},
                 {'FASTRTPS_DEFAULT_PROFILES_FILE': '/my/profile.xml'},
@@ -28,6 +29,9 @@ def test_the_profile_is_applied_only_when_the_user_chose_none(tmp_path):
                 {'RMW_FASTRTPS_USE_QOS_FROM_XML': '1'}):
         chosen, why = fastdds.choose_profile(env, tmp_path)
         assert chosen is None and next(iter(env)) in why, (env, why)
+    capped = fastdds.choose_profile({}, tmp_path, rmem_max=212992)[1]
+    assert 'net.core.rmem_max = 212992' in capped and 'sysctl' in capped
+    assert 'rmem_max' not in fastdds.choose_profile({}, tmp_path, rmem_max=8 * 2**20)[1]
     (tmp_path / 'DEFAULT_FASTRTPS_PROFILES.xml').write_text('<profiles/>')
     assert fastdds.choose_profile({}, tmp_path)[0] is None
     environ = {'FASTRTPS_DEFAULT_PROFILES_FILE': '/my/profile.xml'}
@@ -40,7 +44,8 @@ def test_the_profile_offers_udp_locators_only_with_a_large_receive_buffer():
     root = ET.parse(fastdds.profile_path()).getroot()
     transports = root.findall('p:transport_descriptors/p:transport_descriptor', NS)
     assert [t.findtext('p:type', namespaces=NS) for t in transports] == ['UDPv4']
-    assert int(transports[0].findtext('p:receiveBufferSize', namespaces=NS)) >= 4 * 2**20
+    assert int(transports[0].findtext('p:receiveBufferSize',
+                                      namespaces=NS)) == fastdds.RECEIVE_BUFFER
     participant = root.find('p:participant', NS)
     assert participant.get('is_default_profile') == 'true'
     rtps = participant.find('p:rtps', NS)

@@ -26,6 +26,8 @@ USER_ENV = (PROFILE_ENV, 'FASTDDS_DEFAULT_PROFILES_FILE', 'RMW_FASTRTPS_USE_QOS_
 DEFAULT_FILE = 'DEFAULT_FASTRTPS_PROFILES.xml'  # Fast DDS also loads this from the working dir
 FASTDDS_RMWS = ('', 'rmw_fastrtps_cpp', 'rmw_fastrtps_dynamic_cpp')  # '': Jazzy's default
 PROFILE_NAME = 'fastdds_tracker.xml'
+RECEIVE_BUFFER = 4 * 2**20  # bytes: the profile's receiveBufferSize
+RMEM_MAX = Path('/proc/sys/net/core/rmem_max')  # the kernel's cap on it (Linux)
 
 
 def profile_path() -> Path:
@@ -33,11 +35,14 @@ def profile_path() -> Path:
     return default_config_path().parent / PROFILE_NAME
 
 
-def choose_profile(environ: Mapping[str, str], cwd: Path) -> tuple[Optional[Path], str]:
+def choose_profile(environ: Mapping[str, str], cwd: Path, rmem_max: Optional[int] = None
+                   ) -> tuple[Optional[Path], str]:
     """
     Return (profile to apply or None, why) for a process started with ``environ`` in ``cwd``.
 
     None when the middleware is not Fast DDS or the user gave Fast DDS a profile.
+    ``rmem_max``: the kernel's net.core.rmem_max (None: unknown); below the profile's buffer
+    the reason says so.
     """
     rmw = environ.get('RMW_IMPLEMENTATION', '')
     if rmw not in FASTDDS_RMWS:
@@ -48,14 +53,26 @@ def choose_profile(environ: Mapping[str, str], cwd: Path) -> tuple[Optional[Path
     if (cwd / DEFAULT_FILE).is_file():
         return None, f"{cwd / DEFAULT_FILE} exists: the user's Fast DDS profile applies"
     path = profile_path()
-    return path, (f'Fast DDS profile {path}: inputs over UDP with a 4 MiB receive buffer (the '
-                  "default 512 KiB shared-memory segment of a camera's process is smaller than "
-                  'a frame); set FASTRTPS_DEFAULT_PROFILES_FILE to use your own')
+    why = (f'Fast DDS profile {path}: inputs over UDP with a 4 MiB receive buffer (the default '
+           "512 KiB shared-memory segment of a camera's process is smaller than a frame); set "
+           'FASTRTPS_DEFAULT_PROFILES_FILE to use your own')
+    if rmem_max is not None and rmem_max < RECEIVE_BUFFER:
+        why += (f'. The kernel caps the buffer at net.core.rmem_max = {rmem_max} bytes: a '
+                'best-effort camera will lose frames (measured: 288 of 600 pairs at 208 KiB); '
+                f'raise it with sysctl -w net.core.rmem_max={RECEIVE_BUFFER}')
+    return path, why
+
+
+def _rmem_max() -> Optional[int]:
+    try:
+        return int(RMEM_MAX.read_text())
+    except (OSError, ValueError):  # not Linux, or no /proc
+        return None
 
 
 def apply_default_profile(environ=os.environ) -> str:
     """Set ``PROFILE_ENV`` in ``environ`` when :func:`choose_profile` gives one; say why."""
-    path, why = choose_profile(environ, Path.cwd())
+    path, why = choose_profile(environ, Path.cwd(), _rmem_max())
     if path is not None:
         environ[PROFILE_ENV] = str(path)
     return why

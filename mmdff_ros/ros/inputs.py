@@ -82,7 +82,8 @@ def decode_depth(msg) -> np.ndarray:
 
 
 # Why raw frames get lost between processes, and the remedies (README, "Input reliability").
-LOST_HINT = ('for raw frames between processes under Fast DDS give the driver (and the tracker) '
+LOST_HINT = ('for raw frames between processes under Fast DDS raise net.core.rmem_max to 4194304 '
+             '(the tracker receives over UDP: config/fastdds_tracker.xml), or give the driver '
              'FASTRTPS_DEFAULT_PROFILES_FILE=<mmdff_ros share>/config/fastdds_large_frames.xml '
              '(the default 512 KiB shared-memory segment is smaller than one frame), or let the '
              'driver publish RELIABLE, or use compressed transport')
