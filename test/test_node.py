@@ -585,11 +585,17 @@ def test_slow_tracker_processes_the_newest_pair_and_counts_drops(harness):
 
 
 class SlowInitTracker(IdentityTracker):
-    """Stand-in whose ``initialize`` waits until the test sets ``release`` (C-COT's training)."""
+    """
+    Stand-in whose ``initialize`` waits until the test sets ``release`` (C-COT's training).
+
+    Its first ``track`` waits for ``release_track`` (set at once unless a test clears it).
+    """
 
     def __init__(self, params=None):
         super().__init__(params)
         self.busy, self.release = threading.Event(), threading.Event()
+        self.tracking, self.release_track = threading.Event(), threading.Event()
+        self.release_track.set()
 
     def initialize(self, frame, box):
         self.busy.set()
@@ -597,11 +603,23 @@ class SlowInitTracker(IdentityTracker):
             raise RuntimeError('SlowInitTracker was never released')
         return super().initialize(frame, box)
 
+    def track(self, frame):
+        self.tracking.set()
+        if not self.release_track.wait(WAIT):
+            raise RuntimeError('SlowInitTracker.track was never released')
+        return super().track(frame)
+
 
 def test_pairs_that_came_during_the_initialisation_are_caught_up_in_order(harness):
-    """catch_up_frames of them in order, then the newest: no jump right after the first box."""
+    """
+    catch_up_frames of them in order, then the newest: no jump right after the first box.
+
+    A camera_info arriving during the catch-up (one per frame, as drivers send them) does not
+    end it.
+    """
     h = harness(tracker_factory=SlowInitTracker, initial_bbox=[10, 10, 20, 20],
                 catch_up_frames=4)
+    h.tracker.release_track.clear()
     synced = h.node.stats.rates['synced']
     stamps = [h.next_stamp()]
     h.driver.publish_frame(synthetic_frame(), stamps[0])
@@ -612,6 +630,9 @@ def test_pairs_that_came_during_the_initialisation_are_caught_up_in_order(harnes
         h.driver.publish_frame(synthetic_frame(), stamps[-1])
         assert h.spin_until(lambda: synced.total > before, WAIT), 'pair not synchronized'
     h.tracker.release.set()
+    assert h.spin_until(h.tracker.tracking.is_set, WAIT)  # the first caught-up pair
+    h.send_camera_info()
+    h.tracker.release_track.set()
     assert h.spin_until(lambda: h.driver.status_for(stamps[-1]), WAIT)
     processed = [s for s in stamps if h.driver.status_for(s)]
     assert processed == stamps[:5] + [stamps[-1]]   # init, 4 in order, the newest

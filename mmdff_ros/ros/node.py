@@ -257,10 +257,12 @@ class TrackerNode(Node):
             self.problems.report(INFO_TOPIC, exc.problem, str(exc),
                                  'message ignored (the last valid camera_info stays in use)')
             return
+        if not self._waiting_for_info:
+            return  # (catch_up below would end the worker's catch-up after an initialisation)
         self._worker.catch_up(len(self._waiting_for_info))  # in order: the first one may be
         while self._waiting_for_info:                       # the initial box's frame
             self._worker.offer(self._waiting_for_info.popleft())
-        self._expire_waiting()
+        self._expire_waiting()  # stops its timer
 
     def _on_pair(self, color, depth) -> None:
         self.stats.rates['synced'].tick()
