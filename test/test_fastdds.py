@@ -1,7 +1,7 @@
 # Copyright 2026 mmdff_ros maintainers
 # SPDX-License-Identifier: MIT
 
-"""The tracker process's own Fast DDS profile (mmdff_ros.ros.fastdds, config/fastdds_tracker.xml)."""
+"""The tracker process's own Fast DDS profile (ros/fastdds.py, config/fastdds_tracker.xml)."""
 from pathlib import Path
 import random
 import subprocess
@@ -131,4 +131,3 @@ def test_a_process_with_the_profile_gets_camera_frames_from_a_default_profile_on
         listener.kill()
         rclpy.try_shutdown(context=context)
     assert out.split() == [str(k + 1) for k in range(n)]
-
