@@ -38,8 +38,8 @@ ground truth valid on a long run. Figures (JSON with --json):
   ./run.sh benchmark-node [--attribute camera_motion] [--rate 30] [--loops 1 | --duration 600] \
       [--num-threads 1] [--json out.json] [--py-spy profile.txt]
 Use ROS_DOMAIN_ID to keep other ROS processes out (discovery is limited to this machine). The
-three processes share this environment, FASTRTPS_DEFAULT_PROFILES_FILE included: with Fast DDS's
-default profile most raw frames are lost between processes (config/fastdds_large_frames.xml).
+three processes share this environment, FASTRTPS_DEFAULT_PROFILES_FILE included; where it is
+unset the tracker gives its own process config/fastdds_tracker.xml (UDP, mmdff_ros.ros.fastdds).
 """
 from __future__ import annotations
 
@@ -488,8 +488,8 @@ def run(args) -> dict[str, Any]:
     log(f'{seq.name}: {count} frames ({n} per pass) at {args.rate:g} Hz, init box {init_box} '
         f'by {"initial_bbox" if args.init == "param" else "~/init_roi"}; camera QoS '
         f'{args.camera_qos}; Fast DDS profile '
-        f'{os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") or "default"}; load '
-        f'{load_start[0]:.2f}')
+        f'{os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") or "default (tracker: its own)"}; '
+        f'load {load_start[0]:.2f}')
 
     listener = Listener()
     tracker = camera = None
