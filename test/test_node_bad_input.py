@@ -13,8 +13,8 @@ from mmdff_ros.ros.image_conversion import intrinsics_to_camera_info
 import numpy as np
 import pytest
 from sensor_msgs.msg import CameraInfo
-from test_node import color_msg, depth_msg, H, harness, IdentityTracker, INTRINSICS, make_header, \
-    polygon_box, status_values, synthetic_frame, W, WAIT  # noqa: I100
+from test_node import BlockingTracker, color_msg, depth_msg, H, harness, IdentityTracker, \
+    INTRINSICS, make_header, polygon_box, status_values, synthetic_frame, W, WAIT  # noqa: I100
 
 BOX = [10, 10, 20, 20]
 __all__ = ['harness']  # the fixture, re-used from test_node
@@ -205,6 +205,32 @@ def test_stamps_jumping_back_reset_the_tracker_and_the_sync(harness):
     assert polygon_box(h.bbox_for(stamp)) == tuple(BOX)
     h.diagnostics(lambda v: int(v.get('error color/image_raw: stamp_backwards', 0)) == 1)
     assert polygon_box(h.bbox_for(h.send())) == tuple(BOX)
+
+
+def test_the_first_pair_after_a_stamp_jump_gets_the_box_while_the_tracker_is_busy(harness):
+    """
+    The initial box's frame is taken before the pairs queued behind it, not dropped as older.
+
+    The tracker is busy when the stamps jump back (a bag loops); three pairs of the new loop
+    wait meanwhile: the first one gets the box, the others follow in order.
+    """
+    h = harness(tracker_factory=BlockingTracker, initial_bbox=BOX)
+    synced = h.node.stats.rates['synced']
+    h.send()  # initialise (initialize does not block)
+
+    def publish(stamp):
+        before = synced.total
+        h.driver.publish_frame(synthetic_frame(), stamp)
+        assert h.spin_until(lambda: synced.total > before, WAIT), 'pair not synchronized'
+    publish(h.next_stamp())  # tracked: the tracker blocks on it
+    assert h.spin_until(h.tracker.busy.is_set, WAIT)
+    loop = [h.stamp - 10_000_000_000 + k * 1000 for k in range(3)]
+    for stamp in loop:
+        publish(stamp)
+    h.tracker.release.set()
+    assert h.spin_until(lambda: all(h.driver.status_for(s) for s in loop), WAIT), h.logs
+    assert polygon_box(h.bbox_for(loop[0])) == tuple(BOX)
+    assert not [line for line in h.logs if line.startswith('initial_bbox: ')], h.logs
 
 
 def test_zero_stamp_and_frame_id_mismatch_are_warned_about(harness):

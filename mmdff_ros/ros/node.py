@@ -269,10 +269,13 @@ class TrackerNode(Node):
         pair = Pair(color, depth, time.perf_counter(), self._generation)
         with self._initial_lock:  # the first pair formed is the initial box's frame
             initial = self._initial
-            if initial is not None and initial.stamp is None:
+            first = initial is not None and initial.stamp is None
+            if first:
                 self._initial = _InitialBox(initial.box, initial.generation,
                                             stamp_ns(color.header.stamp))
         if self._camera is not None:
+            if first:  # taken before the pairs that come behind it (a busy or late worker)
+                self._worker.catch_up(1)
             self._worker.offer(pair)
             return
         self._waiting_for_info.append(pair)
