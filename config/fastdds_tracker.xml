@@ -15,9 +15,10 @@
   640x480 rgb8 + 16UC1, default profile in the camera, load 7-15): reliable camera, pair
   arrival p95 100-125 ms and 3-8 % of colour frames lost with the default profile, 9-15 ms and
   none lost with this one; best-effort camera 112 of 600 pairs, with this one 600 of 600.
-  The kernel caps the buffer at net.core.rmem_max (stock Linux: 208 KiB, with which the
-  reliable camera's pairs arrived p95 80-93 ms, none lost): raise it with
-  `sysctl -w net.core.rmem_max=4194304`.
+  The kernel caps the buffer at net.core.rmem_max (stock Linux: 208 KiB; emulated here: a bare
+  listener got the reliable camera's pairs p95 60-93 ms, none lost, and the best-effort
+  camera's 288 of 600; the tracker at load 15 lost 260 of 1200 depth frames of the reliable
+  camera, 8.6 results/s): raise it with `sysctl -w net.core.rmem_max=4194304`.
   The locator 0.0.0.0 stands for every interface, so cameras on other machines still reach the
   node; it also keeps the shared-memory transport that ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
   adds from announcing locators for the data.
