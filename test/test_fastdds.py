@@ -66,7 +66,7 @@ def test_main_says_which_profile_applies(monkeypatch, tmp_path, user_profile):
         monkeypatch.setenv('FASTRTPS_DEFAULT_PROFILES_FILE', str(mine))
     rc, out = _run_main('-r', '__node:=tracker_profile', until='tracking on')
     assert rc == 0, out
-    expected = ('FASTRTPS_DEFAULT_PROFILES_FILE is set' if user_profile
+    expected = (f'FASTRTPS_DEFAULT_PROFILES_FILE={mine} is set' if user_profile
                 else f'Fast DDS profile {fastdds.profile_path()}')
     assert expected in out, out
 

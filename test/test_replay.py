@@ -14,7 +14,7 @@ from types import SimpleNamespace
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PolygonStamped
 from mmdff_ros.frame import Frame, Intrinsics, TRACKING, TrackResult
-from mmdff_ros.ros import replay
+from mmdff_ros.ros import fastdds, replay
 from mmdff_ros.ros.node import TrackerNode
 from mmdff_ros.ros.replay import BagPlayer, message_class, parse_remaps, ReplayError
 from mmdff_ros.ros.seq2bag import write_bag
@@ -259,9 +259,10 @@ def test_large_frames_profile_unless_the_user_set_one(tmp_path):
     env = {}
     assert 'fastdds_large_frames.xml' in replay.use_large_frames_profile(env)
     assert Path(env['FASTRTPS_DEFAULT_PROFILES_FILE']).is_file()
-    for name in replay.PROFILE_VARIABLES:
+    for name in fastdds.USER_ENV:
         mine = {name: '/my/profile.xml'}
-        assert '/my/profile.xml (kept)' in replay.use_large_frames_profile(mine)
+        said = replay.use_large_frames_profile(mine)
+        assert f'{name}=/my/profile.xml' in said and said.endswith('(kept)')
         assert mine == {name: '/my/profile.xml'}
     script = """
 import os, sys
@@ -279,7 +280,7 @@ for line in open('/proc/self/maps'):
         sizes[parts[5]] = sizes.get(parts[5], 0) + end - start
 print(max(sizes.values()))
 """
-    env = {k: v for k, v in os.environ.items() if k not in replay.PROFILE_VARIABLES}
+    env = {k: v for k, v in os.environ.items() if k not in fastdds.USER_ENV}
     out = subprocess.run([sys.executable, '-c', script], env=env, capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 0, out.stderr

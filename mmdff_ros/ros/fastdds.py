@@ -18,7 +18,7 @@ import os
 from pathlib import Path
 from typing import Mapping, Optional
 
-from mmdff_ros.params import default_config_path
+from mmdff_ros.params import config_path
 
 PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'  # Fast DDS 2.x (Jazzy's rmw_fastrtps)
 # Any of these set means the user configured Fast DDS already (FASTDDS_*: Fast DDS 3).
@@ -32,7 +32,20 @@ RMEM_MAX = Path('/proc/sys/net/core/rmem_max')  # the kernel's cap on it (Linux)
 
 def profile_path() -> Path:
     """Locate ``config/fastdds_tracker.xml`` (beside tracker.yaml)."""
-    return default_config_path().parent / PROFILE_NAME
+    return config_path(PROFILE_NAME)
+
+
+def user_settings(environ: Mapping[str, str], cwd: Path) -> Optional[str]:
+    """Return why the user's middleware settings apply (another RMW, a profile), else None."""
+    rmw = environ.get('RMW_IMPLEMENTATION', '')
+    if rmw not in FASTDDS_RMWS:
+        return f'RMW_IMPLEMENTATION={rmw}: not Fast DDS'
+    for name in USER_ENV:
+        if environ.get(name):
+            return f"{name}={environ[name]} is set: the user's Fast DDS settings apply"
+    if (cwd / DEFAULT_FILE).is_file():
+        return f"{cwd / DEFAULT_FILE} exists: the user's Fast DDS profile applies"
+    return None
 
 
 def choose_profile(environ: Mapping[str, str], cwd: Path, rmem_max: Optional[int] = None
@@ -44,14 +57,9 @@ def choose_profile(environ: Mapping[str, str], cwd: Path, rmem_max: Optional[int
     ``rmem_max``: the kernel's net.core.rmem_max (None: unknown); below the profile's buffer
     the reason says so.
     """
-    rmw = environ.get('RMW_IMPLEMENTATION', '')
-    if rmw not in FASTDDS_RMWS:
-        return None, f'RMW_IMPLEMENTATION={rmw}: not Fast DDS'
-    for name in USER_ENV:
-        if environ.get(name):
-            return None, f"{name} is set: the user's Fast DDS settings apply"
-    if (cwd / DEFAULT_FILE).is_file():
-        return None, f"{cwd / DEFAULT_FILE} exists: the user's Fast DDS profile applies"
+    theirs = user_settings(environ, cwd)
+    if theirs is not None:
+        return None, theirs
     path = profile_path()
     why = (f'Fast DDS profile {path}: inputs over UDP with a 4 MiB receive buffer (the default '
            "512 KiB shared-memory segment of a camera's process is smaller than a frame); set "

@@ -42,6 +42,7 @@ import time
 from typing import Callable, Iterator, Mapping, Optional, Sequence
 
 from mmdff_ros.params import config_path
+from mmdff_ros.ros import fastdds
 from mmdff_ros.ros.topics import CLOCK_TOPIC, COLOR_TOPIC, TF_STATIC
 import rclpy
 from rclpy.duration import Duration
@@ -56,7 +57,6 @@ from rosgraph_msgs.msg import Clock
 
 QOS_CHOICES = ('recorded', 'sensor', 'reliable')
 BAG_FILES = ('.mcap', '.db3')
-PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 LARGE_FRAMES_PROFILE = 'fastdds_large_frames.xml'
 ACK_TIMEOUT_S = 2.0  # at the end, for reliable subscribers to take the last messages
 
@@ -155,17 +155,17 @@ def use_large_frames_profile(environ=os.environ) -> str:
     """
     Give this process's Fast DDS participant the shipped large-frames profile (before rclpy.init).
 
-    A profile the user set is kept. Returns what to log about the choice.
+    The user's settings are kept (:func:`fastdds.user_settings`). Returns what to log.
     """
-    for name in PROFILE_VARIABLES:
-        if environ.get(name):
-            return f'Fast DDS profile from {name}={environ[name]} (kept)'
+    theirs = fastdds.user_settings(environ, Path.cwd())
+    if theirs is not None:
+        return f'{theirs} (kept)'
     try:
         profile = config_path(LARGE_FRAMES_PROFILE)
     except FileNotFoundError as exc:
         return f'Fast DDS default profile: raw frames may be lost ({exc})'
-    environ[PROFILE_VARIABLES[0]] = str(profile)
-    return (f'Fast DDS profile {profile} (set {PROFILE_VARIABLES[0]} to choose another): '
+    environ[fastdds.PROFILE_ENV] = str(profile)
+    return (f'Fast DDS profile {profile} (set {fastdds.PROFILE_ENV} to choose another): '
             'raw frames fit its shared-memory segment')
 
 
