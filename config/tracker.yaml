@@ -17,6 +17,10 @@
     log_throttle: 5.0            # s between repeated log lines about the same bad input
     catch_up_frames: 10          # after a (re-)initialisation (several camera frames long) the tracker takes up to this many of the pairs that came meanwhile in order, oldest first, before the newest again: a fast target is not lost over the jump (generated fast_motion: 10 frames skipped after the first loses it, 6 in order then 10 skipped holds it). 0 = the newest pair only
     worker_niceness: 5           # added to the tracking thread's nice value (its torch threads inherit it): on a busy CPU the driver and the middleware preempt tracking (0 = same priority)
+    tf:                          # the target as a TF frame (mmdff_ros.ros.tf_broadcast)
+      enabled: true              # broadcast parent_frame -> child_frame at the 3-D target point (~/target's) on every processed frame while the target is present; nothing while absent (no stale transform). Needs tf2_ros or tf2_msgs (else a one-time notice)
+      child_frame: tracked_target  # the target's frame (rotation identity: no orientation is estimated)
+      parent_frame: ''           # '' = the colour image's frame_id (the colour optical frame, in which the point is); a name here only renames that frame (a driver with an empty frame_id)
 
     # ---------------------------------------------------------------- tracker (ROS-free)
     device: auto                 # auto (cuda if available, else cpu) | cpu | cuda | cuda:N

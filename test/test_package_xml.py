@@ -17,7 +17,7 @@ ROSDEP_KEYS = {'numpy': 'python3-numpy', 'cv2': 'python3-opencv', 'torch': 'pyth
 # imported for features.engine onnxruntime (torch's exporter needs it), which reports a clear
 # error when it is missing.
 NO_ROSDEP_KEY = {'onnx'}
-ROS_PACKAGES = ('rclpy', 'ament_index_python', 'launch', 'launch_ros')
+ROS_PACKAGES = ('rclpy', 'ament_index_python', 'launch', 'launch_ros', 'tf2_ros')
 
 
 def _imports():

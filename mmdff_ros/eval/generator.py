@@ -93,6 +93,9 @@ class GeneratedSequence:
     attributes: tuple[str, ...]
     visible_fraction: list[float] = field(default_factory=list)  # per frame, of the silhouette
     masks: Optional[list[np.ndarray]] = None  # visible target pixels (H x W bool), on request
+    # per frame, the 3-D centroid (x, y, z m, colour optical frame) of the target's visible
+    # surface: what a depth camera sees of it (None while ``boxes`` is None)
+    points: list[Optional[tuple[float, float, float]]] = field(default_factory=list)
 
 
 @dataclass
@@ -841,7 +844,7 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
     else:
         scene_at = _scenario(attribute, rng, int(times[-1]) + 1, K.fx)
     fps = SCENE_FPS.get(attribute, FPS)
-    frames, boxes, fractions, masks = [], [], [], []
+    frames, boxes, fractions, masks, points = [], [], [], [], []
     for i in times:
         noise = np.random.default_rng([seed, ATTRIBUTES.index(attribute), int(i)])
         scene = scene_at(int(i))
@@ -863,11 +866,19 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
                             i / fps))
         boxes.append(box)
         fractions.append(fraction)
+        points.append(None if box is None else _surface_centroid(depth, target, K))
         if return_masks:
             masks.append(target)
     name = attribute if seed == 0 else f'{attribute}_seed{seed}'
     return GeneratedSequence(name, frames, boxes, (attribute,), fractions,
-                             masks if return_masks else None)
+                             masks if return_masks else None, points)
+
+
+def _surface_centroid(depth: np.ndarray, target: np.ndarray,
+                      K: Intrinsics) -> tuple[float, float, float]:
+    """Mean 3-D point (camera frame) of the exact depth over the target's visible pixels."""
+    v, u = np.nonzero(target)
+    return tuple(float(np.mean(c)) for c in K.back_project(u, v, depth[v, u]))
 
 
 def write_vot_rgbd(seq: GeneratedSequence, folder: str | Path) -> Path:

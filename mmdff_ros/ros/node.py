@@ -12,7 +12,8 @@ Topics (relative, remap per driver; see the README):
        reliability per input from input_qos, by default following the publishers (ros.input_qos)
   out  ~/detections (vision_msgs/Detection2DArray, when vision_msgs is installed), ~/bbox
        (PolygonStamped, pixels), ~/target (PointStamped), ~/status (DiagnosticArray per frame),
-       ~/debug_image (bgr8, only while subscribed), /diagnostics (every diagnostics_period s)
+       ~/debug_image (bgr8, only while subscribed), /diagnostics (every diagnostics_period s),
+       /tf (the target frame, tf.*; ros.tf_broadcast)
   srv  ~/reset (std_srvs/Trigger)
 
 Callbacks keep each message with its stamp (checking only the stamp) and feed the synchronizer; a
@@ -44,6 +45,7 @@ from mmdff_ros.ros.input_qos import CHECK_PERIOD, InputSubscription, MODES
 from mmdff_ros.ros.inputs import CameraModel, input_events, Pair, pair_to_frame, stamp_ns, \
     StampCheck
 from mmdff_ros.ros.outputs import OUTPUT_QOS, Outputs
+from mmdff_ros.ros.tf_broadcast import TargetFrame
 from mmdff_ros.ros.topics import COLOR_SUFFIX, COLOR_TOPIC, DEPTH_SUFFIX, DEPTH_TOPIC, \
     INFO_TOPIC, RESET_SERVICE, ROI_TOPIC
 from mmdff_ros.ros.worker import describe_exception, NewestWorker
@@ -199,6 +201,7 @@ class TrackerNode(Node):
         self.create_subscription(RegionOfInterest, ROI_TOPIC, self._on_init_roi, OUTPUT_QOS)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
         self.outputs = Outputs(self, self.device)
+        self.target_frame = TargetFrame(self, self.get_logger().info)
         self._diagnostics_timer = self.create_timer(p.diagnostics_period,
                                                     self._publish_diagnostics)
 
@@ -296,6 +299,7 @@ class TrackerNode(Node):
                 'queue_wait': (started - pair.synced_at) * 1e3,
                 'decode': (decoded - started) * 1e3, 'tracker': step.tracker_ms})
             self.stats.frame_done(latency_ms, step.tracker_ms)
+            self.target_frame.send(self.params, pair.color.header, step.target)
 
     # ------------------------------------------------------------------ outputs
     def _publish_diagnostics(self) -> None:
