@@ -22,6 +22,11 @@
       child_frame: tracked_target  # the target's frame (rotation identity: no orientation is estimated)
       parent_frame: ''           # '' = the colour image's frame_id (the colour optical frame, in which the point is); a name here only renames that frame (a driver with an empty frame_id)
 
+    click:                       # click to track: a point (~/init_point PointStamped, or a geometry_msgs/Point on point_topic) starts tracking on the depth segment under it (mmdff_ros.click)
+      point_topic: color/image_raw_mouse_left  # geometry_msgs/Point in colour pixels, as rqt_image_view publishes on "<image topic>_mouse_left": remap it (or set the absolute name) to the image you click in; '' = none
+      min_size: 16               # px: the seed square around the point; a smaller segment is grown to this side
+      max_size: 400              # px: a segment with a longer side is refused (the point is on a wall or the floor)
+
     # ---------------------------------------------------------------- tracker (ROS-free)
     device: auto                 # auto (cuda if available, else cpu) | cpu | cuda | cuda:N
     num_threads: 1               # torch / ONNX Runtime intra-op threads on CPU; 0 = all cores. 1 leaves a core to the camera driver and the middleware: measured with scripts/benchmark_node.py on 2 cores: 29.7 results/s with 1 thread, 13.6 with 2 (their pools collapse when the cores are shared)

@@ -127,10 +127,12 @@ class TrackingController:
         (Re-)initialise on ``box`` (x, y, w, h) at the next frame; False if rejected now.
 
         The box is checked at once when the image size is known, else on the next frame.
+        ``box`` may be a function ``frame -> (box, how)`` that finds it in the next frame
+        (click to track); its InputError refuses the request with the reason.
         """
         request = _Request(box, source)
         size = self._image_size
-        if size is not None and not self._check(request, size):
+        if size is not None and not callable(box) and not self._check(request, size):
             return False
         self._command(reset=False, request=request)
         return True
@@ -208,6 +210,13 @@ class TrackingController:
         return Step(frame, result, tracker_ms, initialized)
 
     def _initialize(self, frame: Frame, request: _Request) -> Optional[TrackResult]:
+        if callable(request.box):
+            try:
+                request.box, how = request.box(frame)
+            except InputError as exc:
+                self.report(request.source, 'refused', str(exc), 'request ignored')
+                return None
+            self.info(f'{request.source}: {how}')
         if not self._check(request, (frame.width, frame.height)):
             return None
         try:

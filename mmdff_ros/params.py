@@ -35,6 +35,7 @@ class ParamError(ValueError):
 RESTART = ('image_transport', 'depth_image_transport', 'input_qos', 'queue_size',
            'initial_bbox', 'catch_up_frames', 'worker_niceness', 'device', 'num_threads',
            'features.*',
+           'click.point_topic',
            'occlusion.score_window')
 NEXT_INIT = ('ccot.*',)
 # Numbers that may be negative; every other number must be >= 0 (finite).

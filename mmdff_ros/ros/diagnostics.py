@@ -110,7 +110,7 @@ class ProblemLog:
             return sum(self.counts.values())
 
 
-RATES = ('color', 'depth', 'camera_info', 'init_roi', 'synced', 'processed')
+RATES = ('color', 'depth', 'camera_info', 'init_roi', 'init_point', 'synced', 'processed')
 
 
 class NodeStats:

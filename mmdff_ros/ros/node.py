@@ -31,11 +31,14 @@ gives it to the tracker before the next frame.
 from __future__ import annotations
 
 import array
+from functools import partial
 import signal
 import sys
 import time
 from typing import Any, Callable, Optional
 
+from geometry_msgs.msg import Point, PointStamped
+from mmdff_ros.click import box_at_point
 from mmdff_ros.controller import TrackingController
 from mmdff_ros.params import applies, check_ranges, load_params, ParamError, \
     parameter_descriptions, Params
@@ -47,7 +50,7 @@ from mmdff_ros.ros.inputs import CameraModel, input_events, Pair, pair_to_frame,
 from mmdff_ros.ros.outputs import OUTPUT_QOS, Outputs
 from mmdff_ros.ros.tf_broadcast import TargetFrame
 from mmdff_ros.ros.topics import COLOR_SUFFIX, COLOR_TOPIC, DEPTH_SUFFIX, DEPTH_TOPIC, \
-    INFO_TOPIC, RESET_SERVICE, ROI_TOPIC
+    INFO_TOPIC, POINT_TOPIC, RESET_SERVICE, ROI_TOPIC
 from mmdff_ros.ros.worker import describe_exception, NewestWorker
 from mmdff_ros.sync import ApproximateTimeSync
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -199,6 +202,12 @@ class TrackerNode(Node):
             self.create_timer(CHECK_PERIOD, self._check_input_qos,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_subscription(RegionOfInterest, ROI_TOPIC, self._on_init_roi, OUTPUT_QOS)
+        self.create_subscription(PointStamped, POINT_TOPIC,
+                                 lambda msg: self._on_point(msg.point, POINT_TOPIC), OUTPUT_QOS)
+        if p.click.point_topic:  # rqt_image_view's clicks: a bare Point
+            self.create_subscription(Point, p.click.point_topic,
+                                     lambda msg: self._on_point(msg, p.click.point_topic),
+                                     OUTPUT_QOS)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
         self.outputs = Outputs(self, self.device)
         self.target_frame = TargetFrame(self, self.get_logger().info)
@@ -244,6 +253,13 @@ class TrackerNode(Node):
         box = [int(msg.x_offset), int(msg.y_offset), int(msg.width), int(msg.height)]
         if self.controller.request_init(box, ROI_TOPIC):
             self.get_logger().info(f'{ROI_TOPIC}: box {box} applies to the next frame')
+
+    def _on_point(self, point: Point, topic: str) -> None:
+        """Track the object under a clicked colour pixel (its box is found in the next frame)."""
+        self.stats.rates['init_point'].tick()
+        u, v = float(point.x), float(point.y)
+        self.controller.request_init(partial(box_at_point, u=u, v=v, params=self.params), topic)
+        self.get_logger().info(f'{topic}: point ({u:g}, {v:g}) applies to the next frame')
 
     def _on_reset(self, request, response):
         self.controller.request_reset()

@@ -15,6 +15,7 @@ COLOR_TOPIC = 'color/image_raw'
 DEPTH_TOPIC = 'depth/image_raw'
 INFO_TOPIC = 'color/camera_info'
 ROI_TOPIC = '~/init_roi'
+POINT_TOPIC = '~/init_point'
 PAIR = f'{COLOR_TOPIC} + {DEPTH_TOPIC}'  # names problems of a colour/depth pair
 # outputs
 DETECTIONS_TOPIC = '~/detections'

@@ -1,0 +1,94 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+Click to track (ROS-free): the box of the object under a pixel, from its depth segment.
+
+The depth at the point (median of the valid depth in a small window) seeds
+:class:`~mmdff_ros.segmentation.DepthSegmenter`, the tracker's own segmentation, on a
+``click.min_size`` square around the point. The segmenter lets a region outgrow its box by only
+``segmentation.growth`` per side (a touching neighbour is cut there), so the box is re-segmented
+from the last segment until it stops growing: the object's connected region at its depth,
+bounded by depth jumps, the floor and the image border. A point on invalid depth, or whose
+segment is missing or larger than ``click.max_size`` (a wall, the floor), is refused with the
+reason (:class:`~mmdff_ros.frame.InputError`).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .frame import Frame, InputError
+from .params import Params
+from .segmentation import DepthSegmenter, estimate_floor
+
+DEPTH_WINDOW = 2      # px: the depth at the point is the median over (2 r + 1)^2 pixels
+MAX_ROUNDS = 12       # re-segmentations at most (the searched region doubles per round)
+UNBOUNDED = 1e6       # segmentation.growth that never cuts
+
+
+def depth_at(depth_m: np.ndarray, u: float, v: float) -> float:
+    """Median valid depth (m) of the window around pixel (u, v); NaN when none is valid."""
+    h, w = depth_m.shape
+    c, r = int(round(u)), int(round(v))
+    crop = depth_m[max(r - DEPTH_WINDOW, 0):r + DEPTH_WINDOW + 1,
+                   max(c - DEPTH_WINDOW, 0):c + DEPTH_WINDOW + 1]
+    valid = crop[np.isfinite(crop) & (crop > 0)]
+    return float(np.median(valid)) if valid.size else math.nan
+
+
+def box_at_point(frame: Frame, u: float, v: float, params: Params
+                 ) -> tuple[tuple[float, float, float, float], str]:
+    """
+    Return the box (x, y, w, h) of the object under colour pixel (u, v) and how it was found.
+
+    Raises InputError with the reason when the point cannot give a box.
+    """
+    if not (math.isfinite(u) and math.isfinite(v)):
+        raise InputError(f'point ({u}, {v}) is not finite')
+    if not (-0.5 <= u < frame.width - 0.5 and -0.5 <= v < frame.height - 0.5):
+        raise InputError(f'point ({u:g}, {v:g}) is outside the {frame.width}x{frame.height} '
+                         'image')
+    p = params.click
+    z = depth_at(frame.depth, u, v)
+    o = params.occlusion
+    if not o.depth_min <= z <= o.depth_max:
+        raise InputError(f'no valid depth at ({u:g}, {v:g}) (none within {DEPTH_WINDOW} px, or '
+                         f'outside [{o.depth_min:g}, {o.depth_max:g}] m): click on the object, '
+                         'not on a hole of the depth image')
+    # no growth limit: the cut at a neighbour needs a predicted box, here the box is unknown
+    segmenter = DepthSegmenter(params.with_overrides({'segmentation.growth': UNBOUNDED}))
+    floor = estimate_floor(frame.depth, frame.intrinsics, params)
+    side = float(p.min_size)
+    box = (u + 0.5 - side / 2, v + 0.5 - side / 2, side, side)
+    for rounds in range(1, MAX_ROUNDS + 1):
+        segment = segmenter.segment(frame.depth, frame.intrinsics, box, z, math.nan, floor)
+        if segment.box is None:
+            raise InputError(f'no depth segment at ({u:g}, {v:g}), depth {z:.2f} m: '
+                             f'{segment.reason}')
+        grown = segment.box
+        if max(grown[2], grown[3]) > p.max_size:
+            raise InputError(f'the depth segment at ({u:g}, {v:g}), depth {z:.2f} m, is '
+                             f'{grown[2]:.0f}x{grown[3]:.0f} px, larger than click.max_size '
+                             f'{p.max_size:g}: background (a wall, the floor)?')
+        if _same(grown, box, segment.step):
+            break
+        box = grown
+    return _at_least(grown, float(p.min_size), frame.width, frame.height), (
+        f'point ({u:g}, {v:g}): depth segment at {z:.2f} m, {rounds} round(s)')
+
+
+def _same(a, b, step: int) -> bool:
+    """Whether boxes ``a`` and ``b`` agree to the segmenter's work-grid step on every side."""
+    return all(abs(p - q) <= step for p, q in zip(
+        (a[0], a[1], a[0] + a[2], a[1] + a[3]), (b[0], b[1], b[0] + b[2], b[1] + b[3])))
+
+
+def _at_least(box, side: float, width: int, height: int) -> tuple[float, float, float, float]:
+    """Grow ``box`` about its centre to ``side`` px where it is smaller, inside the image."""
+    x, y, w, h = box
+    w2, h2 = min(max(w, side), width), min(max(h, side), height)
+    x2 = min(max(x - (w2 - w) / 2, 0.0), width - w2)
+    y2 = min(max(y - (h2 - h) / 2, 0.0), height - h2)
+    return float(x2), float(y2), float(w2), float(h2)

@@ -1,0 +1,140 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""Click to track: the depth segment under a point (mmdff_ros.click), and ~/init_point in rclpy."""
+import math
+
+from geometry_msgs.msg import Point, PointStamped
+from mmdff_ros.click import box_at_point, depth_at
+from mmdff_ros.eval.generator import generate_sequence
+from mmdff_ros.frame import Frame, InputError
+from mmdff_ros.params import load_params
+import numpy as np
+import pytest
+from test_node import Harness, iou, polygon_box, RELIABLE, WAIT
+
+PARAMS = load_params()
+SIZE = (320, 240)
+
+
+def _centre(box):
+    x, y, w, h = box
+    return x + w / 2 - 0.5, y + h / 2 - 0.5   # pixel-centre coordinates of the box centre
+
+
+@pytest.fixture(scope='module')
+def scenes():
+    return {a: generate_sequence(a, n_frames=10, size=SIZE)
+            for a in ('translation', 'scale_change', 'full_occlusion')}
+
+
+def test_depth_at_is_the_median_of_the_valid_window():
+    depth = np.full((20, 20), np.nan, np.float32)
+    depth[8:13, 8:13] = [[1.0, 2.0, 3.0, 4.0, 5.0]] * 5
+    assert depth_at(depth, 10, 10) == 3.0
+    depth[8:13, 8:13] = np.nan
+    assert math.isnan(depth_at(depth, 10, 10))
+
+
+@pytest.mark.parametrize('attribute', ['translation', 'scale_change', 'full_occlusion'])
+def test_a_click_on_the_target_gives_its_box(scenes, attribute):
+    seq = scenes[attribute]
+    for i in (0, 2):  # full_occlusion hides the target in the middle
+        gt = seq.boxes[i]
+        box, how = box_at_point(seq.frames[i], *_centre(gt), PARAMS)
+        assert iou(box, gt) >= 0.7, (attribute, i, box, gt, how)
+        assert 'depth segment at' in how
+
+
+def test_a_click_off_centre_on_the_target_gives_the_same_box(scenes):
+    seq = scenes['translation']
+    x, y, w, h = gt = seq.boxes[0]
+    box, _ = box_at_point(seq.frames[0], x + 0.25 * w, y + 0.7 * h, PARAMS)
+    assert iou(box, gt) >= 0.7
+
+
+def test_points_without_a_usable_segment_are_refused_with_the_reason(scenes):
+    frame = scenes['translation'].frames[0]
+    gt = scenes['translation'].boxes[0]
+    u, v = _centre(gt)
+    holed = frame.depth.copy()
+    holed[int(v) - 4:int(v) + 5, int(u) - 4:int(u) + 5] = np.nan
+    with pytest.raises(InputError, match='no valid depth'):
+        box_at_point(Frame(frame.color, holed, frame.intrinsics), u, v, PARAMS)
+    with pytest.raises(InputError, match='outside the 320x240 image'):
+        box_at_point(frame, 320.0, 10.0, PARAMS)
+    with pytest.raises(InputError, match='not finite'):
+        box_at_point(frame, math.nan, 10.0, PARAMS)
+    # the back wall above the target: a segment far larger than click.max_size
+    small = PARAMS.with_overrides({'click.max_size': 100})
+    with pytest.raises(InputError, match='larger than click.max_size'):
+        box_at_point(frame, 20.0, 20.0, small)
+
+
+def test_a_small_segment_is_grown_to_min_size(scenes):
+    seq = scenes['translation']
+    params = PARAMS.with_overrides({'click.min_size': 60})
+    box, _ = box_at_point(seq.frames[0], *_centre(seq.boxes[0]), params)
+    assert box[2] >= 60 and box[3] >= 60
+
+
+# ---------------------------------------------------------------------- through rclpy
+
+RQT_TOPIC = '/camera/color/image_raw_mouse_left'  # rqt_image_view: <image topic>_mouse_left
+
+
+class ClickHarness(Harness):
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.infos = []
+        info = self.node.controller.info
+        self.node.controller.info = lambda line: (self.infos.append(line), info(line))
+        self.pub_point = self.driver.create_publisher(PointStamped, '/tracker/init_point',
+                                                      RELIABLE)
+        self.pub_rqt = self.driver.create_publisher(Point, RQT_TOPIC, RELIABLE)
+        assert self.spin_until(lambda: self.pub_point.get_subscription_count() > 0
+                               and self.pub_rqt.get_subscription_count() > 0, WAIT)
+        self.wait_connected()
+
+    def click(self, u, v, stamped=True):
+        if stamped:
+            msg = PointStamped()
+            msg.point.x, msg.point.y = float(u), float(v)
+            publish = lambda: self.pub_point.publish(msg)  # noqa: E731
+        else:
+            publish = lambda: self.pub_rqt.publish(Point(x=float(u), y=float(v)))  # noqa: E731
+        self.handled('init_point', publish)
+
+
+@pytest.fixture
+def clicks(ros_context, ros_executor, spin_until):
+    return ClickHarness(ros_context, ros_executor, spin_until,
+                        **{'click.point_topic': RQT_TOPIC})
+
+
+@pytest.mark.parametrize('stamped', [True, False], ids=['init_point', 'rqt_image_view'])
+def test_a_click_starts_tracking_on_the_box_under_it(clicks, scenes, stamped):
+    h, seq = clicks, scenes['translation']
+    h.click(*_centre(seq.boxes[0]), stamped=stamped)
+    stamp = h.send(seq.frames[0])
+    box = polygon_box(h.bbox_for(stamp))
+    assert iou(box, seq.boxes[0]) >= 0.7, box
+    topic = '~/init_point' if stamped else RQT_TOPIC
+    assert any(line.startswith(f'{topic}: point (') and 'depth segment at' in line
+               for line in h.infos), h.infos
+
+
+def test_a_click_on_invalid_depth_is_refused_and_the_node_runs_on(clicks, scenes):
+    h = clicks
+    frame = scenes['translation'].frames[0]
+    holed = frame.depth.copy()
+    holed[:40, :40] = np.nan
+    h.click(20, 20)
+    stamp = h.send(Frame(frame.color, holed, frame.intrinsics))
+    assert polygon_box(h.bbox_for(stamp)) is None  # still no target
+    assert any(line.startswith('~/init_point: no valid depth at (20, 20)')
+               for line in h.logs)
+    h.click(*_centre(scenes['translation'].boxes[0]))  # a good click after it still works
+    stamp = h.send(frame)
+    assert iou(polygon_box(h.bbox_for(stamp)), scenes['translation'].boxes[0]) >= 0.7
