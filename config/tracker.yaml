@@ -27,6 +27,15 @@
       min_size: 16               # px: the seed square around the point; a smaller segment is grown to this side
       max_size: 400              # px: a segment with a longer side is refused (the point is on a wall or the floor)
 
+    detector:                    # a detector's vision_msgs/Detection2DArray on ~/detections_in (mmdff_ros.detector; a YOLO node, Isaac ROS, ...)
+      mode: 'off'                # off (ignored: nothing changes) | init (no target: start on the best detection) | assist (init, and re-acquire the OCCLUDED / LOST target on a detection that agrees with its appearance and metric size; same track id)
+      class_id: ''               # only detections of this class ('' = any)
+      min_score: 0.5             # only detections whose best hypothesis scores at least this
+      near: []                   # [u, v] px: init starts on the detection nearest this point; [] = the best-scoring one
+      stamp_tolerance: 0.005     # s: a set is used only for the frame stamped within this of its own stamp (detectors copy the image header); sets older than the frame are dropped (stale_detections in /diagnostics)
+      min_appearance: 0.5        # assist: C-COT's score at the detection, relative to the reference score (the median of confident frames), at least this (occlusion.resume_score_ratio's level)
+      size_tolerance: 0.25       # assist: the detection's metric size (box side x depth) within this fraction of the target's (C-COT's side x the depth model's depth)
+
     # ---------------------------------------------------------------- tracker (ROS-free)
     device: auto                 # auto (cuda if available, else cpu) | cpu | cuda | cuda:N
     num_threads: 1               # torch / ONNX Runtime intra-op threads on CPU; 0 = all cores. 1 leaves a core to the camera driver and the middleware: measured with scripts/benchmark_node.py on 2 cores: 29.7 results/s with 1 thread, 13.6 with 2 (their pools collapse when the cores are shared)

@@ -27,7 +27,9 @@ import warnings
 
 import numpy as np
 
-from .frame import Frame, IDLE, InputError, Intrinsics, TrackResult, validate_box
+from .detector import FrameDetections
+from .frame import Frame, IDLE, InputError, Intrinsics, LOST, OCCLUDED, TrackResult, \
+    validate_box
 from .params import Params
 
 # report(source, kind, detail, action): ProblemLog.report's signature
@@ -67,6 +69,8 @@ class Step:
     result: TrackResult
     tracker_ms: float  # initialise / track call, in milliseconds
     initialized: bool = False  # this frame (re-)initialised the target
+    reacquired: bool = False  # ... on a detection of the same, hidden target (the track goes on)
+    label: Optional[str] = None  # the class of the detection it (re-)started on
 
     @cached_property
     def target_depth(self) -> Optional[float]:
@@ -174,8 +178,14 @@ class TrackingController:
         return True
 
     # ------------------------------------------------------------------ frames
-    def step(self, frame: Frame, debug: bool = False) -> Optional[Step]:
-        """Process one frame; None when it gives no output (rejected, or made stale)."""
+    def step(self, frame: Frame, debug: bool = False,
+             detections: Optional[FrameDetections] = None) -> Optional[Step]:
+        """
+        Process one frame; None when it gives no output (rejected, or made stale).
+
+        ``detections``: a detector's for this frame (``detector.mode``): with no target and no
+        request, it may start one; while the target is hidden, re-acquire it.
+        """
         with self._lock:
             reset, self._reset = self._reset, False
             request, self._request = self._request, None
@@ -190,6 +200,12 @@ class TrackingController:
             self.state = IDLE
         self.tracker.debug = debug
         started = time.perf_counter()
+        label = None
+        if request is None and self.state == IDLE and detections is not None:
+            chosen = detections.initial(frame)
+            if chosen is not None:
+                request, label = _Request(chosen.box, detections.source), chosen.class_id
+                self.info(f'{detections.source}: starting on {chosen.describe()}')
         result = self._initialize(frame, request) if request is not None else None
         initialized = result is not None
         if result is None:
@@ -201,13 +217,32 @@ class TrackingController:
                 except InputError as exc:
                     self.report('tracker', 'input_error', str(exc), 'frame dropped')
                     return None
+        reacquired = detections is not None and result.state in (OCCLUDED, LOST) and \
+            self._reacquire(frame, detections)
+        if reacquired:
+            result, label, initialized = reacquired[0], reacquired[1], True
         tracker_ms = (time.perf_counter() - started) * 1e3
         with self._lock:
             if self._epoch != epoch:  # a reset/init arrived meanwhile: this result is stale
                 self.discarded += 1
                 return None
         self.state = result.state
-        return Step(frame, result, tracker_ms, initialized)
+        return Step(frame, result, tracker_ms, initialized, bool(reacquired), label)
+
+    def _reacquire(self, frame: Frame, detections: FrameDetections):
+        """Re-initialise on a detection of the hidden target: (result, class) or None."""
+        evidence = getattr(self.tracker, 'evidence', None)
+        found = detections.reacquire(evidence, frame) if evidence is not None else None
+        if found is None:
+            return None
+        chosen, why = found
+        try:
+            result = self.tracker.initialize(frame, chosen.box)
+        except InputError as exc:
+            self.report(detections.source, 'rejected_by_tracker', str(exc), 'target still hidden')
+            return None
+        self.info(f'{detections.source}: re-acquired the target on {why}')
+        return result, chosen.class_id
 
     def _initialize(self, frame: Frame, request: _Request) -> Optional[TrackResult]:
         if callable(request.box):

@@ -19,6 +19,7 @@ from typing import Optional
 import numpy as np
 
 from .ccot.ccot import CCOT, Detection
+from .detector import Evidence
 from .features.base import FeatureModel
 from .frame import box_center, box_from_center, clip_box, elapsed_ms, Frame, IDLE, InputError, \
     TRACKING, TrackResult, validate_box
@@ -178,6 +179,30 @@ class MMDFFTracker:
         self._prev = frame
         timings['total'] = elapsed_ms(t0)
         return self._result(box, chosen, decision, timings)
+
+    def evidence(self, frame: Frame, box) -> Evidence:
+        """
+        How ``box`` (a detector's, while the target is hidden) agrees with the target; read-only.
+
+        C-COT's score at the box's centre and size (the best peak within half its side of the
+        centre), relative to the reference score; the box's metric size (side x its nearest
+        depth) relative to the target's (C-COT's side x the depth model's depth), NaN when
+        either depth is unknown.
+        """
+        self._check_frame(frame)
+        (cx, cy), side = box_center(box), math.sqrt(box[2] * box[3])
+        target_side = math.sqrt(self.ccot.target_size[0] * self.ccot.target_size[1])
+        found = self.ccot.detect(frame, self._prev, [side / target_side], [(cx, cy)],
+                                 self.occlusion.peaks)
+        near = [c.score for c in found.candidates
+                if math.hypot(c.center[0] - cx, c.center[1] - cy) <= 0.5 * side]
+        score = max(near, default=0.0)
+        model = self.occlusion.depth_model
+        a = model.assess(frame.depth, box)
+        size = math.nan
+        if a.evidence and model.has_depth:
+            size = side * a.nearest_depth / (target_side * model.depth)
+        return Evidence(score / self.occlusion.machine.reference_score(score), size)
 
     def _check_frame(self, frame: Frame) -> None:
         if self.ccot is None:

@@ -58,6 +58,11 @@ ATTRIBUTES = ('translation', 'full_occlusion', 'partial_occlusion', 'fast_motion
               # look-alike texture; a fast target smeared by its own motion blur (static camera).
               'dim_light', 'camouflage', 'motion_blur')
 PEOPLE_ATTRIBUTES = ('person_walk_in', 'people_touching', 'person_turning')
+# Scenes outside the generated set (``ATTRIBUTES``, which evaluate and the report run), for
+# one feature each: a full occlusion longer than occlusion.lost_after_frames, after which the
+# target comes out at another depth, with a smaller look-alike in view (issue 19: a detector's
+# re-acquisition; ``others[i][0]`` is the look-alike's box).
+EXTRA_ATTRIBUTES = ('long_occlusion',)
 
 FPS = 30.0                    # frame rate of the generated stream (stamps are i / FPS)
 # The people scenes come at the lower rates of such installations (stamps i / their rate).
@@ -96,6 +101,9 @@ class GeneratedSequence:
     # per frame, the 3-D centroid (x, y, z m, colour optical frame) of the target's visible
     # surface: what a depth camera sees of it (None while ``boxes`` is None)
     points: list[Optional[tuple[float, float, float]]] = field(default_factory=list)
+    # per frame, the boxes of the other moving objects (distractors, occluders) in scene order,
+    # by the target's definition (None: hidden); empty lists in the people scenes
+    others: list[list[Optional[Box]]] = field(default_factory=list)
 
 
 @dataclass
@@ -623,6 +631,18 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
             x = 0.3 * math.sin(2 * math.pi * s / 4.0 + phase[0])
             z, row = 2.3 + 0.1 * math.sin(2 * math.pi * s / 5.0 + phase[1]), 0.0
             extra.append(backdrop)
+        elif attribute == 'long_occlusion':
+            # Fully behind a panel 1.2 m away from u = 0.15 to 0.65, moving slowly right and
+            # nearer (2.4 -> 1.4 m) meanwhile; out by u = 0.8, then still. A 0.75 x look-alike
+            # floats at the upper right, further back.
+            z = float(np.interp(u, [0.0, 0.2, 0.55, 1.0], [2.4, 2.4, 1.4, 1.4]))
+            bearing = float(np.interp(u, [0.0, 0.15, 0.65, 0.8, 1.0],
+                                      [-0.38, -0.17, 0.12, 0.4, 0.4]))
+            x, row = bearing * z, 0.0
+            extra.append(Cuboid(np.array([1.35, _height_for_row(3.0, -0.22), 3.0]),
+                                0.75 * half, 0.4, distractor_tex))
+            extra.append(Cuboid(np.array([0.0, _height_for_row(1.2, 0.0), 1.2]),
+                                np.array([0.28, 0.35, 0.02]), 0.0, occluder_tex))
         elif attribute == 'motion_blur':  # up to ~25 px/frame, smeared over the exposure
             x = 0.6 * math.sin(2 * math.pi * s / 1.2 + phase[0])
             row = 0.1 * math.sin(2 * math.pi * s / 1.6 + phase[2])
@@ -826,16 +846,17 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
     SCENE_FPS); scheduled events (occluder passes, dimming, the depth sweep, the people's paths)
     in fractions of the sequence, so short sequences still contain them.
     """
-    if attribute not in ATTRIBUTES:
+    known = ATTRIBUTES + EXTRA_ATTRIBUTES  # appended: the set's random streams are unchanged
+    if attribute not in known:
         raise GeneratorError(f'unknown attribute {attribute!r}; '
-                             f'choose from {", ".join(ATTRIBUTES)}')
+                             f'choose from {", ".join(known)}')
     if n_frames < 1:
         raise GeneratorError(f'n_frames must be >= 1, got {n_frames}')
     width, height = (int(v) for v in size)
     if width < 64 or height < 48:
         raise GeneratorError(f'image size {width}x{height} is too small (min 64x48)')
     noise_model = tuple(float(v) for v in params_or_default(params).occlusion.noise_model)
-    rng = np.random.default_rng([seed, ATTRIBUTES.index(attribute)])
+    rng = np.random.default_rng([seed, known.index(attribute)])
     K = default_intrinsics(width, height)
     renderer = Renderer(width, height, K, _room_textures(rng))
     times = frame_times(attribute, rng, n_frames)
@@ -844,9 +865,9 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
     else:
         scene_at = _scenario(attribute, rng, int(times[-1]) + 1, K.fx)
     fps = SCENE_FPS.get(attribute, FPS)
-    frames, boxes, fractions, masks, points = [], [], [], [], []
+    frames, boxes, fractions, masks, points, others = [], [], [], [], [], []
     for i in times:
-        noise = np.random.default_rng([seed, ATTRIBUTES.index(attribute), int(i)])
+        noise = np.random.default_rng([seed, known.index(attribute), int(i)])
         scene = scene_at(int(i))
         colour, depth, ids, silhouettes = renderer.render(scene)
         if attribute == 'motion_blur':   # object motion blur: average over the exposure
@@ -857,9 +878,12 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
         if attribute in PEOPLE_ATTRIBUTES:
             box, fraction = visible_extent(target, silhouettes[:scene.target_parts], width,
                                            height)
+            others.append([])
         else:
             box, fraction = ground_truth(silhouettes[0], int(np.count_nonzero(target)), width,
                                          height)
+            others.append([ground_truth(sil, int(np.count_nonzero(ids == k)), width, height)[0]
+                           for k, sil in enumerate(silhouettes[1:], start=1)])
         measured = sensor_depth(depth, noise, noise_model)
         measured[:, :scene.invalid_band] = np.nan
         frames.append(Frame(sensor_colour(colour, noise, scene.blur, scene.noise), measured, K,
@@ -871,7 +895,7 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
             masks.append(target)
     name = attribute if seed == 0 else f'{attribute}_seed{seed}'
     return GeneratedSequence(name, frames, boxes, (attribute,), fractions,
-                             masks if return_masks else None, points)
+                             masks if return_masks else None, points, others)
 
 
 def _surface_centroid(depth: np.ndarray, target: np.ndarray,

@@ -13,7 +13,8 @@ initialised. Fields (vision_msgs 4.1.1):
   (x + w / 2, y + h / 2)); ``theta`` 0.
 - ``id``: the track id, the same on every frame of one target and new after each
   (re-)initialisation; see :class:`DetectionBuilder`.
-- ``results[0].hypothesis``: ``class_id`` 'target' (the tracker is class-agnostic) and
+- ``results[0].hypothesis``: ``class_id`` 'target' (the tracker is class-agnostic; the
+  detection's class when the track started on, or was re-acquired on, a detector's) and
   ``score`` = :func:`hypothesis_score` of the C-COT score.
 - ``results[0].pose.pose.position``: the 3-D target point in the colour optical frame (metres)
   when its depth is known, NaN otherwise (REP 117's "no measurement"); orientation identity,
@@ -61,15 +62,17 @@ class DetectionBuilder:
         if not AVAILABLE:
             raise ImportError('vision_msgs is not installed (ros-jazzy-vision-msgs)')
         self._count = 0
+        self.class_id = CLASS_ID  # the hypothesis' class_id (a detection's class, see above)
 
     @property
     def track_id(self) -> Optional[str]:
         """Return the current target's id, None before the first initialisation."""
         return str(self._count) if self._count else None
 
-    def new_target(self) -> str:
-        """Start a new track (after an initialisation); returns its id."""
+    def new_target(self, class_id: Optional[str] = None) -> str:
+        """Start a new track (after an initialisation) of ``class_id``; returns its id."""
         self._count += 1
+        self.class_id = class_id or CLASS_ID
         return self.track_id
 
     def build(self, header, box, score: float, point=None) -> 'Detection2DArray':
@@ -91,7 +94,7 @@ class DetectionBuilder:
         det.bbox.center.position.y = y + h / 2.0
         det.bbox.size_x, det.bbox.size_y = w, h
         hyp = ObjectHypothesisWithPose()
-        hyp.hypothesis.class_id = CLASS_ID
+        hyp.hypothesis.class_id = self.class_id
         hyp.hypothesis.score = hypothesis_score(score)
         position = hyp.pose.pose.position
         if point is None:

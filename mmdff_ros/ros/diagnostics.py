@@ -110,7 +110,8 @@ class ProblemLog:
             return sum(self.counts.values())
 
 
-RATES = ('color', 'depth', 'camera_info', 'init_roi', 'init_point', 'synced', 'processed')
+RATES = ('color', 'depth', 'camera_info', 'init_roi', 'init_point', 'detections_in', 'synced',
+         'processed')
 
 
 class NodeStats:

@@ -40,8 +40,11 @@ from typing import Any, Callable, Optional
 from geometry_msgs.msg import Point, PointStamped
 from mmdff_ros.click import box_at_point
 from mmdff_ros.controller import TrackingController
+from mmdff_ros.detector import DetectionBuffer, FrameDetections, MODES as DETECTOR_MODES
 from mmdff_ros.params import applies, check_ranges, load_params, ParamError, \
     parameter_descriptions, Params
+from mmdff_ros.ros import detections
+from mmdff_ros.ros.detector_input import detections_from_msg, DETECTIONS_IN_TOPIC
 from mmdff_ros.ros.diagnostics import NodeStats, ProblemLog
 from mmdff_ros.ros.image_conversion import ImageConversionError
 from mmdff_ros.ros.input_qos import CHECK_PERIOD, InputSubscription, MODES
@@ -109,6 +112,10 @@ def _check_node_params(p: Params) -> None:
         raise NodeConfigError(f'diagnostics_period must be > 0 s, got {p.diagnostics_period}')
     if not p.log_throttle >= 0:
         raise NodeConfigError(f'log_throttle must be >= 0 s, got {p.log_throttle}')
+    if p.detector.mode not in DETECTOR_MODES or len(p.detector.near) not in (0, 2):
+        raise NodeConfigError(f'detector.mode must be one of {" | ".join(DETECTOR_MODES)} and '
+                              f'detector.near [] or [u, v], got {p.detector.mode!r}, '
+                              f'{list(p.detector.near)}')
     if len(p.initial_bbox) != 4:
         raise NodeConfigError(f'initial_bbox must be [x, y, w, h], got {p.initial_bbox}')
     check_ranges(p)
@@ -208,6 +215,14 @@ class TrackerNode(Node):
             self.create_subscription(Point, p.click.point_topic,
                                      lambda msg: self._on_point(msg, p.click.point_topic),
                                      OUTPUT_QOS)
+        self._detection_sets = DetectionBuffer()
+        if detections.AVAILABLE:
+            self.create_subscription(detections.Detection2DArray, DETECTIONS_IN_TOPIC,
+                                     self._on_detections, OUTPUT_QOS)
+        elif p.detector.mode != 'off':
+            self.get_logger().warning(f'vision_msgs is not installed: {DETECTIONS_IN_TOPIC} is '
+                                      f'not subscribed, detector.mode {p.detector.mode} does '
+                                      'nothing')
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
         self.outputs = Outputs(self, self.device)
         self.target_frame = TargetFrame(self, self.get_logger().info)
@@ -261,6 +276,12 @@ class TrackerNode(Node):
         self.controller.request_init(partial(box_at_point, u=u, v=v, params=self.params), topic)
         self.get_logger().info(f'{topic}: point ({u:g}, {v:g}) applies to the next frame')
 
+    def _on_detections(self, msg) -> None:  # kept by stamp for the frame it belongs to
+        self.stats.rates['detections_in'].tick()
+        if self.params.detector.mode != 'off':
+            self._detection_sets.add(stamp_ns(msg.header.stamp),
+                                     detections_from_msg(msg, self.problems.report))
+
     def _on_reset(self, request, response):
         self.controller.request_reset()
         self.get_logger().info(f'{RESET_SERVICE}: target forgotten; waiting for {ROI_TOPIC}')
@@ -307,7 +328,7 @@ class TrackerNode(Node):
             return
         decoded = time.perf_counter()
         want_debug = self.params.debug_image and self.outputs.debug_wanted()
-        step = self.controller.step(frame, want_debug)
+        step = self.controller.step(frame, want_debug, self._frame_detections(pair))
         if step is not None and step.initialized:
             self._worker.catch_up(self.params.catch_up_frames)
         if step is not None:
@@ -317,10 +338,19 @@ class TrackerNode(Node):
             self.stats.frame_done(latency_ms, step.tracker_ms)
             self.target_frame.send(self.params, pair.color.header, step.target)
 
+    def _frame_detections(self, pair: Pair) -> Optional[FrameDetections]:
+        """Return the detector's set of this pair's stamp (detector.mode not off), else None."""
+        d = self.params.detector
+        found = None if d.mode == 'off' else self._detection_sets.take(
+            stamp_ns(pair.color.header.stamp), d.stamp_tolerance)
+        return None if found is None else FrameDetections(found, d, DETECTIONS_IN_TOPIC,
+                                                          self.problems.report)
+
     # ------------------------------------------------------------------ outputs
     def _publish_diagnostics(self) -> None:
         values = {'device': self.device, 'model': self.model, **self.stats.period(),
-                  'discarded_results': self.controller.discarded}
+                  'discarded_results': self.controller.discarded,
+                  'stale_detections': self._detection_sets.dropped}
         values['sync_unmatched_color'], values['sync_unmatched_depth'] = self.sync.dropped
         self.outputs.publish_summary(self.controller.state, values, self.problems.snapshot())
 

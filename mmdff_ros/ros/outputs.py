@@ -77,8 +77,10 @@ class Outputs:
         if point is not None:
             self.pub_target.publish(PointStamped(header=header, point=point))
         if self._detections is not None:
-            if step.initialized:
-                self._detections.new_target()
+            if step.initialized and not step.reacquired:
+                self._detections.new_target(step.label)
+            elif step.label:  # re-acquired on a detection: the same track, now of its class
+                self._detections.class_id = step.label
             self.pub_detections.publish(
                 self._detections.build(header, result.box, result.score, point))
         if want_debug:

@@ -1,0 +1,173 @@
+# Copyright 2026 mmdff_ros maintainers
+# SPDX-License-Identifier: MIT
+
+"""
+An object detector's detections, for the tracker (ROS-free; ``detector.*``).
+
+A detector (a YOLO node, Isaac ROS, ...) reports boxes every few frames, late, sometimes not at
+all. :class:`DetectionBuffer` keeps the sets by stamp and gives each frame only the set of its
+own stamp (within ``detector.stamp_tolerance``); older sets are dropped and counted.
+:class:`FrameDetections` is one frame's set with the policy of ``detector.mode``:
+
+- ``init``: with no target, start on the best detection of ``detector.class_id`` ('' = any)
+  scoring at least ``detector.min_score``, or the one nearest ``detector.near`` ([u, v]).
+- ``assist``: also, while the target is OCCLUDED or LOST, re-acquire it on a detection that
+  agrees with it: C-COT's score at the detection relative to the reference score
+  (``detector.min_appearance``) and its metric size, box side x depth / f, within
+  ``detector.size_tolerance`` of the target's (the depth model: a look-alike at another depth
+  and an object of another size differ). Same target: the track id stays.
+
+Boxes are (x, y, w, h), colour pixels, top-left corner.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+import threading
+from typing import Any, Callable, Optional, Sequence
+
+from .frame import Frame, InputError
+
+MODES = ('off', 'init', 'assist')
+Box = tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class Detected:
+    """One detection: box (x, y, w, h px), its best hypothesis' class and score."""
+
+    box: Box
+    class_id: str
+    score: float
+
+    def describe(self) -> str:
+        return (f'{self.class_id or "(no class)"} {self.score:.2f} at '
+                f'[{", ".join(f"{v:.0f}" for v in self.box)}]')
+
+
+def detection_box(cx: float, cy: float, w: float, h: float) -> Box:
+    """Return the box of a detection centred at (cx, cy) (vision_msgs' bbox), checked."""
+    values = (cx, cy, w, h)
+    if not all(math.isfinite(float(v)) for v in values):
+        raise InputError(f'detection box centre ({cx}, {cy}) size {w} x {h} is not finite')
+    if w <= 0 or h <= 0:
+        raise InputError(f'detection box is empty ({w} x {h} px)')
+    return float(cx) - w / 2.0, float(cy) - h / 2.0, float(w), float(h)
+
+
+def clip_to_image(box: Box, width: int, height: int) -> Box:
+    """Return the part of ``box`` inside the image; InputError when under 2 px of it is."""
+    x, y, w, h = box
+    x0, y0 = max(x, 0.0), max(y, 0.0)
+    x1, y1 = min(x + w, float(width)), min(y + h, float(height))
+    if x1 - x0 < 2 or y1 - y0 < 2:
+        raise InputError(f'detection box [{x:.0f}, {y:.0f}, {w:.0f}, {h:.0f}] is outside the '
+                         f'{width}x{height} image')
+    return x0, y0, x1 - x0, y1 - y0
+
+
+class DetectionBuffer:
+    """
+    Detection sets by stamp (ns), each used only against the frame of its own stamp.
+
+    :meth:`take` returns the set nearest the frame's stamp within the tolerance; sets older than
+    the frame (minus the tolerance) can never be used any more: dropped and counted
+    (``dropped``). Newer sets wait for their frame; at most ``capacity`` are kept. Thread-safe.
+    """
+
+    def __init__(self, capacity: int = 30):
+        self.capacity = capacity
+        self.dropped = 0
+        self._sets: dict[int, list[Detected]] = {}
+        self._lock = threading.Lock()
+
+    def add(self, stamp_ns: int, detections: list[Detected]) -> None:
+        with self._lock:
+            self._sets[int(stamp_ns)] = detections
+            while len(self._sets) > self.capacity:
+                del self._sets[min(self._sets)]
+                self.dropped += 1
+
+    def take(self, stamp_ns: int, tolerance_s: float) -> Optional[list[Detected]]:
+        """Return (and remove) the set of the frame stamped ``stamp_ns``; None when none."""
+        tolerance = int(round(tolerance_s * 1e9))
+        with self._lock:
+            near = [s for s in self._sets if abs(s - stamp_ns) <= tolerance]
+            best = min(near, key=lambda s: abs(s - stamp_ns)) if near else None
+            found = self._sets.pop(best) if best is not None else None
+            stale = [s for s in self._sets if s < stamp_ns - tolerance]
+            for s in stale:
+                del self._sets[s]
+            self.dropped += len(stale)
+            return found
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """How a box agrees with the tracked target (a tracker's ``evidence(frame, box)``)."""
+
+    score_ratio: float   # C-COT's score at the box / the reference score
+    size_ratio: float    # the box's metric size / the target's (NaN: depth unknown)
+
+
+class FrameDetections:
+    """
+    One frame's detections with the ``detector.*`` policy (``params``: its Params view).
+
+    ``report(source, kind, detail, action)``: bad detections (outside the image).
+    """
+
+    def __init__(self, detections: Sequence[Detected], params: Any, source: str,
+                 report: Callable[[str, str, str, str], Any]):
+        self.detections, self.p, self.source, self.report = list(detections), params, source, \
+            report
+
+    def _candidates(self, frame: Frame) -> list[Detected]:
+        """Return the wanted class and score, clipped to the image (bad boxes reported)."""
+        out = []
+        for d in self.detections:
+            if (self.p.class_id and d.class_id != self.p.class_id) or d.score < self.p.min_score:
+                continue
+            try:
+                out.append(Detected(clip_to_image(d.box, frame.width, frame.height), d.class_id,
+                                    d.score))
+            except InputError as exc:
+                self.report(self.source, 'outside_image', str(exc), 'detection ignored')
+        return out
+
+    def initial(self, frame: Frame) -> Optional[Detected]:
+        """Return the detection to start on (mode init or assist), None when there is none."""
+        if self.p.mode == 'off':
+            return None
+        candidates = self._candidates(frame)
+        if not candidates:
+            return None
+        if len(self.p.near) == 2:
+            u, v = (float(c) for c in self.p.near)
+            return min(candidates, key=lambda d: math.hypot(d.box[0] + d.box[2] / 2 - u,
+                                                            d.box[1] + d.box[3] / 2 - v))
+        return max(candidates, key=lambda d: d.score)
+
+    def reacquire(self, evidence: Callable[[Frame, Box], Evidence],
+                  frame: Frame) -> Optional[tuple[Detected, str]]:
+        """
+        Return the detection that is the hidden target (mode assist) and why; None if none is.
+
+        ``evidence``: the tracker's ``evidence(frame, box)``. Of the detections that agree, the
+        one of the highest relative score.
+        """
+        if self.p.mode != 'assist':
+            return None
+        best = None
+        limit = math.log1p(float(self.p.size_tolerance))
+        for d in self._candidates(frame):
+            e = evidence(frame, d.box)
+            if (e.score_ratio >= self.p.min_appearance and math.isfinite(e.size_ratio)
+                    and e.size_ratio > 0 and abs(math.log(e.size_ratio)) <= limit
+                    and (best is None or e.score_ratio > best[1].score_ratio)):
+                best = (d, e)
+        if best is None:
+            return None
+        d, e = best
+        return d, (f'{d.describe()}: appearance {e.score_ratio:.2f} x the reference, metric '
+                   f"size {e.size_ratio:.2f} x the target's")
