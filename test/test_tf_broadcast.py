@@ -3,11 +3,14 @@
 
 """The target as a TF frame (tf.*): /tf through real rclpy, against formulas and the 3-D GT."""
 import math
+import sys
+import types
 
 from mmdff_ros.controller import target_point
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.frame import TRACKING, TrackResult
-from mmdff_ros.ros.tf_broadcast import target_transform, TF_QOS, TF_TOPIC
+from mmdff_ros.params import load_params
+from mmdff_ros.ros.tf_broadcast import target_transform, TargetFrame, TF_QOS, TF_TOPIC
 import pytest
 from std_msgs.msg import Header
 from test_node import Harness, header_ns, IdentityTracker, INTRINSICS, make_header, \
@@ -19,6 +22,7 @@ require('tf2_msgs')
 from tf2_msgs.msg import TFMessage  # noqa: E402, I100
 
 BOX = [20, 10, 16, 12]
+PARAMS = load_params()
 
 
 def test_target_transform_fields():
@@ -32,6 +36,34 @@ def test_target_transform_fields():
     assert (q.x, q.y, q.z, q.w) == (0.0, 0.0, 0.0, 1.0)
     assert target_transform(Header(frame_id=''), (0, 0, 1), 'a', 'renamed').header.frame_id == \
         'renamed'
+
+
+class FakeBroadcaster:
+    """Stands in for tf2_ros.TransformBroadcaster (not a wheel)."""
+
+    sent = []
+
+    def __init__(self, node, qos):
+        self.qos = qos
+
+    def sendTransform(self, t):  # noqa: N802 (tf2_ros's name)
+        self.sent.append(t)
+
+
+def test_tf2_ros_broadcaster_is_preferred_and_without_tf_a_notice_is_given(monkeypatch):
+    lines = []
+    monkeypatch.setitem(sys.modules, 'tf2_ros',
+                        types.SimpleNamespace(TransformBroadcaster=FakeBroadcaster))
+    frame = TargetFrame(node=None, info=lines.append)
+    assert frame.send(PARAMS, make_header(1), (0.0, 0.0, 1.0))
+    assert FakeBroadcaster.sent[-1].transform.translation.z == 1.0
+    assert lines == ['TF: tracked_target sent with tf2_ros TransformBroadcaster']
+    monkeypatch.setitem(sys.modules, 'tf2_ros', None)   # neither importable
+    monkeypatch.setitem(sys.modules, 'tf2_msgs.msg', None)
+    frame = TargetFrame(node=None, info=lines.append)
+    assert not frame.send(PARAMS, make_header(1), (0.0, 0.0, 1.0))
+    assert not frame.send(PARAMS, make_header(2), (0.0, 0.0, 1.0))
+    assert len(lines) == 2 and lines[1].startswith('TF: neither tf2_ros nor tf2_msgs')
 
 
 class TfHarness(Harness):
