@@ -9,7 +9,7 @@ from fakes import FakeFeatures
 from mmdff_ros.controller import TrackingController
 from mmdff_ros.detector import clip_to_image, Detected, detection_box, DetectionBuffer, \
     Evidence, FrameDetections
-from mmdff_ros.eval.generator import generate_sequence
+from mmdff_ros.eval.generator import ATTRIBUTES, EXTRA_ATTRIBUTES, generate_sequence
 from mmdff_ros.frame import Frame, InputError, Intrinsics, LOST, OCCLUDED
 from mmdff_ros.params import load_params
 from mmdff_ros.tracker import MMDFFTracker
@@ -108,6 +108,18 @@ def test_reacquire_needs_appearance_and_metric_size_to_agree():
 @pytest.fixture(scope='module')
 def long_occlusion():
     return generate_sequence('long_occlusion', n_frames=150, size=(160, 120))
+
+
+def test_long_occlusion_outlasts_lost_after_frames_and_brings_the_target_out_nearer(
+        long_occlusion):
+    seq = long_occlusion
+    hidden = [i for i, b in enumerate(seq.boxes) if b is None]
+    assert hidden == list(range(hidden[0], hidden[-1] + 1))   # one full occlusion
+    assert len(hidden) > load_params().occlusion.lost_after_frames + 10
+    before, after = seq.points[hidden[0] - 1], seq.points[hidden[-1] + 1]
+    assert before[2] > 2.2 and after[2] < 1.5                   # out at another depth
+    assert all(others[0] is not None for others in seq.others)  # the look-alike stays in view
+    assert 'long_occlusion' in EXTRA_ATTRIBUTES and 'long_occlusion' not in ATTRIBUTES
 
 
 def test_tracker_evidence_scores_the_target_high_and_a_wrong_size_off(long_occlusion):
