@@ -34,7 +34,9 @@
       near: []                   # [u, v] px: init starts on the detection nearest this point; [] = the best-scoring one
       stamp_tolerance: 0.005     # s: a set is used only for the frame stamped within this of its own stamp (detectors copy the image header); sets older than the frame are dropped (stale_detections in /diagnostics)
       min_appearance: 0.5        # assist: C-COT's score at the detection, relative to the reference score (the median of confident frames), at least this (occlusion.resume_score_ratio's level)
-      size_tolerance: 0.25       # assist: the detection's metric size (box side x depth) within this fraction of the target's (C-COT's side x the depth model's depth)
+      size_tolerance: 0.2        # assist: the detection's metric size (box side x depth) within this fraction of the target's (C-COT's side x the depth model's depth): generated long_occlusion, a 0.75 x look-alike measured 0.80 x
+      depth_speed: 1.5           # assist: m/s the target's depth may have changed while hidden (walking pace) ...
+      depth_margin: 0.15         # assist: ... plus this (m): a look-alike at another depth just after the target was last seen is refused
 
     # ---------------------------------------------------------------- tracker (ROS-free)
     device: auto                 # auto (cuda if available, else cpu) | cpu | cuda | cuda:N

@@ -13,9 +13,11 @@ own stamp (within ``detector.stamp_tolerance``); older sets are dropped and coun
   scoring at least ``detector.min_score``, or the one nearest ``detector.near`` ([u, v]).
 - ``assist``: also, while the target is OCCLUDED or LOST, re-acquire it on a detection that
   agrees with it: C-COT's score at the detection relative to the reference score
-  (``detector.min_appearance``) and its metric size, box side x depth / f, within
-  ``detector.size_tolerance`` of the target's (the depth model: a look-alike at another depth
-  and an object of another size differ). Same target: the track id stays.
+  (``detector.min_appearance``), its metric size, box side x depth, within
+  ``detector.size_tolerance`` of the target's, and its depth within ``detector.depth_speed`` x
+  the time hidden + ``detector.depth_margin`` of the depth model's (a look-alike of another
+  size, or at another depth soon after the target was last seen, fails). Same target: the
+  track id stays.
 
 Boxes are (x, y, w, h), colour pixels, top-left corner.
 """
@@ -108,6 +110,8 @@ class Evidence:
 
     score_ratio: float   # C-COT's score at the box / the reference score
     size_ratio: float    # the box's metric size / the target's (NaN: depth unknown)
+    depth_change: float  # m: the box's depth - the target's depth model (NaN: unknown)
+    hidden_s: float      # s since the target was last seen
 
 
 class FrameDetections:
@@ -159,15 +163,26 @@ class FrameDetections:
         if self.p.mode != 'assist':
             return None
         best = None
-        limit = math.log1p(float(self.p.size_tolerance))
         for d in self._candidates(frame):
             e = evidence(frame, d.box)
-            if (e.score_ratio >= self.p.min_appearance and math.isfinite(e.size_ratio)
-                    and e.size_ratio > 0 and abs(math.log(e.size_ratio)) <= limit
-                    and (best is None or e.score_ratio > best[1].score_ratio)):
+            if self._agrees(e) and (best is None or e.score_ratio > best[1].score_ratio):
                 best = (d, e)
         if best is None:
             return None
         d, e = best
         return d, (f'{d.describe()}: appearance {e.score_ratio:.2f} x the reference, metric '
-                   f"size {e.size_ratio:.2f} x the target's")
+                   f"size {e.size_ratio:.2f} x the target's, depth {e.depth_change:+.2f} m "
+                   f'after {e.hidden_s:.1f} s hidden')
+
+    def _agrees(self, e: Evidence) -> bool:
+        """
+        Apply the appearance and depth-model tests to one detection's evidence.
+
+        The metric size must match (a look-alike of another size), and the depth may have
+        changed only as fast as a target moves (a look-alike at another depth just after the
+        target was last seen).
+        """
+        p = self.p
+        return (e.score_ratio >= p.min_appearance and e.size_ratio > 0
+                and abs(math.log(e.size_ratio)) <= math.log1p(float(p.size_tolerance))
+                and abs(e.depth_change) <= p.depth_speed * e.hidden_s + p.depth_margin)

@@ -186,8 +186,8 @@ class MMDFFTracker:
 
         C-COT's score at the box's centre and size (the best peak within half its side of the
         centre), relative to the reference score; the box's metric size (side x its nearest
-        depth) relative to the target's (C-COT's side x the depth model's depth), NaN when
-        either depth is unknown.
+        depth) relative to the target's (C-COT's side x the depth model's depth) and the depth
+        change, NaN when either depth is unknown; the time since the target was last seen.
         """
         self._check_frame(frame)
         (cx, cy), side = box_center(box), math.sqrt(box[2] * box[3])
@@ -199,10 +199,13 @@ class MMDFFTracker:
         score = max(near, default=0.0)
         model = self.occlusion.depth_model
         a = model.assess(frame.depth, box)
-        size = math.nan
+        size = change = math.nan
         if a.evidence and model.has_depth:
             size = side * a.nearest_depth / (target_side * model.depth)
-        return Evidence(score / self.occlusion.machine.reference_score(score), size)
+            change = a.nearest_depth - model.depth
+        hidden_s = max(float(frame.stamp) - self.occlusion.redetector.seen_stamp, 0.0)
+        return Evidence(score / self.occlusion.machine.reference_score(score), size, change,
+                        hidden_s)
 
     def _check_frame(self, frame: Frame) -> None:
         if self.ccot is None:

@@ -9,7 +9,9 @@ another depth) with the detector stand-in (mmdff_ros.eval.detector_standin: nois
 target while >= 70 % visible and of a smaller look-alike, 20 % of the sets late and 20 % missing:
 the node drops late sets, so both are absent here), through the TrackingController the node
 drives. Per seed and mode: the first frame the target is back in the ground truth, the first
-with IoU >= 0.5 after it, and the success rate (IoU >= 0.5) over the frames from its return.
+with IoU >= 0.5 after it, the success rate (IoU >= 0.5) over the frames from its return, and
+the fraction of the hidden frames the tracker reported the target absent (OCCLUDED / LOST: only
+then does assist look at the detections).
 """
 import argparse
 import time
@@ -19,16 +21,17 @@ from mmdff_ros.detector import FrameDetections
 from mmdff_ros.eval.detector_standin import DetectorStandIn
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.eval.metrics import iou
+from mmdff_ros.frame import LOST, OCCLUDED
 from mmdff_ros.params import load_params
 from mmdff_ros.tracker import MMDFFTracker
 
 
-def run(seq, mode: str, seed: int) -> list:
+def run(seq, mode: str, seed: int) -> tuple[list, list]:
     params = load_params({'detector.mode': mode})
     controller = TrackingController(MMDFFTracker(params))
     stand_in = DetectorStandIn(seq, seed)
     controller.request_init(seq.boxes[0], 'benchmark')
-    boxes = []
+    boxes, states = [], []
     for i, frame in enumerate(seq.frames):
         found = stand_in.detections(i)
         on_time = stand_in.when() == 'on time'
@@ -36,7 +39,8 @@ def run(seq, mode: str, seed: int) -> list:
             if on_time and mode != 'off' else None
         step = controller.step(frame, detections=dets)
         boxes.append(None if step is None else step.result.box)
-    return boxes
+        states.append(None if step is None else step.result.state)
+    return boxes, states
 
 
 def main() -> None:
@@ -52,12 +56,14 @@ def main() -> None:
         back = hidden[-1] + 1
         for mode in ('off', 'assist'):
             t0 = time.perf_counter()
-            boxes = run(seq, mode, seed)
+            boxes, states = run(seq, mode, seed)
+            absent = sum(states[i] in (OCCLUDED, LOST) for i in hidden) / len(hidden)
             hits = [i for i in range(back, len(seq.frames)) if iou(boxes[i], seq.boxes[i]) >= 0.5]
             rate = len(hits) / (len(seq.frames) - back)
             print(f'seed {seed} {mode:6s}: hidden frames {hidden[0]}-{hidden[-1]} '
                   f'({len(hidden)}), back at {back}; first IoU >= 0.5 at '
-                  f'{hits[0] if hits else "never"}; success after the occlusion {rate:.2f} '
+                  f'{hits[0] if hits else "never"}; success after the occlusion {rate:.2f}; '
+                  f'hidden frames reported absent {absent:.2f} '
                   f'({time.perf_counter() - t0:.0f} s)', flush=True)
 
 

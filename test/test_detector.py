@@ -24,7 +24,8 @@ FRAME = Frame(np.zeros((120, 160, 3), np.uint8), np.full((120, 160), 2.0, np.flo
 
 def _policy(**overrides):
     values = {'mode': 'assist', 'class_id': '', 'min_score': 0.5, 'near': [],
-              'min_appearance': 0.5, 'size_tolerance': 0.25, **overrides}
+              'min_appearance': 0.5, 'size_tolerance': 0.25, 'depth_speed': 1.5,
+              'depth_margin': 0.15, **overrides}
     return SimpleNamespace(**values)
 
 
@@ -86,23 +87,29 @@ def test_outside_detections_are_reported_and_ignored():
     assert (source, kind) == ('~/detections_in', 'outside_image') and '160x120' in detail
 
 
-def test_reacquire_needs_appearance_and_metric_size_to_agree():
+def test_reacquire_needs_appearance_metric_size_and_a_plausible_depth_change():
     good, look_alike, other_size = (Detected((10, 10, 20, 20), 'cup', 0.7),
                                     Detected((60, 10, 20, 20), 'cup', 0.9),
                                     Detected((100, 50, 20, 20), 'cup', 0.8))
-    evidence = {good.box: Evidence(0.8, 1.1), look_alike.box: Evidence(0.3, 1.0),
-                other_size.box: Evidence(0.9, 1.4)}
+    evidence = {good.box: Evidence(0.8, 1.1, -0.5, 1.0),
+                look_alike.box: Evidence(0.3, 1.0, 0.0, 1.0),
+                other_size.box: Evidence(0.9, 1.4, 0.1, 1.0)}
     dets = [good, look_alike, other_size]
 
     def look(frame, box):
         return evidence[box]
     found, why = _frame_detections(dets).reacquire(look, FRAME)
     assert found == good and 'appearance 0.80' in why and 'metric size 1.10' in why
+    assert 'depth -0.50 m after 1.0 s hidden' in why
     assert _frame_detections(dets, size_tolerance=0.5).reacquire(look, FRAME)[0] == other_size
     assert _frame_detections(dets, min_appearance=0.85).reacquire(look, FRAME) is None
     assert _frame_detections(dets, mode='init').reacquire(look, FRAME) is None
-    evidence[good.box] = Evidence(0.8, math.nan)   # depth unknown: no metric size
-    assert _frame_detections([good], mode='assist').reacquire(look, FRAME) is None
+    # 0.5 m nearer: plausible after 1 s hidden (1.5 m/s x 1 s + 0.15), not after 0.2 s
+    evidence[good.box] = Evidence(0.8, 1.1, -0.5, 0.2)
+    assert _frame_detections([good]).reacquire(look, FRAME) is None
+    assert _frame_detections([good], depth_margin=0.3).reacquire(look, FRAME)[0] == good
+    evidence[good.box] = Evidence(0.8, math.nan, math.nan, 1.0)   # depth unknown
+    assert _frame_detections([good]).reacquire(look, FRAME) is None
 
 
 @pytest.fixture(scope='module')
@@ -136,7 +143,10 @@ def test_tracker_evidence_scores_the_target_high_and_a_wrong_size_off(long_occlu
     assert halved.size_ratio == pytest.approx(0.5, abs=0.1)
     look_alike = tracker.evidence(frame, seq.others[6][0])
     assert look_alike.score_ratio < on_target.score_ratio
-    assert abs(math.log(look_alike.size_ratio)) > math.log1p(0.25)   # 0.75 x the target
+    assert abs(math.log(look_alike.size_ratio)) > math.log1p(0.2)   # 0.75 x the target
+    assert look_alike.depth_change > 0.4
+    assert on_target.depth_change == pytest.approx(0.0, abs=0.1)
+    assert look_alike.hidden_s == pytest.approx(1 / 30)   # seen on the frame before
     assert tracker.state != LOST   # read-only: the track goes on
 
 
