@@ -77,21 +77,30 @@ def check_ranges(params: 'Params') -> None:
         raise ParamError('depth_scale.min_factor must not exceed depth_scale.max_factor')
 
 
-def default_config_path() -> Path:
-    """Locate tracker.yaml: source tree / editable install, then an installed share/ folder."""
+def config_path(name: str) -> Path:
+    """
+    Locate a file of config/ (tracker.yaml, fastdds_large_frames.xml).
+
+    Source tree / editable install, then a pip install's share/ folder, then colcon's.
+    """
     here = Path(__file__).resolve().parent
-    candidates = [here.parent / 'config' / 'tracker.yaml',
-                  Path(sys.prefix) / 'share' / PACKAGE / 'config' / 'tracker.yaml']
+    candidates = [here.parent / 'config' / name,
+                  Path(sys.prefix) / 'share' / PACKAGE / 'config' / name]
     try:  # colcon install: <prefix>/share/mmdff_ros/config
         from ament_index_python.packages import get_package_share_directory
-        candidates.append(Path(get_package_share_directory(PACKAGE)) / 'config' / 'tracker.yaml')
+        candidates.append(Path(get_package_share_directory(PACKAGE)) / 'config' / name)
     except Exception:  # ament index absent or package not registered: other candidates remain
         pass
     for path in candidates:
         if path.is_file():
             return path
-    raise FileNotFoundError('config/tracker.yaml not found; looked in: '
+    raise FileNotFoundError(f'config/{name} not found; looked in: '
                             + ', '.join(str(c) for c in candidates))
+
+
+def default_config_path() -> Path:
+    """Locate tracker.yaml (:func:`config_path`)."""
+    return config_path('tracker.yaml')
 
 
 def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
@@ -105,6 +114,17 @@ def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     return flat
 
 
+class _RclLikeLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, which also reads ``1e-7`` as a float, as rcl's parser does."""
+
+
+# YAML 1.1 (PyYAML) wants a dot in the mantissa (1.0e-7); 1e-7 would load as a string here but
+# as a double in the node.
+_RclLikeLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float', re.compile(r'^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$'),
+    list('-+0123456789.'))
+
+
 def read_params_file(path: str | Path) -> dict[str, Any]:
     """
     Flat dotted parameters from a YAML file.
@@ -114,7 +134,7 @@ def read_params_file(path: str | Path) -> dict[str, Any]:
     """
     path = Path(path)
     try:
-        doc = yaml.safe_load(path.read_text())
+        doc = yaml.load(path.read_text(), Loader=_RclLikeLoader)
     except (OSError, yaml.YAMLError) as exc:
         raise ParamError(f'cannot read parameters file {path}: {exc}') from exc
     if doc is None:

@@ -308,6 +308,34 @@ def test_unknown_parameter_names_are_reported(harness):
 # ---------------------------------------------------------------------- outputs and control
 
 
+def test_initial_bbox_goes_with_the_first_frame_when_camera_info_follows_its_images(harness):
+    """
+    realsense2_camera publishes each frame's camera_info after its images.
+
+    The first pair, formed before any camera_info, waits for it instead of being dropped, and
+    the initial box applies to that first frame, not to a later one.
+    """
+    h = harness(initial_bbox=[10, 12, 20, 16], camera_info=False, camera_info_wait=WAIT)
+    stamps = []
+    for k in range(4):
+        stamp = h.next_stamp()
+        frame = synthetic_frame(seed=k)
+
+        def images():
+            h.driver.pub_depth.publish(depth_msg(frame, stamp))
+            h.driver.pub_color.publish(color_msg(frame, stamp))
+        h.handled('synced', images)  # the pair is formed: its camera_info comes only now
+        stamps.append(stamp)
+        if k == 0:
+            continue  # frame 0's camera_info is late: two pairs wait for it, taken in order
+        h.driver.publish_camera_info(stamp)
+        assert h.spin_until(lambda: h.driver.status_for(stamp), WAIT), f'frame {k}: no result'
+    assert all(h.driver.status_for(stamp) for stamp in stamps)
+    assert status_values(h.driver.status_for(stamps[0])[0])['state'] == TRACKING
+    assert polygon_box(h.bbox_for(stamps[0])) == (10, 12, 20, 16)
+    assert not h.logs  # nothing dropped, nothing missed
+
+
 def test_initial_bbox_outputs_carry_the_colour_header(harness):
     h = harness(initial_bbox=[10, 12, 20, 16])
     frame = synthetic_frame(depth_m=2.0)
@@ -557,11 +585,17 @@ def test_slow_tracker_processes_the_newest_pair_and_counts_drops(harness):
 
 
 class SlowInitTracker(IdentityTracker):
-    """Stand-in whose ``initialize`` waits until the test sets ``release`` (C-COT's training)."""
+    """
+    Stand-in whose ``initialize`` waits until the test sets ``release`` (C-COT's training).
+
+    Its first ``track`` waits for ``release_track`` (set at once unless a test clears it).
+    """
 
     def __init__(self, params=None):
         super().__init__(params)
         self.busy, self.release = threading.Event(), threading.Event()
+        self.tracking, self.release_track = threading.Event(), threading.Event()
+        self.release_track.set()
 
     def initialize(self, frame, box):
         self.busy.set()
@@ -569,11 +603,23 @@ class SlowInitTracker(IdentityTracker):
             raise RuntimeError('SlowInitTracker was never released')
         return super().initialize(frame, box)
 
+    def track(self, frame):
+        self.tracking.set()
+        if not self.release_track.wait(WAIT):
+            raise RuntimeError('SlowInitTracker.track was never released')
+        return super().track(frame)
+
 
 def test_pairs_that_came_during_the_initialisation_are_caught_up_in_order(harness):
-    """catch_up_frames of them in order, then the newest: no jump right after the first box."""
+    """
+    catch_up_frames of them in order, then the newest: no jump right after the first box.
+
+    A camera_info arriving during the catch-up (one per frame, as drivers send them) does not
+    end it.
+    """
     h = harness(tracker_factory=SlowInitTracker, initial_bbox=[10, 10, 20, 20],
                 catch_up_frames=4)
+    h.tracker.release_track.clear()
     synced = h.node.stats.rates['synced']
     stamps = [h.next_stamp()]
     h.driver.publish_frame(synthetic_frame(), stamps[0])
@@ -584,6 +630,9 @@ def test_pairs_that_came_during_the_initialisation_are_caught_up_in_order(harnes
         h.driver.publish_frame(synthetic_frame(), stamps[-1])
         assert h.spin_until(lambda: synced.total > before, WAIT), 'pair not synchronized'
     h.tracker.release.set()
+    assert h.spin_until(h.tracker.tracking.is_set, WAIT)  # the first caught-up pair
+    h.send_camera_info()
+    h.tracker.release_track.set()
     assert h.spin_until(lambda: h.driver.status_for(stamps[-1]), WAIT)
     processed = [s for s in stamps if h.driver.status_for(s)]
     assert processed == stamps[:5] + [stamps[-1]]   # init, 4 in order, the newest
