@@ -18,6 +18,26 @@
     log_throttle: 5.0            # s between repeated log lines about the same bad input
     catch_up_frames: 10          # after a (re-)initialisation (several camera frames long) the tracker takes up to this many of the pairs that came meanwhile in order, oldest first, before the newest again: a fast target is not lost over the jump (generated fast_motion: 10 frames skipped after the first loses it, 6 in order then 10 skipped holds it). 0 = the newest pair only
     worker_niceness: 5           # added to the tracking thread's nice value (its torch threads inherit it): on a busy CPU the driver and the middleware preempt tracking (0 = same priority)
+    tf:                          # the target as a TF frame (mmdff_ros.ros.tf_broadcast)
+      enabled: true              # broadcast parent_frame -> child_frame at the 3-D target point (~/target's) on every processed frame while the target is present; nothing while absent (no stale transform). Needs tf2_ros or tf2_msgs (else a one-time notice)
+      child_frame: tracked_target  # the target's frame (rotation identity: no orientation is estimated)
+      parent_frame: ''           # '' = the colour image's frame_id (the colour optical frame, in which the point is); a name here only renames that frame (a driver with an empty frame_id)
+
+    click:                       # click to track: a point (~/init_point PointStamped, or a geometry_msgs/Point on point_topic) starts tracking on the depth segment under it (mmdff_ros.click)
+      point_topic: color/image_raw_mouse_left  # geometry_msgs/Point in colour pixels, as rqt_image_view publishes on "<image topic>_mouse_left": remap it (or set the absolute name) to the image you click in; '' = none
+      min_size: 16               # px: the seed square around the point; a smaller segment is grown to this side
+      max_size: 400              # px: a segment with a longer side is refused (the point is on a wall or the floor)
+
+    detector:                    # a detector's vision_msgs/Detection2DArray on ~/detections_in (mmdff_ros.detector; a YOLO node, Isaac ROS, ...)
+      mode: 'off'                # off (ignored: nothing changes) | init (no target: start on the best detection) | assist (init, and re-acquire the OCCLUDED / LOST target on a detection that agrees with its appearance and metric size; same track id)
+      class_id: ''               # only detections of this class ('' = any)
+      min_score: 0.5             # only detections whose best hypothesis scores at least this
+      near: []                   # [u, v] px: init starts on the detection nearest this point; [] = the best-scoring one
+      stamp_tolerance: 0.005     # s: a set is used only for the frame stamped within this of its own stamp (detectors copy the image header); sets older than the frame are dropped (stale_detections in /diagnostics)
+      min_appearance: 0.5        # assist: C-COT's score at the detection, relative to the reference score (the median of confident frames), at least this (occlusion.resume_score_ratio's level)
+      size_tolerance: 0.2        # assist: the detection's metric size (box side x depth) within this fraction of the target's (C-COT's side x the depth model's depth): generated long_occlusion, a 0.75 x look-alike measured 0.80 x
+      depth_speed: 1.5           # assist: m/s the target's depth may have changed while hidden (walking pace) ...
+      depth_margin: 0.15         # assist: ... plus this (m): a look-alike at another depth just after the target was last seen is refused
 
     # ---------------------------------------------------------------- tracker (ROS-free)
     device: auto                 # auto (cuda if available, else cpu) | cpu | cuda | cuda:N
