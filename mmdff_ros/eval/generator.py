@@ -58,10 +58,21 @@ ATTRIBUTES = ('translation', 'full_occlusion', 'partial_occlusion', 'fast_motion
               # look-alike texture; a fast target smeared by its own motion blur (static camera).
               'dim_light', 'camouflage', 'motion_blur')
 PEOPLE_ATTRIBUTES = ('person_walk_in', 'people_touching', 'person_turning')
+# Scenes reproducing what failed on real recordings (issue 20), a group of their own outside the
+# report's generated set: a rigid object standing on a table among others, a notebook in front,
+# seen by a hand-held camera looking down; an object on a shelf against a wall
+# (``_support_scenario``); people near a high camera at a low frame rate, entering seen from
+# behind among others in similar dark clothes (``_people_scenario``).
+SUPPORT_ATTRIBUTES = ('table_top', 'shelf')
+NEAR_PEOPLE_ATTRIBUTES = ('people_near_camera',)
+REAL_FAILURE_ATTRIBUTES = SUPPORT_ATTRIBUTES + NEAR_PEOPLE_ATTRIBUTES
+ATTRIBUTES += REAL_FAILURE_ATTRIBUTES
+WALKER_ATTRIBUTES = PEOPLE_ATTRIBUTES + NEAR_PEOPLE_ATTRIBUTES
 
 FPS = 30.0                    # frame rate of the generated stream (stamps are i / FPS)
 # The people scenes come at the lower rates of such installations (stamps i / their rate).
-SCENE_FPS = {'person_walk_in': 15.0, 'people_touching': 20.0, 'person_turning': 18.0}
+SCENE_FPS = {'person_walk_in': 15.0, 'people_touching': 20.0, 'person_turning': 18.0,
+             'people_near_camera': 6.0}
 FOCAL_640 = 550.0             # focal length (px) at 640 px width; scales with the image width
 CAMERA_HEIGHT = 1.3           # m above the floor
 CAMERA_PITCH = math.radians(12.0)  # downward tilt
@@ -69,6 +80,7 @@ ROOM = {'x_min': -2.6, 'x_max': 2.6, 'ceiling': 2.7, 'back': 4.2}  # floor at y 
 # An open door in the back wall shows a corridor beyond the depth range.
 DOOR = {'x_min': 0.9, 'x_max': 1.8, 'top': 2.0, 'corridor': 6.5}
 DEPTH_RANGE = (0.5, 4.5)      # m; outside -> NaN (Kinect-like working range)
+NEAR_DEPTH_RANGE = (0.2, 1.5)  # m: the table_top camera's (a RealSense SR300 at short range)
 MIN_VISIBLE_FRACTION = 0.1    # GT absent below this visible fraction of the silhouette
 EXPOSURE = 0.5 / FPS          # s: motion blur integrates the image motion over this time
 LIGHT_DIR = np.array([-0.35, 0.85, -0.4])  # towards the light (world), normalised below
@@ -134,6 +146,7 @@ class Scene:
     invalid_band: int = 0      # px of invalid depth at the left edge (RealSense D4xx stereo)
     target_parts: int = 1      # leading objects that make up the target (an articulated person)
     noise: float = 2.0         # colour sensor noise std (8-bit levels); high gain in dim light
+    depth_range: tuple[float, float] = DEPTH_RANGE  # m: valid measured depth
 
 
 def _rot_x(a: float) -> np.ndarray:
@@ -370,11 +383,13 @@ class Renderer:
         return silhouettes
 
 
-def sensor_depth(z: np.ndarray, rng: np.random.Generator, noise_model) -> np.ndarray:
+def sensor_depth(z: np.ndarray, rng: np.random.Generator, noise_model,
+                 depth_range: tuple[float, float] = DEPTH_RANGE) -> np.ndarray:
     """
     Return Kinect-like measured depth (float32 m, NaN invalid) from the exact camera-z image.
 
-    ``noise_model``: the sigma(z) coefficients (occlusion.noise_model).
+    ``noise_model``: the sigma(z) coefficients (occlusion.noise_model); ``depth_range`` (m):
+    the valid measured depth.
     """
     z = z.astype(np.float32)
     sigma = depth_noise_std(z, noise_model)
@@ -389,7 +404,7 @@ def sensor_depth(z: np.ndarray, rng: np.random.Generator, noise_model) -> np.nda
     holes = cv2.dilate(holes.astype(np.uint8), np.ones((2, 2), np.uint8)).astype(bool)
     measured[holes] = np.nan
     with np.errstate(invalid='ignore'):
-        measured[(measured < DEPTH_RANGE[0]) | (measured > DEPTH_RANGE[1])] = np.nan
+        measured[(measured < depth_range[0]) | (measured > depth_range[1])] = np.nan
     return (np.round(measured * 1000.0) / 1000.0).astype(np.float32)  # millimetre quantisation
 
 
@@ -632,6 +647,93 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
     return at
 
 
+def _plain_texture(rng: np.random.Generator, base, grain: float = 6.0) -> np.ndarray:
+    """Make a weakly textured surface (a table top, a plastered wall): ``base`` RGB, low shading."""
+    low = cv2.resize(rng.random((5, 5)).astype(np.float32), (TEXTURE_SIZE, TEXTURE_SIZE),
+                     interpolation=cv2.INTER_CUBIC)[..., None]
+    img = np.asarray(base, float) * (0.9 + 0.2 * low) + rng.normal(0, grain, (TEXTURE_SIZE,
+                                                                            TEXTURE_SIZE, 3))
+    return np.clip(img, 0, 255).astype(np.uint8)
+
+
+def _notebook_texture(rng: np.random.Generator) -> np.ndarray:
+    """Make a ruled notebook page: light paper with blue lines and a dark margin line."""
+    img = _plain_texture(rng, (232, 230, 222), 3.0)
+    img[::8] = (120, 140, 200)
+    img[:, 14:16] = (190, 60, 60)
+    return img
+
+
+def _support_scenario(attribute: str, rng: np.random.Generator, n: int):
+    """
+    Return frame index -> Scene for a rigid target standing on a support surface.
+
+    ``table_top``: a textured box (10-13 cm) on a table among other objects (3-6 cm gaps), a
+    notebook lying in front, seen from about 0.6 m by a hand-held camera looking down at
+    35-45 degrees (short-range depth, ``NEAR_DEPTH_RANGE``): the table top surrounds the
+    target's base at its depth. ``shelf``: a box on a shelf board 0-3 cm in front of a wall,
+    books beside it, seen from about 1.1 m. The camera sways slowly around the target and
+    trembles (the target moves some 30 px and changes scale by ~15 %).
+    """
+    target_palette = _palette(rng)
+    wood = _plain_texture(rng, rng.uniform((120, 80, 45), (190, 140, 90)))
+    shake_phase = rng.uniform(0, 2 * math.pi, 8)
+    if attribute == 'table_top':
+        side = rng.uniform(0.10, 0.13)
+        half = np.array([side / 2, side / 2, 0.45 * side])
+        top, zt = 0.75, 1.3
+        center = np.array([0.0, top + half[1], zt])
+        support = [Cuboid(np.array([0.0, top / 2, zt]), np.array([0.7, top / 2, 0.45]), 0.0,
+                          wood)]
+        gaps = rng.uniform(0.03, 0.06, 3)
+        neighbours = [((0.05, 0.09, 0.05), (-(half[0] + gaps[0] + 0.05), 0.0)),
+                      ((0.06, 0.045, 0.07), (half[0] + gaps[1] + 0.06, 0.02)),
+                      ((0.08, 0.06, 0.04), (0.03, half[2] + gaps[2] + 0.04))]
+        objects = [Cuboid(np.array([x, top + h[1], zt + dz]), np.array(h),
+                          float(rng.uniform(-0.3, 0.3)), make_texture(rng, _palette(rng)))
+                   for h, (x, dz) in neighbours]
+        objects.append(Cuboid(np.array([rng.uniform(-0.06, 0.06), top + 0.008,
+                                        zt - half[2] - rng.uniform(0.05, 0.08) - 0.14]),
+                              np.array([0.1, 0.008, 0.14]), float(rng.uniform(-0.3, 0.3)),
+                              _notebook_texture(rng)))
+        distance, pitch = 0.6, math.radians(rng.uniform(35.0, 45.0))
+        depth_range = NEAR_DEPTH_RANGE
+    else:   # shelf
+        half = np.array([rng.uniform(0.08, 0.10), rng.uniform(0.10, 0.13), 0.07])
+        wall_z, board_y = 2.0, 0.9
+        center = np.array([0.0, board_y + 0.015 + half[1],
+                           wall_z - half[2] - rng.uniform(0.0, 0.03)])
+        plaster = _plain_texture(rng, rng.uniform((180, 175, 160), (225, 220, 205)))
+        support = [Cuboid(np.array([0.0, 1.2, wall_z + 0.02]), np.array([1.2, 1.2, 0.02]), 0.0,
+                          plaster),
+                   Cuboid(np.array([0.0, board_y, wall_z - 0.17]), np.array([0.8, 0.015, 0.17]),
+                          0.0, wood)]
+        gaps = rng.uniform(0.03, 0.06, 2)
+        objects = []
+        for sign, gap in zip((-1, 1), gaps):   # books standing against the wall
+            h = np.array([0.02, rng.uniform(0.1, 0.14), 0.1])
+            objects.append(Cuboid(np.array([sign * (half[0] + gap + h[0]), board_y + 0.015 + h[1],
+                                            wall_z - h[2]]), h, 0.0,
+                                  make_texture(rng, _palette(rng))))
+        distance, pitch = 1.1, math.radians(rng.uniform(12.0, 20.0))
+        depth_range = DEPTH_RANGE
+    target = Cuboid(center, half, float(rng.uniform(-0.3, 0.3)), make_texture(rng, target_palette))
+
+    def at(i: int) -> Scene:
+        s = i / FPS
+        orbit = 0.15 * math.sin(2 * math.pi * s / 5.0 + shake_phase[0])   # slow sway around it
+        tilt = pitch + 0.05 * math.sin(2 * math.pi * s / 4.0 + shake_phase[1])
+        d = distance * (1.0 + 0.08 * math.sin(2 * math.pi * s / 4.5 + shake_phase[2]))
+        forward = _rot_y(orbit) @ np.array([0.0, -math.sin(tilt), math.cos(tilt)])
+        yaw = orbit + _shake(s, (0.03, 0.008), (0.6, 4.1), shake_phase[3:5])
+        aim = tilt + _shake(s, (0.02, 0.006), (0.8, 5.3), shake_phase[5:7])
+        roll = 0.03 * math.sin(2 * math.pi * s / 3.7 + shake_phase[7])
+        return Scene(center - d * forward, camera_rotation(yaw, aim, roll), [target],
+                     support + objects, depth_range=depth_range)
+
+    return at
+
+
 # ----------------------------------------------------------------------------- people scenes
 
 HIGH_CAMERA = {'pos': (0.0, 2.4, 0.6), 'pitch': math.radians(30.0)}  # wall-mounted, tilted down
@@ -719,6 +821,14 @@ def _clothes(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return shirt, trousers, head.astype(np.uint8)
 
 
+def _dark_clothes(rng: np.random.Generator,
+                  palette: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Make clothes of one dark palette (people in similar dark clothes) and a head."""
+    shirt = (make_texture(rng, palette) * rng.uniform(0.3, 0.45)).astype(np.uint8)
+    trousers = (make_texture(rng, palette) * rng.uniform(0.2, 0.3)).astype(np.uint8)
+    return shirt, trousers, _clothes(rng)[2]
+
+
 def _people_scenario(attribute: str, rng: np.random.Generator, n: int):
     """
     Return frame index -> Scene for the people scenes.
@@ -751,6 +861,22 @@ def _people_scenario(attribute: str, rng: np.random.Generator, n: int):
                  (0.5, 0.115, 2.7, -0.5 * pi), (0.56, 0.2, 2.8, 0.0),
                  (0.8, 0.6, 3.9, -0.3 * pi), (1.0, -1.0, 3.9, -0.5 * pi)],
                 [(0.08, -2.2, 1.7, 0.5 * pi), (0.3, 2.2, 1.7, 0.5 * pi)]]
+    elif attribute == 'people_near_camera':
+        # Near the camera at 6 fps: the target enters at the bottom-left edge seen from behind,
+        # walks away, across the room, back towards the camera and away again (box centres
+        # move 40-80 px per frame over 40 frames). Everyone wears dark clothes of one palette;
+        # one walks beside the target, one crosses behind it, one in front.
+        dark = _palette(rng)
+        target, *others = [_dark_clothes(rng, dark) for _ in range(4)]
+        keys = [[(0.0, -0.6, 1.45, 0.1 * pi), (0.15, -0.3, 2.6, 0.1 * pi),
+                 (0.2, -0.1, 2.8, 0.5 * pi), (0.4, 1.1, 2.8, 0.5 * pi),
+                 (0.45, 1.2, 2.5, 1.0 * pi), (0.7, -0.9, 2.0, 1.4 * pi),
+                 (0.78, -1.0, 2.3, 2.0 * pi), (0.88, -0.6, 3.1, 2.3 * pi),
+                 (1.0, 1.0, 3.3, 2.5 * pi)],
+                [(0.0, 0.1, 1.7, 0.1 * pi), (0.2, 0.5, 3.0, 0.1 * pi),
+                 (0.45, 1.0, 3.7, 0.2 * pi)],
+                [(0.25, 1.6, 3.4, -0.5 * pi), (0.65, -1.9, 3.4, -0.5 * pi)],
+                [(0.5, -2.0, 1.6, 0.5 * pi), (0.8, 2.0, 1.6, 0.5 * pi)]]
     else:  # person_turning: a loop in the middle of the room, side-on then facing the camera
         keys = [[(0.0, -0.9, 3.3, 0.5 * pi), (0.2, 0.7, 3.3, 0.5 * pi),
                  (0.28, 0.8, 3.15, pi), (0.45, 0.8, 2.5, pi), (0.52, 0.7, 2.45, 1.5 * pi),
@@ -836,8 +962,10 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
     K = default_intrinsics(width, height)
     renderer = Renderer(width, height, K, _room_textures(rng))
     times = frame_times(attribute, rng, n_frames)
-    if attribute in PEOPLE_ATTRIBUTES:
+    if attribute in WALKER_ATTRIBUTES:
         scene_at = _people_scenario(attribute, rng, int(times[-1]) + 1)
+    elif attribute in SUPPORT_ATTRIBUTES:
+        scene_at = _support_scenario(attribute, rng, int(times[-1]) + 1)
     else:
         scene_at = _scenario(attribute, rng, int(times[-1]) + 1, K.fx)
     fps = SCENE_FPS.get(attribute, FPS)
@@ -851,13 +979,13 @@ def generate_sequence(attribute: str, n_frames: int = 100, seed: int = 0,
                                                                   * OBJECT_BLUR_EXPOSURE))[0]
                                          for k in range(1, OBJECT_BLUR_STEPS)], axis=0)
         target = (ids >= 0) & (ids < scene.target_parts)
-        if attribute in PEOPLE_ATTRIBUTES:
+        if attribute in WALKER_ATTRIBUTES:
             box, fraction = visible_extent(target, silhouettes[:scene.target_parts], width,
                                            height)
         else:
             box, fraction = ground_truth(silhouettes[0], int(np.count_nonzero(target)), width,
                                          height)
-        measured = sensor_depth(depth, noise, noise_model)
+        measured = sensor_depth(depth, noise, noise_model, scene.depth_range)
         measured[:, :scene.invalid_band] = np.nan
         frames.append(Frame(sensor_colour(colour, noise, scene.blur, scene.noise), measured, K,
                             i / fps))
