@@ -152,11 +152,19 @@
       jump_min: 0.2              # m: floor of that step (an arm in front of the torso is a smaller step; people 0.3 m apart in depth are separated)
       floor_margin: 0.03         # m: cells lower than this above the floor plane (median-filtered depth) are floor
       min_floor_support: 0.05    # the floor plane is used only if this fraction of the valid frame lies on it
+      support_planes: 3          # RANSAC planes fitted to the searched region outside the box (table top, shelf board, the wall behind) and cut off the region (0: the floor alone)
+      plane_margin: 0.015        # m: cells nearer a support plane than max(this, plane_noise_factor x sigma(z)) lie on it
+      plane_noise_factor: 1.0    # ... sigma(z) (occlusion.noise_model, one pixel's noise; the planes are fitted to the median-filtered depth)
+      plane_min_support: 0.1     # a plane is a support only if this fraction of the region outside the box lies on it ...
+      plane_min_facing: 0.15     # ... and it faces the camera: |cos| of its normal to the ray >= this (a plane seen edge-on passes through the camera: a band of rows, no surface)
+      plane_max_inside: 0.35     # ... and at most this fraction of the box lies on it or behind it (a support is seen behind or below the target; else it is the target's own face, or a plane through the front faces of the target and its neighbours)
       growth: 0.3                # a region outgrowing the predicted box by more than this fraction of its size per side is cut there (touching neighbour)
       cut_closeness: 0.5         # cut cost per box length of distance from the box edge (vs. the weakest line's fill)
       min_std: 0.1               # m: floor of the depth std in the depth agreement exp(-d^2 / 2 s^2)
       min_confidence: 0.3        # segments with a lower depth x extent agreement are implausible (filter box kept)
       min_fill: 0.1              # segments covering less than this fraction of the predicted box are implausible
+      rigid_frames: 10           # the target is rigid (the filter's box is reported, as with the segmentation off) once this many plausible segments kept their width and height relative to the filter's box ...
+      rigid_tolerance: 0.15      # ... within this log range (15 %); wider: non-rigid (a person), the segment's extent is blended in. Until decided the filter's box is reported
       blend_weight: 0.8          # weight of the segment's extent in the reported box at full agreement
       min_measured_fraction: 0.5 # no segment when less of the predicted box has measured depth (the region would follow structured light's holes, not the target)
       colour_bins: 16            # CSR-DCF's colour histograms of the target and its surroundings: levels per RGB channel

@@ -11,7 +11,10 @@ al. 2018 / 2019), bounded by
 - depth discontinuities (neighbours whose depth differs by more than a jump that grows with z;
   small holes, which structured light leaves along every edge, are bridged first),
 - a depth band around the target depth model (its depth and std),
-- the floor plane (gravity and floor height as HHA estimates them, ``features.hha``), and
+- the floor plane (gravity and floor height as HHA estimates them, ``features.hha``),
+- every other support plane around the target (a table top, a shelf board, the wall just
+  behind): planes fitted by RANSAC (Fischler and Bolles 1981) to the border ring of the
+  searched region, outside the predicted box (:func:`support_planes`), and
 - the image border.
 
 :meth:`DepthSegmenter.segment` returns the mask, its box and a confidence (agreement of the
@@ -25,6 +28,12 @@ separated by appearance, the columns / rows whose colours are the background's b
 outgrows that box by more than a frame's growth (:func:`cut_to_box`). A box with too little
 measured depth (structured light leaves dark or oblique surfaces blank) gives no segment: the
 region would follow the holes, not the target.
+
+A segment only changes the reported box of a non-rigid target (:class:`Rigidity`): while the
+segment's extent stays steady relative to the filter's box, as a rigid object's does, the filter's
+box is kept (its aspect ratio is the initial box's), so a rigid target is tracked exactly as with
+the segmentation off; only a segment whose width or height changes against it (a person turning,
+walking, entering the view) makes the target non-rigid.
 
 Work is done on the region of interest subsampled (nearest neighbour: no mixing across edges) to
 about ``segmentation.work_pixels``; boxes are therefore accurate to about that step.
@@ -40,6 +49,7 @@ import cv2
 import numpy as np
 
 from .features.hha import _ray_dot, estimate_gravity, gravity_prior, GravityEstimate
+from .occlusion.depth import depth_noise_std
 from .frame import InputError, Intrinsics
 from .params import params_or_default
 
@@ -173,6 +183,66 @@ def cut_to_box(mask: np.ndarray, lo: float, hi: float, axis: int, growth: float,
     return cut
 
 
+def support_planes(points: np.ndarray, margin: np.ndarray, ring: np.ndarray, inner: np.ndarray,
+                   count: int, min_support: float, max_inside: float, min_facing: float,
+                   iterations: int = 64) -> np.ndarray:
+    """
+    Return the cells on support planes: planes fitted to the ``ring`` cells, off the ``inner`` ones.
+
+    points: (rows, cols, 3) camera-frame points of the work grid (z = 0: no depth); margin:
+    per-cell inlier distance (m); ring / inner: bool masks of the cells outside / inside the
+    predicted box. Up to ``count`` planes are found in turn by RANSAC on the ring's remaining
+    cells (a fixed-seed sample: the result is deterministic), each refined by least squares on
+    its inliers. A plane is a support only if at least ``min_support`` of the ring's valid cells
+    lie on it and at most ``max_inside`` of the box's valid cells lie on it or behind it (seen
+    from the camera): a support is seen behind or below the target, never in front of what the
+    box shows (a plane through the target's front face and its neighbours' has the target's top
+    behind it; the target's own face covers much of the box), and only if it faces the camera:
+    |cos| of its normal to the ray to its centre >= ``min_facing`` (a plane seen edge-on, through
+    the camera, is a band of image rows at any depth, no surface).
+    """
+    valid = points[..., 2] > 0
+    ring, inner = ring & valid, inner & valid
+    n_ring, n_inner = int(np.count_nonzero(ring)), int(np.count_nonzero(inner))
+    removed = np.zeros(valid.shape, bool)
+    if count < 1 or n_ring < 30:
+        return removed
+    rng = np.random.default_rng(0)
+    flat, tol = points.reshape(-1, 3), margin.reshape(-1)
+    left = np.flatnonzero(ring.reshape(-1))
+    for _ in range(count):
+        if left.size < max(30, min_support * n_ring):
+            break
+        sample = left[rng.integers(0, left.size, min(left.size, 1500))]
+        P = flat[sample].astype(np.float64)
+        tri = P[rng.integers(0, len(P), (iterations, 3))]
+        normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        norm = np.linalg.norm(normal, axis=1)
+        good = norm > 1e-9
+        if not good.any():
+            break
+        normal = normal[good] / norm[good, None]
+        offset = np.einsum('ij,ij->i', normal, tri[good, 0])
+        votes = (np.abs(P @ normal.T - offset) < tol[sample, None]).sum(axis=0)
+        best = int(np.argmax(votes))
+        on = np.abs(P @ normal[best] - offset[best]) < tol[sample]
+        # Least-squares refinement: the normal is the direction of least spread of the inliers.
+        centre = P[on].mean(axis=0)
+        normal = np.linalg.svd(P[on] - centre, full_matrices=False)[2][-1]
+        if centre @ normal > 0:   # the camera (origin) on the positive side
+            normal = -normal
+        signed = ((flat - centre) @ normal).reshape(valid.shape)
+        plane = valid & (np.abs(signed) < margin)
+        if np.count_nonzero(plane & ring) < min_support * n_ring:
+            break
+        facing = -float(centre @ normal) / max(float(np.linalg.norm(centre)), 1e-9)
+        if facing >= min_facing \
+                and np.count_nonzero(inner & (signed < margin)) <= max_inside * max(n_inner, 1):
+            removed |= plane
+        left = left[~plane.reshape(-1)[left]]
+    return removed
+
+
 class ColourModel:
     """
     CSR-DCF's colour histograms of the target (its segments) and of its surroundings.
@@ -243,6 +313,37 @@ def trim_by_colour(mask: np.ndarray, likelihood: np.ndarray, axis: int,
     return trimmed
 
 
+class Rigidity:
+    """
+    Whether the target is rigid: its segment's extent steady relative to the filter's box.
+
+    Each plausible segment gives log(segment width / filter width) and log(segment height /
+    filter height); the target is non-rigid as soon as either spans more than ``tolerance``
+    over the segments seen (a person turning, swinging legs, entering at the border), rigid
+    once ``frames`` segments stayed within it (a box on a table, whose filter box has the right
+    shape already). Decided once per target; None while undecided.
+    """
+
+    def __init__(self, frames: int, tolerance: float):
+        self.frames, self.tolerance = int(frames), float(tolerance)
+        self.rigid: Optional[bool] = None
+        self._lo = np.full(2, np.inf)
+        self._hi = np.full(2, -np.inf)
+        self._seen = 0
+
+    def observe(self, segment_box, filter_box) -> Optional[bool]:
+        """Take one plausible segment's box and the filter's box; return the decision."""
+        if self.rigid is None:
+            ratio = np.log([segment_box[2] / filter_box[2], segment_box[3] / filter_box[3]])
+            self._lo, self._hi = np.minimum(self._lo, ratio), np.maximum(self._hi, ratio)
+            self._seen += 1
+            if np.any(self._hi - self._lo > self.tolerance):
+                self.rigid = False
+            elif self._seen >= self.frames:
+                self.rigid = True
+        return self.rigid
+
+
 class DepthSegmenter:
     """
     Segment the target from the depth image (see the module doc).
@@ -283,12 +384,25 @@ class DepthSegmenter:
         self.colour_bins = int(p.colour_bins)
         self.colour_rate = float(p.colour_rate)
         self.colour_threshold = float(p.colour_threshold)
+        self.rigid_frames = int(p.rigid_frames)
+        self.rigid_tolerance = float(p.rigid_tolerance)
+        self.support_planes = int(p.support_planes)
+        self.plane_margin = float(p.plane_margin)
+        self.plane_noise = float(p.plane_noise_factor)
+        self.plane_min_support = float(p.plane_min_support)
+        self.plane_max_inside = float(p.plane_max_inside)
+        self.plane_min_facing = float(p.plane_min_facing)
+        self.noise_model = tuple(float(v) for v in params.occlusion.noise_model)
         self.depth_min = float(params.occlusion.depth_min)
         self.depth_max = float(params.occlusion.depth_max)
 
     def colour_model(self) -> ColourModel:
         """Return an empty colour model with the current ``colour_bins`` and ``colour_rate``."""
         return ColourModel(self.colour_bins, self.colour_rate)
+
+    def rigidity(self) -> Rigidity:
+        """Return an undecided rigidity test with the current ``rigid_*`` settings."""
+        return Rigidity(self.rigid_frames, self.rigid_tolerance)
 
     def learn_colours(self, colours: ColourModel, color: np.ndarray, segment: Segment) -> None:
         """Learn the target's colours from a plausible ``segment`` of the colour image."""
@@ -337,6 +451,8 @@ class DepthSegmenter:
         std = target_std if math.isfinite(target_std) else 0.0
         work_k = intrinsics.crop_resize(x0, y0, 1.0 / step) if floor is not None else None
         candidate, edge = self._candidates(z, target_depth, std, floor, work_k)
+        if self.support_planes > 0:
+            candidate &= ~self._support(z, intrinsics.crop_resize(x0, y0, 1.0 / step), cells)
         likely = (colours.likelihood(color[y0:y1:step, x0:x1:step])
                   if colours is not None and color is not None else None)
         mask, split = self._target_region(candidate, edge, holes, likely, cells,
@@ -417,6 +533,26 @@ class DepthSegmenter:
             height = -smooth * _ray_dot(z.shape, K, floor.gravity) - np.float32(floor.height)
             candidate &= ~((smooth > 0) & (height < self.floor_margin))
         return candidate, edge
+
+    def _support(self, z: np.ndarray, K: Intrinsics, cells) -> np.ndarray:
+        """
+        Return the work-grid cells on support planes around the box (:func:`support_planes`).
+
+        K: the work grid's intrinsics; cells: the predicted box in cells. Points come from the
+        median-filtered depth (as the floor test's); inliers lie within max(plane_margin,
+        plane_noise_factor x sigma(z)) of a plane (the depth noise model of a single pixel).
+        """
+        rows, cols = z.shape
+        v, u = np.mgrid[0:rows, 0:cols].astype(np.float32)
+        points = np.stack(K.back_project(u, v, cv2.medianBlur(z, 5)), axis=2)
+        margin = np.maximum(self.plane_noise * depth_noise_std(z, self.noise_model),
+                            np.float32(self.plane_margin))
+        inner = np.zeros(z.shape, bool)
+        inner[max(int(cells[1]), 0):int(math.ceil(cells[3])),
+              max(int(cells[0]), 0):int(math.ceil(cells[2]))] = True
+        return support_planes(points, margin, ~inner, inner, self.support_planes,
+                              self.plane_min_support, self.plane_max_inside,
+                              self.plane_min_facing)
 
     def _target_region(self, candidate: np.ndarray, edge: np.ndarray, holes: np.ndarray,
                        likely: Optional[np.ndarray], cells: tuple[float, float, float, float],

@@ -24,7 +24,7 @@ from .frame import box_center, box_from_center, clip_box, elapsed_ms, Frame, IDL
     TRACKING, TrackResult, validate_box
 from .occlusion import Decision, OcclusionHandler
 from .params import applies, check_ranges, ParamError, Params, params_or_default
-from .segmentation import ColourModel, DepthSegmenter, estimate_floor, FloorPlane
+from .segmentation import ColourModel, DepthSegmenter, estimate_floor, FloorPlane, Rigidity
 
 
 class TrackerError(RuntimeError):
@@ -63,6 +63,7 @@ class MMDFFTracker:
         self._shape: Optional[_BoxShape] = None
         self._floor: Optional[FloorPlane] = None
         self._colours: Optional[ColourModel] = None
+        self._rigidity: Optional[Rigidity] = None
         self._frames_since_floor = 0
 
     @property
@@ -115,6 +116,7 @@ class MMDFFTracker:
         self.occlusion.update_params(params)
         if not params.segmentation.enabled:
             self.segmenter, self._shape, self._floor, self._colours = None, None, None, None
+            self._rigidity = None
         elif self.segmenter is None:
             self.segmenter = DepthSegmenter(params)
         else:
@@ -131,6 +133,7 @@ class MMDFFTracker:
         self._shape = None
         self._floor = None
         self._colours = None
+        self._rigidity = None
         self.occlusion.reset()
 
     def initialize(self, frame: Frame, box) -> TrackResult:
@@ -222,6 +225,8 @@ class MMDFFTracker:
             # box, from which the shape is relearnt once the target is tracked again.
             self._shape = _BoxShape.of(self.ccot.box, self.ccot)
             box = self.ccot.box
+        elif self._rigidity is not None and self._rigidity.rigid:
+            box = self.ccot.box   # a rigid target: the filter's box, no segment needed
         else:
             box = self._shape.carried(self.ccot)
             if decision.report_box and decision.target_depth is not None:
@@ -255,7 +260,12 @@ class MMDFFTracker:
         self.segmenter.learn_colours(self._colours, frame.color, segment)
         box = self.segmenter.blend(box, segment)
         self._shape = _BoxShape.of(box, self.ccot)
-        return box
+        if self._rigidity is None:   # segmentation switched on, or new rigidity settings
+            self._rigidity = self.segmenter.rigidity()
+        if segment.plausible:
+            self._rigidity.observe(segment.box, self.ccot.box)
+        # Only a non-rigid target reports the segmented box; until decided the search follows it
+        return box if self._rigidity.rigid is False else self.ccot.box
 
     def _update_floor(self, frame: Frame, force: bool = False) -> None:
         """

@@ -88,8 +88,11 @@ def test_person_against_floor_and_wall(alone, floor):
     x0, y0 = s.origin
     known = target[y0::s.step, x0::s.step][:s.mask.shape[0], :s.mask.shape[1]]
     assert np.count_nonzero(s.mask != known) < 0.1 * np.count_nonzero(known)
-    # Without the floor plane (and the growth limit) the region runs out over the floor.
-    leaked = DepthSegmenter(NO_CUT).segment(depth, K, pred, z, 0.1, None)
+    # Without the floor plane, the local support planes and the growth limit the region runs out
+    # over the floor; the local planes alone remove the floor too.
+    leaked = DepthSegmenter(NO_CUT.with_overrides({'segmentation.support_planes': 0})).segment(
+        depth, K, pred, z, 0.1, None)
+    assert_close(DepthSegmenter(NO_CUT).segment(depth, K, pred, z, 0.1, None).box, truth)
     assert leaked.box[1] + leaked.box[3] > truth[1] + truth[3] + 20
 
 
