@@ -318,29 +318,25 @@ class Rigidity:
     Whether the target is rigid: its segment's extent steady relative to the filter's box.
 
     Each plausible segment gives log(segment width / filter width) and log(segment height /
-    filter height); the target is non-rigid as soon as either spans more than ``tolerance``
-    over the segments seen (a person turning, swinging legs, entering at the border), rigid
-    once ``frames`` segments stayed within it (a box on a table, whose filter box has the right
-    shape already). Decided once per target; None while undecided.
+    filter height). After ``frames`` segments the target is rigid if both stayed within
+    ``tolerance`` (their 20th to 80th percentile range: a frame or two of a segment joining a
+    neighbour do not count), non-rigid otherwise (a person turning, swinging legs, entering at
+    the border). Decided once per target; None while undecided.
     """
 
     def __init__(self, frames: int, tolerance: float):
         self.frames, self.tolerance = int(frames), float(tolerance)
         self.rigid: Optional[bool] = None
-        self._lo = np.full(2, np.inf)
-        self._hi = np.full(2, -np.inf)
-        self._seen = 0
+        self._ratios: list[tuple[float, float]] = []
 
     def observe(self, segment_box, filter_box) -> Optional[bool]:
         """Take one plausible segment's box and the filter's box; return the decision."""
         if self.rigid is None:
-            ratio = np.log([segment_box[2] / filter_box[2], segment_box[3] / filter_box[3]])
-            self._lo, self._hi = np.minimum(self._lo, ratio), np.maximum(self._hi, ratio)
-            self._seen += 1
-            if np.any(self._hi - self._lo > self.tolerance):
-                self.rigid = False
-            elif self._seen >= self.frames:
-                self.rigid = True
+            self._ratios.append((math.log(segment_box[2] / filter_box[2]),
+                                 math.log(segment_box[3] / filter_box[3])))
+            if len(self._ratios) >= self.frames:
+                lo, hi = np.percentile(self._ratios, (20, 80), axis=0)
+                self.rigid = bool(np.all(hi - lo <= self.tolerance))
         return self.rigid
 
 
