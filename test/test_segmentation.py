@@ -7,8 +7,9 @@ import math
 from mmdff_ros.eval import generator as g
 from mmdff_ros.frame import InputError
 from mmdff_ros.params import load_params
+from mmdff_ros.frame import Intrinsics
 from mmdff_ros.segmentation import ColourModel, cut_to_box, DepthSegmenter, estimate_floor, \
-    Segment, trim_by_colour
+    Rigidity, Segment, support_planes, trim_by_colour
 import numpy as np
 import pytest
 
@@ -233,6 +234,54 @@ def test_trim_keeps_the_run_of_target_colours():
     unknown = mask.copy()               # the colours tell nothing: nothing trimmed
     assert not trim_by_colour(unknown, np.full((10, 30), 0.3, np.float32), 1, 0.4)
     assert np.array_equal(unknown, mask)
+
+
+def plane_scene(target_in_front: float):
+    """
+    Return (points, plane cells, box cells) of a table seen from 0.5 m above, pitched 40 deg.
+
+    The box (the middle third of the view) shows a fronto-parallel patch ``target_in_front``
+    (m) nearer than the table; 0: the patch is the table itself (a drawing on it).
+    """
+    K = Intrinsics(100.0, 100.0, 39.5, 29.5)
+    v, u = np.mgrid[0:60, 0:80].astype(np.float64)
+    x, y, _ = K.back_project(u, v, 1.0)
+    pitch = math.radians(40.0)
+    up = np.array([0.0, -math.cos(pitch), -math.sin(pitch)])   # world up in the camera frame
+    z = -0.5 / (up[0] * x + up[1] * y + up[2])                 # the table: up . P = -0.5
+    box = np.zeros(z.shape, bool)
+    box[20:40, 27:53] = True
+    z[box] = z[30, 40] - target_in_front
+    points = np.stack([x * z, y * z, z], axis=2)
+    return points, ~box | (target_in_front == 0), box
+
+
+def test_support_planes_are_the_planes_around_the_box_behind_the_target():
+    margin = np.full((60, 80), 0.01)
+    points, table, box = plane_scene(0.1)
+    removed = support_planes(points, margin, ~box, box, 3, 0.1, 0.35, 0.15)
+    assert np.array_equal(removed, table)     # the table, exactly; the target in front kept
+    # A plane through what the box shows is its own face (a drawing on the table): kept.
+    points, _, box = plane_scene(0.0)
+    assert not support_planes(points, margin, ~box, box, 3, 0.1, 0.35, 0.15).any()
+    # None asked for.
+    points, _, box = plane_scene(0.1)
+    assert not support_planes(points, margin, ~box, box, 0, 0.1, 0.35, 0.15).any()
+    # Seen edge-on (|cos| of the normal to the ray below min_facing) it is no surface.
+    assert not support_planes(points, margin, ~box, box, 3, 0.1, 0.35, 0.99).any()
+
+
+def test_rigidity_from_the_segment_size_relative_to_the_filter_box():
+    steady = Rigidity(10, 0.15)
+    filter_box = (0.0, 0.0, 100.0, 80.0)
+    for k in range(9):   # two frames of a segment joining a neighbour do not count
+        h = 80.0 * (1.6 if k in (2, 3) else 0.9 + 0.01 * k)
+        assert steady.observe((0.0, 0.0, 101.0, h), filter_box) is None
+    assert steady.observe((0.0, 0.0, 99.0, 75.0), filter_box) is True
+    assert steady.observe((0.0, 0.0, 300.0, 75.0), filter_box) is True   # decided once
+    walking = Rigidity(10, 0.15)   # a person: the width swings with the stride
+    widths = 100.0 * np.exp(0.3 * np.sin(np.arange(10)))
+    assert [walking.observe((0.0, 0.0, w, 80.0), filter_box) for w in widths][-1] is False
 
 
 def test_too_little_measured_depth_gives_no_segment(alone, floor):
