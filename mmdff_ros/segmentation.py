@@ -49,8 +49,8 @@ import cv2
 import numpy as np
 
 from .features.hha import _ray_dot, estimate_gravity, gravity_prior, GravityEstimate
-from .occlusion.depth import depth_noise_std
 from .frame import InputError, Intrinsics
+from .occlusion.depth import depth_noise_std
 from .params import params_or_default
 
 Box = tuple[float, float, float, float]
@@ -187,7 +187,7 @@ def support_planes(points: np.ndarray, margin: np.ndarray, ring: np.ndarray, inn
                    count: int, min_support: float, max_inside: float, min_facing: float,
                    iterations: int = 64) -> np.ndarray:
     """
-    Return the cells on support planes: planes fitted to the ``ring`` cells, off the ``inner`` ones.
+    Return the cells on support planes: planes fitted to ``ring``'s cells, not to ``inner``'s.
 
     points: (rows, cols, 3) camera-frame points of the work grid (z = 0: no depth); margin:
     per-cell inlier distance (m); ring / inner: bool masks of the cells outside / inside the

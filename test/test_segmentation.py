@@ -5,9 +5,8 @@
 import math
 
 from mmdff_ros.eval import generator as g
-from mmdff_ros.frame import InputError
+from mmdff_ros.frame import InputError, Intrinsics
 from mmdff_ros.params import load_params
-from mmdff_ros.frame import Intrinsics
 from mmdff_ros.segmentation import ColourModel, cut_to_box, DepthSegmenter, estimate_floor, \
     Rigidity, Segment, support_planes, trim_by_colour
 import numpy as np

@@ -193,6 +193,37 @@ def test_real_sr300_frames_hold_the_target():
     assert all(80 <= r.box[2] <= 100 and 80 <= r.box[3] <= 100 for r in results)
 
 
+@pytest.fixture(scope='module')
+def table_tops():
+    return {seed: generate_sequence('table_top', n_frames=30, seed=seed, size=SIZE)
+            for seed in (0, 1, 2)}
+
+
+def test_a_rigid_object_on_a_table_keeps_the_filter_box(table_tops):
+    """
+    Check that a box standing on a table among others is reported with the filter's box.
+
+    Hand-held camera looking down at 35-45 deg: the table top surrounds the box's base at its
+    depth, neighbours stand 3-6 cm away, a notebook lies in front. With the support planes cut
+    off, the segment keeps its shape against C-COT's box: the target is rigid and its box is
+    exactly the one of the segmentation off, C-COT's aspect ratio within 10 % on every frame.
+    Without the support planes the segment joins the table and the neighbour behind (seed 1):
+    the target is taken for non-rigid and its box grows.
+    """
+    def aspect_error(results, seq):
+        ar0 = seq.boxes[0][2] / seq.boxes[0][3]
+        return max(abs(r.box[2] / r.box[3] / ar0 - 1) for r in results)
+
+    for seed, seq in table_tops.items():
+        _, results = run(fake_tracker(), seq)
+        _, off = run(fake_tracker(**{'segmentation.enabled': False}), seq)
+        assert [r.box for r in results] == [r.box for r in off], seed
+        assert aspect_error(results, seq) < 0.1
+        assert np.mean([iou(r.box, g) for r, g in zip(results, seq.boxes[1:])]) > 0.85, seed
+    _, no_planes = run(fake_tracker(**{'segmentation.support_planes': 0}), table_tops[1])
+    assert aspect_error(no_planes, table_tops[1]) > 0.2
+
+
 def test_clip_box_keeps_the_part_inside_the_image():
     assert clip_box((10, 20, 30, 40), 320, 240) == (10, 20, 30, 40)
     assert clip_box((300, -10, 40, 30), 320, 240) == (300, 0, 20, 20)

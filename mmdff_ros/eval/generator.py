@@ -648,11 +648,11 @@ def _scenario(attribute: str, rng: np.random.Generator, n: int, fx: float):
 
 
 def _plain_texture(rng: np.random.Generator, base, grain: float = 6.0) -> np.ndarray:
-    """Make a weakly textured surface (a table top, a plastered wall): ``base`` RGB, low shading."""
-    low = cv2.resize(rng.random((5, 5)).astype(np.float32), (TEXTURE_SIZE, TEXTURE_SIZE),
+    """Make a weakly textured surface (a table top, a plastered wall): ``base`` RGB, shaded."""
+    size = (TEXTURE_SIZE, TEXTURE_SIZE)
+    low = cv2.resize(rng.random((5, 5)).astype(np.float32), size,
                      interpolation=cv2.INTER_CUBIC)[..., None]
-    img = np.asarray(base, float) * (0.9 + 0.2 * low) + rng.normal(0, grain, (TEXTURE_SIZE,
-                                                                            TEXTURE_SIZE, 3))
+    img = np.asarray(base, float) * (0.9 + 0.2 * low) + rng.normal(0, grain, size + (3,))
     return np.clip(img, 0, 255).astype(np.uint8)
 
 
