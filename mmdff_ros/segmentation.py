@@ -318,10 +318,11 @@ class Rigidity:
     Whether the target is rigid: its segment's extent steady relative to the filter's box.
 
     Each plausible segment gives log(segment width / filter width) and log(segment height /
-    filter height). After ``frames`` segments the target is rigid if both stayed within
-    ``tolerance`` (their 20th to 80th percentile range: a frame or two of a segment joining a
-    neighbour do not count), non-rigid otherwise (a person turning, swinging legs, entering at
-    the border). Decided once per target; None while undecided.
+    filter height). The target is non-rigid as soon as either spans more than 2 x
+    ``tolerance`` (a person entering at the border, turning, swinging legs: decided within a
+    few frames); after ``frames`` segments it is rigid if both stayed within ``tolerance``
+    (their 20th to 80th percentile range: a frame or two of a segment joining a neighbour do not
+    count), else non-rigid. Decided once per target; None while undecided.
     """
 
     def __init__(self, frames: int, tolerance: float):
@@ -334,8 +335,11 @@ class Rigidity:
         if self.rigid is None:
             self._ratios.append((math.log(segment_box[2] / filter_box[2]),
                                  math.log(segment_box[3] / filter_box[3])))
-            if len(self._ratios) >= self.frames:
-                lo, hi = np.percentile(self._ratios, (20, 80), axis=0)
+            ratios = np.asarray(self._ratios)
+            if np.any(ratios.max(axis=0) - ratios.min(axis=0) > 2 * self.tolerance):
+                self.rigid = False
+            elif len(ratios) >= self.frames:
+                lo, hi = np.percentile(ratios, (20, 80), axis=0)
                 self.rigid = bool(np.all(hi - lo <= self.tolerance))
         return self.rigid
 
@@ -357,12 +361,16 @@ class DepthSegmenter:
         # checked before any is taken: refused settings leave the current ones whole
         if int(p.work_pixels) < 100 or float(p.roi_margin) < 0 \
                 or not 0 <= float(p.blend_weight) <= 1 or not 1 <= int(p.colour_bins) <= 64 \
-                or not 0 <= float(p.colour_rate) <= 1:
+                or not 0 <= float(p.colour_rate) <= 1 or int(p.rigid_frames) < 1 \
+                or float(p.rigid_tolerance) < 0 or int(p.support_planes) < 0:
             raise InputError('segmentation: need work_pixels >= 100, roi_margin >= 0, '
-                             '0 <= blend_weight <= 1, 1 <= colour_bins <= 64 and '
-                             f'0 <= colour_rate <= 1; got {int(p.work_pixels)}, '
+                             '0 <= blend_weight <= 1, 1 <= colour_bins <= 64, '
+                             '0 <= colour_rate <= 1, rigid_frames >= 1, rigid_tolerance >= 0 '
+                             f'and support_planes >= 0; got {int(p.work_pixels)}, '
                              f'{float(p.roi_margin)}, {float(p.blend_weight)}, '
-                             f'{int(p.colour_bins)}, {float(p.colour_rate)}')
+                             f'{int(p.colour_bins)}, {float(p.colour_rate)}, '
+                             f'{int(p.rigid_frames)}, {float(p.rigid_tolerance)}, '
+                             f'{int(p.support_planes)}')
         self.roi_margin = float(p.roi_margin)
         self.work_pixels = int(p.work_pixels)
         self.band_std = float(p.band_std)

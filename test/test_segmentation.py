@@ -5,6 +5,7 @@
 import math
 
 from mmdff_ros.eval import generator as g
+from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.frame import InputError, Intrinsics
 from mmdff_ros.params import load_params
 from mmdff_ros.segmentation import ColourModel, cut_to_box, DepthSegmenter, estimate_floor, \
@@ -255,6 +256,31 @@ def plane_scene(target_in_front: float):
     return points, ~box | (target_in_front == 0), box
 
 
+def test_a_box_on_a_table_is_cut_off_the_table_top():
+    """
+    Check that the region of a box standing on a table does not spread over the table top.
+
+    Hand-held camera looking down at 35-45 deg from 0.6 m (generated table_top, first frame,
+    no growth limit): the table top around the box's base lies at its depth. Without the
+    support planes the region covers the table (measured: 3.9-4.1 x the box's area); with
+    them it is the box and the neighbour standing right behind it (1.7-2.1 x: no depth step
+    between them from this view, which the rigidity decision is for).
+    """
+    for seed in (0, 1, 2):
+        seq = generate_sequence('table_top', 1, seed, size=(320, 240), return_masks=True)
+        frame, truth, mask = seq.frames[0], seq.boxes[0], seq.masks[0]
+        z = float(np.nanmedian(frame.depth[mask]))
+        area = []
+        for planes in (0, 3):
+            params = NO_CUT.with_overrides({'segmentation.support_planes': planes})
+            s = DepthSegmenter(params).segment(frame.depth, frame.intrinsics, truth, z, 0.02,
+                                               estimate_floor(frame.depth, frame.intrinsics,
+                                                              params))
+            assert s.plausible
+            area.append(s.box[2] * s.box[3] / (truth[2] * truth[3]))
+        assert area[0] > 3.5 and area[1] < 2.3, (seed, area)
+
+
 def test_support_planes_are_the_planes_around_the_box_behind_the_target():
     margin = np.full((60, 80), 0.01)
     points, table, box = plane_scene(0.1)
@@ -274,13 +300,17 @@ def test_rigidity_from_the_segment_size_relative_to_the_filter_box():
     steady = Rigidity(10, 0.15)
     filter_box = (0.0, 0.0, 100.0, 80.0)
     for k in range(9):   # two frames of a segment joining a neighbour do not count
-        h = 80.0 * (1.6 if k in (2, 3) else 0.9 + 0.01 * k)
+        h = 80.0 * (1.15 if k in (2, 3) else 0.9 + 0.01 * k)
         assert steady.observe((0.0, 0.0, 101.0, h), filter_box) is None
     assert steady.observe((0.0, 0.0, 99.0, 75.0), filter_box) is True
     assert steady.observe((0.0, 0.0, 300.0, 75.0), filter_box) is True   # decided once
     walking = Rigidity(10, 0.15)   # a person: the width swings with the stride
-    widths = 100.0 * np.exp(0.3 * np.sin(np.arange(10)))
-    assert [walking.observe((0.0, 0.0, w, 80.0), filter_box) for w in widths][-1] is False
+    widths = 100.0 * np.exp(0.12 * np.sin(np.arange(10)))
+    assert [walking.observe((0.0, 0.0, w, 80.0), filter_box) for w in widths] \
+        == [None] * 9 + [False]
+    entering = Rigidity(10, 0.15)   # decided at once: a range over 2 x tolerance
+    assert entering.observe((0.0, 0.0, 100.0, 80.0), filter_box) is None
+    assert entering.observe((0.0, 0.0, 100.0, 110.0), filter_box) is False
 
 
 def test_too_little_measured_depth_gives_no_segment(alone, floor):

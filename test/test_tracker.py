@@ -207,8 +207,6 @@ def test_a_rigid_object_on_a_table_keeps_the_filter_box(table_tops):
     depth, neighbours stand 3-6 cm away, a notebook lies in front. With the support planes cut
     off, the segment keeps its shape against C-COT's box: the target is rigid and its box is
     exactly the one of the segmentation off, C-COT's aspect ratio within 10 % on every frame.
-    Without the support planes the segment joins the table and the neighbour behind (seed 1):
-    the target is taken for non-rigid and its box grows.
     """
     def aspect_error(results, seq):
         ar0 = seq.boxes[0][2] / seq.boxes[0][3]
@@ -220,8 +218,6 @@ def test_a_rigid_object_on_a_table_keeps_the_filter_box(table_tops):
         assert [r.box for r in results] == [r.box for r in off], seed
         assert aspect_error(results, seq) < 0.1
         assert np.mean([iou(r.box, g) for r, g in zip(results, seq.boxes[1:])]) > 0.85, seed
-    _, no_planes = run(fake_tracker(**{'segmentation.support_planes': 0}), table_tops[1])
-    assert aspect_error(no_planes, table_tops[1]) > 0.2
 
 
 def test_clip_box_keeps_the_part_inside_the_image():
@@ -287,10 +283,11 @@ def test_segmentation_off_reports_the_filter_box_and_never_moves_the_filter(tran
 
     Frame by frame, side by side: with segmentation.enabled false the reported box is C-COT's
     (clipped), as without the segmentation; switched on, it changes only the reported box:
-    C-COT's position, scale, score and the state are the same on every frame.
+    C-COT's position, scale, score and the state are the same on every frame (the target taken
+    for non-rigid: a rigid one's reported box is C-COT's too).
     """
     off = fake_tracker(**{'segmentation.enabled': False})
-    on = fake_tracker(**{'segmentation.enabled': True})
+    on = fake_tracker(**{'segmentation.enabled': True, 'segmentation.rigid_tolerance': 0.0})
     for t in (off, on):
         t.initialize(translation.frames[0], translation.boxes[0])
     differs = 0
@@ -329,7 +326,7 @@ def test_depth_segmented_box_follows_a_turning_person(turning):
                         else 0.0 for i in changing])
     uniform = aspect_iou(fake_tracker(**{'segmentation.enabled': False}))
     segmented = aspect_iou(fake_tracker(**{'segmentation.enabled': True}))
-    assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: 0.78, 0.54
+    assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: MEAS (0.78, 0.54 before the rigidity)
 
 
 @pytest.fixture(scope='module')
