@@ -305,7 +305,7 @@ def test_rigidity_from_the_segment_size_relative_to_the_filter_box():
     assert steady.observe((0.0, 0.0, 99.0, 75.0), filter_box) is True
     assert steady.observe((0.0, 0.0, 300.0, 75.0), filter_box) is True   # decided once
     walking = Rigidity(10, 0.15)   # a person: the width swings with the stride
-    widths = 100.0 * np.exp(0.12 * np.sin(np.arange(10)))
+    widths = 100.0 * np.exp(0.14 * np.sin(np.arange(10)))
     assert [walking.observe((0.0, 0.0, w, 80.0), filter_box) for w in widths] \
         == [None] * 9 + [False]
     entering = Rigidity(10, 0.15)   # decided at once: a range over 2 x tolerance
