@@ -34,7 +34,7 @@ import numpy as np
 from . import metrics
 from .datasets import find_sequences, load_sequence, RGBDSequence
 from .evaluate import build_params, evaluate, STAGES
-from .generator import ATTRIBUTES, generate_sequence, write_vot_rgbd
+from .generator import ATTRIBUTES, generate_sequence, REAL_FAILURE_ATTRIBUTES, write_vot_rgbd
 from .trackers import available, TRACKERS
 
 REPO = Path(__file__).resolve().parents[2]
@@ -364,7 +364,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                     help='frames per sequence for VGG-16 (slow on a CPU; its row then covers '
                     'only the start of each sequence)')
     ap.add_argument('--size', default='640x480', help='generated image size WIDTHxHEIGHT')
-    ap.add_argument('--attributes', default=','.join(ATTRIBUTES), help='generated sequences')
+    ap.add_argument('--attributes', help='generated sequences (default: all but the '
+                    'scenes of real failures, ' + ', '.join(REAL_FAILURE_ATTRIBUTES) + ')',
+                    default=','.join(a for a in ATTRIBUTES if a not in REAL_FAILURE_ATTRIBUTES))
     ap.add_argument('--seed', type=int, default=0)
     ap.add_argument('--real', nargs='*', default=[],
                     help='real sequence folders (or folders of them)')
