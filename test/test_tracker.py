@@ -326,7 +326,30 @@ def test_depth_segmented_box_follows_a_turning_person(turning):
                         else 0.0 for i in changing])
     uniform = aspect_iou(fake_tracker(**{'segmentation.enabled': False}))
     segmented = aspect_iou(fake_tracker(**{'segmentation.enabled': True}))
-    assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: MEAS (0.78, 0.54 before the rigidity)
+    assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: 0.80, 0.54
+
+
+def test_people_near_a_high_camera_are_followed_by_their_segment():
+    """
+    Check that the segmented box follows people near a high camera at 6 fps (three seeds).
+
+    Entering at the bottom-left edge seen from behind, walking away, across, back and away
+    among others in the same dark clothes; box centres move 40-80 px per frame. The filter's
+    uniform box (segmentation off) keeps the head-and-shoulders shape of the first frame and
+    fails on every seed; the segmented box follows the person (success rate).
+    """
+    def sr(tracker, seq):
+        _, results = run(tracker, seq)
+        return np.mean([r.box is not None and g is not None and iou(r.box, g) > 0.5
+                        for r, g in zip(results, seq.boxes[1:])])
+    segmented, uniform = [], []
+    for seed in (0, 1, 2):
+        seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=SIZE)
+        segmented.append(sr(fake_tracker(), seq))
+        uniform.append(sr(fake_tracker(**{'segmentation.enabled': False}), seq))
+    # measured: 0.87, 0.46, 0.92 against 0.03, 0.03, 0.03
+    assert min(segmented) >= 0.4 and np.mean(segmented) >= 0.65 and max(uniform) < 0.1, \
+        (segmented, uniform)
 
 
 @pytest.fixture(scope='module')
