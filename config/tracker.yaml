@@ -163,7 +163,7 @@
       min_std: 0.1               # m: floor of the depth std in the depth agreement exp(-d^2 / 2 s^2)
       min_confidence: 0.3        # segments with a lower depth x extent agreement are implausible (filter box kept)
       min_fill: 0.1              # segments covering less than this fraction of the predicted box are implausible
-      rigid_frames: 10           # the target is rigid (the filter's box is reported, as with the segmentation off) once this many plausible segments kept their width and height relative to the filter's box ...
+      rigid_frames: 10           # the target is rigid (the filter's box is reported, as with the segmentation off) once this many plausible segments kept their width and height relative to the filter's box ... (0: every target non-rigid, the segmented box always)
       rigid_tolerance: 0.25      # ... within this log range (28 %, 20th-80th percentile; 0.15 took table_top seed 3 for non-rigid: its segment lost the box's bottom 20 % in some frames); wider, or a raw range over 2 x this at any time (decided at once: a person entering the view): non-rigid, the segment's extent is blended in. Until decided the filter's box is reported
       blend_weight: 0.8          # weight of the segment's extent in the reported box at full agreement
       min_measured_fraction: 0.5 # no segment when less of the predicted box has measured depth (the region would follow structured light's holes, not the target)

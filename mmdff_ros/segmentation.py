@@ -322,12 +322,13 @@ class Rigidity:
     ``tolerance`` (a person entering at the border, turning, swinging legs: decided within a
     few frames); after ``frames`` segments it is rigid if both stayed within ``tolerance``
     (their 20th to 80th percentile range: a frame or two of a segment joining a neighbour do not
-    count), else non-rigid. Decided once per target; None while undecided.
+    count), else non-rigid. Decided once per target; None while undecided; ``frames`` 0: every
+    target is non-rigid.
     """
 
     def __init__(self, frames: int, tolerance: float):
         self.frames, self.tolerance = int(frames), float(tolerance)
-        self.rigid: Optional[bool] = None
+        self.rigid: Optional[bool] = False if self.frames == 0 else None
         self._ratios: list[tuple[float, float]] = []
 
     def observe(self, segment_box, filter_box) -> Optional[bool]:
@@ -361,11 +362,11 @@ class DepthSegmenter:
         # checked before any is taken: refused settings leave the current ones whole
         if int(p.work_pixels) < 100 or float(p.roi_margin) < 0 \
                 or not 0 <= float(p.blend_weight) <= 1 or not 1 <= int(p.colour_bins) <= 64 \
-                or not 0 <= float(p.colour_rate) <= 1 or int(p.rigid_frames) < 1 \
+                or not 0 <= float(p.colour_rate) <= 1 or int(p.rigid_frames) < 0 \
                 or float(p.rigid_tolerance) < 0 or int(p.support_planes) < 0:
             raise InputError('segmentation: need work_pixels >= 100, roi_margin >= 0, '
                              '0 <= blend_weight <= 1, 1 <= colour_bins <= 64, '
-                             '0 <= colour_rate <= 1, rigid_frames >= 1, rigid_tolerance >= 0 '
+                             '0 <= colour_rate <= 1, rigid_frames >= 0, rigid_tolerance >= 0 '
                              f'and support_planes >= 0; got {int(p.work_pixels)}, '
                              f'{float(p.roi_margin)}, {float(p.blend_weight)}, '
                              f'{int(p.colour_bins)}, {float(p.colour_rate)}, '
