@@ -225,10 +225,10 @@ class MMDFFTracker:
             # box, from which the shape is relearnt once the target is tracked again.
             self._shape = _BoxShape.of(self.ccot.box, self.ccot)
             box = self.ccot.box
-        elif self._rigidity is not None and self._rigidity.rigid:
-            box = self.ccot.box   # a rigid target: the filter's box, no segment needed
         else:
-            box = self._shape.carried(self.ccot)
+            # a rigid target's segment is searched around the filter's box (no compounding)
+            rigid = self._rigidity is not None and self._rigidity.rigid
+            box = self.ccot.box if rigid else self._shape.carried(self.ccot)
             if decision.report_box and decision.target_depth is not None:
                 box = self._segmented(frame, decision, box)
         inside = clip_box(box, frame.width, frame.height)

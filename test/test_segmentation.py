@@ -303,7 +303,10 @@ def test_rigidity_from_the_segment_size_relative_to_the_filter_box():
         h = 80.0 * (1.15 if k in (2, 3) else 0.9 + 0.01 * k)
         assert steady.observe((0.0, 0.0, 101.0, h), filter_box) is None
     assert steady.observe((0.0, 0.0, 99.0, 75.0), filter_box) is True
-    assert steady.observe((0.0, 0.0, 300.0, 75.0), filter_box) is True   # decided once
+    assert steady.observe((0.0, 0.0, 300.0, 75.0), filter_box) is True   # one frame: kept
+    # A lasting change (most of the last 10 segments 1.5 x wider) revokes it, for good.
+    assert [steady.observe((0.0, 0.0, 150.0, 75.0), filter_box) for _ in range(7)][-1] is False
+    assert steady.observe((0.0, 0.0, 99.0, 75.0), filter_box) is False
     walking = Rigidity(10, 0.15)   # a person: the width swings with the stride
     widths = 100.0 * np.exp(0.14 * np.sin(np.arange(10)))
     assert [walking.observe((0.0, 0.0, w, 80.0), filter_box) for w in widths] \
