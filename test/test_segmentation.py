@@ -5,10 +5,11 @@
 import math
 
 from mmdff_ros.eval import generator as g
-from mmdff_ros.frame import InputError
+from mmdff_ros.eval.generator import generate_sequence
+from mmdff_ros.frame import InputError, Intrinsics
 from mmdff_ros.params import load_params
 from mmdff_ros.segmentation import ColourModel, cut_to_box, DepthSegmenter, estimate_floor, \
-    Segment, trim_by_colour
+    Rigidity, Segment, support_planes, trim_by_colour
 import numpy as np
 import pytest
 
@@ -88,8 +89,11 @@ def test_person_against_floor_and_wall(alone, floor):
     x0, y0 = s.origin
     known = target[y0::s.step, x0::s.step][:s.mask.shape[0], :s.mask.shape[1]]
     assert np.count_nonzero(s.mask != known) < 0.1 * np.count_nonzero(known)
-    # Without the floor plane (and the growth limit) the region runs out over the floor.
-    leaked = DepthSegmenter(NO_CUT).segment(depth, K, pred, z, 0.1, None)
+    # Without the floor plane, the local support planes and the growth limit the region runs out
+    # over the floor; the local planes alone remove the floor too.
+    leaked = DepthSegmenter(NO_CUT.with_overrides({'segmentation.support_planes': 0})).segment(
+        depth, K, pred, z, 0.1, None)
+    assert_close(DepthSegmenter(NO_CUT).segment(depth, K, pred, z, 0.1, None).box, truth)
     assert leaked.box[1] + leaked.box[3] > truth[1] + truth[3] + 20
 
 
@@ -230,6 +234,86 @@ def test_trim_keeps_the_run_of_target_colours():
     unknown = mask.copy()               # the colours tell nothing: nothing trimmed
     assert not trim_by_colour(unknown, np.full((10, 30), 0.3, np.float32), 1, 0.4)
     assert np.array_equal(unknown, mask)
+
+
+def plane_scene(target_in_front: float):
+    """
+    Return (points, plane cells, box cells) of a table seen from 0.5 m above, pitched 40 deg.
+
+    The box (the middle third of the view) shows a fronto-parallel patch ``target_in_front``
+    (m) nearer than the table; 0: the patch is the table itself (a drawing on it).
+    """
+    K = Intrinsics(100.0, 100.0, 39.5, 29.5)
+    v, u = np.mgrid[0:60, 0:80].astype(np.float64)
+    x, y, _ = K.back_project(u, v, 1.0)
+    pitch = math.radians(40.0)
+    up = np.array([0.0, -math.cos(pitch), -math.sin(pitch)])   # world up in the camera frame
+    z = -0.5 / (up[0] * x + up[1] * y + up[2])                 # the table: up . P = -0.5
+    box = np.zeros(z.shape, bool)
+    box[20:40, 27:53] = True
+    z[box] = z[30, 40] - target_in_front
+    points = np.stack([x * z, y * z, z], axis=2)
+    return points, ~box | (target_in_front == 0), box
+
+
+def test_a_box_on_a_table_is_cut_off_the_table_top():
+    """
+    Check that the region of a box standing on a table does not spread over the table top.
+
+    Hand-held camera looking down at 35-45 deg from 0.6 m (generated table_top, first frame,
+    no growth limit): the table top around the box's base lies at its depth. Without the
+    support planes the region covers the table (measured: 3.9-4.1 x the box's area); with
+    them it is the box and the neighbour standing right behind it (1.7-2.1 x: no depth step
+    between them from this view, which the rigidity decision is for).
+    """
+    for seed in (0, 1, 2):
+        seq = generate_sequence('table_top', 1, seed, size=(320, 240), return_masks=True)
+        frame, truth, mask = seq.frames[0], seq.boxes[0], seq.masks[0]
+        z = float(np.nanmedian(frame.depth[mask]))
+        area = []
+        for planes in (0, 3):
+            params = NO_CUT.with_overrides({'segmentation.support_planes': planes})
+            s = DepthSegmenter(params).segment(frame.depth, frame.intrinsics, truth, z, 0.02,
+                                               estimate_floor(frame.depth, frame.intrinsics,
+                                                              params))
+            assert s.plausible
+            area.append(s.box[2] * s.box[3] / (truth[2] * truth[3]))
+        assert area[0] > 3.5 and area[1] < 2.3, (seed, area)
+
+
+def test_support_planes_are_the_planes_around_the_box_behind_the_target():
+    margin = np.full((60, 80), 0.01)
+    points, table, box = plane_scene(0.1)
+    removed = support_planes(points, margin, ~box, box, 3, 0.1, 0.35, 0.15)
+    assert np.array_equal(removed, table)     # the table, exactly; the target in front kept
+    # A plane through what the box shows is its own face (a drawing on the table): kept.
+    points, _, box = plane_scene(0.0)
+    assert not support_planes(points, margin, ~box, box, 3, 0.1, 0.35, 0.15).any()
+    # None asked for.
+    points, _, box = plane_scene(0.1)
+    assert not support_planes(points, margin, ~box, box, 0, 0.1, 0.35, 0.15).any()
+    # Seen edge-on (|cos| of the normal to the ray below min_facing) it is no surface.
+    assert not support_planes(points, margin, ~box, box, 3, 0.1, 0.35, 0.99).any()
+
+
+def test_rigidity_from_the_segment_size_relative_to_the_filter_box():
+    steady = Rigidity(10, 0.15)
+    filter_box = (0.0, 0.0, 100.0, 80.0)
+    for k in range(9):   # two frames of a segment joining a neighbour do not count
+        h = 80.0 * (1.15 if k in (2, 3) else 0.9 + 0.01 * k)
+        assert steady.observe((0.0, 0.0, 101.0, h), filter_box) is None
+    assert steady.observe((0.0, 0.0, 99.0, 75.0), filter_box) is True
+    assert steady.observe((0.0, 0.0, 300.0, 75.0), filter_box) is True   # one frame: kept
+    # A lasting change (most of the last 10 segments 1.5 x wider) revokes it, for good.
+    assert [steady.observe((0.0, 0.0, 150.0, 75.0), filter_box) for _ in range(7)][-1] is False
+    assert steady.observe((0.0, 0.0, 99.0, 75.0), filter_box) is False
+    walking = Rigidity(10, 0.15)   # a person: the width swings with the stride
+    widths = 100.0 * np.exp(0.14 * np.sin(np.arange(10)))
+    assert [walking.observe((0.0, 0.0, w, 80.0), filter_box) for w in widths] \
+        == [None] * 9 + [False]
+    entering = Rigidity(10, 0.15)   # decided at once: a range over 2 x tolerance
+    assert entering.observe((0.0, 0.0, 100.0, 80.0), filter_box) is None
+    assert entering.observe((0.0, 0.0, 100.0, 110.0), filter_box) is False
 
 
 def test_too_little_measured_depth_gives_no_segment(alone, floor):

@@ -193,6 +193,33 @@ def test_real_sr300_frames_hold_the_target():
     assert all(80 <= r.box[2] <= 100 and 80 <= r.box[3] <= 100 for r in results)
 
 
+@pytest.fixture(scope='module')
+def table_tops():
+    return {seed: generate_sequence('table_top', n_frames=30, seed=seed, size=SIZE)
+            for seed in (0, 1, 2)}
+
+
+def test_a_rigid_object_on_a_table_keeps_the_filter_box(table_tops):
+    """
+    Check that a box standing on a table among others is reported with the filter's box.
+
+    Hand-held camera looking down at 35-45 deg: the table top surrounds the box's base at its
+    depth, neighbours stand 3-6 cm away, a notebook lies in front. With the support planes cut
+    off, the segment keeps its shape against C-COT's box: the target is rigid and its box is
+    exactly the one of the segmentation off, C-COT's aspect ratio within 10 % on every frame.
+    """
+    def aspect_error(results, seq):
+        ar0 = seq.boxes[0][2] / seq.boxes[0][3]
+        return max(abs(r.box[2] / r.box[3] / ar0 - 1) for r in results)
+
+    for seed, seq in table_tops.items():
+        _, results = run(fake_tracker(), seq)
+        _, off = run(fake_tracker(**{'segmentation.enabled': False}), seq)
+        assert [r.box for r in results] == [r.box for r in off], seed
+        assert aspect_error(results, seq) < 0.1
+        assert np.mean([iou(r.box, g) for r, g in zip(results, seq.boxes[1:])]) > 0.85, seed
+
+
 def test_clip_box_keeps_the_part_inside_the_image():
     assert clip_box((10, 20, 30, 40), 320, 240) == (10, 20, 30, 40)
     assert clip_box((300, -10, 40, 30), 320, 240) == (300, 0, 20, 20)
@@ -256,10 +283,11 @@ def test_segmentation_off_reports_the_filter_box_and_never_moves_the_filter(tran
 
     Frame by frame, side by side: with segmentation.enabled false the reported box is C-COT's
     (clipped), as without the segmentation; switched on, it changes only the reported box:
-    C-COT's position, scale, score and the state are the same on every frame.
+    C-COT's position, scale, score and the state are the same on every frame (the target taken
+    for non-rigid: a rigid one's reported box is C-COT's too).
     """
     off = fake_tracker(**{'segmentation.enabled': False})
-    on = fake_tracker(**{'segmentation.enabled': True})
+    on = fake_tracker(**{'segmentation.enabled': True, 'segmentation.rigid_tolerance': 0.0})
     for t in (off, on):
         t.initialize(translation.frames[0], translation.boxes[0])
     differs = 0
@@ -298,7 +326,30 @@ def test_depth_segmented_box_follows_a_turning_person(turning):
                         else 0.0 for i in changing])
     uniform = aspect_iou(fake_tracker(**{'segmentation.enabled': False}))
     segmented = aspect_iou(fake_tracker(**{'segmentation.enabled': True}))
-    assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: 0.78, 0.54
+    assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: 0.80, 0.54
+
+
+def test_people_near_a_high_camera_are_followed_by_their_segment():
+    """
+    Check that the segmented box follows people near a high camera at 6 fps (three seeds).
+
+    Entering at the bottom-left edge seen from behind, walking away, across, back and away
+    among others in the same dark clothes; box centres move 40-80 px per frame. The filter's
+    uniform box (segmentation off) keeps the head-and-shoulders shape of the first frame and
+    fails on every seed; the segmented box follows the person (success rate).
+    """
+    def sr(tracker, seq):
+        _, results = run(tracker, seq)
+        return np.mean([r.box is not None and g is not None and iou(r.box, g) > 0.5
+                        for r, g in zip(results, seq.boxes[1:])])
+    segmented, uniform = [], []
+    for seed in (0, 1, 2):
+        seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=SIZE)
+        segmented.append(sr(fake_tracker(), seq))
+        uniform.append(sr(fake_tracker(**{'segmentation.enabled': False}), seq))
+    # measured: 0.87, 0.46, 0.92 against 0.03, 0.03, 0.03
+    assert min(segmented) >= 0.4 and np.mean(segmented) >= 0.65 and max(uniform) < 0.1, \
+        (segmented, uniform)
 
 
 @pytest.fixture(scope='module')
