@@ -504,12 +504,13 @@ def main(args=None) -> int:
     except RCLError as exc:  # e.g. a --params-file rcl cannot read: its message names the line
         print(f'tracker: cannot start: {exc}', file=sys.stderr)
         return 1
+    # logged before the node's own start-up lines, which a reader (or a test) may wait for
+    rclpy.logging.get_logger('tracker').info(middleware)
     stop = _StopSignals()
     node = None
     executor = SingleThreadedExecutor()
     try:
         node = TrackerNode()
-        node.get_logger().info(middleware)
         executor.add_node(node)
         # Python runs the signal handler only between waits: SPIN_PERIOD bounds the reaction.
         while not stop.requested and rclpy.ok():
