@@ -15,10 +15,26 @@ VENV="${MMDFF_VENV:-.venv}"
 # and the commands below run modules with `python -m`: they never depend on where scripts went.
 PIP=pip==26.3.1
 
+# The interpreter for a new venv: python3.12 (Ubuntu 24.04, Jazzy's own platform), else python3.11
+# (Debian 12): the ROS 2 Jazzy wheels and every pin are built for both. A name that is on PATH but
+# does not run (a pyenv shim for a version that is not selected) does not count. Without Debian's
+# python3.X-venv package, `-m venv` itself says which package to install.
+venv_python() {
+  local py
+  for py in python3.12 python3.11; do
+    if command -v "$py" >/dev/null && "$py" -c 'import sys' 2>/dev/null; then
+      command -v "$py"
+      return
+    fi
+  done
+  echo "run.sh: Python 3.12 or 3.11 is needed (the ROS 2 Jazzy wheels exist for these);" \
+       "neither python3.12 nor python3.11 runs from PATH" >&2
+  exit 1
+}
+
 setup() {
   if [ ! -x "$VENV/bin/python" ]; then
-    PY=$(command -v python3.11 || command -v python3)
-    "$PY" -c 'import sys; assert sys.version_info[:2] == (3, 11), "Python 3.11 is needed (ROS 2 Jazzy wheels)"'
+    PY=$(venv_python)
     "$PY" -m venv "$VENV"
   fi
   # Reinstall only when the requirements or the package metadata changed.
@@ -60,7 +76,10 @@ case "${1:-}" in
     PEERS="${MMDFF_PEERS_VENV:-.venv-peers}"
     peers_want=$( (echo "$PIP"; cat requirements.txt setup.py) | sha256sum | cut -d' ' -f1)
     if [ "$(cat "$PEERS/.mmdff-installed" 2>/dev/null)" != "$peers_want" ]; then
-      [ -x "$PEERS/bin/python" ] || "$(command -v python3.11 || command -v python3)" -m venv "$PEERS"
+      if [ ! -x "$PEERS/bin/python" ]; then
+        PY=$(venv_python)
+        "$PY" -m venv "$PEERS"
+      fi
       "$PEERS/bin/python" -m pip install -q "$PIP"
       grep -E '^(numpy|PyYAML|tqdm|matplotlib|rosbags)==' requirements.txt > "$PEERS/requirements.txt"
       "$PEERS/bin/python" -m pip install -q -r "$PEERS/requirements.txt"
