@@ -10,6 +10,7 @@ spin on one executor (``ros_executor`` in conftest.py). Plumbing tests use ``Ide
 tracker on generated sequences with exact ground truth.
 """
 import os
+from pathlib import Path
 import selectors
 import signal
 import subprocess
@@ -27,7 +28,7 @@ from mmdff_ros.params import load_params
 from mmdff_ros.ros.image_conversion import image_to_numpy, intrinsics_to_camera_info, \
     numpy_to_image
 from mmdff_ros.ros.input_qos import CHECK_PERIOD
-from mmdff_ros.ros.node import TrackerNode
+from mmdff_ros.ros.node import _plain, TrackerNode
 import numpy as np
 import pytest
 from rclpy.event_handler import QoSSubscriptionEventType
@@ -38,6 +39,7 @@ from sensor_msgs.msg import CameraInfo, Image, RegionOfInterest
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 import torch
+import yaml
 
 W, H = 64, 48
 INTRINSICS = Intrinsics(60.0, 60.0, 31.5, 23.5)
@@ -286,10 +288,27 @@ def harness(ros_context, ros_executor, spin_until):
 # ---------------------------------------------------------------------- parameters
 
 
+def _yaml_entries(mapping, prefix=''):
+    """tracker.yaml's nested entries as {dotted name: value}, read without mmdff_ros.params."""
+    flat = {}
+    for key, value in mapping.items():
+        if isinstance(value, dict):
+            flat.update(_yaml_entries(value, f'{prefix}{key}.'))
+        else:
+            flat[f'{prefix}{key}'] = value
+    return flat
+
+
 def test_every_yaml_parameter_is_declared_and_overrides_reach_the_tracker(harness):
-    h = harness(slop=0.05, **{'ccot.search_area_scale': 3.5})
-    declared = {name: h.node.get_parameter(name).value for name in load_params().flat()}
-    assert set(declared) == set(load_params().flat())
+    overrides = {'slop': 0.05, 'ccot.search_area_scale': 3.5}
+    h = harness(**overrides)
+    yaml_file = Path(__file__).resolve().parents[1] / 'config' / 'tracker.yaml'
+    expected = _yaml_entries(yaml.safe_load(yaml_file.read_text())['/**']['ros__parameters'])
+    # The harness's own overrides, as well as the test's.
+    expected.update(overrides, diagnostics_period=0.2, log_throttle=0.0)
+    ros_own = ('use_sim_time', 'start_type_description_service', 'qos_overrides.')
+    names = [n for n in h.node.list_parameters([], 0).names if not n.startswith(ros_own)]
+    assert {name: _plain(h.node.get_parameter(name).value) for name in names} == expected
     assert h.tracker.params.slop == 0.05 and h.tracker.params.ccot.search_area_scale == 3.5
     assert h.tracker.params.features.modalities == load_params().features.modalities
     assert h.node.sync.slop_ns == 50_000_000
@@ -629,7 +648,7 @@ def test_messages_the_middleware_reports_lost_are_counted_per_topic(harness):
     The event is raised through the handler rclpy registered on the node's own subscription (a
     real loss cannot be provoked deterministically in one process).
     """
-    h = harness(initial_bbox=[10, 10, 20, 20])
+    h = harness(initial_bbox=[10, 10, 20, 20], log_throttle=60.0)
     sub = next(s for s in h.node._input_subscriptions if s.topic.endswith('color/image_raw'))
     lost = [e for e in sub.subscription.event_handlers
             if e.event_type == QoSSubscriptionEventType.RCL_SUBSCRIPTION_MESSAGE_LOST]
@@ -638,8 +657,9 @@ def test_messages_the_middleware_reports_lost_are_counted_per_topic(harness):
     lost[0].callback(SimpleNamespace(total_count=5, total_count_change=2))
     values = h.diagnostics(lambda v: v.get('lost color/image_raw') == '5')
     assert values['lost depth/image_raw'] == '0' and values['errors_total'] == '0'
-    warned = [line for line in h.logs if 'middleware lost 3 message(s)' in line]
-    assert len(warned) == 1 and 'fastdds_large_frames.xml' in warned[0]   # then throttled
+    warned = [line for line in h.logs if 'middleware lost' in line]
+    assert len(warned) == 1, warned   # the second loss within log_throttle is not logged
+    assert 'lost 3 message(s)' in warned[0] and 'fastdds_large_frames.xml' in warned[0]
 
 
 def test_diagnostics_name_the_device_the_weights_are_on(harness):

@@ -97,13 +97,11 @@ def test_catch_up_takes_the_items_that_came_during_a_long_item_in_order():
     with g.running(backlog=4) as worker:
         worker.offer('init')
         g.meanwhile(range(1, 7))   # initialising: 1, 2, 3 kept; 6 replaces 4, then 5
-        for _ in range(4):
-            g.meanwhile()
-        assert g.seen == ['init', 1, 2, 3, 6] and g.drops == 2
-        worker.offer(7)                           # newest-item policy again
-        worker.offer(8)
         g.meanwhile()
-        assert g.seen[-1] in (7, 8)
+        g.meanwhile()
+        g.meanwhile((7, 8))        # busy with 3, the last one caught up: 6, 7, 8 wait
+        g.meanwhile()              # the newest-item policy again: 8; 6 and 7 dropped
+        assert g.seen == ['init', 1, 2, 3, 8] and g.drops == 4
 
 
 def test_catch_up_ends_once_the_worker_has_caught_up():
