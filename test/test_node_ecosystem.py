@@ -209,15 +209,21 @@ def test_detections_per_frame_with_a_new_id_after_each_init(ros_context, ros_exe
     assert status_values(h.driver.status_for(header_ns(idle.header))[0])['state'] == IDLE
 
 
-def test_without_vision_msgs_the_node_says_so_once(ros_context, monkeypatch):
+def test_without_vision_msgs_the_node_says_so_once(ros_context, ros_executor, spin_until,
+                                                 monkeypatch, capfd):
     monkeypatch.setattr(detections, 'AVAILABLE', False)
-    node = TrackerNode(tracker_factory=IdentityTracker, context=ros_context)
-    try:
-        assert node.outputs.pub_detections is None
-        names = {name for name, _ in node.get_topic_names_and_types()}
-        assert '/tracker/detections' not in names and '/tracker/bbox' in names
-    finally:
-        node.destroy_node()
+    h = Harness(ros_context, ros_executor, spin_until, initial_bbox=BOX)
+    h.wait_connected()
+    h.send_camera_info()
+    assert h.node.outputs.pub_detections is None
+    names = {name for name, _ in h.node.get_topic_names_and_types()}
+    assert '/tracker/detections' not in names and '/tracker/bbox' in names
+    for _ in range(3):   # results go on without ~/detections, and without a line per result
+        h.bbox_for(h.send())
+    said = [line for line in capfd.readouterr().err.splitlines()
+            if 'vision_msgs is not installed' in line]
+    assert len(said) == 1 and '~/detections is not published' in said[0], said
+    assert 'ros-jazzy-vision-msgs' in said[0]
 
 
 # ---------------------------------------------------------------------- run-time parameters
@@ -319,18 +325,31 @@ def test_writable_parameters_keep_the_tracker_state():
     from mmdff_ros.controller import TrackingController
     from mmdff_ros.params import load_params
     seq = generate_sequence('translation', n_frames=4, size=(160, 120))
-    tracker = MMDFFTracker(load_params(), FakeFeatures())
-    controller = TrackingController(tracker)
-    controller.request_init(seq.boxes[0], 'test')
-    for frame in seq.frames[:3]:
-        controller.step(frame)
-    depth, scores = tracker.occlusion.depth_model.depth, list(tracker.occlusion.machine._scores)
-    assert depth is not None and math.isfinite(depth) and scores
-    controller.update_params(load_params({'occlusion.occluder_threshold': 0.6,
-                                          'depth_scale.smoothing': 0.4}))
-    controller.step(seq.frames[3])
+
+    def tracking(new_params=None):
+        """A tracker after the 4 frames, given ``new_params`` before the last one."""
+        tracker = MMDFFTracker(load_params(), FakeFeatures())
+        controller = TrackingController(tracker)
+        controller.request_init(seq.boxes[0], 'test')
+        for frame in seq.frames[:3]:
+            controller.step(frame)
+        scores = list(tracker.occlusion.machine._scores)
+        assert scores and math.isfinite(tracker.occlusion.depth_model.depth)
+        if new_params is not None:
+            controller.update_params(new_params)
+        controller.step(seq.frames[3])
+        return tracker, scores
+
+    tracker, scores = tracking(load_params({'occlusion.occluder_threshold': 0.6,
+                                            'depth_scale.smoothing': 0.4}))
     occ = tracker.occlusion
     assert occ.machine.occluder_threshold == 0.6
     assert occ.depth_scale.smoothing == 0.4 and tracker.params.occlusion.occluder_threshold == 0.6
     assert occ.machine.state == TRACKING and len(occ.machine._scores) >= len(scores)
-    assert occ.depth_model.depth == pytest.approx(depth, abs=0.2)  # kept, updated by frame 4
+    # The depth model's settings did not change: its state goes on as if nothing had been set.
+    # The depth's velocity (the running average of its changes) tells a kept model from one
+    # re-seeded on frame 4, which has the same depth but no velocity yet.
+    unchanged = tracking()[0].occlusion.depth_model
+    assert unchanged.velocity != 0.0
+    assert (occ.depth_model.depth, occ.depth_model.velocity) == (unchanged.depth,
+                                                                 unchanged.velocity)
