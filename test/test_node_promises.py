@@ -294,6 +294,8 @@ def test_debug_image_false_publishes_no_debug_image(camera):
     cam = camera(initial_bbox=[10, 10, 20, 20], debug_image=False)
     cam.camera_info()
     cam.driver.subscribe_debug()
+    # Matched before the frames: a debug image would reach the subscriber if one were sent.
+    assert cam.spin_until(lambda: cam.driver._debug_sub.get_publisher_count() > 0, WAIT)
     frame = synthetic_frame()
     stamps = [cam.send(frame) for _ in range(3)]
     cam.diagnostics(lambda v: int(v['processed']) == 3)
