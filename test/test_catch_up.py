@@ -46,7 +46,7 @@ def fast():
 
 @pytest.mark.parametrize('catch_up', [GAP, 0])
 def test_catch_up_keeps_a_fast_target_over_the_initialisation(ros_context, ros_executor,
-                                                               spin_until, fast, catch_up):
+                                                              spin_until, fast, catch_up):
     h = Harness(ros_context, ros_executor, spin_until, tracker_factory=GatedInit,
                 initial_bbox=[int(round(v)) for v in fast.boxes[0]], catch_up_frames=catch_up)
     h.wait_connected()

@@ -210,7 +210,7 @@ def test_detections_per_frame_with_a_new_id_after_each_init(ros_context, ros_exe
 
 
 def test_without_vision_msgs_the_node_says_so_once(ros_context, ros_executor, spin_until,
-                                                 monkeypatch, capfd):
+                                                   monkeypatch, capfd):
     monkeypatch.setattr(detections, 'AVAILABLE', False)
     h = Harness(ros_context, ros_executor, spin_until, initial_bbox=BOX)
     h.wait_connected()
@@ -327,7 +327,7 @@ def test_writable_parameters_keep_the_tracker_state():
     seq = generate_sequence('translation', n_frames=4, size=(160, 120))
 
     def tracking(new_params=None):
-        """A tracker after the 4 frames, given ``new_params`` before the last one."""
+        """Track the 4 frames (``new_params`` before the last); the tracker, earlier scores."""
         tracker = MMDFFTracker(load_params(), FakeFeatures())
         controller = TrackingController(tracker)
         controller.request_init(seq.boxes[0], 'test')

@@ -29,7 +29,7 @@ CONTRIB = re.search(r"'(opencv-contrib-python-headless==[^']+)'",
 
 @pytest.fixture(scope='module')
 def peers_python(tmp_path_factory):
-    """An interpreter whose cv2 is opencv-contrib's (the test venv's own stays untouched)."""
+    """Make an interpreter whose cv2 is opencv-contrib's (the test venv's own stays untouched)."""
     cache = Path.home() / '.cache' / 'mmdff_ros'
     folder = cache / CONTRIB.replace('==', '-')
     if not (folder / 'cv2').is_dir():
@@ -62,4 +62,3 @@ def test_csrt_and_kcf_track_in_the_benchmark_report(peers_python, tmp_path):
     for key in ('csrt', 'kcf'):
         summary = json.loads((tmp_path / 'work' / key / 'summary.json').read_text())
         assert summary['sequences']['translation']['success_rate'] > 0.8, (key, summary)
-
