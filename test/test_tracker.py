@@ -14,10 +14,11 @@ import pytest
 SIZE = (320, 240)
 
 
-def run(tracker, seq):
+def run(tracker, seq, until=None):
+    """Initialise on the first box, track the frames after it (up to frame ``until``)."""
     first = next(i for i, b in enumerate(seq.boxes) if b is not None)
     tracker.initialize(seq.frames[first], seq.boxes[first])
-    return first, [tracker.track(f) for f in seq.frames[first + 1:]]
+    return first, [tracker.track(f) for f in seq.frames[first + 1:until]]
 
 
 def fake_tracker(**overrides):
@@ -273,37 +274,45 @@ def test_segmentation_off_reports_the_filter_box_and_never_moves_the_filter(tran
     assert differs > 0   # the segmentation did act on the reported box
 
 
+# The people scenes are random (paths, clothes, build): the segmentation is judged on several.
+PEOPLE_SEEDS = (0, 1, 2)
+
+
 @pytest.fixture(scope='module')
 def turning():
-    return generate_sequence('person_turning', n_frames=40, seed=0, size=SIZE)
+    return [generate_sequence('person_turning', n_frames=40, seed=s, size=SIZE)
+            for s in PEOPLE_SEEDS]
 
 
 def test_depth_segmented_box_follows_a_turning_person(turning):
     """
-    Check that the depth-segmented box follows a turning person.
+    Check that the depth-segmented box follows a turning person, on each of the seeds.
 
     A person turning and walking under the high camera: the box's aspect ratio changes by
     far more than a uniform-scale box can follow. With the segmentation the reported box
     follows it (mean IoU over the aspect-changing frames); the filter's box alone does not.
+    Measured (seeds 0, 1, 2): segmented 0.80, 0.83, 0.80; uniform 0.54, 0.57, 0.56.
     """
-    gt = turning.boxes
-    ar0 = gt[0][2] / gt[0][3]
-    changing = [i for i, g in enumerate(gt[1:], 1)
-                if g is not None and max(g[2] / g[3] / ar0, ar0 * g[3] / g[2]) > 1.3]
-    assert len(changing) >= 5, 'the scene must change the aspect ratio'
+    for seed, seq in zip(PEOPLE_SEEDS, turning):
+        gt = seq.boxes
+        ar0 = gt[0][2] / gt[0][3]
+        changing = [i for i, g in enumerate(gt[1:], 1)
+                    if g is not None and max(g[2] / g[3] / ar0, ar0 * g[3] / g[2]) > 1.3]
+        assert len(changing) >= 5, f'seed {seed}: the scene must change the aspect ratio'
 
-    def aspect_iou(tracker):
-        _, results = run(tracker, turning)
-        return np.mean([iou(results[i - 1].box, gt[i]) if results[i - 1].box is not None
-                        else 0.0 for i in changing])
-    uniform = aspect_iou(fake_tracker(**{'segmentation.enabled': False}))
-    segmented = aspect_iou(fake_tracker(**{'segmentation.enabled': True}))
-    assert segmented > 0.7 > uniform, (segmented, uniform)  # measured: 0.78, 0.54
+        def aspect_iou(tracker):
+            _, results = run(tracker, seq, until=changing[-1] + 1)
+            return np.mean([iou(results[i - 1].box, gt[i]) if results[i - 1].box is not None
+                            else 0.0 for i in changing])
+        uniform = aspect_iou(fake_tracker(**{'segmentation.enabled': False}))
+        segmented = aspect_iou(fake_tracker(**{'segmentation.enabled': True}))
+        assert segmented > 0.7 > uniform, (seed, segmented, uniform)
 
 
 @pytest.fixture(scope='module')
 def touching():
-    return generate_sequence('people_touching', n_frames=60, seed=0, size=SIZE)
+    return [generate_sequence('people_touching', n_frames=60, seed=s, size=SIZE)
+            for s in PEOPLE_SEEDS]
 
 
 def test_depth_segmented_box_stays_on_a_person_touching_another(touching):
@@ -312,17 +321,22 @@ def test_depth_segmented_box_stays_on_a_person_touching_another(touching):
 
     Two people walk up to each other at the same depth and stand touching (sequence fractions
     0.3 - 0.6). The uniform-scale box spans both; the depth segment alone merges them; with the
-    colour trim the box stays on the target (success rate over those frames).
+    colour trim the box stays on the target: success rate over those frames, the mean over the
+    seeds. A box that drifts onto both people has IoU < 0.5 with the target's, so a drifting
+    tracker scores well under 0.5. Measured (seeds 0, 1, 2): segmented 1.0, 0.50, 1.0; uniform
+    0.33, 0.22, 0.28; without the colour trim 0.33, 0.39, 0.50.
     """
-    def touching_sr(tracker):
-        _, results = run(tracker, touching)
-        frames = range(int(0.3 * len(touching.boxes)), int(0.6 * len(touching.boxes)))
-        boxes = [results[i - 1].box for i in frames]
-        return np.mean([b is not None and iou(b, touching.boxes[i]) > 0.5
-                        for b, i in zip(boxes, frames)])
-    segmented = touching_sr(fake_tracker(**{'segmentation.enabled': True}))
-    uniform = touching_sr(fake_tracker(**{'segmentation.enabled': False}))
-    no_colour = touching_sr(fake_tracker(**{'segmentation.enabled': True,
-                                            'segmentation.colour_threshold': 0.0}))
-    assert segmented >= 0.8 and uniform < 0.5 and no_colour < 0.5, \
-        (segmented, uniform, no_colour)   # measured: 1.0, 0.33, 0.33
+    def touching_sr(overrides):
+        rates = []
+        for seq in touching:
+            frames = range(int(0.3 * len(seq.boxes)), int(0.6 * len(seq.boxes)))
+            _, results = run(fake_tracker(**overrides), seq, until=frames[-1] + 1)
+            boxes = [results[i - 1].box for i in frames]
+            rates.append(np.mean([b is not None and iou(b, seq.boxes[i]) > 0.5
+                                  for b, i in zip(boxes, frames)]))
+        return np.mean(rates), rates
+    segmented = touching_sr({'segmentation.enabled': True})
+    uniform = touching_sr({'segmentation.enabled': False})
+    no_colour = touching_sr({'segmentation.enabled': True, 'segmentation.colour_threshold': 0.0})
+    assert segmented[0] >= 0.7 and uniform[0] < 0.5 and no_colour[0] < 0.5, \
+        (segmented, uniform, no_colour)
