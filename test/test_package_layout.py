@@ -78,3 +78,46 @@ def test_installed_package_carries_the_distilled_trunks(colcon_install):
                          capture_output=True, text=True, check=True).stdout.splitlines()
     assert out[0].startswith(str(colcon_install))
     assert out[1] == "['depth', 'motion']"
+
+
+# What a 640x480 camera sends per frame: rgb8 colour + 16UC1 depth (bytes).
+FRAME_BYTES = 640 * 480 * 3 + 640 * 480 * 2
+SHM_PROBE = '''
+import os, rclpy
+rclpy.init()
+node = rclpy.create_node('shm_probe')
+# This process's own Fast DDS shared-memory segment (the port queues are separate files).
+mapped = {line.split()[-1] for line in open('/proc/self/maps') if '/dev/shm/fastrtps_' in line}
+print('segments', *sorted(os.stat(p).st_size for p in mapped if 'port' not in p))
+node.destroy_node()
+rclpy.shutdown()
+'''
+
+
+def _shm_segment_sizes(profile=None):
+    """Sizes of the segments a new rclpy participant maps, under ``profile``; its output."""
+    env = {k: v for k, v in os.environ.items() if k != 'FASTRTPS_DEFAULT_PROFILES_FILE'}
+    if profile is not None:
+        env['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(profile)
+    proc = subprocess.run([sys.executable, '-c', SHM_PROBE], env=env, capture_output=True,
+                          text=True, timeout=60)
+    out = proc.stdout + proc.stderr   # Fast DDS logs its errors to stdout
+    assert proc.returncode == 0, out
+    (line,) = [line for line in proc.stdout.splitlines() if line.startswith('segments')]
+    return [int(v) for v in line.split()[1:]], out
+
+
+def test_installed_fastdds_profile_gives_the_shared_memory_segment_it_claims(colcon_install):
+    """
+    config/fastdds_large_frames.xml is installed, and Fast DDS itself takes it.
+
+    Loaded by a real participant: no XML parser error, and the participant's shared-memory
+    segment is the 32 MiB the profile sets (the default one is smaller than one frame).
+    """
+    profile = colcon_install / 'mmdff_ros/share/mmdff_ros/config/fastdds_large_frames.xml'
+    assert profile.is_file()
+    default, _ = _shm_segment_sizes()
+    assert len(default) == 1 and default[0] < FRAME_BYTES, default
+    sizes, out = _shm_segment_sizes(profile)
+    assert 'XMLPARSER' not in out and 'rror' not in out, out
+    assert len(sizes) == 1 and sizes[0] >= 32 * 2 ** 20 > 20 * FRAME_BYTES, sizes
