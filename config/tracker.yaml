@@ -20,7 +20,7 @@
 
     # ---------------------------------------------------------------- tracker (ROS-free)
     device: auto                 # auto (cuda if available, else cpu) | cpu | cuda | cuda:N
-    num_threads: 1               # torch / ONNX Runtime intra-op threads on CPU; 0 = all cores. 1 leaves a core to the camera driver and the middleware: measured with scripts/benchmark_node.py on 2 cores: 29.7 results/s with 1 thread, 13.6 with 2 (their pools collapse when the cores are shared)
+    num_threads: 1               # torch / ONNX Runtime intra-op threads on CPU; 0 = all cores. 1 leaves a core to the camera driver and the middleware (on 2 cores 2 threads answer fewer frames than 1: docs/benchmark.md, "Threads")
 
     # MMDFF feature model (paper Section 3.1, Figure 1)
     features:

@@ -39,7 +39,7 @@ def test_ros_style_and_plain_files(tmp_path):
         read_params_file(bad)
 
 
-def test_every_parameter_is_documented_in_the_yaml_and_the_readme():
+def test_every_parameter_is_documented_in_the_yaml_and_docs_parameters_md():
     from pathlib import Path
     import sys
 
@@ -49,9 +49,9 @@ def test_every_parameter_is_documented_in_the_yaml_and_the_readme():
     missing = [n for n in load_params().flat() if not docs.get(n)]
     assert not missing, f'parameters without a comment in tracker.yaml: {missing}'
     sys.path.insert(0, str(root / 'scripts'))
-    from params_table import params_table
-    assert params_table() in (root / 'README.md').read_text(), \
-        'README parameter table is stale: paste the output of scripts/params_table.py'
+    from params_table import PAGE, params_page
+    assert PAGE.read_text() == params_page(), \
+        'docs/parameters.md is stale: run python scripts/params_table.py'
 
 
 def test_when_a_change_applies_and_range_checks():

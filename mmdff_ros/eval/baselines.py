@@ -20,7 +20,7 @@ from ..frame import clip_box, elapsed_ms, Frame, LOST, TRACKING, TrackResult, va
 
 BASELINES = ('csrt', 'kcf')
 INSTALL_HINT = ('install the peers extra in a separate environment: '
-                'python3.11 -m venv .venv-peers && .venv-peers/bin/pip install -e ".[peers]" '
+                'python3 -m venv .venv-peers && .venv-peers/bin/pip install -e ".[peers]" '
                 '(opencv-contrib-python-headless provides the same cv2 module as '
                 'opencv-python-headless; never install both into one environment), or run '
                 './run.sh report, which does this')
