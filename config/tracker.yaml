@@ -20,7 +20,7 @@
 
     # ---------------------------------------------------------------- tracker (ROS-free)
     device: auto                 # auto (cuda if available, else cpu) | cpu | cuda | cuda:N
-    num_threads: 1               # torch / ONNX Runtime intra-op threads on CPU; 0 = all cores. 1 leaves a core to the camera driver and the middleware (on 2 cores 2 threads answer fewer frames than 1: docs/benchmark.md, "Threads")
+    num_threads: 1               # torch / ONNX Runtime intra-op threads on CPU; 0 = all cores. 1 leaves a core to the camera driver and the middleware (on 2 cores 2 threads answer fewer frames than 1: docs/benchmark.md, "Measurement history")
 
     # MMDFF feature model (paper Section 3.1, Figure 1)
     features:
