@@ -2,8 +2,7 @@
 # SPDX-License-Identifier: MIT
 
 """
-`./run.sh setup` in a fresh clone, as a non-root user, with each distribution Python; and the
-interpreter run.sh picks.
+`./run.sh setup` in a fresh clone, as a non-root user, per distribution Python; run.sh's pick.
 
 run.sh makes its venv with python3.12 (Ubuntu 24.04) or python3.11 (Debian 12). Debian's
 python3.11 makes venvs with pip 23.0.1, whose `pip install -e .` is the legacy `setup.py
@@ -48,6 +47,7 @@ def run_as(user, argv, cwd, env, timeout):
         pytest.fail(f'{" ".join(argv)} ran past {timeout} s:\n{out[-3000:]}')
     return proc.returncode, out
 
+
 def path_without_pythons(folder: Path, keep=()) -> str:
     """Fill ``folder`` with links to /usr/bin's and /usr/sbin's tools, no Python but ``keep``."""
     folder.mkdir(parents=True, exist_ok=True)
@@ -63,7 +63,7 @@ def fresh_clone(request):
     """(user or None, clone folder, env, python): a clone owned by a non-root user."""
     python = request.param
     if python is None:
-        pytest.fail("neither /usr/bin/python3.12 nor /usr/bin/python3.11 found: this test needs "
+        pytest.fail('neither /usr/bin/python3.12 nor /usr/bin/python3.11 found: this test needs '
                     "the distribution's Python (apt-get install python3.12-venv, or "
                     'python3.11-venv on Debian 12)')
     top = Path(tempfile.mkdtemp(prefix='mmdff-fresh-'))

@@ -82,7 +82,7 @@ def test_installed_package_carries_the_distilled_trunks(colcon_install):
 
 # What a 640x480 camera sends per frame: rgb8 colour + 16UC1 depth (bytes).
 FRAME_BYTES = 640 * 480 * 3 + 640 * 480 * 2
-SHM_PROBE = '''
+SHM_PROBE = """
 import os, rclpy
 rclpy.init()
 node = rclpy.create_node('shm_probe')
@@ -91,7 +91,7 @@ mapped = {line.split()[-1] for line in open('/proc/self/maps') if '/dev/shm/fast
 print('segments', *sorted(os.stat(p).st_size for p in mapped if 'port' not in p))
 node.destroy_node()
 rclpy.shutdown()
-'''
+"""
 
 
 def _shm_segment_sizes(profile=None):
