@@ -40,6 +40,7 @@ from .evaluate import build_params, evaluate, STAGES
 from .generator import ATTRIBUTES, generate_sequence, write_vot_rgbd
 from .realset import real_sequences
 from .trackers import available, TRACKERS
+from ..params import load_params
 
 REPO = Path(__file__).resolve().parents[2]
 # PTB success rates of the paper's Table 1
@@ -61,7 +62,8 @@ class Run:
 def default_runs(vgg_frames: int) -> list[Run]:
     """List the report's rows, in run order: the slow VGG-16 row last ("where time allows")."""
     return [
-        Run('mmdff', 'MMDFF default (all four streams)'),
+        # The label names the streams tracker.yaml runs (a fixed one went stale when they changed).
+        Run('mmdff', f'MMDFF default ({", ".join(load_params().features.modalities)})'),
         Run('ablation-rgb', 'ablation: [rgb]', overrides={'features.modalities': ['rgb']}),
         Run('ablation-rgb-depth', 'ablation: [rgb, depth]',
             overrides={'features.modalities': ['rgb', 'depth']}),
