@@ -28,7 +28,7 @@ import math
 import threading
 from typing import Any, Callable, Optional, Sequence
 
-from .frame import Frame, InputError
+from .frame import clip_box, Frame, InputError
 
 MODES = ('off', 'init', 'assist')
 Box = tuple[float, float, float, float]
@@ -59,13 +59,12 @@ def detection_box(cx: float, cy: float, w: float, h: float) -> Box:
 
 def clip_to_image(box: Box, width: int, height: int) -> Box:
     """Return the part of ``box`` inside the image; InputError when under 2 px of it is."""
-    x, y, w, h = box
-    x0, y0 = max(x, 0.0), max(y, 0.0)
-    x1, y1 = min(x + w, float(width)), min(y + h, float(height))
-    if x1 - x0 < 2 or y1 - y0 < 2:
+    inside = clip_box(box, width, height)
+    if inside is None or inside[2] < 2 or inside[3] < 2:
+        x, y, w, h = box
         raise InputError(f'detection box [{x:.0f}, {y:.0f}, {w:.0f}, {h:.0f}] is outside the '
                          f'{width}x{height} image')
-    return x0, y0, x1 - x0, y1 - y0
+    return inside
 
 
 class DetectionBuffer:
