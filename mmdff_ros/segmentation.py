@@ -451,17 +451,20 @@ class DepthSegmenter:
         if not math.isfinite(target_depth):
             return self._none((x0, y0), step, 'no target depth')
         z, holes = self._work_depth(depth_m[y0:y1:step, x0:x1:step])
-        # The predicted box in cells of the work grid.
+        # The predicted box in cells of the work grid, and the cells it covers.
         cells = ((x - x0) / step, (y - y0) / step, (x + w - x0) / step, (y + h - y0) / step)
-        inner = ~holes[max(int(cells[1]), 0):int(math.ceil(cells[3])),
-                       max(int(cells[0]), 0):int(math.ceil(cells[2]))]
+        in_box = (slice(max(int(cells[1]), 0), int(math.ceil(cells[3]))),
+                  slice(max(int(cells[0]), 0), int(math.ceil(cells[2]))))
+        inner = ~holes[in_box]
         if inner.size == 0 or np.count_nonzero(inner) < self.min_measured * inner.size:
             return self._none((x0, y0), step, 'too little measured depth in the box')
         std = target_std if math.isfinite(target_std) else 0.0
-        work_k = intrinsics.crop_resize(x0, y0, 1.0 / step) if floor is not None else None
-        candidate, edge = self._candidates(z, target_depth, std, floor, work_k)
+        work_k = intrinsics.crop_resize(x0, y0, 1.0 / step)
+        # Median-filtered depth for the floor and support-plane tests (noise would eat the feet).
+        smooth = cv2.medianBlur(z, 5) if floor is not None or self.support_planes > 0 else None
+        candidate, edge = self._candidates(z, smooth, target_depth, std, floor, work_k)
         if self.support_planes > 0:
-            candidate &= ~self._support(z, intrinsics.crop_resize(x0, y0, 1.0 / step), cells)
+            candidate &= ~self._support(z, smooth, work_k, in_box)
         likely = (colours.likelihood(color[y0:y1:step, x0:x1:step])
                   if colours is not None and color is not None else None)
         mask, split = self._target_region(candidate, edge, holes, likely, cells,
@@ -521,13 +524,13 @@ class DepthSegmenter:
         holes = ~valid
         return np.where(holes, cv2.dilate(z, np.ones((5, 5), np.uint8)), z), holes
 
-    def _candidates(self, z: np.ndarray, target_depth: float, std: float,
-                    floor: Optional[FloorPlane],
-                    K: Optional[Intrinsics]) -> tuple[np.ndarray, np.ndarray]:
+    def _candidates(self, z: np.ndarray, smooth: Optional[np.ndarray], target_depth: float,
+                    std: float, floor: Optional[FloorPlane],
+                    K: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
         """
         Return the cells in the depth band off the floor, and the depth discontinuities.
 
-        K: the intrinsics of the work grid ``z`` (used with a floor only).
+        smooth: ``z`` median-filtered (needed with a floor); K: the work grid's intrinsics.
         """
         valid = z > 0
         band = max(self.band_std * std, self.band_min)
@@ -537,28 +540,26 @@ class DepthSegmenter:
         spread = cv2.dilate(z, cross) - cv2.erode(z, cross)
         edge = spread > np.maximum(np.float32(self.jump_relative) * z, np.float32(self.jump_min))
         if floor is not None:
-            # Height above the floor from a median-filtered depth (noise would eat the feet).
-            smooth = cv2.medianBlur(z, 5)
             height = -smooth * _ray_dot(z.shape, K, floor.gravity) - np.float32(floor.height)
             candidate &= ~((smooth > 0) & (height < self.floor_margin))
         return candidate, edge
 
-    def _support(self, z: np.ndarray, K: Intrinsics, cells) -> np.ndarray:
+    def _support(self, z: np.ndarray, smooth: np.ndarray, K: Intrinsics, in_box) -> np.ndarray:
         """
         Return the work-grid cells on support planes around the box (:func:`support_planes`).
 
-        K: the work grid's intrinsics; cells: the predicted box in cells. Points come from the
-        median-filtered depth (as the floor test's); inliers lie within max(plane_margin,
-        plane_noise_factor x sigma(z)) of a plane (the depth noise model of a single pixel).
+        smooth: ``z`` median-filtered, whose points the planes are fitted to (as the floor
+        test's); K: the work grid's intrinsics; in_box: the (row, column) slices of the predicted
+        box. Inliers lie within max(plane_margin, plane_noise_factor x sigma(z)) of a plane (the
+        depth noise model of a single pixel).
         """
         rows, cols = z.shape
         v, u = np.mgrid[0:rows, 0:cols].astype(np.float32)
-        points = np.stack(K.back_project(u, v, cv2.medianBlur(z, 5)), axis=2)
+        points = np.stack(K.back_project(u, v, smooth), axis=2)
         margin = np.maximum(self.plane_noise * depth_noise_std(z, self.noise_model),
                             np.float32(self.plane_margin))
         inner = np.zeros(z.shape, bool)
-        inner[max(int(cells[1]), 0):int(math.ceil(cells[3])),
-              max(int(cells[0]), 0):int(math.ceil(cells[2]))] = True
+        inner[in_box] = True
         return support_planes(points, margin, ~inner, inner, self.support_planes,
                               self.plane_min_support, self.plane_max_inside,
                               self.plane_min_facing)
