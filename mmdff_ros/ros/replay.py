@@ -22,8 +22,9 @@ one profile for every topic. ``/tf_static`` is always re-offered reliable + tran
 a depth of its message count, so a TF listener that starts later still gets every static
 transform (what tf2's static broadcaster offers).
 
-Fast DDS: unless the environment names a profile (FASTRTPS_DEFAULT_PROFILES_FILE or
-FASTDDS_DEFAULT_PROFILES_FILE), replay's own participant uses the shipped
+Fast DDS: unless the user chose the middleware's settings (a profile variable, a
+DEFAULT_FASTRTPS_PROFILES.xml in the working directory, another RMW: ``fastdds.user_settings``,
+the tracker's own rule), replay's own participant uses the shipped
 ``config/fastdds_large_frames.xml``: with the default 512 KiB shared-memory segment the writer
 reuses it before a reader in another process has taken a raw frame, and most frames are lost.
 Before it exits, ``replay`` waits up to ACK_TIMEOUT_S for reliable subscribers to acknowledge
