@@ -140,6 +140,21 @@ def test_model_follows_a_slowly_moving_target_only(params):
     assert not m.update(jump) and m.depth == pytest.approx(2.05, abs=0.02)
 
 
+def test_a_block_in_front_within_the_tolerance_is_not_the_target(params):
+    # visp_castel_tower: a block 0.08 m in front of the tower fills 25 % of the box. It lies
+    # within the 0.1 m floor tolerance, but the tower's own cluster is at the stored depth.
+    m = TargetDepthModel(params)
+    m.initialize(scene(target=0.43, background=0.8, bg_fraction=0.0), BOX)
+    d = scene(target=0.43, background=0.8, bg_fraction=0.0, seed=1)
+    x, y, w, h = BOX
+    d[y + int(0.75 * h):y + h + 10, x - 10:x + w + 10] = 0.35
+    a = m.assess(d, BOX)
+    assert a.nearest_depth == pytest.approx(0.35, abs=0.01)
+    assert a.consistent and a.target_found and a.target_depth == pytest.approx(0.43, abs=0.01)
+    assert a.occluder_fraction == pytest.approx(0.25, abs=0.05)
+    assert m.update(a) and m.depth == pytest.approx(0.43, abs=0.01)
+
+
 def test_sparse_far_samples_do_not_inflate_the_target_std(params):
     # 2% far-wall pixels sit below the peak threshold and join the target cluster: a mean/std
     # cluster would get std ~0.3 m, widen the next bins and merge target and occluder

@@ -115,8 +115,9 @@ class DepthAssessment:
     target_depth / target_std (m): the target cluster found in this box; the stored model values
       when the target cluster is not found; NaN when there is no model and no evidence.
     target_found: a significant cluster lies at the stored target depth (within tolerance).
-    consistent: the NEAREST significant cluster is the target (DS-KCF's condition to update the
-      model; True for a model without depth yet, so the first valid frame seeds it).
+    consistent: the NEAREST significant cluster lies within the update tolerance of the stored
+      depth (DS-KCF's condition to update the model; True for a model without depth yet, so the
+      first valid frame seeds it); the target is then the cluster closest to that depth.
     target_fraction: samples of the target cluster / box samples (0 if not found).
     occluder_fraction: DS-KCF p, samples nearer than target_depth - occluder_std * target_std
       outside the target cluster / box samples (all samples of the enlarged box, valid or not).
@@ -312,11 +313,15 @@ class TargetDepthModel:
         """
         if not self.has_depth:
             return nearest, True
-        update_tolerance = self._tolerance(self.update_std, slack)
-        if float(self._distance(clusters.centres[nearest])) < update_tolerance:
-            return nearest, True
-        # occluder in front, or the target moved: the cluster closest to the old depth
+        # the cluster closest to the stored depth (or its prediction)
         closest = int(sig[np.argmin(self._distance(clusters.centres[sig]))])
+        if float(self._distance(clusters.centres[nearest])) < self._tolerance(self.update_std,
+                                                                              slack):
+            # a nearer cluster within the tolerance is not the target when another one lies
+            # closer to its depth: the floor tolerance (0.1 m) spans an object in front of a
+            # small target (a block before a model tower, 0.11 m nearer)
+            return closest, True
+        # occluder in front, or the target moved
         near_old = (float(self._distance(clusters.centres[closest]))
                     < self._tolerance(self.match_std, slack))
         return (closest if near_old else None), False
@@ -331,14 +336,14 @@ class TargetDepthModel:
         return assessment
 
     def update(self, assessment: DepthAssessment) -> bool:
-        """Adopt the assessed depth if the nearest cluster is the target; True if adopted."""
+        """Adopt the target cluster's depth if the assessment is consistent; True if adopted."""
         if not (assessment.evidence and assessment.consistent):
             return False
         dt = self._ahead()
         if self.has_depth and dt > 0:
-            change = assessment.nearest_depth - self.depth
+            change = assessment.target_depth - self.depth
             self.velocity = 0.5 * (self.velocity + change / dt)
-        self.depth, self.std = assessment.nearest_depth, assessment.nearest_std
+        self.depth, self.std = assessment.target_depth, assessment.target_std
         self.stamp = self.now
         self.reference_valid_fraction = assessment.valid_fraction
         return True
