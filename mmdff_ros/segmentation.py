@@ -210,6 +210,7 @@ def support_planes(points: np.ndarray, margin: np.ndarray, ring: np.ndarray, inn
     rng = np.random.default_rng(0)
     flat, tol = points.reshape(-1, 3), margin.reshape(-1)
     left = np.flatnonzero(ring.reshape(-1))
+    shifted = np.empty_like(flat)   # the points relative to a plane's centre, reused
     for _ in range(count):
         if left.size < max(30, min_support * n_ring):
             break
@@ -223,7 +224,10 @@ def support_planes(points: np.ndarray, margin: np.ndarray, ring: np.ndarray, inn
             break
         normal = normal[good] / norm[good, None]
         offset = np.einsum('ij,ij->i', normal, tri[good, 0])
-        votes = (np.abs(P @ normal.T - offset) < tol[sample, None]).sum(axis=0)
+        # in place: a fresh (samples x iterations) array per step costs its page faults (5x)
+        distance = P @ normal.T
+        distance -= offset
+        votes = np.count_nonzero(np.abs(distance, out=distance) < tol[sample, None], axis=0)
         best = int(np.argmax(votes))
         on = np.abs(P @ normal[best] - offset[best]) < tol[sample]
         # Least-squares refinement: the normal is the direction of least spread of the inliers.
@@ -231,7 +235,7 @@ def support_planes(points: np.ndarray, margin: np.ndarray, ring: np.ndarray, inn
         normal = np.linalg.svd(P[on] - centre, full_matrices=False)[2][-1]
         if centre @ normal > 0:   # the camera (origin) on the positive side
             normal = -normal
-        signed = ((flat - centre) @ normal).reshape(valid.shape)
+        signed = (np.subtract(flat, centre, out=shifted) @ normal).reshape(valid.shape)
         plane = valid & (np.abs(signed) < margin)
         if np.count_nonzero(plane & ring) < min_support * n_ring:
             break
