@@ -17,6 +17,8 @@
     diagnostics_period: 1.0      # s between /diagnostics messages
     log_throttle: 5.0            # s between repeated log lines about the same bad input
     catch_up_frames: 10          # after a (re-)initialisation (several camera frames long) the tracker takes up to this many of the pairs that came meanwhile in order, oldest first, before the newest again: a fast target is not lost over the jump (generated fast_motion: 10 frames skipped after the first loses it, 6 in order then 10 skipped holds it). 0 = the newest pair only
+    frame_policy: auto           # which pairs the tracker takes: newest (a live camera: the newest pair, the older ones dropped when busy, lowest latency) | every (every pair in order, up to backlog_frames waiting: a recording, where every frame counts and latency does not) | auto (every with use_sim_time, i.e. a recording played with its clock by replay or ros2 bag play --clock; else newest)
+    backlog_frames: 60           # frame_policy every: pairs waiting at most (2 s at 30 Hz, ~90 MB of 640x480 frames); beyond, the newest waiting one is replaced (dropped_pairs)
     worker_niceness: 5           # added to the tracking thread's nice value (its torch threads inherit it): on a busy CPU the driver and the middleware preempt tracking (0 = same priority)
     tf:                          # the target as a TF frame (mmdff_ros.ros.tf_broadcast)
       enabled: true              # broadcast parent_frame -> child_frame at the 3-D target point (~/target's) on every processed frame while the target is present; nothing while absent (no stale transform). Needs tf2_ros or tf2_msgs (else a one-time notice)

@@ -33,7 +33,8 @@ class ParamError(ValueError):
 # C-COT is built from ccot.* at each (re-)initialisation. Every other parameter applies from the
 # next frame.
 RESTART = ('image_transport', 'depth_image_transport', 'input_qos', 'queue_size',
-           'initial_bbox', 'catch_up_frames', 'worker_niceness', 'device', 'num_threads',
+           'initial_bbox', 'catch_up_frames', 'frame_policy', 'backlog_frames',
+           'worker_niceness', 'device', 'num_threads',
            'features.*',
            'click.point_topic',
            'occlusion.score_window')

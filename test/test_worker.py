@@ -64,11 +64,12 @@ class _Gated:
         assert self.gate.acquire(timeout=10.0)
 
     @contextlib.contextmanager
-    def running(self, backlog):
+    def running(self, backlog, every=False):
         """Run a NewestWorker around this process(); stop (and release) it afterwards."""
         def drop():
             self.drops += 1
-        self.worker = NewestWorker(self, drop, lambda exc: None, 'test', backlog=backlog)
+        self.worker = NewestWorker(self, drop, lambda exc: None, 'test', backlog=backlog,
+                                   every=every)
         try:
             yield self.worker
         finally:
@@ -112,3 +113,14 @@ def test_catch_up_ends_once_the_worker_has_caught_up():
         g.meanwhile((2, 3, 4))   # busy with 1: nothing waited, caught up
         g.meanwhile()
         assert g.seen == ['init', 1, 4] and g.drops == 2
+
+
+def test_every_item_in_order_dropping_only_beyond_the_backlog():
+    g = _Gated()
+    with g.running(backlog=4, every=True) as worker:
+        worker.offer('a')
+        g.meanwhile('bcd')     # busy with 'a': all three wait
+        g.meanwhile('efg')     # busy with 'b': c d e f fill the backlog, 'g' replaces 'f'
+        for _ in 'cdeg':
+            g.meanwhile()
+        assert g.seen == list('abcdeg') and g.drops == 1

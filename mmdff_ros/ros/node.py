@@ -20,7 +20,8 @@ Topics (relative, remap per driver; see the README):
 Callbacks keep each message with its stamp (checking only the stamp) and feed the synchronizer; a
 worker thread takes the newest synchronized pair (older unprocessed pairs are dropped and
 counted, never decoded; after a (re-)initialisation it first takes up to ``catch_up_frames``
-pairs that came meanwhile, in order), decodes it into a Frame (``ros.inputs``) and steps the
+pairs that came meanwhile, in order; ``frame_policy`` every, or auto with use_sim_time: every
+pair in order, for a recording), decodes it into a Frame (``ros.inputs``) and steps the
 ``TrackingController``, which decides reset / initialise / track; the node publishes the outcome
 (``ros.outputs``).
 The executor stays responsive when tracking is slower than the camera (the camera_calibration
@@ -79,6 +80,7 @@ INFO_WAIT_CHECK = 0.05  # s between looks at the pairs waiting for the first cam
 # image_transport parameter value -> (message type, suffix of the base topic name)
 COLOR_TRANSPORTS = {'raw': (Image, ''), 'compressed': (CompressedImage, COLOR_SUFFIX)}
 DEPTH_TRANSPORTS = {'raw': (Image, ''), 'compressedDepth': (CompressedImage, DEPTH_SUFFIX)}
+FRAME_POLICIES = ('auto', 'newest', 'every')
 WHEN = {'restart': 'read-only: needs a restart', 'next init': 'writable at run time; applies '
         'at the next (re-)initialisation', 'next frame': 'writable at run time; applies from '
         'the next frame'}
@@ -137,6 +139,9 @@ def _check_node_params(p: Params) -> None:
         if p[name] not in choices:
             raise NodeConfigError(f'{name} must be one of {" | ".join(choices)}, got '
                                   f'{p[name]!r}')
+    if p.frame_policy not in FRAME_POLICIES or p.backlog_frames < 1:
+        raise NodeConfigError(f'frame_policy must be one of {" | ".join(FRAME_POLICIES)} and '
+                              f'backlog_frames >= 1, got {p.frame_policy!r}, {p.backlog_frames}')
     if p.queue_size < 1:
         raise NodeConfigError(f'queue_size must be >= 1, got {p.queue_size}')
     if not p.slop >= 0:
@@ -232,14 +237,20 @@ class TrackerNode(Node):
         _report_unknown_overrides(self, self.problems, [
             name for sub in self._input_subscriptions for name in sub.override_names])
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        sim_time = bool(self.get_parameter('use_sim_time').value)
+        every = p.frame_policy == 'every' or (p.frame_policy == 'auto' and sim_time)
         self._worker = NewestWorker(
             self._process, lambda: self.stats.count('dropped_pairs'), self._on_worker_error,
             'mmdff_tracker', p.worker_niceness, lambda exc: self.problems.report(
                 'worker_niceness', 'refused', str(exc), 'tracking at normal priority'),
-            backlog=p.catch_up_frames + 1)
+            backlog=max(p.catch_up_frames + 1, p.backlog_frames if every else 1), every=every)
         self.get_logger().info(
             f'tracking on {self.device}, model {self.model}; input_qos {p.input_qos}, sync '
-            f'queue {p.queue_size}, slop {p.slop} s; inputs '
+            f'queue {p.queue_size}, slop {p.slop} s; '
+            + (f'every pair in order (frame_policy {p.frame_policy}'
+               + (', use_sim_time' if p.frame_policy == 'auto' else '')
+               + f'; at most {p.backlog_frames} waiting)' if every
+               else f'the newest pair (frame_policy {p.frame_policy})') + '; inputs '
             + ', '.join(sub.topic for sub in self._input_subscriptions[:2]) + '; '
             + (f'initial box {list(initial)} for the first synchronized frame'
                if initial is not None

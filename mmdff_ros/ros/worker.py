@@ -13,6 +13,9 @@ takes several camera frames) the worker takes the items that came meanwhile in o
 number of them (``backlog``). A tracker that jumps over the first frames after its
 initialisation has no velocity yet to predict where a fast target went; a few frames in order
 give it one.
+
+With ``every=True`` the worker takes every item in order, oldest first, and drops only when
+``backlog`` items wait (a recording played back: every frame matters, latency does not).
 """
 from __future__ import annotations
 
@@ -41,18 +44,18 @@ class NewestWorker:
     on a busy CPU the camera driver, the middleware's receive threads and the executor preempt
     the processing instead of waiting behind it. ``niceness_error(exc)``: the OS refused it.
     ``backlog``: items kept waiting at most (the first ones and the newest), for ``catch_up``;
-    1 = a plain newest-item slot.
+    1 = a plain newest-item slot. ``every``: take every waiting item oldest first, not the newest.
     """
 
     def __init__(self, process: Callable[[Any], Any], on_drop: Callable[[], Any],
                  on_error: Callable[[Exception], Any], name: str = 'worker',
                  niceness: int = 0,
                  niceness_error: Callable[[OSError], Any] = lambda exc: None,
-                 backlog: int = 1):
+                 backlog: int = 1, every: bool = False):
         self._process, self._on_drop, self._on_error = process, on_drop, on_error
         self._niceness, self._niceness_error = int(niceness), niceness_error
         self._cond = threading.Condition()
-        self._backlog = max(1, int(backlog))
+        self._backlog, self._every = max(1, int(backlog)), bool(every)
         self._queue: deque = deque()   # waiting items, oldest first
         self._in_order = 0               # items the worker may still take oldest first
         self._stopping = False
@@ -103,7 +106,7 @@ class NewestWorker:
         """Return the oldest waiting item while catching up, else the newest (others dropped)."""
         if self._in_order > 0:
             self._in_order -= 1
-        else:
+        elif not self._every:
             while len(self._queue) > 1:
                 self._queue.popleft()
                 self._on_drop()
