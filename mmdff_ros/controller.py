@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+import inspect
 import math
 import threading
 import time
@@ -124,6 +125,8 @@ class TrackingController:
         self._epoch = 0
         self._image_size: Optional[tuple[int, int]] = None  # (width, height) of the last frame
         self._params: Optional[Params] = None  # new parameters, not given to the tracker yet
+        track = getattr(tracker, 'track', None)   # does it publish before its model update?
+        self._early = track is not None and 'early' in inspect.signature(track).parameters
 
     # ------------------------------------------------------------------ commands
     def request_init(self, box, source: str) -> bool:
@@ -179,12 +182,17 @@ class TrackingController:
 
     # ------------------------------------------------------------------ frames
     def step(self, frame: Frame, debug: bool = False,
-             detections: Optional[FrameDetections] = None) -> Optional[Step]:
+             detections: Optional[FrameDetections] = None,
+             publish: Optional[Callable[[Step], Any]] = None) -> Optional[Step]:
         """
         Process one frame; None when it gives no output (rejected, or made stale).
 
         ``detections``: a detector's for this frame (``detector.mode``): with no target and no
         request, it may start one; while the target is hidden, re-acquire it.
+        ``publish(step)``: called once per frame with output, as soon as its result is known:
+        before the tracker's model update when the tracker's ``track`` takes an ``early``
+        callback (and no detection may still re-acquire the target), else with the returned
+        step. Its ``tracker_ms`` is the time until then; the returned step's is the whole call.
         """
         with self._lock:
             reset, self._reset = self._reset, False
@@ -208,12 +216,22 @@ class TrackingController:
                 self.info(f'{detections.source}: starting on {chosen.describe()}')
         result = self._initialize(frame, request) if request is not None else None
         initialized = result is not None
+        published: list[Step] = []
+
+        def early(result: TrackResult) -> None:
+            if detections is not None and result.state in (OCCLUDED, LOST):
+                return   # a detection may re-acquire it: published with the final result
+            if not self._stale(epoch, count=False):
+                published.append(Step(frame, result, (time.perf_counter() - started) * 1e3))
+                publish(published[0])
         if result is None:
             if self.state == IDLE:
                 result = TrackResult(box=None, score=0.0, state=IDLE)
             else:
                 try:
-                    result = self.tracker.track(frame)
+                    result = (self.tracker.track(frame, early=early)
+                              if publish is not None and self._early else
+                              self.tracker.track(frame))
                 except InputError as exc:
                     self.report('tracker', 'input_error', str(exc), 'frame dropped')
                     return None
@@ -222,12 +240,21 @@ class TrackingController:
         if reacquired:
             result, label, initialized = reacquired[0], reacquired[1], True
         tracker_ms = (time.perf_counter() - started) * 1e3
-        with self._lock:
-            if self._epoch != epoch:  # a reset/init arrived meanwhile: this result is stale
-                self.discarded += 1
-                return None
+        if not published and self._stale(epoch):
+            return None
         self.state = result.state
-        return Step(frame, result, tracker_ms, initialized, bool(reacquired), label)
+        step = Step(frame, result, tracker_ms, initialized, bool(reacquired), label)
+        if publish is not None and not published:
+            publish(step)
+        return step
+
+    def _stale(self, epoch: int, count: bool = True) -> bool:
+        """Whether a reset/init arrived since ``epoch`` (the result is obsolete; counted)."""
+        with self._lock:
+            stale = self._epoch != epoch
+        if stale and count:
+            self.discarded += 1
+        return stale
 
     def _reacquire(self, frame: Frame, detections: FrameDetections):
         """Re-initialise on a detection of the hidden target: (result, class) or None."""

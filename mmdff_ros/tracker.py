@@ -7,14 +7,16 @@ The MMDFF tracker (ROS-free): ``initialize(frame, box)`` / ``track(frame)`` / ``
 :class:`MMDFFTracker` implements the :class:`~mmdff_ros.frame.Tracker` contract. One frame
 reads like pytracking's ECO ``track``: localise (C-COT's detection with the MMDFF features over
 the search the occlusion handler plans: depth-predicted scales, an enlarged tiled area while the
-target is hidden), judge (the handler picks the candidate and decides), update (commit and train
-C-COT only as the decision says).
+target is hidden), judge (the handler picks the candidate and decides; C-COT commits to it),
+report (the box: C-COT's, or blended with the depth segment), update (train C-COT only as the
+decision says; nothing reported depends on it, so a caller may publish the result first).
 """
 from __future__ import annotations
 
+from dataclasses import replace
 import math
 import time
-from typing import Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 
@@ -169,19 +171,34 @@ class MMDFFTracker:
                                              self._floor)
             self.segmenter.learn_colours(self._colours, frame.color, segment)
 
-    def track(self, frame: Frame) -> TrackResult:
-        """Locate the target in the next frame: localise -> judge -> update."""
+    def track(self, frame: Frame,
+              early: Optional[Callable[[TrackResult], Any]] = None) -> TrackResult:
+        """
+        Locate the target in the next frame: localise -> judge -> report -> update.
+
+        ``early(result)`` is called with the frame's result before C-COT's model update, which
+        cannot change it: a node publishes it then, so the update (a filter training every
+        ``ccot.train_skipping`` frames) adds nothing to its latency. The returned result is
+        the same, with the update's timings added.
+        """
         self._check_frame(frame)
         t0 = time.perf_counter()
         plan = self.occlusion.plan(frame, self.ccot)
         detection = self.ccot.detect(frame, self._prev, plan.scale_factors, plan.centers,
                                      plan.peaks)
         chosen, decision = self.occlusion.judge(frame, detection)
-        timings = self._update(frame, chosen, decision)
-        box = self._report(frame, decision, timings)
+        if decision.commit:
+            self.ccot.commit(chosen)
+        timings = dict(chosen.timings)
+        result = self._result(self._report(frame, decision, timings), chosen, decision, timings)
+        if early is not None:
+            early(replace(result, timings=dict(timings, total=elapsed_ms(t0))))
+        if decision.update_model:
+            for key, ms in self.ccot.update(frame, self._prev, chosen).items():
+                timings[key] = timings.get(key, 0.0) + ms
         self._prev = frame
         timings['total'] = elapsed_ms(t0)
-        return self._result(box, chosen, decision, timings)
+        return result
 
     def evidence(self, frame: Frame, box) -> Evidence:
         """
@@ -217,16 +234,6 @@ class MMDFFTracker:
             raise InputError(f'frame size {frame.width}x{frame.height} differs from the '
                              f'{self.ccot.image_size[1]}x{self.ccot.image_size[0]} the target was '
                              'initialised on; re-initialise')
-
-    def _update(self, frame: Frame, chosen: Detection, decision: Decision) -> dict[str, float]:
-        """Commit and train C-COT as the decision says; returns the frame's stage timings."""
-        timings = dict(chosen.timings)
-        if decision.commit:
-            self.ccot.commit(chosen)
-        if decision.update_model:
-            for key, ms in self.ccot.update(frame, self._prev, chosen).items():
-                timings[key] = timings.get(key, 0.0) + ms
-        return timings
 
     def _report(self, frame: Frame, decision: Decision,
                 timings: dict[str, float]) -> Optional[tuple[float, float, float, float]]:

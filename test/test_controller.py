@@ -246,3 +246,68 @@ def test_no_target_while_occluded(rig):
     assert step.target is None and step.target_depth is None
     step = ctl.step(frame())  # occluded is not idle: the tracker keeps searching
     assert tracker.calls[-1] == ('track',) and step.target is None
+
+
+class EarlyTracker(ScriptedTracker):
+    """A tracker that reports its result through ``early`` before its (gated) model update."""
+
+    def track(self, frame, early=None):
+        result = super().track(frame)
+        if early is not None:
+            early(result)
+        self.calls.append(('update',))
+        if self.update_gate is not None:
+            self.update_gate.wait(5.0)
+        return result
+
+    update_gate = None
+
+
+def test_publish_comes_before_the_model_update_once_per_frame():
+    tracker, published = EarlyTracker(), []
+    ctl = TrackingController(tracker, lambda *r: None)
+    ctl.request_init([10, 10, 20, 20], 'roi')
+    publish = lambda step: published.append((step.result.box, list(tracker.calls)))  # noqa: E731
+    first = ctl.step(frame(), publish=publish)   # initialise: published with the returned step
+    step = ctl.step(frame(), publish=publish)
+    assert first.initialized and step.result.box == (11.0, 10.0, 20.0, 20.0)
+    assert [box for box, _ in published] == [(10.0, 10.0, 20.0, 20.0), (11.0, 10.0, 20.0, 20.0)]
+    assert published[1][1][-1] == ('track',)           # the update had not run yet ...
+    assert tracker.calls[-1] == ('update',)           # ... and ran after it
+    # a tracker without ``early`` (the OpenCV peers): published after its track() returned
+    plain, got = ScriptedTracker(), []
+    ctl = TrackingController(plain, lambda *r: None)
+    ctl.request_init([10, 10, 20, 20], 'roi')
+    ctl.step(frame())
+    assert ctl.step(frame(), publish=got.append) is not None and len(got) == 1
+
+
+def test_a_result_published_early_stays_when_a_command_arrives_during_the_update():
+    tracker, published = EarlyTracker(), []
+    ctl = TrackingController(tracker, lambda *r: None)
+    ctl.request_init([10, 10, 20, 20], 'roi')
+    ctl.step(frame())
+    tracker.update_gate = threading.Event()
+    out = []
+    worker = threading.Thread(
+        target=lambda: out.append(ctl.step(frame(), publish=published.append)))
+    worker.start()
+    while tracker.calls[-1] != ('update',):
+        worker.join(0.001)
+    ctl.request_reset()          # after the result went out: it was not stale then
+    tracker.update_gate.set()
+    worker.join(5.0)
+    assert len(published) == 1 and out[0] is not None and ctl.discarded == 0
+    assert out[0].result.box == published[0].result.box == (11.0, 10.0, 20.0, 20.0)
+
+
+def test_a_hidden_target_with_detections_is_published_after_the_reacquisition_check():
+    tracker = EarlyTracker()
+    ctl = TrackingController(tracker, lambda *r: None)
+    ctl.request_init([10, 10, 20, 20], 'roi')
+    ctl.step(frame())
+    tracker.state, order = OCCLUDED, []
+    # the tracker has no ``evidence``: nothing is re-acquired; the order is what is tested
+    ctl.step(frame(), detections=C.FrameDetections([], None, 'detections_in', print),
+             publish=lambda step: order.append(list(tracker.calls)[-1]))
+    assert order == [('update',)]

@@ -108,6 +108,31 @@ def test_one_frame_plans_then_judges(occlusion):
     assert OCCLUDED in states or LOST in states
 
 
+def test_the_early_result_comes_before_the_update_and_equals_the_returned_one(occlusion):
+    tracker, plain = fake_tracker(), fake_tracker()
+    for t in (tracker, plain):
+        t.initialize(occlusion.frames[0], occlusion.boxes[0])
+    update, order = tracker.ccot.update, []
+
+    def recorded(*args):
+        order.append('update')
+        return update(*args)
+    tracker.ccot.update = recorded
+    updates = 0
+    for frame in occlusion.frames[1:]:
+        order.clear()
+        result = tracker.track(frame, early=order.append)
+        same = plain.track(frame)   # the same frames without ``early``
+        early, after = order[0], order[1:]
+        assert after in ([], ['update'])   # the result first, then (if any) the update
+        updates += len(after)
+        assert (early.box, early.score, early.state) == (result.box, result.score, result.state)
+        assert (result.box, result.score, result.state) == (same.box, same.score, same.state)
+        assert 'ccot_update' not in early.timings
+        assert ('ccot_update' in result.timings) == bool(after)
+    assert updates > 50   # trained on most frames (not while the target was hidden)
+
+
 def test_api_order_and_bad_input(translation):
     tracker = fake_tracker()
     frame = translation.frames[0]

@@ -44,7 +44,7 @@ from typing import Any, Callable, Optional
 
 from geometry_msgs.msg import Point, PointStamped
 from mmdff_ros.click import box_at_point
-from mmdff_ros.controller import TrackingController
+from mmdff_ros.controller import Step, TrackingController
 from mmdff_ros.detector import DetectionBuffer, FrameDetections, MODES as DETECTOR_MODES
 from mmdff_ros.params import applies, check_ranges, load_params, ParamError, \
     parameter_descriptions, Params
@@ -457,15 +457,18 @@ class TrackerNode(Node):
         self._give_initial_box(pair)
         decoded = time.perf_counter()
         want_debug = self.params.debug_image and self.outputs.debug_wanted()
-        step = self.controller.step(frame, want_debug, self._frame_detections(pair))
+        latency: list[float] = []
+
+        def publish(step: Step) -> None:   # as soon as the result is known (before C-COT's update)
+            latency.append(self.outputs.publish(pair.color.header, step, want_debug, {
+                'queue_wait': (started - pair.synced_at) * 1e3,
+                'decode': (decoded - started) * 1e3, 'tracker': step.tracker_ms}))
+            self.target_frame.send(self.params, pair.color.header, step.target)
+        step = self.controller.step(frame, want_debug, self._frame_detections(pair), publish)
         if step is not None and step.initialized:
             self._worker.catch_up(self.params.catch_up_frames)
         if step is not None:
-            latency_ms = self.outputs.publish(pair.color.header, step, want_debug, {
-                'queue_wait': (started - pair.synced_at) * 1e3,
-                'decode': (decoded - started) * 1e3, 'tracker': step.tracker_ms})
-            self.stats.frame_done(latency_ms, step.tracker_ms)
-            self.target_frame.send(self.params, pair.color.header, step.target)
+            self.stats.frame_done(latency[0], step.tracker_ms)
 
     def _frame_detections(self, pair: Pair) -> Optional[FrameDetections]:
         """Return the detector's set of this pair's stamp (detector.mode not off), else None."""
