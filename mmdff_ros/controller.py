@@ -225,16 +225,9 @@ class TrackingController:
                 published.append(Step(frame, result, (time.perf_counter() - started) * 1e3))
                 publish(published[0])
         if result is None:
-            if self.state == IDLE:
-                result = TrackResult(box=None, score=0.0, state=IDLE)
-            else:
-                try:
-                    result = (self.tracker.track(frame, early=early)
-                              if publish is not None and self._early else
-                              self.tracker.track(frame))
-                except InputError as exc:
-                    self.report('tracker', 'input_error', str(exc), 'frame dropped')
-                    return None
+            result = self._track(frame, early if publish is not None else None)
+            if result is None:
+                return None
         reacquired = detections is not None and result.state in (OCCLUDED, LOST) and \
             self._reacquire(frame, detections)
         if reacquired:
@@ -247,6 +240,19 @@ class TrackingController:
         if publish is not None and not published:
             publish(step)
         return step
+
+    def _track(self, frame: Frame,
+               early: Optional[Callable[[TrackResult], Any]]) -> Optional[TrackResult]:
+        """Return the tracker's result (``early``: for a tracker that takes it); None: rejected."""
+        if self.state == IDLE:
+            return TrackResult(box=None, score=0.0, state=IDLE)
+        try:
+            if early is not None and self._early:
+                return self.tracker.track(frame, early=early)
+            return self.tracker.track(frame)
+        except InputError as exc:
+            self.report('tracker', 'input_error', str(exc), 'frame dropped')
+            return None
 
     def _stale(self, epoch: int, count: bool = True) -> bool:
         """Whether a reset/init arrived since ``epoch`` (the result is obsolete; counted)."""

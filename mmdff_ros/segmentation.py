@@ -215,26 +215,10 @@ def support_planes(points: np.ndarray, margin: np.ndarray, ring: np.ndarray, inn
         if left.size < max(30, min_support * n_ring):
             break
         sample = left[rng.integers(0, left.size, min(left.size, 1500))]
-        P = flat[sample].astype(np.float64)
-        tri = P[rng.integers(0, len(P), (iterations, 3))]
-        normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-        norm = np.linalg.norm(normal, axis=1)
-        good = norm > 1e-9
-        if not good.any():
+        fitted = _ransac_plane(flat[sample].astype(np.float64), tol[sample], rng, iterations)
+        if fitted is None:
             break
-        normal = normal[good] / norm[good, None]
-        offset = np.einsum('ij,ij->i', normal, tri[good, 0])
-        # in place: a fresh (samples x iterations) array per step costs its page faults (5x)
-        distance = P @ normal.T
-        distance -= offset
-        votes = np.count_nonzero(np.abs(distance, out=distance) < tol[sample, None], axis=0)
-        best = int(np.argmax(votes))
-        on = np.abs(P @ normal[best] - offset[best]) < tol[sample]
-        # Least-squares refinement: the normal is the direction of least spread of the inliers.
-        centre = P[on].mean(axis=0)
-        normal = np.linalg.svd(P[on] - centre, full_matrices=False)[2][-1]
-        if centre @ normal > 0:   # the camera (origin) on the positive side
-            normal = -normal
+        centre, normal = fitted
         signed = (np.subtract(flat, centre, out=shifted) @ normal).reshape(valid.shape)
         plane = valid & (np.abs(signed) < margin)
         if np.count_nonzero(plane & ring) < min_support * n_ring:
@@ -245,6 +229,35 @@ def support_planes(points: np.ndarray, margin: np.ndarray, ring: np.ndarray, inn
             removed |= plane
         left = left[~plane.reshape(-1)[left]]
     return removed
+
+
+def _ransac_plane(P: np.ndarray, tol: np.ndarray, rng: np.random.Generator,
+                  iterations: int) -> Optional[tuple[np.ndarray, np.ndarray]]:
+    """
+    Fit a plane to the points ``P`` (n x 3): the best of ``iterations`` random triples.
+
+    Best: most points within their ``tol``; then refined by least squares on its inliers.
+    Returns its centre and unit normal, the normal facing the camera at the origin
+    (``centre @ normal <= 0``); None when every triple is degenerate.
+    """
+    tri = P[rng.integers(0, len(P), (iterations, 3))]
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norm = np.linalg.norm(normal, axis=1)
+    good = norm > 1e-9
+    if not good.any():
+        return None
+    normal = normal[good] / norm[good, None]
+    offset = np.einsum('ij,ij->i', normal, tri[good, 0])
+    # in place: a fresh (points x iterations) array per step costs its page faults (5x)
+    distance = P @ normal.T
+    distance -= offset
+    votes = np.count_nonzero(np.abs(distance, out=distance) < tol[:, None], axis=0)
+    best = int(np.argmax(votes))
+    on = np.abs(P @ normal[best] - offset[best]) < tol
+    # Least-squares refinement: the normal is the direction of least spread of the inliers.
+    centre = P[on].mean(axis=0)
+    normal = np.linalg.svd(P[on] - centre, full_matrices=False)[2][-1]
+    return centre, (-normal if centre @ normal > 0 else normal)
 
 
 class ColourModel:
