@@ -32,6 +32,7 @@ from mmdff_ros.ros.node import _plain, TrackerNode
 import numpy as np
 import pytest
 from rclpy.event_handler import QoSSubscriptionEventType
+from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
@@ -446,10 +447,22 @@ def input_reliability(h):
     return [of(topic) for topic in INPUTS]
 
 
-def input_qos_lines(text):
-    """Pick the node's log lines that say which reliability an input uses."""
-    return [line.split('[tracker]: ', 1)[1] for line in text.splitlines()
-            if '[tracker]: /' in line and 'input_qos' in line]
+@pytest.fixture
+def input_qos_lines(monkeypatch):
+    """
+    The tracker's info messages that say which reliability an input uses, as it logs them.
+
+    Recorded at the logger, not read back from stderr: the capture of rcutils' output missed one
+    line in about 20 runs.
+    """
+    lines, original = [], RcutilsLogger.info
+
+    def info(self, message, **kwargs):
+        if self.name == 'tracker' and message.startswith('/') and 'input_qos' in message:
+            lines.append(message)
+        return original(self, message, **kwargs)
+    monkeypatch.setattr(RcutilsLogger, 'info', info)
+    return lines
 
 
 @pytest.mark.parametrize('driver_qos,input_qos,expect', [
@@ -458,8 +471,8 @@ def input_qos_lines(text):
     (RELIABLE, 'reliable', True),
     (BEST_EFFORT, 'reliable', False),     # the pitfall auto avoids: reliable gets nothing
 ])
-def test_explicit_input_qos(ros_context, ros_executor, spin_until, capfd, driver_qos, input_qos,
-                            expect):
+def test_explicit_input_qos(ros_context, ros_executor, spin_until, input_qos_lines, driver_qos,
+                            input_qos, expect):
     h = Harness(ros_context, ros_executor, spin_until, driver_qos=driver_qos,
                 input_qos=input_qos, initial_bbox=[10, 10, 20, 20])
     h.wait_connected(inputs=expect)
@@ -473,13 +486,13 @@ def test_explicit_input_qos(ros_context, ros_executor, spin_until, capfd, driver
             for line in h.logs), WAIT), h.logs
         assert h.driver.pub_color.get_subscription_count() == 0
     h.send(expect=expect)
-    assert input_qos_lines(capfd.readouterr().err) == [
+    assert input_qos_lines == [
         f'{topic}: {want[input_qos].name} (input_qos {input_qos})' for topic in INPUTS]
 
 
 @pytest.mark.parametrize('driver_qos', [RELIABLE, BEST_EFFORT], ids=['reliable', 'best_effort'])
-def test_auto_input_qos_follows_the_publishers(ros_context, ros_executor, spin_until, capfd,
-                                               driver_qos):
+def test_auto_input_qos_follows_the_publishers(ros_context, ros_executor, spin_until,
+                                               input_qos_lines, driver_qos):
     h = Harness(ros_context, ros_executor, spin_until, driver_qos=driver_qos,
                 initial_bbox=[10, 10, 20, 20])  # input_qos: auto, the default
     h.wait_connected()
@@ -489,7 +502,7 @@ def test_auto_input_qos_follows_the_publishers(ros_context, ros_executor, spin_u
     assert not h.logs
     why = ('every publisher (1) offers RELIABLE' if driver_qos is RELIABLE else
            '1 of 1 publishers offer BEST_EFFORT, which a reliable subscription would not receive')
-    assert input_qos_lines(capfd.readouterr().err) == [  # once each: subscribed once
+    assert input_qos_lines == [  # once each: subscribed once
         f'{topic}: {driver_qos.reliability.name} (input_qos auto: {why})' for topic in INPUTS]
 
 
@@ -506,7 +519,7 @@ def test_auto_input_qos_subscribes_when_a_publisher_appears(ros_context, ros_exe
 
 
 def test_auto_input_qos_follows_a_changing_publisher_set(ros_context, ros_executor, spin_until,
-                                                         capfd):
+                                                         input_qos_lines):
     """
     Re-subscribe when the verdict of the publishers changes, keeping qos_overrides.
 
@@ -538,7 +551,7 @@ def test_auto_input_qos_follows_a_changing_publisher_set(ros_context, ros_execut
     assert color.subscription.qos_profile.depth == 2
     assert 'qos_overrides./color/image_raw.subscription.reliability' not in [
         p.name for p in h.node.get_parameters_by_prefix('qos_overrides').values()]
-    assert input_qos_lines(capfd.readouterr().err)[-2:] == [
+    assert input_qos_lines[-2:] == [
         '/color/image_raw: BEST_EFFORT (input_qos auto: 1 of 2 publishers offer BEST_EFFORT, '
         'which a reliable subscription would not receive); re-subscribed',
         '/color/image_raw: RELIABLE (input_qos auto: every publisher (1) offers RELIABLE); '
