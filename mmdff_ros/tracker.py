@@ -9,11 +9,13 @@ reads like pytracking's ECO ``track``: localise (C-COT's detection with the MMDF
 the search the occlusion handler plans: depth-predicted scales, an enlarged tiled area while the
 target is hidden), judge (the handler picks the candidate and decides; C-COT commits to it),
 report (the box: C-COT's, or blended with the depth segment), update (train C-COT only as the
-decision says; nothing reported depends on it, so a caller may publish the result first).
+decision says; a rigid target's segment, which teaches only its colours and rigidity; nothing
+reported depends on either, so a caller may publish the result first).
 """
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import partial
 import math
 import time
 from typing import Any, Callable, Optional
@@ -176,10 +178,10 @@ class MMDFFTracker:
         """
         Locate the target in the next frame: localise -> judge -> report -> update.
 
-        ``early(result)`` is called with the frame's result before C-COT's model update, which
-        cannot change it: a node publishes it then, so the update (a filter training every
-        ``ccot.train_skipping`` frames) adds nothing to its latency. The returned result is
-        the same, with the update's timings added.
+        ``early(result)`` is called with the frame's result before the updates, which cannot
+        change it: a node publishes it then, so the updates (a filter training every
+        ``ccot.train_skipping`` frames; a rigid target's segment) add nothing to its latency.
+        The returned result is the same, with the updates' timings added.
         """
         self._check_frame(frame)
         t0 = time.perf_counter()
@@ -190,9 +192,14 @@ class MMDFFTracker:
         if decision.commit:
             self.ccot.commit(chosen)
         timings = dict(chosen.timings)
-        result = self._result(self._report(frame, decision, timings), chosen, decision, timings)
+        box, learn_segment = self._report(frame, decision, timings)
+        result = self._result(box, chosen, decision, timings)
         if early is not None:
             early(replace(result, timings=dict(timings, total=elapsed_ms(t0))))
+        if learn_segment is not None:
+            t1 = time.perf_counter()
+            learn_segment()
+            timings['segmentation'] += elapsed_ms(t1)
         if decision.update_model:
             for key, ms in self.ccot.update(frame, self._prev, chosen).items():
                 timings[key] = timings.get(key, 0.0) + ms
@@ -235,22 +242,25 @@ class MMDFFTracker:
                              f'{self.ccot.image_size[1]}x{self.ccot.image_size[0]} the target was '
                              'initialised on; re-initialise')
 
-    def _report(self, frame: Frame, decision: Decision,
-                timings: dict[str, float]) -> Optional[tuple[float, float, float, float]]:
+    def _report(self, frame: Frame, decision: Decision, timings: dict[str, float]
+                ) -> tuple[Optional[tuple[float, float, float, float]],
+                           Optional[Callable[[], Any]]]:
         """
-        Return the reported box (None: target absent), the part inside the image.
+        Return the reported box (None: target absent), the part inside the image, and the
+        segmentation left for after the report (a rigid target's: None when there is none).
 
         The tracker's box: the detection when committed, else the held position. With the
         segmentation, the box of the last report carried along by C-COT (position and scale),
         then blended with the target's depth segment when the target is tracked and its depth
         found (``segmentation.*``; the blend falls back to the carried box); C-COT's box while
-        the target is occluded or lost.
+        the target is occluded or lost, or once it is decided rigid.
         """
         if self.segmenter is None:
             if not decision.report_box:
-                return None
-            return clip_box(self.ccot.box, frame.width, frame.height)
+                return None, None
+            return clip_box(self.ccot.box, frame.width, frame.height), None
         t0 = time.perf_counter()
+        learn_segment = None
         started = self._shape is None   # segmentation switched on while tracking
         self._update_floor(frame, force=started)
         if started:
@@ -264,14 +274,18 @@ class MMDFFTracker:
             # a rigid target's segment is searched around the filter's box (no compounding)
             rigid = self._rigidity is not None and self._rigidity.rigid
             box = self.ccot.box if rigid else self._shape.carried(self.ccot)
-            if decision.report_box and decision.target_depth is not None:
+            if decision.report_box and decision.target_depth is not None and rigid:
+                # its segment teaches only the colours and the rigidity (which a change of
+                # shape revokes from the next frame on): after the report
+                learn_segment = partial(self._segmented, frame, decision, box)
+            elif decision.report_box and decision.target_depth is not None:
                 box = self._segmented(frame, decision, box)
         inside = clip_box(box, frame.width, frame.height)
         if inside is None:   # the carried shape left the image: start again from C-COT's box
             self._shape = _BoxShape.of(self.ccot.box, self.ccot)
             inside = clip_box(self.ccot.box, frame.width, frame.height)
         timings['segmentation'] = elapsed_ms(t0)
-        return inside if decision.report_box else None
+        return (inside if decision.report_box else None), learn_segment
 
     def _segmented(self, frame: Frame, decision: Decision, box):
         """

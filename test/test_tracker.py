@@ -246,6 +246,35 @@ def test_a_rigid_object_on_a_table_keeps_the_filter_box(table_tops):
         assert np.mean([iou(r.box, g) for r, g in zip(results, seq.boxes[1:])]) > 0.85, seed
 
 
+def test_a_rigid_targets_segmentation_waits_until_its_result_is_out(table_tops):
+    """
+    Once the target is decided rigid its reported box is C-COT's: its segment, which then only
+    teaches the colours and the rigidity, is searched after ``early`` (before while undecided).
+    """
+    seq = table_tops[0]
+    tracker = fake_tracker()
+    tracker.initialize(seq.frames[0], seq.boxes[0])
+    segment, order = tracker.segmenter.segment, []
+
+    def recorded(*args, **kwargs):
+        order.append('segment')
+        return segment(*args, **kwargs)
+    tracker.segmenter.segment = recorded
+    after = before = 0
+    for frame in seq.frames[1:]:
+        order.clear()
+        rigid = tracker._rigidity is not None and tracker._rigidity.rigid
+        tracker.track(frame, early=lambda result: order.append('early'))
+        assert 'segment' in order, order   # the target's depth is found on every frame
+        if rigid:
+            assert order[0] == 'early', order
+            after += 1
+        else:
+            assert order[-1] == 'early', order
+            before += 1
+    assert after >= 15 and before >= 5, (after, before)   # rigid_frames: 10
+
+
 def test_clip_box_keeps_the_part_inside_the_image():
     assert clip_box((10, 20, 30, 40), 320, 240) == (10, 20, 30, 40)
     assert clip_box((300, -10, 40, 30), 320, 240) == (300, 0, 20, 20)
