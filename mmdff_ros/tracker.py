@@ -246,14 +246,15 @@ class MMDFFTracker:
                 ) -> tuple[Optional[tuple[float, float, float, float]],
                            Optional[Callable[[], Any]]]:
         """
-        Return the reported box (None: target absent), the part inside the image, and the
-        segmentation left for after the report (a rigid target's: None when there is none).
+        Return the reported box (None: target absent) and the segmentation left for later.
 
-        The tracker's box: the detection when committed, else the held position. With the
-        segmentation, the box of the last report carried along by C-COT (position and scale),
-        then blended with the target's depth segment when the target is tracked and its depth
-        found (``segmentation.*``; the blend falls back to the carried box); C-COT's box while
-        the target is occluded or lost, or once it is decided rigid.
+        The box is the part inside the image; the segmentation left for after the report is a
+        rigid target's (None when there is none). The tracker's box: the detection when
+        committed, else the held position. With the segmentation, the box of the last report
+        carried along by C-COT (position and scale), then blended with the target's depth
+        segment when the target is tracked and its depth found (``segmentation.*``; the blend
+        falls back to the carried box); C-COT's box while the target is occluded or lost, or
+        once it is decided rigid.
         """
         if self.segmenter is None:
             if not decision.report_box:

@@ -450,7 +450,7 @@ def input_reliability(h):
 @pytest.fixture
 def input_qos_lines(monkeypatch):
     """
-    The tracker's info messages that say which reliability an input uses, as it logs them.
+    Record the tracker's info messages that say which reliability an input uses.
 
     Recorded at the logger, not read back from stderr: the capture of rcutils' output missed one
     line in about 20 runs.

@@ -248,8 +248,10 @@ def test_a_rigid_object_on_a_table_keeps_the_filter_box(table_tops):
 
 def test_a_rigid_targets_segmentation_waits_until_its_result_is_out(table_tops):
     """
-    Once the target is decided rigid its reported box is C-COT's: its segment, which then only
-    teaches the colours and the rigidity, is searched after ``early`` (before while undecided).
+    Check that a rigid target's segment is searched after ``early`` (before while undecided).
+
+    Once the target is decided rigid its reported box is C-COT's: its segment then only teaches
+    the colours and the rigidity.
     """
     seq = table_tops[0]
     tracker = fake_tracker()
