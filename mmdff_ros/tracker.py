@@ -275,12 +275,13 @@ class MMDFFTracker:
             # a rigid target's segment is searched around the filter's box (no compounding)
             rigid = self._rigidity is not None and self._rigidity.rigid
             box = self.ccot.box if rigid else self._shape.carried(self.ccot)
-            if decision.report_box and decision.target_depth is not None and rigid:
-                # its segment teaches only the colours and the rigidity (which a change of
-                # shape revokes from the next frame on): after the report
-                learn_segment = partial(self._segmented, frame, decision, box)
-            elif decision.report_box and decision.target_depth is not None:
-                box = self._segmented(frame, decision, box)
+            if decision.report_box and decision.target_depth is not None:
+                if rigid:
+                    # its segment teaches only the colours and the rigidity (which a change of
+                    # shape revokes from the next frame on): after the report
+                    learn_segment = partial(self._segmented, frame, decision, box)
+                else:
+                    box = self._segmented(frame, decision, box)
         inside = clip_box(box, frame.width, frame.height)
         if inside is None:   # the carried shape left the image: start again from C-COT's box
             self._shape = _BoxShape.of(self.ccot.box, self.ccot)
