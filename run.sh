@@ -5,6 +5,8 @@
 #   ./run.sh test   - the whole test suite
 #   ./run.sh report - docs/benchmark.md: MMDFF, its ablation, CSRT and KCF on the generated set
 #   ./run.sh benchmark-node - the tracker node in its own process fed by a 30 Hz camera process
+#   ./run.sh real-failures - the scenes of the real failures (table, shelf, people near a high
+#                            camera), every seed, with CSRT
 #   ./run.sh setup  - only the set-up
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -51,6 +53,24 @@ setup() {
   "$VENV/bin/python" -m mmdff_ros.features.weights
 }
 
+# CSRT/KCF come from opencv-contrib, which ships the same cv2 module as the runtime's
+# opencv-python-headless: they get their own light environment (no torch), never the runtime one.
+peers() {
+  PEERS="${MMDFF_PEERS_VENV:-.venv-peers}"
+  peers_want=$( (echo "$PIP"; cat requirements.txt setup.py) | sha256sum | cut -d' ' -f1)
+  if [ "$(cat "$PEERS/.mmdff-installed" 2>/dev/null)" != "$peers_want" ]; then
+    if [ ! -x "$PEERS/bin/python" ]; then
+      PY=$(venv_python)
+      "$PY" -m venv "$PEERS"
+    fi
+    "$PEERS/bin/python" -m pip install -q "$PIP"
+    grep -E '^(numpy|PyYAML|tqdm|matplotlib|rosbags)==' requirements.txt > "$PEERS/requirements.txt"
+    "$PEERS/bin/python" -m pip install -q -r "$PEERS/requirements.txt"
+    "$PEERS/bin/python" -m pip install -q -e '.[peers]'   # + opencv-contrib-python-headless
+    echo "$peers_want" > "$PEERS/.mmdff-installed"
+  fi
+}
+
 case "${1:-}" in
   setup) setup ;;
   demo) setup; shift; exec "$VENV/bin/python" -m mmdff_ros.ros.demo "$@" ;;
@@ -69,25 +89,17 @@ case "${1:-}" in
     "$VENV/bin/python" test/visp.py || true
     shift; exec "$VENV/bin/python" -m pytest test "$@" ;;
   report)
-    # docs/benchmark.md (benchmark_report --help for options). CSRT/KCF come from
-    # opencv-contrib, which ships the same cv2 module as the runtime's opencv-python-headless:
-    # they get their own light environment (no torch), never the runtime one.
+    # docs/benchmark.md (benchmark_report --help for options), with CSRT and KCF
     setup
-    PEERS="${MMDFF_PEERS_VENV:-.venv-peers}"
-    peers_want=$( (echo "$PIP"; cat requirements.txt setup.py) | sha256sum | cut -d' ' -f1)
-    if [ "$(cat "$PEERS/.mmdff-installed" 2>/dev/null)" != "$peers_want" ]; then
-      if [ ! -x "$PEERS/bin/python" ]; then
-        PY=$(venv_python)
-        "$PY" -m venv "$PEERS"
-      fi
-      "$PEERS/bin/python" -m pip install -q "$PIP"
-      grep -E '^(numpy|PyYAML|tqdm|matplotlib|rosbags)==' requirements.txt > "$PEERS/requirements.txt"
-      "$PEERS/bin/python" -m pip install -q -r "$PEERS/requirements.txt"
-      "$PEERS/bin/python" -m pip install -q -e '.[peers]'   # + opencv-contrib-python-headless
-      echo "$peers_want" > "$PEERS/.mmdff-installed"
-    fi
+    peers
     shift; exec "$VENV/bin/python" -m mmdff_ros.eval.report --peers-python "$PEERS/bin/python" "$@" ;;
   benchmark-node)
     setup; shift; exec "$VENV/bin/python" scripts/benchmark_node.py "$@" ;;
-  *) echo "usage: $0 demo|test|setup|report|benchmark-node [args]" >&2; exit 2 ;;
+  real-failures)
+    # scripts/benchmark_real_failures.py (--help for options), with CSRT
+    setup
+    peers
+    shift; exec "$VENV/bin/python" scripts/benchmark_real_failures.py \
+      --peers-python "$PEERS/bin/python" "$@" ;;
+  *) echo "usage: $0 demo|test|setup|report|benchmark-node|real-failures [args]" >&2; exit 2 ;;
 esac
