@@ -124,7 +124,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     from mmdff_ros.eval.datasets import load_sequence
     from mmdff_ros.eval.evaluate import build_params, evaluate
     from mmdff_ros.eval.generator import NEAR_PEOPLE_ATTRIBUTES, SUPPORT_ATTRIBUTES
-    from mmdff_ros.eval.report import prepare_generated, Run, run_peers
+    from mmdff_ros.eval.report import default_runs, prepare_generated, run_peers
+    report_runs = {run.key: run for run in default_runs(vgg_frames=0)}
 
     with tempfile.TemporaryDirectory() as tmp:
         work = args.work or Path(tmp)
@@ -144,12 +145,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                                 progress=False),
             'segmentation off': evaluate(
                 sequences, work / 'segmentation-off', 'mmdff',
-                params.with_overrides({'segmentation.enabled': False}), quiet=True,
+                params.with_overrides(report_runs['segmentation-off'].overrides), quiet=True,
                 progress=False)}
         if args.peers_python is not None:
             frames = max(args.people_frames, args.rigid_frames)
-            summaries['CSRT'] = run_peers(Run('csrt', 'CSRT', tracker='csrt'), paths,
-                                          work / 'csrt', frames, args.peers_python)
+            summaries['CSRT'] = run_peers(report_runs['csrt'], paths, work / 'csrt', frames,
+                                          args.peers_python)
     table = per_scene(summaries)
     print(f'SR / AUC in %, {"default" if not args.config else args.config} configuration\n')
     print(format_table(table, list(summaries)))
