@@ -93,6 +93,7 @@
       newton_iterations: 5       # Newton steps refining the score maximum (reference 5)
       interpolation_bicubic_a: -0.75  # Keys cubic kernel parameter of the implicit interpolation (reference -0.75)
       reuse_detection_sample: true  # train on the Fourier-shifted detection sample, no 2nd extraction (ECO; reference: false)
+      outside_features: mean_if_cut  # feature cells of a sample beyond the image border: mean_if_cut (a target whose first box touched the border, i.e. entered cut by it, while its box still crosses the border: each such cell takes the sample's mean over the cells inside, so the filter learns no replicated border to follow into the corner; people_near_camera seeds 1 and 9: 5 -> 90 and 75 % SR) | replicate (C-COT's replicated border, always)
 
     # RGB-D occlusion handling (DS-KCF style, beyond the paper)
     # (mcamplan/DSKCF_BMVC2015; "ref" = DS-KCF value). Score thresholds are RATIOS of the median
@@ -132,7 +133,7 @@
       lost_score_ratio: 0.3      # TRACKING -> LOST after lost_low_score_frames consecutive scores below this * ref (not in ref)
       lost_low_score_frames: 10  # frames
       lost_after_frames: 60      # frames OCCLUDED before the state becomes LOST (~2 s at 30 Hz: a person walking past a nearby target hides it for 1-2 s)
-      min_inside_fraction: 0.6   # candidate box less than this inside the image, a low score and no target depth in it: LOST (left the view; a box centred on the image border is half inside)
+      min_inside_fraction: 0.95  # candidate box less than this inside the image, a low score and no target depth in it: LOST (left the view). Any crossing of the border counts: with ccot.outside_features mean_if_cut the filter no longer follows a leaving target out of the image (person_walk_in seeds 2-4, leaving at the bottom-left corner: 0.6 kept a box on the empty corner, 96 / 95 / 94 -> 83 / 82 / 87 % SR)
       depth_reseed_frames: 10    # frames of confident score at a depth that disagrees before the depth model re-seeds (0 = never)
       reacquire_frames: 15       # LOST: frames at a steady depth with score >= resume_score_ratio_no_depth * ref (new depth, re-seeds), or with the target depth nearest and score >= lost_score_ratio * ref (changed appearance), before TRACKING (0 = never)
       peaks: 3                   # response peaks per sample (at least half a target apart) ranked by depth (DS-KCF bestResponses); 1 = the maximum only

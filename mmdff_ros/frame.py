@@ -196,6 +196,12 @@ def scale_pyramid(n: int, step: float) -> list[float]:
     return [step ** e for e in range(-low, n - low)]
 
 
+def box_borders(box, width: int, height: int) -> tuple[bool, bool, bool, bool]:
+    """Which sides (left, top, right, bottom) of box (x, y, w, h) lie on the image border."""
+    x, y, w, h = (float(v) for v in box)
+    return x <= 0.5, y <= 0.5, x + w >= width - 0.5, y + h >= height - 0.5
+
+
 def clip_box(box, width: int, height: int) -> Optional[tuple[float, float, float, float]]:
     """
     Clip box (x, y, w, h) to a width x height image; None if under a pixel wide or high there.

@@ -25,8 +25,8 @@ import numpy as np
 from .ccot.ccot import CCOT, Detection
 from .detector import Evidence
 from .features.base import FeatureModel
-from .frame import box_center, box_from_center, clip_box, elapsed_ms, Frame, IDLE, InputError, \
-    TRACKING, TrackResult, validate_box
+from .frame import box_borders, box_center, box_from_center, clip_box, elapsed_ms, Frame, IDLE, \
+    InputError, TRACKING, TrackResult, validate_box
 from .occlusion import Decision, OcclusionHandler
 from .params import applies, check_ranges, ParamError, Params, params_or_default
 from .segmentation import ColourModel, DepthSegmenter, estimate_floor, FloorPlane, Rigidity
@@ -365,10 +365,9 @@ class _BoxShape:
     def of(cls, box, ccot: CCOT) -> '_BoxShape':
         (bx, by), (px, py), s = box_center(box), ccot.pos, ccot.scale
         height, width = ccot.image_size
-        x, y, w, h = box
-        border = (x <= 0.5, y <= 0.5, x + w >= width - 0.5, y + h >= height - 0.5)
-        return cls(tuple(box), ((bx - px) / s, (by - py) / s), (w / s, h / s), border,
-                   (width, height))
+        w, h = box[2], box[3]
+        return cls(tuple(box), ((bx - px) / s, (by - py) / s), (w / s, h / s),
+                   box_borders(box, width, height), (width, height))
 
     def carried(self, ccot: CCOT, offset: bool = True) -> tuple[float, float, float, float]:
         """Return the box at C-COT's position and scale (``offset`` False: centred on it)."""

@@ -10,6 +10,7 @@ from fakes import FakeFeatures
 from mmdff_ros.ccot.ccot import CCOT, CCOTError
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.eval.metrics import centre_errors, overlaps
+from mmdff_ros.features.base import inside_image
 from mmdff_ros.frame import Frame, InputError, Intrinsics
 from mmdff_ros.params import load_params, read_params_file
 import numpy as np
@@ -215,3 +216,70 @@ def test_non_finite_features_do_not_poison_the_filter():
         tracker.update(frames[i], frames[i - 1], det)
         assert math.isfinite(det.score) and all(math.isfinite(v) for v in tracker.box)
     assert abs(tracker.pos[0] - 129.0) < 3.0
+
+
+def test_a_target_cut_by_the_border_sees_no_replicated_border():
+    """
+    Check the samples of a target whose initial box touches the image border.
+
+    Each feature cell beyond the image holds its sample's per-channel mean over the cells inside
+    (``ccot.outside_features: mean_if_cut``), in detection and so in training; a target inside
+    the image, and ``replicate``, keep the feature model's replicated border.
+    """
+    frames, _ = render_patch_sequence([(40.0, 200.0)] * 2, [(60, 60)] * 2)
+    cut, inside = (0.0, 170.0, 60.0, 60.0), (20.0, 150.0, 60.0, 60.0)
+
+    def detection(box, mode):
+        features = FakeFeatures()
+        tracker = CCOT(load_params({'ccot.outside_features': mode}), features)
+        tracker.initialize(frames[0], box)
+        det = tracker.detect(frames[1], frames[0], [1.0])
+        raw = features.extract(frames[1], frames[0], [(*det.sample_center, det.sample_scale
+                                                       * tracker.support)], tracker.input_size)
+        return det, raw.blocks, tracker
+    det, raw, tracker = detection(cut, 'mean_if_cut')
+    region = (*det.sample_center, det.sample_scale * tracker.support)
+    for block, extracted in zip(raw, det.sample_blocks):
+        inside_cells = inside_image([region], block.shape[-2:], tracker.image_size)[0, 0] > 0
+        assert 0 < inside_cells.sum() < inside_cells.numel()    # the region crosses the border
+        torch.testing.assert_close(extracted[:, inside_cells], block[0][:, inside_cells])
+        mean = block[0][:, inside_cells].mean(dim=1)
+        outside = extracted[:, ~inside_cells]
+        torch.testing.assert_close(outside, mean[:, None].expand_as(outside))
+        assert not torch.allclose(block[0][:, ~inside_cells], outside)  # replicated: not flat
+    for box, mode in ((inside, 'mean_if_cut'), (cut, 'replicate')):
+        det, raw, _ = detection(box, mode)
+        for block, extracted in zip(raw, det.sample_blocks):
+            torch.testing.assert_close(extracted, block[0])
+    with pytest.raises(CCOTError, match='outside_features'):
+        CCOT(load_params({'ccot.outside_features': 'zero'}), FakeFeatures())
+
+
+def test_the_padding_is_flat_only_while_an_entering_target_crosses_the_border():
+    """
+    Check that the flat padding stops once the entering target is inside the image.
+
+    A patch enters at the left border (its first box cut by it) and moves in 6 px per frame:
+    its samples are mean-filled beyond the image exactly while C-COT's box crosses the border,
+    then they are the feature model's own (replicated border) again; the patch is followed.
+    """
+    n = 20
+    path = [(20.0 + 6.0 * i, 150.0) for i in range(n)]
+    frames, gt = render_patch_sequence(path, [(50, 50)] * n)
+    x, y, w, h = gt[0]
+    features = FakeFeatures()
+    tracker = CCOT(load_params({}), features)
+    tracker.initialize(frames[0], (0.0, y, x + w, h))     # clipped to the image: cut by it
+    flat = []
+    for i in range(1, n):
+        crossing = tracker.box[0] <= 0.5
+        det = tracker.detect(frames[i], frames[i - 1], [1.0])
+        raw = features.extract(frames[i], frames[i - 1], [(*det.sample_center, det.sample_scale
+                                                           * tracker.support)],
+                               tracker.input_size)
+        flat.append(not all(torch.equal(a, b[0]) for a, b in zip(det.sample_blocks, raw.blocks)))
+        assert flat[-1] == crossing, i
+        tracker.commit(det)
+        tracker.update(frames[i], frames[i - 1], det)
+    assert flat[0] and not any(flat[-5:])
+    assert overlaps([tracker.box], [gt[-1]])[0] > 0.6

@@ -357,6 +357,15 @@ def test_target_leaving_the_image_is_lost(params):
     assert d.state == TRACKING and d.report_box
     d = m.step(0.1, A(inside=0.45, found=False, nearest=3.5))   # gone: only background there
     assert d.state == LOST and not d.report_box
+    # the filter held inside the image (a target cut by the border has flat padding): a box
+    # barely across the border with no target depth in it and a weak score is left too
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    d = m.step(0.1, A(inside=0.9, found=False, nearest=3.5))
+    assert d.state == LOST and not d.report_box
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    assert m.step(0.1, A(found=False, nearest=3.5)).state == TRACKING   # inside: held, not left
 
 
 def test_depth_conflict_freezes_then_reseeds(params):

@@ -2,6 +2,7 @@
 # SPDX-License-Identifier: MIT
 
 """sample_patch against the region convention of features/base.py, written as a direct formula."""
+from mmdff_ros.features.base import inside_image
 from mmdff_ros.features.sampling import sample_patch
 from mmdff_ros.frame import InputError
 import numpy as np
@@ -81,3 +82,16 @@ def test_outside_value_fills_beyond_the_image_only():
     out = sample_patch(depth, (0.0, 10.0, 20.0), 20, 'nearest', outside=np.nan)
     assert np.isnan(out[:, :9]).all()          # columns left of the image
     assert np.all(out[:, 11:] == 2.0)          # inside: untouched
+
+
+def test_inside_image_marks_the_cells_centred_on_the_image():
+    """Cell centres cx + ((j + 0.5) / W - 0.5) side, inside the pixels' area [-0.5, size - 0.5)."""
+    # 10 x 8 image; an 8-cell map over a side-16 region centred on (0, 7.5): cell j is centred
+    # on x = 2 j - 7 (-7 .. 7) and y = 2 i + 0.5 (0.5 .. 14.5)
+    mask = inside_image([(0.0, 7.5, 16.0), (4.5, 3.5, 4.0)], (8, 8), (8, 10)).numpy()
+    assert mask.shape == (2, 1, 8, 8) and mask.dtype == np.float32
+    xs, ys = 2 * np.arange(8) - 7.0, 2 * np.arange(8) + 0.5
+    want = ((ys >= -0.5) & (ys < 7.5))[:, None] & ((xs >= -0.5) & (xs < 9.5))[None, :]
+    np.testing.assert_array_equal(mask[0, 0], want.astype(np.float32))
+    assert mask[0, 0].sum() == 4 * 4           # x = 1, 3, 5, 7 and y = 0.5 .. 6.5
+    assert mask[1].all()                       # a region wholly inside

@@ -400,7 +400,9 @@ def test_people_near_a_high_camera_are_followed_by_their_segment():
     Entering at the bottom-left edge seen from behind, walking away, across, back and away
     among others in the same dark clothes; box centres move 40-80 px per frame. The filter's
     uniform box (segmentation off) keeps the head-and-shoulders shape of the first frame and
-    fails on every seed; the segmented box follows the person (success rate).
+    fails on every seed; the segmented box follows the person (success rate). Seed 1 enters cut
+    by the image corner: with C-COT's replicated border (``ccot.outside_features: replicate``)
+    the filter learns the border and slides into the corner.
     """
     def sr(tracker, seq):
         _, results = run(tracker, seq)
@@ -411,9 +413,11 @@ def test_people_near_a_high_camera_are_followed_by_their_segment():
         seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=SIZE)
         segmented.append(sr(fake_tracker(), seq))
         uniform.append(sr(fake_tracker(**{'segmentation.enabled': False}), seq))
-    # measured: 0.87, 0.46, 0.92 against 0.03, 0.03, 0.03
-    assert min(segmented) >= 0.4 and np.mean(segmented) >= 0.65 and max(uniform) < 0.1, \
-        (segmented, uniform)
+        if seed == 1:
+            replicated = sr(fake_tracker(**{'ccot.outside_features': 'replicate'}), seq)
+    # measured: 0.87, 0.95, 0.92 against 0.03, 0.03, 0.03; seed 1 replicated 0.46
+    assert min(segmented) >= 0.8 and max(uniform) < 0.1 and replicated < 0.6, \
+        (segmented, uniform, replicated)
 
 
 @pytest.fixture(scope='module')

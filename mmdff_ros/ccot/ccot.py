@@ -81,10 +81,12 @@ from .localization import optimize_scores, score_peaks
 from .projection import FactorizedProblem, pca_projection, project
 from .regularization import regularization_kernel, RegularizationOperator
 from .sample_memory import GaussianMixtureMemory, SampleMemory
-from ..features.base import FeatureModel
-from ..frame import box_center, box_from_center, elapsed_ms, Frame, scale_pyramid, validate_box
+from ..features.base import FeatureModel, FeatureSample, inside_image
+from ..frame import box_borders, box_center, box_from_center, elapsed_ms, Frame, scale_pyramid, \
+    validate_box
 
 SAMPLE_SPACES = ('gmm', 'lowest_prior')
+OUTSIDE_FEATURES = ('mean_if_cut', 'replicate')
 
 
 class CCOTError(ValueError):
@@ -136,6 +138,10 @@ class CCOT:
         if p.sample_space not in SAMPLE_SPACES:
             raise CCOTError(f'ccot.sample_space must be one of {sorted(SAMPLE_SPACES)}, '
                             f'got {p.sample_space!r}')
+        if p.outside_features not in OUTSIDE_FEATURES:
+            raise CCOTError(f'ccot.outside_features must be one of {sorted(OUTSIDE_FEATURES)}, '
+                            f'got {p.outside_features!r}')
+        self._entered_cut = False   # per target: initialize() decides
         if p.train_skipping < 1:
             raise CCOTError(f'ccot.train_skipping must be >= 1, got {p.train_skipping}')
         if p.projection:
@@ -195,6 +201,8 @@ class CCOT:
         self.model.reset()
         self.image_size = (frame.height, frame.width)
         self._pos = box_center((x, y, w, h))
+        self._entered_cut = (self.p.outside_features == 'mean_if_cut'
+                             and any(box_borders((x, y, w, h), frame.width, frame.height)))
         self._normalize_scale(np.array([h, w], dtype=np.float64))
         self._init_operators(self._init_sizes())
         self._init_learning()
@@ -275,8 +283,7 @@ class CCOT:
 
     def _train_first_frame(self, frame: Frame, prev_frame: Optional[Frame]) -> dict[str, float]:
         """Train on the first sample: filter and projection (ECO) or the filter alone (C-COT)."""
-        sample = self.model.extract(frame, prev_frame, [self._region(self._pos, 1.0)],
-                                    self.input_size)
+        sample = self._extract(frame, prev_frame, [self._region(self._pos, 1.0)])
         t1 = time.perf_counter()
         self._check_blocks(sample.blocks, 1)
         if self.p.projection:
@@ -309,7 +316,7 @@ class CCOT:
             raise CCOTError(f'detect: centres must be finite, got {centers!r}')
         pairs = [(c, f) for c in cands for f in factors]
         regions = [self._region(c, f) for c, f in pairs]
-        sample = self.model.extract(frame, prev_frame, regions, self.input_size)
+        sample = self._extract(frame, prev_frame, regions)
         t0 = time.perf_counter()
         self._check_blocks(sample.blocks, len(regions))
         xf = self._transform(sample.blocks)
@@ -367,8 +374,7 @@ class CCOT:
                      (self._pos[0] - detection.sample_center[0]) / d)
             xf = [shift_sample(x, shift) for x in detection.sample_xf]
         else:
-            sample = self.model.extract(frame, prev_frame, [self._region(self._pos, 1.0)],
-                                        self.input_size)
+            sample = self._extract(frame, prev_frame, [self._region(self._pos, 1.0)])
             t0 = time.perf_counter()
             self._check_blocks(sample.blocks, 1)
             xf = [b[0] for b in self._transform(sample.blocks)]
@@ -403,6 +409,28 @@ class CCOT:
                 return size + grow
         raise CCOTError(f'feature model gives no odd deepest map for inputs '
                         f'{size}..{size + 2 * cell}')
+
+    def _extract(self, frame: Frame, prev_frame: Optional[Frame], regions) -> FeatureSample:
+        """
+        Extract the regions' feature blocks (the padding of a target cut by the border: flat).
+
+        A target whose first box touched the image border (a person entering the view), while
+        its box still crosses the border: each cell beyond the image takes its sample's mean
+        over the cells inside, per channel. The replicated border (streaks fixed to the image)
+        is then nothing the filter can learn as the target's and follow into the corner. Once
+        the box is inside, the replicated context is C-COT's again.
+        """
+        sample = self.model.extract(frame, prev_frame, regions, self.input_size)
+        height, width = self.image_size
+        if self._entered_cut and any(box_borders(self.box, width, height)):
+            blocks = []
+            for b in sample.blocks:
+                inside = inside_image(regions, b.shape[-2:], self.image_size).to(b)
+                mean = ((b * inside).sum(dim=(-2, -1), keepdim=True)
+                        / inside.sum(dim=(-2, -1), keepdim=True).clamp(min=1.0))
+                blocks.append(b * inside + mean * (1.0 - inside))
+            sample.blocks = blocks
+        return sample
 
     def _region(self, center: tuple[float, float], factor: float) -> tuple[float, float, float]:
         return (center[0], center[1], self.support * self._scale * factor)

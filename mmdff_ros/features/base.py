@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Optional, Protocol, Sequence
 
+import numpy as np
 import torch
 
 from ..frame import Frame
@@ -33,6 +34,27 @@ class FeatureSample:
 
     blocks: list[torch.Tensor]
     timings: dict[str, float] = field(default_factory=dict)
+
+
+def inside_image(regions: Sequence[Region], cells: tuple[int, int],
+                 image_size: tuple[int, int]) -> torch.Tensor:
+    """
+    Return which cells of an H x W feature map over each region are centred inside the image.
+
+    Cell (i, j) of ``cells`` = (H, W) is centred on the image point (cx + ((j + 0.5) / W - 0.5)
+    side, cy + ((i + 0.5) / H - 0.5) side): inside when within the pixels' area, [-0.5, width -
+    0.5) x [-0.5, height - 0.5) for ``image_size`` = (height, width). A float (S, 1, H, W)
+    tensor of 1 (inside) and 0.
+    """
+    h, w = (int(v) for v in cells)
+    height, width = image_size
+    out = np.zeros((len(regions), 1, h, w), np.float32)
+    for k, (cx, cy, side) in enumerate(regions):
+        xs = cx + ((np.arange(w) + 0.5) / w - 0.5) * side
+        ys = cy + ((np.arange(h) + 0.5) / h - 0.5) * side
+        out[k, 0] = (((ys >= -0.5) & (ys < height - 0.5))[:, None]
+                     & ((xs >= -0.5) & (xs < width - 0.5))[None, :])
+    return torch.from_numpy(out)
 
 
 class FeatureModel(Protocol):
