@@ -5,17 +5,18 @@
 """
 benchmark_real_failures: the generated scenes of the real failures, every seed.
 
-The scenes that reproduce what failed on real recordings (``generator.REAL_FAILURE_ATTRIBUTES``):
-a rigid object on a table and on a shelf (100 frames, seeds 0-3 by default) and people near a
-high camera at 6 fps (40 frames, seeds 0-9: a single seed there decides the mean, one that is
-lost moves the mean of four by 23 points). Each seed is scored with the default configuration
-(or ``--config``), with the segmentation off, and with OpenCV's CSRT when an interpreter with
-opencv-contrib is given (``./run.sh real-failures`` gives it ``.venv-peers``). Prints SR / AUC
-per scene and seed, the mean per scene, and the figures the scenes are held to: on table_top and
-shelf the default at least as good as the segmentation off on every seed; on people_near_camera
-a mean success rate of 80 % and CSRT's + 20 points.
+The scenes that reproduce what failed on real recordings (``generator.REAL_FAILURE_ATTRIBUTES``): a
+rigid object on a table and on a shelf (100 frames, seeds 0-3 by default) and people near a high
+camera at 6 fps (40 frames, seeds 0-19: a single seed there decides the mean, one that is lost
+moves the mean of four by 23 points; seeds 10-19 were added after the default at f87fa54 had been
+chosen on seeds 0-9, as seeds it was not tuned on). Each seed is scored with the default
+configuration (or ``--config``), with the segmentation off, and with OpenCV's CSRT when an
+interpreter with opencv-contrib is given (``./run.sh real-failures`` gives it ``.venv-peers``).
+Prints SR / AUC per scene and seed, the mean per scene, and the figures the scenes are held to: on
+table_top and shelf the default at least as good as the segmentation off on every seed; on
+people_near_camera a mean success rate of 80 % and CSRT's + 20 points.
 
-  ./run.sh real-failures [--people-seeds 0-9] [--rigid-seeds 0-3] [--config my.yaml]
+  ./run.sh real-failures [--people-seeds 0-19] [--rigid-seeds 0-3] [--config my.yaml]
 """
 from __future__ import annotations
 
@@ -108,7 +109,7 @@ def format_table(table: dict, runs: Sequence[str]) -> str:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    ap.add_argument('--people-seeds', type=seed_list, default=seed_list('0-9'))
+    ap.add_argument('--people-seeds', type=seed_list, default=seed_list('0-19'))
     ap.add_argument('--rigid-seeds', type=seed_list, default=seed_list('0-3'))
     ap.add_argument('--people-frames', type=int, default=40)
     ap.add_argument('--rigid-frames', type=int, default=100)
