@@ -66,6 +66,7 @@ class MMDFFTracker:
         self._target_params = self.params  # what the running C-COT was built from
         self._prev: Optional[Frame] = None
         self._shape: Optional[_BoxShape] = None
+        self._clean_shape: Optional[_BoxShape] = None
         self._floor: Optional[FloorPlane] = None
         self._colours: Optional[ColourModel] = None
         self._rigidity: Optional[Rigidity] = None
@@ -135,7 +136,7 @@ class MMDFFTracker:
         """Forget the target; the next call must be initialize()."""
         self.ccot = None
         self._prev = None
-        self._shape = None
+        self._shape = self._clean_shape = None
         self._floor = None
         self._colours = None
         self._rigidity = None
@@ -254,7 +255,8 @@ class MMDFFTracker:
         carried along by C-COT (position and scale), then blended with the target's depth
         segment when the target is tracked and its depth found (``segmentation.*``; the blend
         falls back to the carried box); C-COT's box while the target is occluded or lost, or
-        once it is decided rigid.
+        once it is decided rigid. A non-rigid target's track resumes with its last shape from a
+        clean frame (C-COT trained on it), others' from C-COT's box.
         """
         if self.segmenter is None:
             if not decision.report_box:
@@ -268,8 +270,11 @@ class MMDFFTracker:
             self._shape = _BoxShape.of(self.ccot.box, self.ccot)
         if decision.state != TRACKING:
             # Occluded or lost: the shape is stale (an occluder narrowed it): report the filter's
-            # box, from which the shape is relearnt once the target is tracked again.
-            self._shape = _BoxShape.of(self.ccot.box, self.ccot)
+            # box. A person resumes with its last unoccluded shape: relearnt from C-COT's box
+            # (sized on the first frame's head) its segment is cut at the neck, frame after frame.
+            non_rigid = self._rigidity is not None and self._rigidity.rigid is False
+            self._shape = (self._clean_shape if non_rigid and self._clean_shape is not None
+                           else _BoxShape.of(self.ccot.box, self.ccot))
             box = self.ccot.box
         else:
             # a rigid target's segment is searched around the filter's box (no compounding)
@@ -282,6 +287,8 @@ class MMDFFTracker:
                     learn_segment = partial(self._segmented, frame, decision, box)
                 else:
                     box = self._segmented(frame, decision, box)
+                    if decision.update_model:   # no occluder, confident: the shape to resume
+                        self._clean_shape = self._shape
         inside = clip_box(box, frame.width, frame.height)
         if inside is None:   # the carried shape left the image: start again from C-COT's box
             self._shape = _BoxShape.of(self.ccot.box, self.ccot)

@@ -400,9 +400,9 @@ def test_people_near_a_high_camera_are_followed_by_their_segment():
     Entering at the bottom-left edge seen from behind, walking away, across, back and away
     among others in the same dark clothes; box centres move 40-80 px per frame. The filter's
     uniform box (segmentation off) keeps the head-and-shoulders shape of the first frame and
-    fails on every seed; the segmented box follows the person (success rate). Seed 1 enters cut
-    by the image corner: with C-COT's replicated border (``ccot.outside_features: replicate``)
-    the filter learns the border and slides into the corner.
+    fails on every seed; the segmented box follows the person (success rate). Seed 17 enters
+    cut by the image corner: with C-COT's replicated border (``ccot.outside_features:
+    replicate``) the filter learns the border and slides into the corner.
     """
     def sr(tracker, seq):
         _, results = run(tracker, seq)
@@ -413,11 +413,30 @@ def test_people_near_a_high_camera_are_followed_by_their_segment():
         seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=SIZE)
         segmented.append(sr(fake_tracker(), seq))
         uniform.append(sr(fake_tracker(**{'segmentation.enabled': False}), seq))
-        if seed == 1:
-            replicated = sr(fake_tracker(**{'ccot.outside_features': 'replicate'}), seq)
-    # measured: 0.87, 0.95, 0.92 against 0.03, 0.03, 0.03; seed 1 replicated 0.46
-    assert min(segmented) >= 0.8 and max(uniform) < 0.1 and replicated < 0.6, \
-        (segmented, uniform, replicated)
+    corner = generate_sequence('people_near_camera', n_frames=40, seed=17, size=SIZE)
+    flat = sr(fake_tracker(), corner)
+    replicated = sr(fake_tracker(**{'ccot.outside_features': 'replicate'}), corner)
+    # measured: 0.87, 0.95, 0.92 against 0.03, 0.03, 0.03; seed 17: 0.95, replicated 0.51
+    assert min(segmented) >= 0.8 and max(uniform) < 0.1, (segmented, uniform)
+    assert flat >= 0.8 and replicated < 0.6, (flat, replicated)
+
+
+def test_a_person_tracked_again_after_a_loss_gets_back_its_shape():
+    """
+    Check that a person's box regains the person's shape once it is tracked again.
+
+    people_near_camera seed 19: the person is lost for a frame or two behind another. While
+    hidden the box is C-COT's, sized on the first frame's head and shoulders. Relearnt from
+    that box, the segment was cut at the neck, frame after frame. Now the person's last
+    unoccluded shape is taken back when the track resumes. Measured: success rate 0.74 (0.49
+    when relearnt from C-COT's box).
+    """
+    seq = generate_sequence('people_near_camera', n_frames=40, seed=19, size=SIZE)
+    _, results = run(fake_tracker(), seq)
+    assert any(r.state != TRACKING for r in results)
+    rate = np.mean([r.box is not None and g is not None and iou(r.box, g) > 0.5
+                    for r, g in zip(results, seq.boxes[1:])])
+    assert rate >= 0.65, rate
 
 
 @pytest.fixture(scope='module')
