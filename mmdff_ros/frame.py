@@ -197,7 +197,7 @@ def scale_pyramid(n: int, step: float) -> list[float]:
 
 
 def box_borders(box, width: int, height: int) -> tuple[bool, bool, bool, bool]:
-    """Which sides (left, top, right, bottom) of box (x, y, w, h) lie on the image border."""
+    """Which sides (left, top, right, bottom) of box (x, y, w, h) reach or cross the border."""
     x, y, w, h = (float(v) for v in box)
     return x <= 0.5, y <= 0.5, x + w >= width - 0.5, y + h >= height - 0.5
 

@@ -218,6 +218,12 @@ def test_non_finite_features_do_not_poison_the_filter():
     assert abs(tracker.pos[0] - 129.0) < 3.0
 
 
+def raw_blocks(features, tracker, det, frame, prev):
+    """Return the feature model's own blocks over ``det``'s sample region (no padding rule)."""
+    region = (*det.sample_center, det.sample_scale * tracker.support)
+    return features.extract(frame, prev, [region], tracker.input_size).blocks
+
+
 def test_a_target_cut_by_the_border_sees_no_replicated_border():
     """
     Check the samples of a target whose initial box touches the image border.
@@ -234,9 +240,7 @@ def test_a_target_cut_by_the_border_sees_no_replicated_border():
         tracker = CCOT(load_params({'ccot.outside_features': mode}), features)
         tracker.initialize(frames[0], box)
         det = tracker.detect(frames[1], frames[0], [1.0])
-        raw = features.extract(frames[1], frames[0], [(*det.sample_center, det.sample_scale
-                                                       * tracker.support)], tracker.input_size)
-        return det, raw.blocks, tracker
+        return det, raw_blocks(features, tracker, det, frames[1], frames[0]), tracker
     det, raw, tracker = detection(cut, 'mean_if_cut')
     region = (*det.sample_center, det.sample_scale * tracker.support)
     for block, extracted in zip(raw, det.sample_blocks):
@@ -274,10 +278,8 @@ def test_the_padding_is_flat_only_while_an_entering_target_crosses_the_border():
     for i in range(1, n):
         crossing = tracker.box[0] <= 0.5
         det = tracker.detect(frames[i], frames[i - 1], [1.0])
-        raw = features.extract(frames[i], frames[i - 1], [(*det.sample_center, det.sample_scale
-                                                           * tracker.support)],
-                               tracker.input_size)
-        flat.append(not all(torch.equal(a, b[0]) for a, b in zip(det.sample_blocks, raw.blocks)))
+        raw = raw_blocks(features, tracker, det, frames[i], frames[i - 1])
+        flat.append(not all(torch.equal(a, b[0]) for a, b in zip(det.sample_blocks, raw)))
         assert flat[-1] == crossing, i
         tracker.commit(det)
         tracker.update(frames[i], frames[i - 1], det)

@@ -21,6 +21,12 @@ def run(tracker, seq, until=None):
     return first, [tracker.track(f) for f in seq.frames[first + 1:until]]
 
 
+def success_rate(results, seq):
+    """Return the success rate (IoU > 0.5) of ``run``'s results on ``seq`` (first box at 0)."""
+    return np.mean([r.box is not None and g is not None and iou(r.box, g) > 0.5
+                    for r, g in zip(results, seq.boxes[1:])])
+
+
 def fake_tracker(**overrides):
     return MMDFFTracker(load_params(overrides), feature_model=FakeFeatures())
 
@@ -405,9 +411,7 @@ def test_people_near_a_high_camera_are_followed_by_their_segment():
     replicate``) the filter learns the border and slides into the corner.
     """
     def sr(tracker, seq):
-        _, results = run(tracker, seq)
-        return np.mean([r.box is not None and g is not None and iou(r.box, g) > 0.5
-                        for r, g in zip(results, seq.boxes[1:])])
+        return success_rate(run(tracker, seq)[1], seq)
     segmented, uniform = [], []
     for seed in (0, 1, 2):
         seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=SIZE)
@@ -433,9 +437,8 @@ def test_a_person_tracked_again_after_a_loss_gets_back_its_shape():
     """
     seq = generate_sequence('people_near_camera', n_frames=40, seed=19, size=SIZE)
     _, results = run(fake_tracker(), seq)
+    rate = success_rate(results, seq)
     assert any(r.state != TRACKING for r in results)
-    rate = np.mean([r.box is not None and g is not None and iou(r.box, g) > 0.5
-                    for r, g in zip(results, seq.boxes[1:])])
     assert rate >= 0.65, rate
 
 
