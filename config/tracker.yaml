@@ -134,7 +134,8 @@
       lost_low_score_frames: 10  # frames
       lost_after_frames: 60      # frames OCCLUDED before the state becomes LOST (~2 s at 30 Hz: a person walking past a nearby target hides it for 1-2 s)
       min_inside_fraction: 0.95  # candidate box less than this inside the image, a low score and no target depth in it: LOST (left the view). Any crossing of the border counts: with ccot.outside_features mean_if_cut the filter no longer follows a leaving target out of the image (person_walk_in seeds 2-4, leaving at the bottom-left corner: 0.6 kept a box on the empty corner, 96 / 95 / 94 -> 83 / 82 / 87 % SR)
-      depth_reseed_frames: 10    # frames of confident score at a depth that disagrees before the depth model re-seeds (0 = never)
+      depth_reseed_frames: 10    # frames of confident score (>= resume_score_ratio x a reference from trained frames) at a depth that disagrees before the depth model re-seeds (0 = never)
+      target_gone_s: 2.0         # s: TRACKING -> LOST once the box has shown no target depth (nothing in front of it) without a confident score for this long since the target was last seen: the filter sits on the background (real piv2_cam1_walker, 2 fps: the man left through a door and the box stayed on it; SR 16.7 -> 50 %). As long as an occlusion is waited for (lost_after_frames at 30 Hz); 1.0 also dropped the frame before he left (AUC 34.5 -> 31.0). 0 = never
       reacquire_frames: 15       # LOST: frames at a steady depth with score >= resume_score_ratio_no_depth * ref (new depth, re-seeds), or with the target depth nearest and score >= lost_score_ratio * ref (changed appearance), before TRACKING (0 = never)
       peaks: 3                   # response peaks per sample (at least half a target apart) ranked by depth (DS-KCF bestResponses); 1 = the maximum only
       peak_score_ratio: 0.5      # a lower peak whose box shows the target depth unoccluded wins over the maximum if it scores at least this fraction of it

@@ -386,6 +386,59 @@ def test_weak_peak_at_another_depth_holds_position(params):
     assert d.commit
 
 
+def test_box_without_target_depth_is_lost_after_target_gone_s(params):
+    """
+    Check that a box showing only background for target_gone_s seconds is reported lost.
+
+    At 4 Hz (stamps exact in binary) the target is seen for 10 frames, then only the background
+    is in the box with a weak score: held and reported until ``target_gone_s`` after the last
+    frame the target was seen, then LOST. A confident score at the other depth is no absence:
+    it stays TRACKING (and re-seeds after depth_reseed_frames). Without a clock it never ages.
+    """
+    gone_s, dt = params.occlusion.target_gone_s, 0.25
+    n = int(gone_s / dt)
+    for score, lost in ((0.2, True), (0.6, False)):
+        m = OcclusionStateMachine(params)
+        for i in range(10):
+            assert m.step(0.6, A(), stamp=i * dt).update_model
+        ds = [m.step(score, A(found=False, nearest=3.8), stamp=(9 + k) * dt)
+              for k in range(1, n + 1)]
+        assert all(d.state == TRACKING and d.report_box for d in ds[:-1])
+        if lost:
+            assert ds[-1].state == LOST and not ds[-1].report_box
+            assert ds[-1].reason == 'target depth gone from the box'
+        else:
+            assert ds[-1].state == TRACKING and ds[-1].report_box
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    assert all(d.state == TRACKING for d in run(m, [(0.2, A(found=False, nearest=3.8))] * 3 * n))
+
+
+def test_target_never_confirmed_is_lost_and_not_reacquired_on_its_own_score(params):
+    """
+    Check a track whose box never showed the target after the first frame (no reference).
+
+    Before any trained frame a score is its own reference (ratio 1): that is no confidence. The
+    box held on the background at 2 fps is LOST after target_gone_s (real piv2_cam1_walker: the
+    man left through a door), and the same score does not re-acquire it, at any depth.
+    """
+    gone_s, dt = params.occlusion.target_gone_s, 0.5
+    m = OcclusionStateMachine(params)
+    m.reset(stamp=10.0)
+    k = 1
+    while k * dt < gone_s:
+        d = m.step(0.13, A(found=False, nearest=2.8), stamp=10.0 + k * dt)
+        assert d.state == TRACKING and not d.update_model and not d.reseed_depth
+        k += 1
+    d = m.step(0.13, A(found=False, nearest=2.8), stamp=10.0 + k * dt)
+    assert d.state == LOST and not d.report_box
+    for j in range(2 * params.occlusion.reacquire_frames):
+        d = m.step(0.13, A(found=False, nearest=2.8), stamp=10.0 + (k + 1 + j) * dt)
+        assert d.state == LOST and not d.report_box
+    assert m.step(0.13, A(evidence=False), stamp=100.0).state == LOST  # no depth: no resume
+    assert m.step(0.13, A(), stamp=100.5).state == TRACKING          # its depth is back
+
+
 def test_lost_target_with_changed_appearance_reacquired_at_its_depth(params):
     m = OcclusionStateMachine(params)
     run(m, [(0.6, A())] * 10)
@@ -620,6 +673,19 @@ def test_target_back_at_another_depth_after_a_gap(params, hidden_s):
     d = step(h, frame_of(scene(target=2.25, seed=12), seen + hidden_s + 1 / 30), BOX, 0.6)
     assert h.redetector.slack == 0.0                 # seen again: no slack
     assert d.state == TRACKING and d.update_model and d.assessment.consistent
+
+
+def test_handler_reports_a_target_gone_on_the_frames_stamps(params):
+    """Check that the frames' stamps, not their count, time a box left on the background."""
+    gone_s = params.occlusion.target_gone_s
+    h = OcclusionHandler(params)
+    h.initialize(frame_of(scene(target=2.0), stamp=5.0), BOX, scale=1.0)
+    assert step(h, frame_of(scene(target=2.0, seed=1), 5.5), BOX, 0.6).update_model
+    background = scene(target=4.0, seed=2)            # the target walked out of the box
+    d = step(h, frame_of(background, 5.5 + gone_s / 2), BOX, 0.2)
+    assert d.state == TRACKING and d.report_box and not d.update_model
+    d = step(h, frame_of(background, 5.5 + gone_s), BOX, 0.2)
+    assert d.state == LOST and not d.report_box
 
 
 def test_depth_followed_across_frames_a_busy_node_skipped(params):

@@ -69,16 +69,16 @@ class OcclusionHandler:
     def state(self) -> str:
         return self.machine.state
 
-    def reset(self) -> None:
+    def reset(self, stamp: float = 0.0) -> None:
+        """Forget the target; ``stamp`` (s): when it was last seen (the first frame's)."""
         self.depth_model.reset()
-        self.machine.reset()
+        self.machine.reset(stamp)
         self.depth_scale.reset()
-        self.redetector.reset()
+        self.redetector.reset(stamp)
 
     def initialize(self, frame: Frame, box, scale: float = 1.0) -> DepthAssessment:
         """Learn the target's depth in ``box`` of the first frame (C-COT's ``scale``)."""
-        self.reset()
-        self.redetector.reset(frame.stamp)
+        self.reset(frame.stamp)
         self.depth_model.begin(frame.stamp)
         return self._seed(frame.depth, box, scale)
 
@@ -100,7 +100,7 @@ class OcclusionHandler:
     def judge(self, frame: Frame, detection: Detection) -> tuple[Detection, Decision]:
         """Choose the candidate among the detection's peaks and decide what to do with it."""
         chosen, assessment = self._rank_by_depth(frame.depth, detection)
-        decision = self._decide(frame.depth, chosen, assessment)
+        decision = self._decide(frame, chosen, assessment)
         self.redetector.observe(decision, chosen.center, frame.stamp)
         return chosen, decision
 
@@ -135,19 +135,20 @@ class OcclusionHandler:
         slack = max(self.redetector.slack, self.redetector.depth_slack(self.depth_model.age))
         return self.depth_model.assess(depth_m, box, slack)
 
-    def _decide(self, depth_m: np.ndarray, det: Detection,
+    def _decide(self, frame: Frame, det: Detection,
                 assessment: Optional[DepthAssessment]) -> Decision:
         """
         Step the state machine on the chosen candidate.
 
         The depth model and the depth scale then follow the decision.
         """
-        a = assessment
+        a, depth_m = assessment, frame.depth
         if a is None and (self.enabled or self.depth_scale.mode != 'off'):
             a = self._assess(depth_m, det)
         was_hidden = self.machine.state != TRACKING
         if self.enabled:
-            d = self.machine.step(det.score, a, near=self._near_prediction(depth_m, det))
+            d = self.machine.step(det.score, a, near=self._near_prediction(depth_m, det),
+                                  stamp=frame.stamp)
         else:
             d = Decision(state=TRACKING, report_box=True, commit=True, update_model=True,
                          redetect=False, search_factor=1.0, reference_score=float(det.score),

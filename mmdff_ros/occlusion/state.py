@@ -6,7 +6,8 @@ The occlusion state machine: TRACKING -> OCCLUDED -> LOST -> TRACKING (DS-KCF st
 
 Driven by the C-COT score (relative to the median of recent confident scores, since absolute
 C-COT levels depend on the features) and the depth assessment of the candidate box. Frame counts
-(lost_after_frames, ...) are processed frames, not camera frames.
+(lost_after_frames, ...) are processed frames, not camera frames; target_gone_s is in seconds of
+the frames' stamps.
 """
 from __future__ import annotations
 
@@ -92,6 +93,7 @@ class OcclusionStateMachine:
         self.lost_low_score_frames = int(p.lost_low_score_frames)
         self.lost_after_frames = int(p.lost_after_frames)
         self.min_inside_fraction = float(p.min_inside_fraction)
+        self.target_gone_s = float(p.target_gone_s)
         self.depth_reseed_frames = int(p.depth_reseed_frames)
         self.reacquire_frames = int(p.reacquire_frames)
         self.occluded_search_factor = float(p.occluded_search_factor)
@@ -99,9 +101,11 @@ class OcclusionStateMachine:
         self.min_tolerance = float(p.min_tolerance)
         self.match_std = float(p.match_std)
 
-    def reset(self) -> None:
-        """Start of a sequence: TRACKING, empty score history."""
+    def reset(self, stamp: float = 0.0) -> None:
+        """Start of a sequence at ``stamp`` (s, the target seen): TRACKING, no score history."""
         self.state = TRACKING
+        self._seen_stamp = stamp
+        self._gone = False
         self._scores.clear()
         self._prev_occluded = False
         self.occluded_frames = 0
@@ -129,12 +133,13 @@ class OcclusionStateMachine:
                 and self.occluder_evidence(a) <= self.occluder_threshold)
 
     def step(self, score: float, assessment: Optional[DepthAssessment],
-             near: bool = True) -> Decision:
+             near: bool = True, stamp: float = 0.0) -> Decision:
         """
         One frame: ``score`` of the candidate, ``assessment`` of its box (None: no depth).
 
         ``near``: the candidate lies where the target is predicted (occlusion.visible_reach);
         only such a candidate may be reported as the partly visible target while OCCLUDED.
+        ``stamp``: the frame's time (s); frames without a clock (all 0) never age.
         """
         score = float(score) if math.isfinite(float(score)) else 0.0
         ref = self.reference_score(score)
@@ -143,8 +148,12 @@ class OcclusionStateMachine:
         cues = _Cues(score=score, rel=score / ref, ref=ref, a=a, occluder=occluder,
                      heavy=occluder > self.occluder_threshold,
                      depth_known=(a is not None and a.evidence
-                                  and math.isfinite(a.target_depth)), near=bool(near))
+                                  and math.isfinite(a.target_depth)), near=bool(near),
+                     stamp=float(stamp))
+        self._gone = False
         d = self._step_tracking(cues) if self.state == TRACKING else self._step_hidden(cues)
+        if d.state == TRACKING and not self._gone:
+            self._seen_stamp = cues.stamp
         self._prev_occluded = self.state != TRACKING
         return d
 
@@ -163,11 +172,19 @@ class OcclusionStateMachine:
             return self._decide(c.ref, 'target left the image')
         self._low_frames = self._low_frames + 1 if rel < self.lost_score_ratio else 0
         conflict = c.depth_known and not a.target_found and not c.heavy
-        self._conflict_frames = (self._conflict_frames + 1
-                                 if conflict and rel >= self.resume_score_ratio else 0)
+        # confident needs a reference: before any trained frame the score is its own reference
+        confident = bool(self._scores) and rel >= self.resume_score_ratio
+        self._conflict_frames = self._conflict_frames + 1 if conflict and confident else 0
         if self._low_frames >= self.lost_low_score_frames:
             self.state = LOST
             return self._decide(c.ref, 'score low for too long')
+        # the box has shown no target depth, nothing in front, and no confident score to follow
+        # a new depth on, for target_gone_s: the filter sits on the background (the target went)
+        self._gone = conflict and not confident
+        if (self._gone and self.target_gone_s > 0
+                and c.stamp - self._seen_stamp >= self.target_gone_s):
+            self.state = LOST
+            return self._decide(c.ref, 'target depth gone from the box')
         reseed = False
         if self.depth_reseed_frames and self._conflict_frames >= self.depth_reseed_frames:
             reseed, self._conflict_frames = True, 0   # confident at a new depth: adopt it
@@ -217,10 +234,14 @@ class OcclusionStateMachine:
                 and c.rel >= self.visible_score_ratio)
 
     def _resume(self, rel: float, a: Optional[DepthAssessment], depth_known: bool) -> bool:
-        """Leave OCCLUDED/LOST only when appearance AND depth agree."""
+        """Leave OCCLUDED/LOST only when appearance AND depth agree (appearance alone: strict)."""
         if depth_known:
             return rel >= self.resume_score_ratio and self.depth_agrees(a)
-        return rel >= self.resume_score_ratio_no_depth
+        return self._appearance_alone(rel)
+
+    def _appearance_alone(self, rel: float) -> bool:
+        """Tell whether the score is strict enough without depth (never before a reference)."""
+        return bool(self._scores) and rel >= self.resume_score_ratio_no_depth
 
     def _reacquired(self, rel, a, depth_known, occluder):
         """
@@ -233,7 +254,7 @@ class OcclusionStateMachine:
         """
         at_target = (depth_known and self.depth_agrees(a) and a.consistent
                      and rel >= self.lost_score_ratio)
-        strict = a is not None and a.evidence and rel >= self.resume_score_ratio_no_depth
+        strict = a is not None and a.evidence and self._appearance_alone(rel)
         if at_target or strict:
             same = (self._reacquire == 0 or abs(a.nearest_depth - self._reacquire_depth)
                     < max(self.match_std * a.nearest_std, self.min_tolerance))
@@ -273,3 +294,4 @@ class _Cues:
     heavy: bool
     depth_known: bool
     near: bool
+    stamp: float
