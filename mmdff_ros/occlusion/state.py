@@ -105,7 +105,6 @@ class OcclusionStateMachine:
         """Start of a sequence at ``stamp`` (s, the target seen): TRACKING, no score history."""
         self.state = TRACKING
         self._seen_stamp = stamp
-        self._gone = False
         self._scores.clear()
         self._prev_occluded = False
         self.occluded_frames = 0
@@ -150,10 +149,7 @@ class OcclusionStateMachine:
                      depth_known=(a is not None and a.evidence
                                   and math.isfinite(a.target_depth)), near=bool(near),
                      stamp=float(stamp))
-        self._gone = False
         d = self._step_tracking(cues) if self.state == TRACKING else self._step_hidden(cues)
-        if d.state == TRACKING and not self._gone:
-            self._seen_stamp = cues.stamp
         self._prev_occluded = self.state != TRACKING
         return d
 
@@ -172,19 +168,19 @@ class OcclusionStateMachine:
             return self._decide(c.ref, 'target left the image')
         self._low_frames = self._low_frames + 1 if rel < self.lost_score_ratio else 0
         conflict = c.depth_known and not a.target_found and not c.heavy
-        # confident needs a reference: before any trained frame the score is its own reference
-        confident = bool(self._scores) and rel >= self.resume_score_ratio
+        confident = self._confident(rel, self.resume_score_ratio)
         self._conflict_frames = self._conflict_frames + 1 if conflict and confident else 0
         if self._low_frames >= self.lost_low_score_frames:
             self.state = LOST
             return self._decide(c.ref, 'score low for too long')
         # the box has shown no target depth, nothing in front, and no confident score to follow
         # a new depth on, for target_gone_s: the filter sits on the background (the target went)
-        self._gone = conflict and not confident
-        if (self._gone and self.target_gone_s > 0
-                and c.stamp - self._seen_stamp >= self.target_gone_s):
+        gone = conflict and not confident
+        if gone and self.target_gone_s > 0 and c.stamp - self._seen_stamp >= self.target_gone_s:
             self.state = LOST
             return self._decide(c.ref, 'target depth gone from the box')
+        if not gone:
+            self._seen_stamp = c.stamp
         reseed = False
         if self.depth_reseed_frames and self._conflict_frames >= self.depth_reseed_frames:
             reseed, self._conflict_frames = True, 0   # confident at a new depth: adopt it
@@ -209,7 +205,7 @@ class OcclusionStateMachine:
         elif self.state == LOST and self.reacquire_frames:
             resume, reseed, why = self._reacquired(c.rel, c.a, c.depth_known, c.occluder)
         if resume:
-            self.state, self.occluded_frames = TRACKING, 0
+            self.state, self.occluded_frames, self._seen_stamp = TRACKING, 0, c.stamp
             self._low_frames = self._conflict_frames = self._reacquire = 0
             # DS-KCF: no model update on the frame after an occlusion
             return self._decide(c.ref, why, report=True, commit=True, reseed=reseed)
@@ -237,11 +233,15 @@ class OcclusionStateMachine:
         """Leave OCCLUDED/LOST only when appearance AND depth agree (appearance alone: strict)."""
         if depth_known:
             return rel >= self.resume_score_ratio and self.depth_agrees(a)
-        return self._appearance_alone(rel)
+        return self._confident(rel, self.resume_score_ratio_no_depth)
 
-    def _appearance_alone(self, rel: float) -> bool:
-        """Tell whether the score is strict enough without depth (never before a reference)."""
-        return bool(self._scores) and rel >= self.resume_score_ratio_no_depth
+    def _confident(self, rel: float, ratio: float) -> bool:
+        """
+        Tell whether the score reaches ``ratio`` x the reference, once there is a reference.
+
+        Before any trained frame the score is its own reference (ratio 1): no confidence.
+        """
+        return bool(self._scores) and rel >= ratio
 
     def _reacquired(self, rel, a, depth_known, occluder):
         """
@@ -254,7 +254,8 @@ class OcclusionStateMachine:
         """
         at_target = (depth_known and self.depth_agrees(a) and a.consistent
                      and rel >= self.lost_score_ratio)
-        strict = a is not None and a.evidence and self._appearance_alone(rel)
+        strict = (a is not None and a.evidence
+                  and self._confident(rel, self.resume_score_ratio_no_depth))
         if at_target or strict:
             same = (self._reacquire == 0 or abs(a.nearest_depth - self._reacquire_depth)
                     < max(self.match_std * a.nearest_std, self.min_tolerance))
