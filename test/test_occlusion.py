@@ -241,6 +241,38 @@ def test_box_outside_image_and_bad_input(params):
         m.assess(scene(), (0, 0, float('nan'), 10))
 
 
+def test_unchanged_fraction_counts_depth_within_the_noise_of_the_last_frame(params):
+    """
+    Check the fraction of the box whose depth did not move, against a direct count.
+
+    With every pixel sampled (max_samples above the window's size) it is the share of the
+    enlarged box's pixels valid in both frames whose depth changed by at most
+    still_noise_factor x sigma(z); a patch moved by 10 sigma is the rest.
+    """
+    m = TargetDepthModel(params.with_overrides({'occlusion.max_samples': 10 ** 6}))
+    before = scene(seed=1)
+    now = scene(seed=2)                            # 5 mm noise: well within 3 sigma at 2-4 m
+    x, y, w, h = BOX
+    now[y:y + 30, x:x + 50] += 10 * depth_noise_std(2.0, m.noise_model)
+    now[y + 60:y + 70, x:x + w] = np.nan           # not valid now: left out
+    ex, ey = 0.5 * m.box_enlarge * w, 0.5 * m.box_enlarge * h
+    window = (slice(int(math.floor(y - ey)), int(math.ceil(y + h + ey))),
+              slice(int(math.floor(x - ex)), int(math.ceil(x + w + ex))))
+    a, b = now[window].astype(np.float64), before[window].astype(np.float64)
+    valid = np.isfinite(a) & np.isfinite(b)
+    same = np.abs(a - b) <= m.still_noise_factor * depth_noise_std(a, m.noise_model)
+    expected = np.count_nonzero(same & valid) / np.count_nonzero(valid)
+    assert 0.8 < expected < 0.95
+    assert m.unchanged_fraction(now, before, BOX) == pytest.approx(expected)
+    assert m.unchanged_fraction(before, before, BOX) == 1.0
+    assert m.unchanged_fraction(scene(seed=3), before, BOX) == 1.0    # noise alone
+    assert m.unchanged_fraction(scene(target=2.5, seed=3), before, BOX) < 0.5   # it moved
+    nan = np.full((H, W), np.nan, np.float32)
+    assert m.unchanged_fraction(now, nan, BOX) == 0.0           # no evidence that it is still
+    assert m.unchanged_fraction(now, before[:, :-1], BOX) == 0.0  # another frame size
+    assert m.unchanged_fraction(now, before, (W + 10, 50, 80, 80)) == 0.0
+
+
 # ----------------------------------------------------------------------- state machine
 
 def A(p=0.0, found=True, evidence=True, depth=2.0, nearest=None, hole=0.0, inside=1.0):
@@ -375,6 +407,44 @@ def test_depth_conflict_freezes_then_reseeds(params):
     ds = run(m, [(0.6, A(found=False, nearest=3.0))] * n)
     assert all(d.state == TRACKING and not d.update_model for d in ds)
     assert not any(d.reseed_depth for d in ds[:-1]) and ds[-1].reseed_depth
+
+
+def test_confident_score_on_still_content_at_another_depth_is_no_target(params):
+    """
+    Check a filter confident on a box whose depth stood still, at a depth not the target's.
+
+    Real piv2_cam2_walker (static camera, 2 fps): the filter, trained on two frames with the
+    man's head at the bottom border, stayed confident on the empty corner he walked away from.
+    Still content neither re-seeds the depth there nor holds the box against target_gone_s;
+    LOST, it does not re-acquire at that depth; once the content moves it does. At 30 Hz the
+    same confident score on moving content re-seeds (test_depth_conflict_freezes_then_reseeds).
+    """
+    o = params.occlusion
+    gone_s, dt = o.target_gone_s, 0.5
+    still = o.still_fraction
+    m = OcclusionStateMachine(params)
+    m.reset(stamp=0.0)
+    for i in range(1, 4):
+        assert m.step(0.6, A(), stamp=i * dt, unchanged=0.2).update_model
+    seen, k = 3 * dt, 1
+    corner = A(found=False, nearest=3.0)
+    while k * dt < gone_s:
+        d = m.step(0.6, corner, stamp=seen + k * dt, unchanged=still)
+        assert d.state == TRACKING and not d.reseed_depth and not d.update_model
+        k += 1
+    d = m.step(0.6, corner, stamp=seen + k * dt, unchanged=still)
+    assert d.state == LOST and d.reason == 'target depth gone from the box'
+    for j in range(1, 2 * o.reacquire_frames):
+        assert m.step(0.6, corner, stamp=seen + (k + j) * dt, unchanged=1.0).state == LOST
+    ds = [m.step(0.6, corner, stamp=100.0 + j * dt, unchanged=0.5)
+          for j in range(o.reacquire_frames)]
+    assert all(d.state == LOST for d in ds[:-1])
+    assert ds[-1].state == TRACKING and ds[-1].reseed_depth    # it moved: the target, re-seeded
+    # slightly less of the box still than still_fraction: followed, re-seeded as before
+    m = OcclusionStateMachine(params)
+    run(m, [(0.6, A())] * 10)
+    ds = [m.step(0.6, corner, unchanged=0.99 * still) for _ in range(o.depth_reseed_frames)]
+    assert all(d.state == TRACKING for d in ds) and ds[-1].reseed_depth
 
 
 def test_weak_peak_at_another_depth_holds_position(params):
@@ -686,6 +756,36 @@ def test_handler_reports_a_target_gone_on_the_frames_stamps(params):
     assert d.state == TRACKING and d.report_box and not d.update_model
     d = step(h, frame_of(background, 5.5 + gone_s), BOX, 0.2)
     assert d.state == LOST and not d.report_box
+
+
+@pytest.mark.parametrize('moving', [False, True])
+def test_handler_tells_still_background_from_a_target_at_a_new_depth(params, moving):
+    """
+    Check the handler on a box at another depth with a confident score, at 4 Hz.
+
+    The same background frame after frame (a static camera on the emptied box): LOST
+    target_gone_s after the frame the target left the box. A surface whose depth changes from
+    frame to frame by more than the noise (a target walking away in the box): followed and
+    re-seeded after depth_reseed_frames.
+    """
+    o = params.occlusion
+    dt = 0.25
+    h = OcclusionHandler(params)
+    h.initialize(frame_of(scene(target=2.0), stamp=0.0), BOX, scale=1.0)
+    for i in range(1, 4):
+        assert step(h, frame_of(scene(target=2.0, seed=i), i * dt), BOX, 0.6).update_model
+    ds = []
+    for k in range(1, o.depth_reseed_frames + 1):
+        z = 3.0 + (0.2 * k if moving else 0.0)
+        ds.append(step(h, frame_of(scene(target=z, seed=10 + k), (3 + k) * dt), BOX, 0.6))
+    if moving:
+        assert all(d.state == TRACKING and d.report_box for d in ds)
+        assert ds[-1].reseed_depth
+    else:
+        # the target was last seen leaving the box (its depth moved there on the first frame)
+        n = int(o.target_gone_s / dt)
+        assert all(d.state == TRACKING and not d.reseed_depth for d in ds[:n])
+        assert ds[n].state == LOST and not ds[n].report_box
 
 
 def test_depth_followed_across_frames_a_busy_node_skipped(params):

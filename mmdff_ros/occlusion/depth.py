@@ -164,6 +164,7 @@ class TargetDepthModel:
         self.init_bin_width = float(p.init_bin_width)
         self.noise_model = tuple(float(v) for v in p.noise_model)
         self.noise_bin_factor = float(p.noise_bin_factor)
+        self.still_noise_factor = float(p.still_noise_factor)
         self.min_peak_height = float(p.min_peak_height)
         self.min_peak_distance = int(p.min_peak_distance)
         self.min_region_fraction = float(p.min_region_fraction)
@@ -201,6 +202,28 @@ class TargetDepthModel:
     def has_depth(self) -> bool:
         return self.depth is not None
 
+    def _window(self, shape: tuple[int, int], box):
+        """
+        Slices of the enlarged box clipped to the image, strided to max_samples (None: empty).
+
+        Also returns the part of the box inside the image.
+        """
+        x, y, w, h = validate_box(box, min_size=0.0)
+        ex, ey = 0.5 * self.box_enlarge * w, 0.5 * self.box_enlarge * h
+        H, W = shape
+        x0, y0 = max(0, int(math.floor(x - ex))), max(0, int(math.floor(y - ey)))
+        x1, y1 = min(W, int(math.ceil(x + w + ex))), min(H, int(math.ceil(y + h + ey)))
+        ix0, iy0 = max(0.0, x), max(0.0, y)
+        inside = max(0.0, min(W, x + w) - ix0) * max(0.0, min(H, y + h) - iy0) / (w * h)
+        if x1 <= x0 or y1 <= y0:
+            return None, inside
+        stride = max(1, int(math.ceil(math.sqrt((x1 - x0) * (y1 - y0) / self.max_samples))))
+        return (slice(y0, y1, stride), slice(x0, x1, stride)), inside
+
+    def _valid(self, roi: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid='ignore'):
+            return np.isfinite(roi) & (roi >= self.depth_min) & (roi <= self.depth_max)
+
     def _samples(self, depth_m, box):
         """
         Sample the valid depths of the enlarged box clipped to the image (strided to max_samples).
@@ -209,24 +232,18 @@ class TargetDepthModel:
         image, and which valid samples lie in the central init_centre_fraction of the box.
         """
         depth_m = check_depth(depth_m)
-        x, y, w, h = validate_box(box, min_size=0.0)
-        ex, ey = 0.5 * self.box_enlarge * w, 0.5 * self.box_enlarge * h
-        H, W = depth_m.shape
-        x0, y0 = max(0, int(math.floor(x - ex))), max(0, int(math.floor(y - ey)))
-        x1, y1 = min(W, int(math.ceil(x + w + ex))), min(H, int(math.ceil(y + h + ey)))
-        ix0, iy0 = max(0.0, x), max(0.0, y)
-        inside = max(0.0, min(W, x + w) - ix0) * max(0.0, min(H, y + h) - iy0) / (w * h)
-        if x1 <= x0 or y1 <= y0:
+        window, inside = self._window(depth_m.shape, box)
+        if window is None:
             return np.empty(0, np.float64), 0, inside, np.empty(0, bool)
-        area = (x1 - x0) * (y1 - y0)
-        stride = max(1, int(math.ceil(math.sqrt(area / self.max_samples))))
-        roi = np.asarray(depth_m[y0:y1:stride, x0:x1:stride], dtype=np.float64)
-        with np.errstate(invalid='ignore'):
-            valid = np.isfinite(roi) & (roi >= self.depth_min) & (roi <= self.depth_max)
+        rows, cols = window
+        roi = np.asarray(depth_m[window], dtype=np.float64)
+        valid = self._valid(roi)
+        x, y, w, h = validate_box(box, min_size=0.0)
         cx, cy = box_center((x, y, w, h))
-        cols, rows = np.arange(x0, x1, stride) - cx, np.arange(y0, y1, stride) - cy
+        dx = np.arange(cols.start, cols.stop, cols.step) - cx
+        dy = np.arange(rows.start, rows.stop, rows.step) - cy
         half = 0.5 * self.init_centre_fraction
-        central = (np.abs(rows)[:, None] <= half * h) & (np.abs(cols)[None, :] <= half * w)
+        central = (np.abs(dy)[:, None] <= half * h) & (np.abs(dx)[None, :] <= half * w)
         return roi[valid], roi.size, inside, central[valid]
 
     def _significant(self, clusters: DepthClusters, n_samples: int) -> np.ndarray:
@@ -325,6 +342,27 @@ class TargetDepthModel:
         near_old = (float(self._distance(clusters.centres[closest]))
                     < self._tolerance(self.match_std, slack))
         return (closest if near_old else None), False
+
+    def unchanged_fraction(self, depth_m, previous_m, box) -> float:
+        """
+        Fraction of ``box`` whose depth is the same as in ``previous_m`` (the last frame's).
+
+        The same: within still_noise_factor x sigma(z), over the samples valid in both frames;
+        0 when fewer than min_valid_fraction of the box are (no evidence that nothing moved).
+        """
+        depth_m, previous_m = check_depth(depth_m), check_depth(previous_m)
+        window, _ = self._window(depth_m.shape, box)
+        if window is None or previous_m.shape != depth_m.shape:
+            return 0.0
+        now, before = (np.asarray(d[window], dtype=np.float64) for d in (depth_m, previous_m))
+        valid = self._valid(now) & self._valid(before)
+        n = int(np.count_nonzero(valid))
+        if n < _MIN_VALID_PIXELS or n < self.min_valid_fraction * now.size:
+            return 0.0
+        z = now[valid]
+        same = np.abs(z - before[valid]) <= self.still_noise_factor * depth_noise_std(
+            z, self.noise_model)
+        return float(np.count_nonzero(same)) / n
 
     def initialize(self, depth_m, box) -> DepthAssessment:
         """Forget the model and take the nearest significant cluster of ``box``."""

@@ -71,6 +71,7 @@ class OcclusionHandler:
 
     def reset(self, stamp: float = 0.0) -> None:
         """Forget the target; ``stamp`` (s): when it was last seen (the first frame's)."""
+        self._previous_depth: Optional[np.ndarray] = None
         self.depth_model.reset()
         self.machine.reset(stamp)
         self.depth_scale.reset()
@@ -80,6 +81,7 @@ class OcclusionHandler:
         """Learn the target's depth in ``box`` of the first frame (C-COT's ``scale``)."""
         self.reset(frame.stamp)
         self.depth_model.begin(frame.stamp)
+        self._previous_depth = frame.depth
         return self._seed(frame.depth, box, scale)
 
     def plan(self, frame: Frame, ccot: CCOT) -> SearchPlan:
@@ -147,8 +149,11 @@ class OcclusionHandler:
             a = self._assess(depth_m, det)
         was_hidden = self.machine.state != TRACKING
         if self.enabled:
+            unchanged = (0.0 if a is None or self._previous_depth is None else
+                         self.depth_model.unchanged_fraction(
+                             depth_m, self._previous_depth, box_from_center(det.center, det.size)))
             d = self.machine.step(det.score, a, near=self._near_prediction(depth_m, det),
-                                  stamp=frame.stamp)
+                                  stamp=frame.stamp, unchanged=unchanged)
         else:
             d = Decision(state=TRACKING, report_box=True, commit=True, update_model=True,
                          redetect=False, search_factor=1.0, reference_score=float(det.score),
@@ -156,6 +161,7 @@ class OcclusionHandler:
         if a is not None:
             a = self._learn_depth(depth_m, det, d, a,
                                   resumed=self.enabled and was_hidden and d.state == TRACKING)
+        self._previous_depth = depth_m
         return replace(d, depth_scale=self.depth_scale.scale, assessment=a)
 
     def _near_prediction(self, depth_m: np.ndarray, det: Detection) -> bool:

@@ -94,6 +94,7 @@ class OcclusionStateMachine:
         self.lost_after_frames = int(p.lost_after_frames)
         self.min_inside_fraction = float(p.min_inside_fraction)
         self.target_gone_s = float(p.target_gone_s)
+        self.still_fraction = float(p.still_fraction)
         self.depth_reseed_frames = int(p.depth_reseed_frames)
         self.reacquire_frames = int(p.reacquire_frames)
         self.occluded_search_factor = float(p.occluded_search_factor)
@@ -132,13 +133,14 @@ class OcclusionStateMachine:
                 and self.occluder_evidence(a) <= self.occluder_threshold)
 
     def step(self, score: float, assessment: Optional[DepthAssessment],
-             near: bool = True, stamp: float = 0.0) -> Decision:
+             near: bool = True, stamp: float = 0.0, unchanged: float = 0.0) -> Decision:
         """
         One frame: ``score`` of the candidate, ``assessment`` of its box (None: no depth).
 
         ``near``: the candidate lies where the target is predicted (occlusion.visible_reach);
         only such a candidate may be reported as the partly visible target while OCCLUDED.
         ``stamp``: the frame's time (s); frames without a clock (all 0) never age.
+        ``unchanged``: the fraction of the box whose depth did not move since the last frame.
         """
         score = float(score) if math.isfinite(float(score)) else 0.0
         ref = self.reference_score(score)
@@ -148,7 +150,7 @@ class OcclusionStateMachine:
                      heavy=occluder > self.occluder_threshold,
                      depth_known=(a is not None and a.evidence
                                   and math.isfinite(a.target_depth)), near=bool(near),
-                     stamp=float(stamp))
+                     stamp=float(stamp), still=unchanged >= self.still_fraction)
         d = self._step_tracking(cues) if self.state == TRACKING else self._step_hidden(cues)
         self._prev_occluded = self.state != TRACKING
         return d
@@ -168,7 +170,8 @@ class OcclusionStateMachine:
             return self._decide(c.ref, 'target left the image')
         self._low_frames = self._low_frames + 1 if rel < self.lost_score_ratio else 0
         conflict = c.depth_known and not a.target_found and not c.heavy
-        confident = self._confident(rel, self.resume_score_ratio)
+        # a confident score on still content at another depth: the filter learnt the background
+        confident = self._confident(rel, self.resume_score_ratio) and not (conflict and c.still)
         self._conflict_frames = self._conflict_frames + 1 if conflict and confident else 0
         if self._low_frames >= self.lost_low_score_frames:
             self.state = LOST
@@ -203,7 +206,7 @@ class OcclusionStateMachine:
             why = ('re-detected: score and depth agree' if c.depth_known
                    else 're-detected on appearance (no depth evidence)')
         elif self.state == LOST and self.reacquire_frames:
-            resume, reseed, why = self._reacquired(c.rel, c.a, c.depth_known, c.occluder)
+            resume, reseed, why = self._reacquired(c.rel, c.a, c.depth_known, c.still)
         if resume:
             self.state, self.occluded_frames, self._seen_stamp = TRACKING, 0, c.stamp
             self._low_frames = self._conflict_frames = self._reacquire = 0
@@ -243,18 +246,19 @@ class OcclusionStateMachine:
         """
         return bool(self._scores) and rel >= ratio
 
-    def _reacquired(self, rel, a, depth_known, occluder):
+    def _reacquired(self, rel, a, depth_known, still):
         """
         Accept a LOST target back once a candidate stays plausible, at a steady depth.
 
         It must do so for reacquire_frames frames. Plausible = a strict score at any depth (the
-        target moved in depth while hidden: the depth model re-seeds), or the target's own depth
-        cluster as the nearest surface with a score above lost_score_ratio (the appearance
-        changed while hidden, so the reference score is stale).
+        target moved in depth while hidden: the depth model re-seeds), not on still content (the
+        background the filter learnt); or the target's own depth cluster as the nearest surface
+        with a score above lost_score_ratio (the appearance changed while hidden, so the
+        reference score is stale).
         """
         at_target = (depth_known and self.depth_agrees(a) and a.consistent
                      and rel >= self.lost_score_ratio)
-        strict = (a is not None and a.evidence
+        strict = (a is not None and a.evidence and not still
                   and self._confident(rel, self.resume_score_ratio_no_depth))
         if at_target or strict:
             same = (self._reacquire == 0 or abs(a.nearest_depth - self._reacquire_depth)
@@ -296,3 +300,4 @@ class _Cues:
     depth_known: bool
     near: bool
     stamp: float
+    still: bool
