@@ -254,9 +254,10 @@ class MMDFFTracker:
         committed, else the held position. With the segmentation, the box of the last report
         carried along by C-COT (position and scale), then blended with the target's depth
         segment when the target is tracked and its depth found (``segmentation.*``; the blend
-        falls back to the carried box); C-COT's box while the target is occluded or lost, or
-        once it is decided rigid. A non-rigid target's track resumes with its last shape from a
-        clean frame (C-COT trained on it), others' from C-COT's box.
+        falls back to the carried box; without a segment a side carried on the image border
+        stays there only within ``segmentation.growth`` of it); C-COT's box while the target is
+        occluded or lost, or once it is decided rigid. A non-rigid target's track resumes with
+        its last shape from a clean frame (C-COT trained on it), others' from C-COT's box.
         """
         if self.segmenter is None:
             if not decision.report_box:
@@ -279,16 +280,21 @@ class MMDFFTracker:
         else:
             # a rigid target's segment is searched around the filter's box (no compounding)
             rigid = self._rigidity is not None and self._rigidity.rigid
-            box = self.ccot.box if rigid else self._shape.carried(self.ccot)
-            if decision.report_box and decision.target_depth is not None:
-                if rigid:
+            segment = decision.report_box and decision.target_depth is not None
+            if rigid:
+                box = self.ccot.box
+                if segment:
                     # its segment teaches only the colours and the rigidity (which a change of
                     # shape revokes from the next frame on): after the report
                     learn_segment = partial(self._segmented, frame, decision, box)
-                else:
-                    box = self._segmented(frame, decision, box)
-                    if decision.update_model:   # no occluder, confident: the shape to resume
-                        self._clean_shape = self._shape
+            elif segment:
+                box = self._segmented(frame, decision, self._shape.carried(self.ccot))
+                if decision.update_model:   # no occluder, confident: the shape to resume
+                    self._clean_shape = self._shape
+            else:
+                # no segment: the filter that moved off a border no longer shows a target cut
+                # by it (the shape stays, so the next segment may still reach the border)
+                box = self._shape.carried(self.ccot, border_reach=self.segmenter.growth)
         inside = clip_box(box, frame.width, frame.height)
         if inside is None:   # the carried shape left the image: start again from C-COT's box
             self._shape = _BoxShape.of(self.ccot.box, self.ccot)
@@ -361,7 +367,10 @@ class _BoxShape:
 
     A side on the image border stays there: the target is cut by the border (a person entering
     at the bottom edge), its visible extent reaches the border whatever the filter's scale does;
-    only the segment moves that side off the border.
+    only the segment moves that side off the border. A report without a segment may bound that
+    (``border_reach``): a person who walked back from the right border, the depth of his box
+    lost for nine frames, was otherwise carried pinned to it, 72 to 640 px wide
+    (people_near_camera seed 18).
     """
 
     def __init__(self, box, offset, size, border: tuple[bool, bool, bool, bool], image_size):
@@ -376,14 +385,24 @@ class _BoxShape:
         return cls(tuple(box), ((bx - px) / s, (by - py) / s), (w / s, h / s),
                    box_borders(box, width, height), (width, height))
 
-    def carried(self, ccot: CCOT, offset: bool = True) -> tuple[float, float, float, float]:
-        """Return the box at C-COT's position and scale (``offset`` False: centred on it)."""
+    def carried(self, ccot: CCOT, offset: bool = True, border_reach: Optional[float] = None
+                ) -> tuple[float, float, float, float]:
+        """
+        Return the box at C-COT's position and scale (``offset`` False: centred on it).
+
+        ``border_reach``: a side stays on the border only while the carried box's own side lies
+        within this fraction of its size of it (None: always).
+        """
         (px, py), s = ccot.pos, ccot.scale
         dx, dy = self.offset if offset else (0.0, 0.0)
         x, y, w, h = box_from_center((px + dx * s, py + dy * s),
                                      (self.size[0] * s, self.size[1] * s))
         left, top, right, bottom = self.border
         width, height = self.image_size
+        if border_reach is not None:
+            left, top = left and x <= border_reach * w, top and y <= border_reach * h
+            right = right and width - (x + w) <= border_reach * w
+            bottom = bottom and height - (y + h) <= border_reach * h
         x0, y0 = (0.0 if left else x), (0.0 if top else y)
         x1, y1 = (float(width) if right else x + w), (float(height) if bottom else y + h)
         return x0, y0, x1 - x0, y1 - y0

@@ -290,6 +290,33 @@ def test_clip_box_keeps_the_part_inside_the_image():
     assert clip_box((-50, -50, 20, 20), 320, 240) is None
 
 
+def test_a_side_carried_on_the_border_without_a_segment_follows_the_filter_off_it():
+    """
+    Check the carried shape's border pin against the filter's distance from the border.
+
+    A 100 x 200 px box on the right border of a 640 x 480 image. Carried as it is, that side
+    stays at the border however far the filter moves (a person cut by it); with a border reach
+    of 0.3 it stays only while the filter's box lies within 30 px of it, beyond which the box
+    keeps its own size and follows the filter. The other sides never stick.
+    """
+    from types import SimpleNamespace
+    from mmdff_ros.tracker import _BoxShape
+    ccot = SimpleNamespace(pos=(590.0, 200.0), scale=1.0, image_size=(480, 640))
+    shape = _BoxShape.of((540.0, 100.0, 100.0, 200.0), ccot)
+    assert shape.border == (False, False, True, False)
+    ccot.pos = (560.0, 200.0)                      # 30 px off the border: still cut by it
+    assert shape.carried(ccot, border_reach=0.3) == (510.0, 100.0, 130.0, 200.0)
+    ccot.pos = (500.0, 220.0)                      # 90 px off: the filter left the border
+    assert shape.carried(ccot, border_reach=0.3) == (450.0, 120.0, 100.0, 200.0)
+    assert shape.carried(ccot) == (450.0, 120.0, 190.0, 200.0)
+    bottom = _BoxShape.of((100.0, 300.0, 100.0, 180.0), SimpleNamespace(
+        pos=(150.0, 390.0), scale=2.0, image_size=(480, 640)))
+    ccot = SimpleNamespace(pos=(150.0, 370.0), scale=2.0, image_size=(480, 640))
+    assert bottom.carried(ccot, border_reach=0.3) == (100.0, 280.0, 100.0, 200.0)
+    ccot.pos = (150.0, 300.0)                      # 70 px above the border: more than 0.3 x 180
+    assert bottom.carried(ccot, border_reach=0.3) == (100.0, 210.0, 100.0, 180.0)
+
+
 def _lookalike_frames():
     """
     Frame 0: a textured target at 2.0 m on a 3.0 m background.
