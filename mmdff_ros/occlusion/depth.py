@@ -204,11 +204,11 @@ class TargetDepthModel:
 
     def _window(self, shape: tuple[int, int], box):
         """
-        Slices of the enlarged box clipped to the image, strided to max_samples (None: empty).
+        Slices of the enlarged (validated) box clipped to the image, strided to max_samples.
 
-        Also returns the part of the box inside the image.
+        Also returns the part of the box inside the image; the slices are None when none is.
         """
-        x, y, w, h = validate_box(box, min_size=0.0)
+        x, y, w, h = box
         ex, ey = 0.5 * self.box_enlarge * w, 0.5 * self.box_enlarge * h
         H, W = shape
         x0, y0 = max(0, int(math.floor(x - ex))), max(0, int(math.floor(y - ey)))
@@ -232,14 +232,14 @@ class TargetDepthModel:
         image, and which valid samples lie in the central init_centre_fraction of the box.
         """
         depth_m = check_depth(depth_m)
+        x, y, w, h = box = validate_box(box, min_size=0.0)
         window, inside = self._window(depth_m.shape, box)
         if window is None:
             return np.empty(0, np.float64), 0, inside, np.empty(0, bool)
         rows, cols = window
         roi = np.asarray(depth_m[window], dtype=np.float64)
         valid = self._valid(roi)
-        x, y, w, h = validate_box(box, min_size=0.0)
-        cx, cy = box_center((x, y, w, h))
+        cx, cy = box_center(box)
         dx = np.arange(cols.start, cols.stop, cols.step) - cx
         dy = np.arange(rows.start, rows.stop, rows.step) - cy
         half = 0.5 * self.init_centre_fraction
@@ -351,7 +351,7 @@ class TargetDepthModel:
         0 when fewer than min_valid_fraction of the box are (no evidence that nothing moved).
         """
         depth_m, previous_m = check_depth(depth_m), check_depth(previous_m)
-        window, _ = self._window(depth_m.shape, box)
+        window, _ = self._window(depth_m.shape, validate_box(box, min_size=0.0))
         if window is None or previous_m.shape != depth_m.shape:
             return 0.0
         now, before = (np.asarray(d[window], dtype=np.float64) for d in (depth_m, previous_m))

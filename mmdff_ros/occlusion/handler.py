@@ -52,6 +52,7 @@ class OcclusionHandler:
         self.depth_scale = DepthScale(params)
         self.redetector = ReDetector(params)
         self._configure(params)
+        self.reset()
 
     def update_params(self, params: Params) -> None:
         """Take new settings between frames: each part its own; every state stays."""
