@@ -60,32 +60,45 @@ class ImageConversionError(ValueError):
         self.problem = problem
 
 
+def check_layout(msg, encodings=ENCODINGS) -> int:
+    """
+    Check an Image's header against its data, without touching a pixel; returns row bytes.
+
+    Raises ImageConversionError for an encoding outside ``encodings``, a zero size, a step
+    shorter than a row, or data that is not step x height bytes. The node checks each message
+    so on arrival, before it can take a queue place (``mmdff_ros.sync``) from a good one.
+    """
+    if msg.encoding not in encodings:
+        raise ImageConversionError(f'unsupported encoding {msg.encoding!r} '
+                                   f'(supported: {", ".join(encodings)})', 'encoding')
+    height, width, step = int(msg.height), int(msg.width), int(msg.step)
+    if height == 0 or width == 0:
+        raise ImageConversionError(f'zero-size image ({width}x{height})', 'zero_size')
+    dtype, channels = ENCODINGS[msg.encoding]
+    itemsize = np.dtype(dtype).itemsize
+    row_bytes = width * channels * itemsize
+    if step < row_bytes:
+        raise ImageConversionError(f'step {step} is smaller than width {width} x '
+                                   f'{channels * itemsize} bytes per pixel = {row_bytes}', 'step')
+    size = len(msg.data)
+    if size != step * height:
+        what = 'truncated data' if size < step * height else 'data longer than step x height'
+        raise ImageConversionError(f'{what}: {size} bytes, expected step {step} x height '
+                                   f'{height} = {step * height}', 'data_size')
+    return row_bytes
+
+
 def image_to_numpy(msg) -> np.ndarray:
     """
     Decode an Image to (H, W) or (H, W, C) in host byte order; a view of msg.data if possible.
 
     ``msg``: an rclpy or rosbags message, or any object with the Image fields.
     """
-    encoding = msg.encoding
-    if encoding not in ENCODINGS:
-        raise ImageConversionError(f'unsupported encoding {encoding!r} '
-                                   f'(supported: {", ".join(ENCODINGS)})', 'encoding')
+    row_bytes = check_layout(msg)
     height, width, step = int(msg.height), int(msg.width), int(msg.step)
-    if height == 0 or width == 0:
-        raise ImageConversionError(f'zero-size image ({width}x{height})', 'zero_size')
-    dtype, channels = ENCODINGS[encoding]
+    dtype, channels = ENCODINGS[msg.encoding]
     itemsize = np.dtype(dtype).itemsize
-    row_bytes = width * channels * itemsize
-    if step < row_bytes:
-        raise ImageConversionError(f'step {step} is smaller than width {width} x '
-                                   f'{channels * itemsize} bytes per pixel = {row_bytes}', 'step')
-    data = msg.data
-    size = len(data)
-    if size != step * height:
-        what = 'truncated data' if size < step * height else 'data longer than step x height'
-        raise ImageConversionError(f'{what}: {size} bytes, expected step {step} x height '
-                                   f'{height} = {step * height}', 'data_size')
-    raw = np.frombuffer(data, dtype=np.uint8).reshape(height, step)
+    raw = np.frombuffer(msg.data, dtype=np.uint8).reshape(height, step)
     if step != row_bytes:
         raw = raw[:, :row_bytes]  # drop the row padding (still a view)
     order = '>' if msg.is_bigendian else '<'
@@ -96,11 +109,25 @@ def image_to_numpy(msg) -> np.ndarray:
     return np.ascontiguousarray(pixels).reshape(shape)
 
 
-def color_to_rgb(msg) -> np.ndarray:
-    """Convert a colour Image (rgb8, bgr8, rgba8, bgra8, mono8) to H x W x 3 uint8 RGB."""
+def check_color(msg) -> None:
+    """Check a colour Image's encoding and layout (no pixel work; ``check_layout``)."""
     if msg.encoding not in COLOR_ENCODINGS:
         raise ImageConversionError(f'colour image has encoding {msg.encoding!r}; expected one of '
                                    f'{", ".join(COLOR_ENCODINGS)}', 'encoding')
+    check_layout(msg)
+
+
+def check_depth(msg) -> None:
+    """Check a depth Image's encoding and layout (no pixel work; ``check_layout``)."""
+    if msg.encoding not in DEPTH_ENCODINGS:
+        raise ImageConversionError(f'depth image has encoding {msg.encoding!r}; expected 16UC1 '
+                                   '(mm, 0 = invalid) or 32FC1 (m, NaN = invalid)', 'encoding')
+    check_layout(msg)
+
+
+def color_to_rgb(msg) -> np.ndarray:
+    """Convert a colour Image (rgb8, bgr8, rgba8, bgra8, mono8) to H x W x 3 uint8 RGB."""
+    check_color(msg)
     pixels = image_to_numpy(msg)
     code = _TO_RGB[msg.encoding]
     return pixels if code is None else cv2.cvtColor(pixels, code)
@@ -113,9 +140,7 @@ def depth_to_metres(msg) -> np.ndarray:
     16UC1: millimetres, 0 = invalid. 32FC1: metres, non-finite = invalid; values <= 0 are also
     treated as invalid (no sensor measures a zero or negative distance, and some drivers use 0).
     """
-    if msg.encoding not in DEPTH_ENCODINGS:
-        raise ImageConversionError(f'depth image has encoding {msg.encoding!r}; expected 16UC1 '
-                                   '(mm, 0 = invalid) or 32FC1 (m, NaN = invalid)', 'encoding')
+    check_depth(msg)
     raw = image_to_numpy(msg)
     if raw.dtype == np.uint16:
         depth = millimetres_to_metres(raw)

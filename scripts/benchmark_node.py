@@ -230,6 +230,40 @@ def thread_cpu(before: dict, after: dict, top: int = 8) -> list[dict[str, Any]]:
 
 
 # ---------------------------------------------------------------------------- camera process
+def malformed_messages(color, depth, info) -> list[tuple[int, Any]]:
+    """
+    Return (INPUTS index, message) for the seven malformed kinds, built from good messages.
+
+    An unknown colour encoding, a truncated colour image, a 0 x 0 image, a depth image whose
+    step is 7 bytes too long for its data, a half-size 16UC1 depth, an all-NaN 32FC1 depth of
+    the right size and a camera_info whose K is all zero (issue 31's interleaved faults).
+    """
+    from copy import deepcopy
+    from sensor_msgs.msg import Image
+
+    def image(template, **fields):
+        msg = deepcopy(template)
+        for key, value in fields.items():
+            setattr(msg, key, value)
+        return msg
+    w, h = int(depth.width), int(depth.height)
+    half = np.zeros((h // 2, w // 2), np.uint16)
+    nan = np.full((h, w), np.nan, np.float32)
+    zero_k = deepcopy(info)
+    zero_k.k = [0.0] * 9
+    return [
+        (1, image(color, encoding='yuv9')),
+        (1, image(color, data=bytes(color.data)[: len(color.data) // 2])),
+        (1, image(color, width=0, height=0, step=0, data=b'')),
+        (2, image(depth, step=int(depth.step) + 7)),
+        (2, image(Image(header=depth.header), width=w // 2, height=h // 2, encoding='16UC1',
+                  step=w, data=half.tobytes())),
+        (2, image(Image(header=depth.header), width=w, height=h, encoding='32FC1',
+                  step=4 * w, data=nan.tobytes())),
+        (0, zero_k),
+    ]
+
+
 def run_camera(args) -> int:
     """Run the camera: encode, wait for subscribers and 'go', send, write what was sent."""
     from mmdff_ros.eval.datasets import load_sequence
@@ -249,6 +283,7 @@ def run_camera(args) -> int:
         if any(b[:2] != CDR_LE for b in blobs):
             raise BenchmarkError('unexpected CDR encapsulation (not little-endian)')
         messages.append(blobs)
+    bad = [(i, bytearray(serialize_message(m))) for i, m in malformed_messages(color, depth, info)]
     del frames
 
     rclpy.init(args=['--ros-args', '-r', f'__ns:={NAMESPACE}'])
@@ -288,6 +323,10 @@ def run_camera(args) -> int:
                 struct.pack_into('<iI', blob, 4, sec, nsec)
                 pub.publish(bytes(blob))
             sent.append((index, now))
+            if args.malformed_every and k % args.malformed_every == args.malformed_every - 1:
+                for i, blob in bad:  # after the good frame, with its stamp
+                    struct.pack_into('<iI', blob, 4, sec, nsec)
+                    pubs[i].publish(bytes(blob))
             if k == args.init_pos:
                 roi_pub.publish(RegionOfInterest(x_offset=x, y_offset=y, width=w, height=h))
                 roi_sent_ns = node.get_clock().now().nanoseconds
@@ -527,7 +566,8 @@ def run(args) -> dict[str, Any]:
                   '--frames', str(n), '--rate', str(args.rate), '--count', str(count),
                   '--init-pos', str(init_pos if args.init == 'topic' else -1),
                   '--init-box', *map(str, init_box), '--sent-out', str(sent_file),
-                  '--camera-qos', args.camera_qos]
+                  '--camera-qos', args.camera_qos,
+                  '--malformed-every', str(args.malformed_every)]
     log = lambda text: print(f'benchmark_node: {text}', flush=True)  # noqa: E731
     load_start = list(os.getloadavg())
     log(f'{seq.name}: {count} frames ({n} per pass) at {args.rate:g} Hz, init box {init_box} '
@@ -716,6 +756,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help='passes over the sequence, alternately forwards and backwards')
     length.add_argument('--duration', type=float, metavar='S',
                         help='stream for S seconds instead (passes repeat as with --loops)')
+    p.add_argument('--malformed-every', type=int, default=0, metavar='N',
+                   help='after every N-th frame also send seven malformed messages with its '
+                   'stamp (issue 31: unknown colour encoding, truncated colour, 0x0 image, depth '
+                   'step too long, half-size depth, all-NaN depth, camera_info K all zero); '
+                   '0 = none (default)')
     p.add_argument('--num-threads', type=int, help="the node's num_threads (default: its own)")
     p.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE',
                    help='another node parameter (repeatable)')

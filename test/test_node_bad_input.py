@@ -330,3 +330,58 @@ def test_tracker_input_errors_reject_the_request_or_drop_the_frame(harness):
                for line in h.logs), h.logs
     assert status_values(h.driver.status_for(stamp)[0])['state'] == IDLE
     h.diagnostics(lambda v: int(v.get('error ~/init_roi: rejected_by_tracker', 0)) == 1)
+
+
+def _half_size(msg):
+    small = synthetic_frame(width=W // 2, height=H // 2)
+    msg.height, msg.width, msg.step = H // 2, W // 2, W
+    msg.data = depth_msg(small, 0).data
+
+
+def _all_nan(msg):
+    nan = np.full((H, W), np.nan, np.float32)
+    msg.encoding, msg.step, msg.data = '32FC1', 4 * W, nan.tobytes()
+
+
+@pytest.mark.parametrize('which,mutate,kind', [
+    ('color', _bad_encoding, 'encoding'),
+    ('color', _bad_step, 'step'),
+    ('color', _zero_size, 'zero_size'),
+    ('color', _truncated, 'data_size'),
+    ('depth', _bad_encoding, 'encoding'),
+    ('depth', _bad_step, 'step'),
+    ('depth', _zero_size, 'zero_size'),
+    ('depth', _truncated, 'data_size'),
+    ('depth', _half_size, 'duplicate_stamp'),
+    ('depth', _all_nan, 'duplicate_stamp'),
+])
+def test_a_bad_message_with_a_good_frames_stamp_leaves_that_frame_alone(harness, which, mutate,
+                                                                        kind):
+    """
+    Issue 31: a malformed message sent right after a good one with the same header.
+
+    It must neither take the good message's place in the synchronizer (the frame would be
+    dropped, or tracked without depth) nor pair later: the good frame is tracked with its
+    depth, the bad message is reported once with its kind.
+    """
+    h = harness(initial_bbox=BOX, tracker_factory=fake_mmdff)
+    h.send(timeout=4 * WAIT)   # the first frame loads torch: slow on a busy machine
+    stamp = h.next_stamp()
+    h.send_camera_info(intrinsics_to_camera_info(INTRINSICS, W, H, make_header(stamp)))
+    frame = synthetic_frame()
+    make = {'color': color_msg, 'depth': depth_msg}
+    pub = {'color': h.driver.pub_color, 'depth': h.driver.pub_depth}
+    other = 'depth' if which == 'color' else 'color'
+    bad = make[which](frame, stamp)
+    mutate(bad)
+    h.handled(which, lambda: pub[which].publish(make[which](frame, stamp)))
+    h.handled(which, lambda: pub[which].publish(bad))
+    pub[other].publish(make[other](frame, stamp))
+    assert h.spin_until(lambda: h.driver.status_for(stamp), WAIT), h.logs
+    assert status_values(h.driver.status_for(stamp)[0])['depth'] == 'valid'
+    assert polygon_box(h.bbox_for(stamp)) is not None
+    topic = f'{which}/image_raw'
+    assert h.spin_until(lambda: any(line.startswith(f'{topic}: ') for line in h.logs), WAIT)
+    lines = [line for line in h.logs if line.startswith(f'{topic}: ')]
+    assert len(lines) == 1, lines
+    h.diagnostics(lambda v: int(v.get(f'error {topic}: {kind}', 0)) == 1)

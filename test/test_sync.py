@@ -79,12 +79,38 @@ def test_queue_eviction_drops_oldest_and_counts_it():
     assert sync.dropped[0] == 3
 
 
-def test_duplicate_stamp_replaces_the_queued_message():
-    sync, rec = make()
-    sync.add(0, 5 * MS, 'old')
-    sync.add(0, 5 * MS, 'new')
+def test_a_second_message_with_a_queued_or_just_matched_stamp_is_ignored():
+    """
+    The first message of a stamp is the camera's; a later one of the same stamp is ignored.
+
+    A malformed or all-invalid image sent with the good frame's header neither replaces it in
+    the queue nor pairs once the good pair has gone (message_filters would let it replace it).
+    """
+    duplicates = []
+    rec = Recorder()
+    sync = ApproximateTimeSync(2, 3, 0.02, rec, lambda i, s: duplicates.append((i, s)))
+    sync.add(0, 5 * MS, 'good')
+    assert not sync.add(0, 5 * MS, 'bad')        # queued stamp: the first stays
     sync.add(1, 5 * MS, 'd')
-    assert rec.out == [('new', 'd')]
+    assert rec.out == [('good', 'd')]
+    assert not sync.add(1, 5 * MS, 'nan depth')  # matched stamp: no pair with a later colour
+    assert not sync.add(0, 5 * MS, 'bad colour')
+    assert sync.queued() == [0, 0] and rec.out == [('good', 'd')]
+    assert duplicates == [(0, 5 * MS), (1, 5 * MS), (0, 5 * MS)] and sync.duplicates == [2, 1]
+    for k in range(1, 4):  # the memory holds the last queue_size matches only
+        sync.add(0, (5 + 33 * k) * MS, 'c')
+        sync.add(1, (5 + 33 * k) * MS, 'd')
+    sync.add(0, 5 * MS, 'c again')
+    assert sync.add(1, 5 * MS, 'd again') and rec.out[-1] == ('c again', 'd again')
+
+
+def test_reset_forgets_the_matched_stamps_too():
+    sync, rec = make()
+    sync.add(0, 5 * MS, 'c')
+    sync.add(1, 5 * MS, 'd')
+    sync.reset()  # a bag loop: the same stamps come again
+    sync.add(0, 5 * MS, 'c2')
+    assert sync.add(1, 5 * MS, 'd2') and rec.out == [('c', 'd'), ('c2', 'd2')]
 
 
 def test_three_inputs_need_all_within_slop():

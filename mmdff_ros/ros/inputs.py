@@ -17,6 +17,7 @@ from typing import Any, Callable, Optional
 
 from mmdff_ros.compressed import compressed_depth_to_metres, compressed_to_rgb
 from mmdff_ros.frame import Frame, InputError, Intrinsics
+from mmdff_ros.image_encodings import check_color, check_depth
 from mmdff_ros.ros.image_conversion import camera_info_to_intrinsics, color_to_rgb, \
     depth_to_metres, ImageConversionError
 from mmdff_ros.ros.topics import COLOR_TOPIC, DEPTH_TOPIC, INFO_TOPIC, PAIR
@@ -62,6 +63,38 @@ class StampCheck:
 
 def _compressed(msg) -> bool:
     return hasattr(msg, 'format')  # CompressedImage; a raw Image has encoding, step instead
+
+
+class Arrivals:
+    """
+    What the colour and depth callbacks do with a message before it takes a queue place.
+
+    A raw Image whose header does not fit its data, or whose encoding is not the input's, is
+    reported and dropped on arrival (``check_color`` / ``check_depth``: no pixel work), so it
+    cannot take the place of a good message in the synchronizer; a second message with a stamp
+    already queued or just matched is reported and ignored (``ApproximateTimeSync``). A
+    CompressedImage is checked when decoded.
+    """
+
+    def __init__(self, labels: tuple[str, str], report: Report):
+        self.labels, self.report = labels, report
+
+    def admit(self, index: int, msg) -> bool:
+        """Return True when ``msg`` of input ``index`` (0 colour, 1 depth) may be queued."""
+        if _compressed(msg):
+            return True
+        try:
+            (check_color if index == 0 else check_depth)(msg)
+        except ImageConversionError as exc:
+            self.report(self.labels[index], exc.problem, str(exc), 'frame dropped')
+            return False
+        return True
+
+    def duplicate(self, index: int, stamp: int) -> None:
+        """Report a second message of ``stamp`` on input ``index`` (the sync's on_duplicate)."""
+        self.report(self.labels[index], 'duplicate_stamp', f'a second message stamped '
+                    f'{stamp / 1e9:.6f} s came after the first; the first is the frame',
+                    'message ignored')
 
 
 def decode_color(msg) -> np.ndarray:

@@ -55,8 +55,8 @@ from mmdff_ros.ros.diagnostics import NodeStats, ProblemLog
 from mmdff_ros.ros.fastdds import apply_default_profile
 from mmdff_ros.ros.image_conversion import ImageConversionError
 from mmdff_ros.ros.input_qos import CHECK_PERIOD, InputSubscription, MODES
-from mmdff_ros.ros.inputs import CameraModel, input_events, Pair, pair_to_frame, stamp_ns, \
-    StampCheck
+from mmdff_ros.ros.inputs import Arrivals, CameraModel, input_events, Pair, pair_to_frame, \
+    stamp_ns, StampCheck
 from mmdff_ros.ros.outputs import OUTPUT_QOS, Outputs
 from mmdff_ros.ros.tf_broadcast import TargetFrame
 from mmdff_ros.ros.topics import COLOR_SUFFIX, COLOR_TOPIC, DEPTH_SUFFIX, DEPTH_TOPIC, \
@@ -234,7 +234,9 @@ class TrackerNode(Node):
         self._initial_lock = threading.Lock()  # _initial: set by callbacks, taken by the worker
         self._initial = None if initial is None else _InitialBox(initial, 0)
 
-        self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair)
+        self._arrivals = Arrivals(self._labels, self.problems.report)
+        self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair,
+                                        self._arrivals.duplicate)
         self._create_interfaces(p)
         _report_unknown_overrides(self, self.problems, [
             name for sub in self._input_subscriptions for name in sub.override_names])
@@ -303,6 +305,8 @@ class TrackerNode(Node):
     # They keep messages undecoded: only the pair the worker takes is converted (inputs.py).
     def _on_color(self, msg) -> None:  # Image or CompressedImage
         self.stats.rates['color'].tick()
+        if not self._arrivals.admit(0, msg):
+            return
         stamp = stamp_ns(msg.header.stamp)
         if self._color_stamps.jumped_back(stamp):
             self.sync.reset()
@@ -315,7 +319,8 @@ class TrackerNode(Node):
 
     def _on_depth(self, msg) -> None:
         self.stats.rates['depth'].tick()
-        self.sync.add(1, stamp_ns(msg.header.stamp), msg)
+        if self._arrivals.admit(1, msg):
+            self.sync.add(1, stamp_ns(msg.header.stamp), msg)
 
     def _on_camera_info(self, msg: CameraInfo) -> None:
         self.stats.rates['camera_info'].tick()
