@@ -1,7 +1,11 @@
 # Copyright 2026 mmdff_ros maintainers
 # SPDX-License-Identifier: MIT
 
-"""The shape of the tracking path: no function over MAX_LINES lines (issue 9, 'one frame')."""
+"""
+The shape of the code: no function over MAX_LINES lines on the tracking path (issue 9, 'one
+frame') nor in the ROS plumbing, whose files stay under MAX_FILE_LINES and whose node class
+under NODE_MAX_LINES (issue 32, 'a thin node again').
+"""
 import ast
 from pathlib import Path
 
@@ -13,6 +17,9 @@ PACKAGE = Path(__file__).resolve().parents[1] / 'mmdff_ros'
 TRACKING_PATH = ('tracker.py', 'ccot', 'occlusion', 'features', 'segmentation.py',
                  'controller.py', 'frame.py')
 MAX_LINES = 60   # def line to the last line of the body, docstring included
+ROS = PACKAGE / 'ros'
+MAX_FILE_LINES = 500   # a file under ros/ has fewer
+NODE_MAX_LINES = 200   # TrackerNode, class line to its last line, has fewer
 
 
 def long_functions(source: str, limit: int = MAX_LINES) -> list[tuple[str, int]]:
@@ -53,3 +60,17 @@ def test_the_line_count_spans_def_to_the_last_line_of_the_body():
 @pytest.mark.parametrize('path', tracking_path_files(), ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_no_function_on_the_tracking_path_is_over_60_lines(path):
     assert long_functions(path.read_text()) == [], f'split these into named steps: {path}'
+
+
+@pytest.mark.parametrize('path', sorted(ROS.glob('*.py')), ids=lambda p: p.name)
+def test_no_function_of_the_ros_plumbing_is_over_60_lines_nor_a_file_over_500(path):
+    source = path.read_text()
+    assert long_functions(source) == [], f'split these into named steps: {path}'
+    assert len(source.splitlines()) < MAX_FILE_LINES, f'split {path} by idea'
+
+
+def test_the_node_class_only_wires_its_parts():
+    tree = ast.parse((ROS / 'node.py').read_text())
+    node, = (c for c in tree.body if isinstance(c, ast.ClassDef) and c.name == 'TrackerNode')
+    assert node.end_lineno - node.lineno + 1 < NODE_MAX_LINES, \
+        'TrackerNode wires subscriptions, the worker and the outputs: give new ideas a class'

@@ -158,13 +158,38 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
     n = len(seq) if n_frames is None else min(int(n_frames), len(seq))
     if n < 1:
         raise DemoError(f'--frames must be >= 1, got {n_frames}')
-    gt = list(seq.groundtruth[:n])
-    first = next(seq.frames())
-    init_box = _image_box(seq.init_box, first.width, first.height)
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
-    mode = 'lock-step' if rate == 0 else f'{rate:g} Hz'
+    run = _Run(seq, n, rate, output)
+    counts, device, model = _run_node(run, tracker_factory, params_file, frame_timeout,
+                                      groundtruth, log)
+    sent, results, wall = read_record(run.record)
+    return _report(run, results, sent, wall, counts, device, model, video, save_frames, log)
 
+
+@dataclass
+class _Run:
+    """What one demo run tracks, and where it writes."""
+
+    seq: RGBDSequence
+    n: int
+    rate: float
+    output: Path
+
+    @property
+    def mode(self) -> str:
+        return 'lock-step' if self.rate == 0 else f'{self.rate:g} Hz'
+
+    @property
+    def record(self) -> Path:
+        return self.output / 'camera.json'  # the camera process's record of what it got
+
+
+def _run_node(run: _Run, tracker_factory, params_file, frame_timeout, groundtruth,
+              log) -> tuple[dict, str, str]:
+    """Run the node in this process and the camera in its own; return its counts, device, model."""
+    first = next(run.seq.frames())
+    init_box = _image_box(run.seq.init_box, first.width, first.height)
     context = rclpy.Context()
     camera_env = dict(os.environ)   # the camera process: the middleware settings as they are
     # the tracker's side gets the tracker process's own Fast DDS profile, as `ros2 run` gives it
@@ -173,7 +198,6 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     executor = SingleThreadedExecutor(context=context)
     tracker = camera = None
-    record = output / 'camera.json'
     try:
         cli = ['--ros-args', '--params-file', str(params_file)] if params_file else None
         try:
@@ -185,25 +209,25 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
             os.environ.clear()
             os.environ.update(camera_env)
         executor.add_node(tracker)
-        log(f'demo: {seq.name}, {n} frames {first.width}x{first.height}, pacing {mode}'
-            + (' (each frame sent when the previous result arrived)' if rate == 0 else
-               ' (camera-like; the node drops what it cannot keep up with)')
+        log(f'demo: {run.seq.name}, {run.n} frames {first.width}x{first.height}, pacing '
+            f'{run.mode}' + (' (each frame sent when the previous result arrived)'
+                             if run.rate == 0 else
+                             ' (camera-like; the node drops what it cannot keep up with)')
             + f', initial box {init_box}; topics under {DEMO_NAMESPACE}/; the camera runs in '
             'a process of its own')
-        record.unlink(missing_ok=True)
+        run.record.unlink(missing_ok=True)
         camera = subprocess.Popen(
-            [sys.executable, '-m', 'mmdff_ros.ros.demo_camera', '--sequence', str(seq.path),
-             '--frames', str(n), '--rate', repr(rate), '--namespace', DEMO_NAMESPACE,
+            [sys.executable, '-m', 'mmdff_ros.ros.demo_camera', '--sequence', str(run.seq.path),
+             '--frames', str(run.n), '--rate', repr(run.rate), '--namespace', DEMO_NAMESPACE,
              '--bbox-topic', tracker.resolve_topic_name(BBOX_TOPIC),
              '--status-topic', tracker.resolve_topic_name(STATUS_TOPIC),
-             '--timeout', repr(frame_timeout), '--out', str(record)]
+             '--timeout', repr(frame_timeout), '--out', str(run.record)]
             + (['--groundtruth', str(groundtruth)] if groundtruth else []), env=camera_env)
         while camera.poll() is None:
             executor.spin_once(timeout_sec=0.01)
-        if camera.returncode != 0 or not record.is_file():
+        if camera.returncode != 0 or not run.record.is_file():
             raise DemoError(f'the demo camera process failed (exit code {camera.returncode})')
-        counts = dict(tracker.stats.counts)
-        device, model = tracker.device, tracker.model
+        return dict(tracker.stats.counts), tracker.device, tracker.model
     finally:
         if camera is not None and camera.poll() is None:
             camera.terminate()
@@ -212,14 +236,10 @@ def run_demo(seq: RGBDSequence, output: str | Path = DEFAULT_OUTPUT, *, rate: fl
         if tracker is not None:
             tracker.destroy_node()
         rclpy.try_shutdown(context=context)
-    sent, results, wall = read_record(record)
-    return _report(seq, results, sent, gt, n, output, mode, rate, wall, counts, device, model,
-                   video, save_frames, log)
 
 
-def _report(seq, results, sent, gt, n, output, mode, rate, wall, counts, device, model, video,
-            save_frames, log) -> DemoResult:
-    done = sorted(i for i, r in results.items() if r.received is not None)
+def _per_frame(results, sent, n: int) -> tuple[list, list, list, list, dict]:
+    """Per frame: the box a consumer had, whether it was answered, state, score, latency (ms)."""
     predictions, processed, states, scores, latency = [], [], [], [], {}
     box, state, score = None, 'idle', 0.0
     for i in range(n):
@@ -235,60 +255,76 @@ def _report(seq, results, sent, gt, n, output, mode, rate, wall, counts, device,
         processed.append(ok)
         states.append(state)
         scores.append(score)
+    return predictions, processed, states, scores, latency
 
+
+def _status_values(results, frames: list[int], key: str) -> list[float]:
+    return [float(results[i].status[key]) for i in frames
+            if results[i].status and key in results[i].status]
+
+
+def _report(run: _Run, results, sent, wall, counts, device, model, video, save_frames,
+            log) -> DemoResult:
+    gt = list(run.seq.groundtruth[:run.n])
+    predictions, processed, states, scores, latency = _per_frame(results, sent, run.n)
+    done = sorted(i for i, r in results.items() if r.received is not None)
     after_init = [i for i in done if i > 0]
-    node_latency = [float(results[i].status['end_to_end_latency_ms']) for i in after_init
-                    if results[i].status and 'end_to_end_latency_ms' in results[i].status]
-    tracker_ms = [float(results[i].status['latency_tracker_ms']) for i in after_init
-                  if results[i].status and 'latency_tracker_ms' in results[i].status]
     init_status = results[0].status if 0 in results and results[0].status else {}
     span = (results[done[-1]].received - results[done[0]].received) if len(done) > 1 else 0.0
-    published = len(sent)
+    published, dropped = len(sent), int(counts.get('dropped_pairs', 0))
     summary = {
-        'sequence': seq.name, 'frames': n, 'pacing': mode, 'rate_hz': rate,
+        'sequence': run.seq.name, 'frames': run.n, 'pacing': run.mode, 'rate_hz': run.rate,
         'device': device, 'model': model,
-        'published': published, 'processed': len(done),
-        'dropped_by_node': int(counts.get('dropped_pairs', 0)),
-        'lost_or_unanswered': published - len(done) - int(counts.get('dropped_pairs', 0)),
+        'published': published, 'processed': len(done), 'dropped_by_node': dropped,
+        'lost_or_unanswered': published - len(done) - dropped,
         'wall_s': wall,
         # Results per second after initialisation (the init frame trains C-COT from scratch).
         'fps': (len(done) - 1) / span if span > 0 else None,
         'init_ms': init_status.get('latency_tracker_ms'),
-        'tracker_ms': _percentiles(tracker_ms),
+        'tracker_ms': _percentiles(_status_values(results, after_init, 'latency_tracker_ms')),
         'latency_ms': _percentiles([latency[i] for i in after_init]),
-        'node_latency_ms': _percentiles(node_latency),
+        'node_latency_ms': _percentiles(_status_values(results, after_init,
+                                                       'end_to_end_latency_ms')),
         'accuracy': _accuracy(predictions, gt, scores) if any(g is not None for g in gt)
         else None,
         'accuracy_processed_frames': _accuracy(
             [predictions[i] for i in done], [gt[i] for i in done], [scores[i] for i in done])
         if done else None,
     }
-    outputs = {'summary': output / 'summary.json', 'predictions': output / 'predictions.txt'}
+    outputs = {'summary': run.output / 'summary.json',
+               'predictions': run.output / 'predictions.txt'}
     write_groundtruth(outputs['predictions'], predictions)
     if video or save_frames:
-        writer = None
-        if save_frames:
-            outputs['frames'] = output / 'frames'
-            outputs['frames'].mkdir(exist_ok=True)
-        for i, frame in enumerate(itertools.islice(seq.frames(), n)):
-            img = _draw(frame, i, n, gt[i], predictions[i], states[i], scores[i],
-                        processed[i], latency.get(i))
-            if video:
-                if writer is None:
-                    outputs['video'] = output / 'demo.mp4'
-                    writer = cv2.VideoWriter(str(outputs['video']),
-                                             cv2.VideoWriter_fourcc(*'mp4v'),
-                                             rate if rate > 0 else 30.0,
-                                             (img.shape[1], img.shape[0]))
-                writer.write(img)
-            if save_frames:
-                cv2.imwrite(str(outputs['frames'] / f'{i + 1:05d}.png'), img)
-        if writer is not None:
-            writer.release()
+        outputs.update(_draw_all(run, gt, predictions, states, scores, processed, latency,
+                                 video, save_frames))
     summary['outputs'] = {k: str(v) for k, v in outputs.items()}
     outputs['summary'].write_text(json.dumps(summary, indent=2) + '\n')
     _print_summary(summary, log)
     return DemoResult(summary, predictions, processed, states, scores, outputs)
+
+
+def _draw_all(run: _Run, gt, predictions, states, scores, processed, latency, video: bool,
+              save_frames: bool) -> dict[str, Path]:
+    """Write the annotated video and / or frames; return their paths."""
+    outputs, writer = {}, None
+    if save_frames:
+        outputs['frames'] = run.output / 'frames'
+        outputs['frames'].mkdir(exist_ok=True)
+    for i, frame in enumerate(itertools.islice(run.seq.frames(), run.n)):
+        img = _draw(frame, i, run.n, gt[i], predictions[i], states[i], scores[i],
+                    processed[i], latency.get(i))
+        if video:
+            if writer is None:
+                outputs['video'] = run.output / 'demo.mp4'
+                writer = cv2.VideoWriter(str(outputs['video']), cv2.VideoWriter_fourcc(*'mp4v'),
+                                         run.rate if run.rate > 0 else 30.0,
+                                         (img.shape[1], img.shape[0]))
+            writer.write(img)
+        if save_frames:
+            cv2.imwrite(str(outputs['frames'] / f'{i + 1:05d}.png'), img)
+    if writer is not None:
+        writer.release()
+    return outputs
 
 
 def _fmt(value, unit='', digits=1) -> str:

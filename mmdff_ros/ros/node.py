@@ -231,16 +231,16 @@ class TrackerNode(Node):
         self.click = ClickInput(self.controller.request_init, lambda: self.params,
                                 self.get_logger().info)
         self.detector = DetectorInput(lambda: self.params, self.problems.report)
-        every = self._start_worker(p)
-        self.camera_info = CameraInfoWait(
-            self._worker, self.problems.report, lambda: self.params.camera_info_wait,
-            lambda period, callback: self.create_timer(period, callback, clock=_steady()),
-            self.destroy_timer, self.resolve_topic_name(INFO_TOPIC))
         self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair)
         self._create_interfaces(p)
         _report_unknown_overrides(self, self.problems, [
             name for sub in self._input_subscriptions for name in sub.override_names])
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        every = self._start_worker(p)
+        self.camera_info = CameraInfoWait(
+            self._worker, self.problems.report, lambda: self.params.camera_info_wait,
+            lambda period, callback: self.create_timer(period, callback, clock=_steady()),
+            self.destroy_timer, self.resolve_topic_name(INFO_TOPIC))
         self.get_logger().info(_start_line(
             p, self.device, self.model, every, [s.topic for s in self._input_subscriptions[:2]],
             self.initial.describe(self.resolve_topic_name(ROI_TOPIC))))

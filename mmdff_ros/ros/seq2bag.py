@@ -128,6 +128,26 @@ def frame_messages(frame: Frame, stamp_ns: int, frame_id: str = DEFAULT_FRAME_ID
     return color, depth, info
 
 
+def _check_options(storage: str, depth_encoding: str, stamps: str, rate: float, path: Path,
+                   qos: str, jpeg_quality: int) -> None:
+    """Raise Seq2BagError for an option write_bag cannot use (the text says which)."""
+    if storage not in STORAGES:
+        raise Seq2BagError(f'storage must be one of {", ".join(STORAGES)}, got {storage!r}')
+    if depth_encoding not in DEPTH_ENCODINGS:
+        raise Seq2BagError(f'depth encoding must be one of {DEPTH_ENCODINGS}, '
+                           f'got {depth_encoding!r}')
+    if stamps not in STAMP_MODES:
+        raise Seq2BagError(f'stamps must be one of {", ".join(STAMP_MODES)}, got {stamps!r}')
+    if not (rate > 0 and math.isfinite(rate)):
+        raise Seq2BagError(f'rate must be a positive number of frames per second, got {rate}')
+    if path.exists():
+        raise Seq2BagError(f'{path} exists; rosbag2 writes a new folder')
+    if qos not in OFFERED_QOS:
+        raise Seq2BagError(f'qos must be one of {", ".join(OFFERED_QOS)}, got {qos!r}')
+    if not 1 <= jpeg_quality <= 100:
+        raise Seq2BagError(f'JPEG quality must be 1..100, got {jpeg_quality}')
+
+
 def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap',
               namespace: str = '', frame_id: str = DEFAULT_FRAME_ID,
               depth_encoding: str = '16UC1', stamps: str = 'auto', rate: float = 30.0,
@@ -145,22 +165,8 @@ def write_bag(frames: Iterable[Frame], path: str | Path, *, storage: str = 'mcap
     Raises Seq2BagError on bad options, an empty sequence or stamps going backwards (nothing is
     left at ``path``).
     """
-    if storage not in STORAGES:
-        raise Seq2BagError(f'storage must be one of {", ".join(STORAGES)}, got {storage!r}')
-    if depth_encoding not in DEPTH_ENCODINGS:
-        raise Seq2BagError(f'depth encoding must be one of {DEPTH_ENCODINGS}, '
-                           f'got {depth_encoding!r}')
-    if stamps not in STAMP_MODES:
-        raise Seq2BagError(f'stamps must be one of {", ".join(STAMP_MODES)}, got {stamps!r}')
-    if not (rate > 0 and math.isfinite(rate)):
-        raise Seq2BagError(f'rate must be a positive number of frames per second, got {rate}')
     path = Path(path)
-    if path.exists():
-        raise Seq2BagError(f'{path} exists; rosbag2 writes a new folder')
-    if qos not in OFFERED_QOS:
-        raise Seq2BagError(f'qos must be one of {", ".join(OFFERED_QOS)}, got {qos!r}')
-    if not 1 <= jpeg_quality <= 100:
-        raise Seq2BagError(f'JPEG quality must be 1..100, got {jpeg_quality}')
+    _check_options(storage, depth_encoding, stamps, rate, path, qos, jpeg_quality)
     topics = input_topics(namespace, compressed)
     image_type = COMPRESSED_TYPE if compressed else IMAGE_TYPE
     typestore = get_typestore(Stores.ROS2_JAZZY)
