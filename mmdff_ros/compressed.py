@@ -316,8 +316,8 @@ def rvl_decode(data) -> np.ndarray:
         zeros, count = int(values[i]), int(values[i + 1])
         pos += zeros
         if pos + count > n or i + 2 + count > values.size:  # pos > n is caught here too
-            raise ImageConversionError(f'malformed RVL image: a run passes pixel {n} or the '
-                                       'data', 'rvl')
+            raise ImageConversionError(f'malformed RVL image: a run goes past pixel {n} or past '
+                                       'the end of the data', 'rvl')
         mask[pos:pos + count] = True
         deltas.append(values[i + 2:i + 2 + count])
         pos += count

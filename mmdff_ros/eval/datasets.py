@@ -154,7 +154,8 @@ def _make_frame(color, depth, K, stamp, where) -> Frame:
 
 def _first_box(name: str, gt: list[Optional[Box]]) -> Box:
     if gt[0] is None:
-        raise DatasetError(f'{name}: the first frame has no ground-truth box to initialise from')
+        raise DatasetError(f'{name}: the first frame has no ground-truth box, so the '
+                           'tracker cannot start')
     return gt[0]
 
 
