@@ -2,9 +2,11 @@
 # SPDX-License-Identifier: MIT
 
 """
-The shape of the code: no function over MAX_LINES lines on the tracking path (issue 9, 'one
-frame') nor in the ROS plumbing, whose files stay under MAX_FILE_LINES and whose node class
-under NODE_MAX_LINES (issue 32, 'a thin node again').
+The shape of the code: short functions on the tracking path and in the ROS plumbing.
+
+No function over MAX_LINES lines on the tracking path (issue 9, 'one frame') nor under
+mmdff_ros/ros/, whose files stay under MAX_FILE_LINES lines and whose node class under
+NODE_MAX_LINES (issue 32, 'a thin node again').
 """
 import ast
 from pathlib import Path

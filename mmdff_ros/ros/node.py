@@ -272,8 +272,8 @@ class TrackerNode(Node):
             for msg_type, topic, callback in self.detector.topics()]
         for msg_type, topic, rate, callback in commands:
             self.create_subscription(msg_type, topic, self._counted(rate, callback), OUTPUT_QOS)
-        if self.detector.missing():
-            self.get_logger().warning(self.detector.missing())
+        if missing := self.detector.missing():   # vision_msgs not installed
+            self.get_logger().warning(missing)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
         self.outputs = Outputs(self, self.device)
         self.target_frame = TargetFrame(self, self.get_logger().info)
