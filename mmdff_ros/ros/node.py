@@ -32,7 +32,6 @@ gives it to the tracker before the next frame.
 """
 from __future__ import annotations
 
-import array
 from collections import deque
 from dataclasses import dataclass
 from functools import partial
@@ -46,8 +45,7 @@ from geometry_msgs.msg import Point, PointStamped
 from mmdff_ros.click import box_at_point
 from mmdff_ros.controller import Step, TrackingController
 from mmdff_ros.detector import DetectionBuffer, FrameDetections, MODES as DETECTOR_MODES
-from mmdff_ros.params import applies, check_ranges, load_params, ParamError, \
-    parameter_descriptions, Params
+from mmdff_ros.params import applies, check_ranges, ParamError, Params
 from mmdff_ros.people import check_params as check_people_params, PeopleSource
 from mmdff_ros.ros import detections
 from mmdff_ros.ros.detector_input import detections_from_msg, DETECTIONS_IN_TOPIC
@@ -58,12 +56,13 @@ from mmdff_ros.ros.input_qos import CHECK_PERIOD, InputSubscription, MODES
 from mmdff_ros.ros.inputs import CameraModel, input_events, Pair, pair_to_frame, stamp_ns, \
     StampCheck
 from mmdff_ros.ros.outputs import OUTPUT_QOS, Outputs
+from mmdff_ros.ros.parameters import _plain, declare_all_parameters, report_unknown_overrides
 from mmdff_ros.ros.tf_broadcast import TargetFrame
 from mmdff_ros.ros.topics import COLOR_SUFFIX, COLOR_TOPIC, DEPTH_SUFFIX, DEPTH_TOPIC, \
     INFO_TOPIC, POINT_TOPIC, RESET_SERVICE, ROI_TOPIC
 from mmdff_ros.ros.worker import describe_exception, NewestWorker
 from mmdff_ros.sync import ApproximateTimeSync
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
@@ -82,56 +81,10 @@ INFO_WAIT_CHECK = 0.05  # s between looks at the pairs waiting for the first cam
 COLOR_TRANSPORTS = {'raw': (Image, ''), 'compressed': (CompressedImage, COLOR_SUFFIX)}
 DEPTH_TRANSPORTS = {'raw': (Image, ''), 'compressedDepth': (CompressedImage, DEPTH_SUFFIX)}
 FRAME_POLICIES = ('auto', 'newest', 'every')
-WHEN = {'restart': 'read-only: needs a restart', 'next init': 'writable at run time; applies '
-        'at the next (re-)initialisation', 'next frame': 'writable at run time; applies from '
-        'the next frame'}
 
 
 class NodeConfigError(ValueError):
     """A node parameter with an unusable value (the message names it)."""
-
-
-def _plain(value: Any) -> Any:
-    """Convert rclpy's array.array / tuple parameter values to the lists params expects."""
-    return list(value) if isinstance(value, (array.array, tuple, list)) else value
-
-
-def _type_rcl_overrides(node: Node, defaults: dict[str, Any]) -> None:
-    """
-    Give the overrides rcl's YAML parser typed loosely the type of their tracker.yaml default.
-
-    rcl leaves an empty list (``[]``, from --params-file or ``-p``) untyped, so it would arrive
-    unset, and reads ``35`` / ``[1, 2]`` as integers, which a float parameter refuses; the
-    library takes both (``params._coerce``). rclpy applies overrides from this dict when
-    declaring; every other mismatch is left to the declaration's and the params' checks.
-    """
-    overrides = getattr(node, '_parameter_overrides', {})
-    for name, default in defaults.items():
-        given = overrides.get(name)
-        if given is None:
-            continue
-        kind = Parameter.Type.from_parameter_value(default)
-        if given.type_ == Parameter.Type.NOT_SET and isinstance(default, list):
-            overrides[name] = Parameter(name, kind, [])
-        elif (kind, given.type_) in ((Parameter.Type.DOUBLE, Parameter.Type.INTEGER),
-                                     (Parameter.Type.DOUBLE_ARRAY, Parameter.Type.INTEGER_ARRAY)):
-            value = given.value
-            overrides[name] = Parameter(name, kind, float(value) if kind == Parameter.Type.DOUBLE
-                                        else [float(v) for v in value])
-
-
-def declare_all_parameters(node: Node) -> Params:
-    """Declare every entry of tracker.yaml (defaults from the yaml only) and read them back."""
-    defaults = load_params().flat()
-    comments = parameter_descriptions()
-    _type_rcl_overrides(node, defaults)
-    for name, value in defaults.items():
-        when = applies(name)
-        descriptor = ParameterDescriptor(
-            description=f'{comments.get(name, "")} ({WHEN[when]})',
-            read_only=when == 'restart', dynamic_typing=isinstance(value, list) and not value)
-        node.declare_parameter(name, value, descriptor)
-    return load_params({name: _plain(node.get_parameter(name).value) for name in defaults})
 
 
 def _check_node_params(p: Params) -> None:
@@ -159,21 +112,6 @@ def _check_node_params(p: Params) -> None:
     if len(p.initial_bbox) != 4:
         raise NodeConfigError(f'initial_bbox must be [x, y, w, h], got {p.initial_bbox}')
     check_ranges(p)
-
-
-def _report_unknown_overrides(node: Node, problems: ProblemLog, inputs: list[str]) -> None:
-    """
-    Report overrides of undeclared names: rclpy ignores them silently, hiding a typo.
-
-    Run once every interface exists. ``inputs``: the qos_overrides names of the inputs, which
-    rclpy declares with the subscriptions, under input_qos auto only once publishers appear
-    (any other qos_overrides name is unknown).
-    """
-    for name in sorted(getattr(node, '_parameter_overrides', {})):
-        if not node.has_parameter(name) and name not in inputs:
-            problems.report('parameters', 'unknown', f'{name!r} is not a parameter of this node '
-                            '(see config/tracker.yaml; qos_overrides exist for the input '
-                            'subscriptions only)', 'ignored')
 
 
 def _initial_box(p: Params) -> Optional[list]:
@@ -236,7 +174,7 @@ class TrackerNode(Node):
 
         self.sync = ApproximateTimeSync(2, p.queue_size, p.slop, self._on_pair)
         self._create_interfaces(p)
-        _report_unknown_overrides(self, self.problems, [
+        report_unknown_overrides(self, self.problems, [
             name for sub in self._input_subscriptions for name in sub.override_names])
         self.add_on_set_parameters_callback(self._on_set_parameters)
         sim_time = bool(self.get_parameter('use_sim_time').value)
