@@ -3,10 +3,8 @@
 # `ros2 run mmdff_ros tracker --ros-args --params-file config/ccot_paper.yaml`.
 /**:
   ros__parameters:
+    tuning_file: ccot_paper_tuning.yaml  # C-COT's own constants (installed beside this file)
     features:
       modalities: [rgb, depth, correlated, motion]   # RGB, depth, RGB-depth correlated, motion
     ccot:
-      projection: false          # full fused channels, no factorized convolution
       train_skipping: 1          # train the filter on every update
-      sample_space: lowest_prior # N samples, the lowest prior weight replaced
-      init_cg_iter: 100          # C-COT's first-frame CG iterations

@@ -2,11 +2,13 @@
 # SPDX-License-Identifier: MIT
 
 """
-Parameters: the defaults live in ``config/tracker.yaml`` and nowhere else.
+Parameters: the defaults live in ``config/tracker.yaml`` and ``config/tuning.yaml`` only.
 
-The node, the evaluator, the benchmarks and the library all call :func:`load_params`, so a
-default changed in the YAML changes everywhere. Overrides are flat dotted names
-(``ccot.learning_rate``), exactly the ROS parameter names the node declares.
+tracker.yaml holds what a user of the node changes (each entry a ROS parameter), tuning.yaml the
+tracker's tuning constants (not ROS parameters; ``tuning_file`` names another file of them). The
+node, the evaluator, the benchmarks and the library all call :func:`load_params`, which merges
+the two, so a default changed in either changes everywhere. Overrides are flat dotted names
+(``ccot.learning_rate``) of either file.
 """
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ from typing import Any, Iterator, Mapping
 import yaml
 
 PACKAGE = 'mmdff_ros'
+TUNING_FILE = 'tuning.yaml'
 
 
 class ParamError(ValueError):
@@ -34,7 +37,7 @@ class ParamError(ValueError):
 # next frame.
 RESTART = ('image_transport', 'depth_image_transport', 'input_qos', 'queue_size',
            'initial_bbox', 'catch_up_frames', 'frame_policy', 'backlog_frames',
-           'worker_niceness', 'device', 'num_threads',
+           'worker_niceness', 'device', 'num_threads', 'tuning_file',
            'features.*',
            'click.point_topic',
            'occlusion.score_window')
@@ -104,6 +107,11 @@ def default_config_path() -> Path:
     return config_path('tracker.yaml')
 
 
+def default_tuning_path() -> Path:
+    """Locate tuning.yaml (:func:`config_path`)."""
+    return config_path(TUNING_FILE)
+
+
 def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     flat: dict[str, Any] = {}
     for key, value in tree.items():
@@ -156,7 +164,7 @@ _YAML_ENTRY = re.compile(r'^(\s*)([A-Za-z_]\w*):\s*([^#]*?)\s*(?:#\s*(.*))?$')
 
 
 def parameter_descriptions(path: str | Path | None = None) -> dict[str, str]:
-    """``{dotted name: trailing comment}`` of tracker.yaml (ROS descriptors, the README table)."""
+    """``{dotted name: trailing comment}`` of tracker.yaml (ROS descriptors, the docs' table)."""
     comments, sections = {}, []  # sections: (indent, key) of the enclosing mappings
     for line in Path(path or default_config_path()).read_text().splitlines():
         m = _YAML_ENTRY.match(line)
@@ -244,13 +252,65 @@ class Params:
         return f'Params({self.flat()!r})'
 
 
+def ros_parameter_names() -> list[str]:
+    """Names of tracker.yaml's entries: the ROS parameters the node declares."""
+    return list(read_params_file(default_config_path()))
+
+
+def tuning_names() -> list[str]:
+    """Names of the installed tuning file's entries: the tuning constants, not ROS parameters."""
+    return list(read_params_file(default_tuning_path()))
+
+
+def _tuning_file_path(name: str) -> Path:
+    """Return ``tuning_file`` as given (absolute or from the working directory), else config/'s."""
+    path = Path(name).expanduser()
+    if path.is_file() or path.is_absolute():
+        return path
+    try:
+        return config_path(name)
+    except FileNotFoundError:
+        raise ParamError(f'tuning_file {name!r}: no such file (nor in the installed config/)') \
+            from None
+
+
+def with_tuning_file(params: 'Params', name: str, ros_names) -> 'Params':
+    """``params`` with tuning file ``name``'s entries (ParamError naming the file on a bad one)."""
+    if not isinstance(name, str):
+        raise ParamError(f'tuning_file must be a path (a string), got {name!r}')
+    path = _tuning_file_path(name)
+    values = read_params_file(path)
+    misplaced = sorted(set(values) & set(ros_names))
+    if misplaced:
+        raise ParamError(f'tuning_file {path}: {", ".join(misplaced)} '
+                         f'{"is a ROS parameter" if len(misplaced) == 1 else "are ROS parameters"}'
+                         ' (config/tracker.yaml): set it in the parameters file instead')
+    try:
+        return params.with_overrides(values)
+    except ParamError as exc:
+        raise ParamError(f'tuning_file {path}: {exc}') from None
+
+
 def load_params(overrides: Mapping[str, Any] | None = None,
                 path: str | Path | None = None) -> Params:
-    """Defaults from tracker.yaml, then ``overrides`` (flat dotted names)."""
-    defaults = read_params_file(path or default_config_path())
-    return Params(defaults).with_overrides(overrides)
+    """
+    Defaults from tracker.yaml (or ``path``) and tuning.yaml, then ``overrides`` (flat names).
+
+    A ``tuning_file`` (in ``overrides``, else the default's) is read over tuning.yaml first:
+    its entries, any subset of tuning.yaml's, replace those defaults; ``overrides`` win over both.
+    """
+    ros = read_params_file(path or default_config_path())
+    tuning = read_params_file(default_tuning_path())
+    both = sorted(set(ros) & set(tuning))
+    if both:
+        raise ParamError(f'{", ".join(both)}: in both tracker.yaml and {TUNING_FILE}')
+    params = Params({**ros, **tuning})
+    tuning_file = (overrides or {}).get('tuning_file', ros.get('tuning_file', ''))
+    if tuning_file:
+        params = with_tuning_file(params, tuning_file, ros)
+    return params.with_overrides(overrides)
 
 
 def params_or_default(params: Params | None) -> Params:
-    """``params``, or the defaults of tracker.yaml when it is None (every ``params=None`` API)."""
+    """``params``, or the defaults (:func:`load_params`) when it is None (``params=None`` APIs)."""
     return load_params() if params is None else params

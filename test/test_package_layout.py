@@ -35,6 +35,7 @@ def test_ament_index_marker_and_share(colcon_install):
     assert (prefix / 'share/ament_index/resource_index/packages/mmdff_ros').is_file()
     assert (prefix / 'share/mmdff_ros/package.xml').is_file()
     assert (prefix / 'share/mmdff_ros/config/tracker.yaml').is_file()
+    assert (prefix / 'share/mmdff_ros/config/tuning.yaml').is_file()
     assert (prefix / 'share/mmdff_ros/launch/tracker.launch.py').is_file()
     # colcon only adds ament hooks for a package it recognised as ament_python.
     assert (prefix / 'share/mmdff_ros/package.dsv').is_file()
@@ -57,7 +58,7 @@ def test_installed_package_finds_its_config(colcon_install):
     """The installed library (not the source tree) finds the installed config files."""
     script = ('source "$1/setup.bash" && cd / && python -c "import mmdff_ros.params as p; '
               'print(p.__file__); print(p.default_config_path()); '
-              "print(p.config_path('fastdds_large_frames.xml'))\"")
+              "print(p.config_path('fastdds_large_frames.xml')); print(p.default_tuning_path())\"")
     env = dict(os.environ, PATH=f'{Path(sys.executable).parent}{os.pathsep}{os.environ["PATH"]}')
     out = subprocess.run(['bash', '-c', script, '_', str(colcon_install)], env=env,
                          capture_output=True, text=True, check=True).stdout.split()
@@ -65,6 +66,7 @@ def test_installed_package_finds_its_config(colcon_install):
     assert out[1] == str(colcon_install / 'mmdff_ros/share/mmdff_ros/config/tracker.yaml')
     assert out[2] == str(colcon_install / 'mmdff_ros/share/mmdff_ros/config/'
                          'fastdds_large_frames.xml')  # replay's profile
+    assert out[3] == str(colcon_install / 'mmdff_ros/share/mmdff_ros/config/tuning.yaml')
 
 
 def test_installed_package_carries_the_distilled_trunks(colcon_install):

@@ -43,15 +43,51 @@ def test_every_parameter_is_documented_in_the_yaml_and_docs_parameters_md():
     from pathlib import Path
     import sys
 
-    from mmdff_ros.params import parameter_descriptions
+    from mmdff_ros.params import default_tuning_path, parameter_descriptions
     root = Path(__file__).resolve().parents[1]
-    docs = parameter_descriptions()
+    docs = {**parameter_descriptions(), **parameter_descriptions(default_tuning_path())}
     missing = [n for n in load_params().flat() if not docs.get(n)]
-    assert not missing, f'parameters without a comment in tracker.yaml: {missing}'
+    assert not missing, f'parameters without a comment in tracker.yaml / tuning.yaml: {missing}'
     sys.path.insert(0, str(root / 'scripts'))
     from params_table import PAGE, params_page
     assert PAGE.read_text() == params_page(), \
         'docs/parameters.md is stale: run python scripts/params_table.py'
+
+
+def test_ros_parameters_are_few_with_one_line_comments_and_tuning_constants_are_documented():
+    """Issue 32: at most 60 ROS parameters, comments <= 100 characters; docs/tuning.md."""
+    from pathlib import Path
+    import re
+
+    from mmdff_ros.params import parameter_descriptions, ros_parameter_names, tuning_names
+    ros, tuning = ros_parameter_names(), tuning_names()
+    assert len(ros) <= 60 and not set(ros) & set(tuning)
+    assert set(ros) | set(tuning) == set(load_params().flat())
+    long = {n: len(c) for n, c in parameter_descriptions().items() if len(c) > 100}
+    assert not long, f'tracker.yaml comments over 100 characters: {long}'
+    page = (Path(__file__).resolve().parents[1] / 'docs' / 'tuning.md').read_text()
+    headed = set(re.findall(r'^- `([\w.]+)`', page, re.M))
+    assert headed == set(tuning), (sorted(set(tuning) - headed), sorted(headed - set(tuning)))
+
+
+def test_a_tuning_file_overrides_the_installed_constants(tmp_path):
+    tuning = tmp_path / 't.yaml'
+    tuning.write_text('ccot:\n  learning_rate: 0.02\n')
+    p = load_params({'tuning_file': str(tuning), 'occlusion.peaks': 1})
+    assert p.ccot.learning_rate == 0.02 and p.occlusion.peaks == 1
+    changed = ('tuning_file', 'ccot.learning_rate', 'occlusion.peaks')
+    rest = {k: v for k, v in p.flat().items() if k not in changed}
+    assert rest == {k: v for k, v in load_params().flat().items() if k not in changed}
+    # evaluate --config: one file with keys of both, tuning_file among them
+    config = tmp_path / 'c.yaml'
+    config.write_text(f'slop: 0.5\ntuning_file: {tuning}\nccot:\n  cg_iter: 3\n')
+    p = load_params(read_params_file(config))
+    assert (p.slop, p.ccot.learning_rate, p.ccot.cg_iter) == (0.5, 0.02, 3)
+    tuning.write_text('queue_size: 3\n')
+    with pytest.raises(ParamError, match='queue_size is a ROS parameter'):
+        load_params({'tuning_file': str(tuning)})
+    with pytest.raises(ParamError, match='no such file'):
+        load_params({'tuning_file': 'no_such_tuning.yaml'})
 
 
 def test_when_a_change_applies_and_range_checks():
