@@ -13,7 +13,7 @@ from built_interfaces import require  # noqa: I100
 from fakes import FakeFeatures
 from mmdff_ros.compressed import depth_to_compressed_depth, rgb_to_compressed
 from mmdff_ros.eval.generator import generate_sequence
-from mmdff_ros.frame import IDLE, LOST, TRACKING
+from mmdff_ros.frame import IDLE, TRACKING
 from mmdff_ros.ros import detections
 from mmdff_ros.ros.node import TrackerNode
 from mmdff_ros.tracker import MMDFFTracker
@@ -238,8 +238,9 @@ def _set(h, **values):
     return future.result().results
 
 
-def test_a_writable_threshold_changes_tracking_on_the_next_frame(ros_context, ros_executor,
-                                                                 spin_until):
+def test_a_writable_tracker_setting_changes_tracking_on_the_next_frame(ros_context, ros_executor,
+                                                                       spin_until):
+    """segmentation.enabled false at run time: the next frame is tracked without the segment."""
     seq = generate_sequence('translation', n_frames=12, size=(160, 120))
     h = Harness(ros_context, ros_executor, spin_until,
                 tracker_factory=lambda p: MMDFFTracker(p, FakeFeatures()),
@@ -253,13 +254,16 @@ def test_a_writable_threshold_changes_tracking_on_the_next_frame(ros_context, ro
 
     before = [track(frame) for frame in seq.frames[:4]]
     assert all(box is not None and v['state'] == TRACKING for box, v in before), before
-    # every score is below 10 x the reference: LOST after one such frame
-    results = _set(h, **{'occlusion.lost_score_ratio': 10.0,
-                         'occlusion.lost_low_score_frames': 1})
-    assert all(r.successful for r in results), [r.reason for r in results]
-    assert h.node.get_parameter('occlusion.lost_score_ratio').value == 10.0
+    assert all('latency_segmentation_ms' in v for _, v in before[1:]), before
+    (result,) = _set(h, **{'segmentation.enabled': False})
+    assert result.successful, result.reason
     box, values = track(seq.frames[4])
-    assert box is None and values['state'] == LOST, values
+    assert box is not None and values['state'] == TRACKING, values
+    assert 'latency_segmentation_ms' not in values, values
+    # a tuning constant is no ROS parameter: ros2 param set refuses it, nothing changes
+    (result,) = _set(h, **{'occlusion.lost_score_ratio': 10.0})
+    assert not result.successful
+    assert h.node.params.occlusion.lost_score_ratio == 0.3
 
 
 def test_read_only_and_bad_values_are_refused_with_a_reason(ros_context, ros_executor,
@@ -271,14 +275,14 @@ def test_read_only_and_bad_values_are_refused_with_a_reason(ros_context, ros_exe
     assert not result.successful and 'read-only' in result.reason
     assert 'needs a restart' in h.node.describe_parameter('features.backbone').description
     for name, value, reason in (
-            ('occlusion.min_valid_fraction', 1.5, 'must lie in [0, 1]'),
-            ('redetection.tile_spacing', 0.0, 'must be > 0'),
+            ('occlusion.depth_max', -1.0, 'occlusion.depth_max must be >= 0'),
+            ('detector.min_score', float('inf'), 'detector.min_score must be finite'),
             ('diagnostics_period', 0.0, 'diagnostics_period must be > 0'),
             ('depth_scale.mode', 'sideways', 'depth_scale.mode must be off, replace or combine')):
         (result,) = _set(h, **{name: value})
         assert not result.successful and reason in result.reason, (name, result.reason)
         assert h.node.get_parameter(name).value != value
-    assert h.node.params.occlusion.min_valid_fraction == 0.1  # nothing reached the node
+    assert h.node.params.occlusion.depth_max == 10.0  # nothing reached the node
     assert h.node.params.depth_scale.mode == 'replace'
 
 

@@ -19,10 +19,11 @@ import time
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.eval.metrics import iou
 from mmdff_ros.frame import TRACKING
-from mmdff_ros.params import load_params, read_params_file
+from mmdff_ros.params import load_params, ParamError, read_params_file
 from mmdff_ros.ros.demo_camera import DemoCamera
 from mmdff_ros.ros.node import TrackerNode
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = [ROOT / 'config' / 'tracker.yaml', ROOT / 'config' / 'ccot_paper.yaml']
@@ -32,15 +33,15 @@ USER_FILE = """\
   ros__parameters:
     slop: 1                        # an int for a float
     features:
-      distilled_streams: []        # rcl: no type
       modalities: [rgb]
       weights_path: ''
-    ccot:
-      projection_reg: 1e-7         # PyYAML 1.1 alone would read a string
-      compressed_dim: [8, 16]
+    detector:
+      near: []                     # rcl: no type
+      stamp_tolerance: 1e-3        # PyYAML 1.1 alone would read a string
+    people:
+      height: [1, 2]               # ints for a list of floats
     occlusion:
-      noise_model: [2, 0, 0]       # ints for a list of floats
-      holes_as_occluder: false
+      enabled: false
 """
 
 
@@ -97,9 +98,9 @@ def test_a_user_file_rcl_types_loosely_loads_with_the_defaults_types(tmp_path):
     want = load_params(read_params_file(path)).flat()
     assert got == want
     assert got['slop'] == 1.0 and isinstance(got['slop'], float)
-    assert got['ccot.projection_reg'] == 1e-7 and got['features.distilled_streams'] == []
-    assert got['occlusion.noise_model'] == [2.0, 0.0, 0.0]
-    assert all(isinstance(v, float) for v in got['occlusion.noise_model'])
+    assert got['detector.stamp_tolerance'] == 1e-3 and got['detector.near'] == []
+    assert got['people.height'] == [1.0, 2.0]
+    assert all(isinstance(v, float) for v in got['people.height'])
 
 
 @pytest.mark.parametrize('path', SHIPPED, ids=lambda p: p.name)
@@ -169,3 +170,122 @@ def test_a_file_rcl_cannot_parse_is_refused_with_rcls_reason(tmp_path):
         assert proc.returncode == 1 and 'Traceback' not in proc.stderr, proc.stderr
         assert 'tracker: cannot start: ' in proc.stderr and str(given) in proc.stderr
         assert why in proc.stderr
+
+
+# ------------------------------------------------------------ tuning constants (issue 32)
+
+TUNING = ROOT / 'config' / 'tuning.yaml'
+
+
+def _changed(value):
+    """Return a value of ``value``'s type that differs from it (as a user's file would set)."""
+    if isinstance(value, bool):
+        return not value
+    if isinstance(value, (int, float)):
+        return value + 1 if isinstance(value, int) else value + 0.125
+    if isinstance(value, list):
+        return [_changed(v) for v in value] if value else ['depth']
+    return value + '_other'
+
+
+def _nested(flat):
+    tree = {}
+    for name, value in flat.items():
+        *sections, key = name.split('.')
+        node = tree
+        for section in sections:
+            node = node.setdefault(section, {})
+        node[key] = value
+    return tree
+
+
+def _params_file(tmp_path, flat):
+    path = tmp_path / 'user.yaml'
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': _nested(flat)}}))
+    return path
+
+
+def _start(path):
+    """Start a TrackerNode with --params-file ``path`` through rcl; its Params, or the error."""
+    import rclpy
+    context = rclpy.Context()
+    try:
+        return _node_params(context, path)
+    except ParamError as exc:
+        return exc
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+MOVED = read_params_file(TUNING)
+
+
+@pytest.mark.parametrize('name', sorted(MOVED))
+def test_a_moved_key_in_a_users_params_file_is_refused_naming_the_tuning_file(name, tmp_path):
+    got = _start(_params_file(tmp_path, {name: _changed(MOVED[name]), 'slop': 0.03}))
+    assert isinstance(got, ParamError), f'{name} was accepted: {got.get(name)!r}'
+    assert str(got) == (
+        f'{name} is no longer a ROS parameter: it moved to the tuning file (config/tuning.yaml); '
+        'set it there (a copy of that file, or a file of just the entries you change) and pass '
+        'tuning_file:=/path/to/your/tuning.yaml')
+
+
+def test_moved_keys_at_their_values_start_the_node_with_a_warning(tmp_path):
+    """A copy of the old tracker.yaml (every key at its default) changes nothing: it starts."""
+    got = _start(_params_file(tmp_path, {**MOVED, 'slop': 0.03}))
+    assert got == {**load_params().flat(), 'slop': 0.03}
+
+
+def test_a_moved_key_through_the_command_line_says_where_it_went():
+    proc = subprocess.run([sys.executable, '-m', 'mmdff_ros.ros.node', '--ros-args',
+                           '-p', 'ccot.learning_rate:=0.02'],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1 and 'Traceback' not in proc.stderr, proc.stderr
+    assert ('tracker: cannot start: ccot.learning_rate is no longer a ROS parameter: it moved to '
+            'the tuning file (config/tuning.yaml)') in proc.stderr
+
+
+def test_tuning_file_replaces_the_tuning_constants_it_holds(tmp_path):
+    tuning = tmp_path / 'my_tuning.yaml'
+    tuning.write_text('ccot:\n  learning_rate: 0.02\nocclusion:\n  noise_model: [2, 0, 0]\n')
+    got = _start(_params_file(tmp_path, {'tuning_file': str(tuning)}))
+    want = {**load_params().flat(), 'tuning_file': str(tuning), 'ccot.learning_rate': 0.02,
+            'occlusion.noise_model': [2.0, 0.0, 0.0]}
+    assert got == want
+    assert got == load_params({'tuning_file': str(tuning)}).flat()  # as evaluate --config reads
+    for text, why in (('slop: 0.1\n', 'slop is a ROS parameter'),
+                      ('ccot:\n  no_such: 1\n', "unknown parameter 'ccot.no_such'")):
+        tuning.write_text(text)
+        got = _start(_params_file(tmp_path, {'tuning_file': str(tuning)}))
+        assert isinstance(got, ParamError) and why in str(got) and str(tuning) in str(got), got
+    got = _start(_params_file(tmp_path, {'tuning_file': str(tmp_path / 'none.yaml')}))
+    assert isinstance(got, ParamError) and 'none.yaml' in str(got), got
+
+
+def test_ros2_param_list_shows_exactly_tracker_yaml(tmp_path):
+    """The list_parameters service (ros2 param list) of a running node against the yaml."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter_client import AsyncParameterClient
+    entries = read_params_file(ROOT / 'config' / 'tracker.yaml')
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = TrackerNode(tracker_factory=_NoTracker, context=context)
+    client_node = rclpy.create_node('param_lister', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    try:
+        executor.add_node(node)
+        executor.add_node(client_node)
+        client = AsyncParameterClient(client_node, node.get_fully_qualified_name())
+        assert client.wait_for_services(timeout_sec=10.0)
+        future = client.list_parameters()
+        executor.spin_until_future_complete(future, timeout_sec=10.0)
+        names = set(future.result().result.names)
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        client_node.destroy_node()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    ros_own = {'use_sim_time', 'start_type_description_service'}
+    assert names - ros_own == set(entries)
+    assert len(entries) <= 60 and not set(entries) & set(MOVED)
