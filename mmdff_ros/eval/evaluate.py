@@ -336,8 +336,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--tracker', default='mmdff', choices=list(TRACKERS))
     ap.add_argument('--modalities', help='comma-separated streams, e.g. rgb,depth (Table 1 '
                     'ablation); default: features.modalities of the config')
-    ap.add_argument('--config', help='parameters YAML: any subset of the keys of config/tracker.yaml '
-                    'and config/tuning.yaml (tuning_file too), in their nested format')
+    ap.add_argument('--config', help='parameters YAML: any subset of the keys of '
+                    'config/tracker.yaml and config/tuning.yaml (tuning_file too), nested')
     ap.add_argument('--device', choices=('cpu', 'cuda', 'auto'), help="default: the config's")
     ap.add_argument('--groundtruth', help='ground-truth file for a rosbag2 recording')
     for kind in ('color', 'depth', 'info'):
