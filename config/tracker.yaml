@@ -12,7 +12,7 @@
     input_qos: auto              # reliability: auto (follows the publishers) | reliable | best_effort
     queue_size: 10               # ApproximateTime: queue length per input topic
     slop: 0.02                   # ApproximateTime: max colour/depth stamp difference (s)
-    camera_info_wait: 0.5        # s a pair before the first valid camera_info waits for it
+    camera_info_wait: 0.5        # s: a pair that comes before the first valid camera_info waits this long
     initial_bbox: [0, 0, 0, 0]   # [x, y, w, h] colour px for the first frame; w or h 0: wait for ~/init_roi
     debug_image: true            # allow ~/debug_image (computed only while someone subscribes)
     diagnostics_period: 1.0      # s between /diagnostics messages
@@ -21,7 +21,7 @@
     frame_policy: auto           # newest (live camera) | every (recording) | auto (every with use_sim_time)
     backlog_frames: 60           # frame_policy every: pairs waiting at most (then the newest is replaced)
     worker_niceness: 5           # added to the tracking thread's nice value (0 = same priority)
-    tuning_file: ''              # tuning constants file (config/tuning.yaml format); '' = the installed one
+    tuning_file: ''              # tuning constants over config/tuning.yaml's (a relative name: cwd, else config/)
     tf:                          # the target as a TF frame (mmdff_ros.ros.tf_broadcast)
       enabled: true              # broadcast parent_frame -> child_frame while the target is confirmed
       child_frame: tracked_target  # the target's frame (rotation identity)
