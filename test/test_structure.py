@@ -10,7 +10,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / 'mmdff_ros'
 # The modules one frame runs through: tracker, C-COT, occlusion / re-detection, the feature
 # streams (HHA, optical flow, fusion), segmentation, the controller and the frame conventions.
-TRACKING_PATH = ('tracker.py', 'ccot', 'occlusion', 'features', 'segmentation.py',
+TRACKING_PATH = ('tracker.py', 'ccot', 'occlusion', 'features', 'segmentation',
                  'controller.py', 'frame.py')
 MAX_LINES = 60   # def line to the last line of the body, docstring included
 

@@ -2,42 +2,11 @@
 # SPDX-License-Identifier: MIT
 
 """
-Depth segmentation of the target region (ROS-free).
+The target's connected depth region and the reported box it gives (ROS-free).
 
-The target is the connected region of its depth around the predicted position (DS-KCF's depth
-segmentation, Camplani et al. BMVC 2015; the depth masks of CSR-DCF-RGBD++ and OTR, Kart et
-al. 2018 / 2019), bounded by
-
-- depth discontinuities (neighbours whose depth differs by more than a jump that grows with z;
-  small holes, which structured light leaves along every edge, are bridged first),
-- a depth band around the target depth model (its depth and std),
-- the floor plane (gravity and floor height as HHA estimates them, ``features.hha``),
-- every other support plane around the target (a table top, a shelf board, the wall just
-  behind): planes fitted by RANSAC (Fischler and Bolles 1981) to the border ring of the
-  searched region, outside the predicted box (:func:`support_planes`), and
-- the image border.
-
-:meth:`DepthSegmenter.segment` returns the mask, its box and a confidence (agreement of the
-mask's depth with the depth model and of its extent with a reference box);
-:meth:`DepthSegmenter.blend` mixes the mask's extent into the filter's box, width and height
-independently, falling back to the filter box when depth is missing or the segment implausible.
-Two regions that touch at the same depth (people side by side) form one component; it is
-separated by appearance, the columns / rows whose colours are the background's being trimmed
-(CSR-DCF's colour histograms, Lukezic et al. CVPR 2017: :class:`ColourModel`,
-:func:`trim_by_colour`), and cut along the weakest column / row near the predicted box where it
-outgrows that box by more than a frame's growth (:func:`cut_to_box`). A box with too little
-measured depth (structured light leaves dark or oblique surfaces blank) gives no segment: the
-region would follow the holes, not the target.
-
-A segment only changes the reported box of a non-rigid target (:class:`Rigidity`): while the
-segment's extent stays steady relative to the filter's box, as a rigid object's does, the filter's
-box is kept (its aspect ratio is the initial box's), so a rigid target is tracked exactly as with
-the segmentation off; only a segment whose width or height changes against it (a person turning,
-walking, entering the view) makes the target non-rigid.
-
-Work is done on the region of interest subsampled (nearest neighbour: no mixing across edges) to
-about ``segmentation.work_pixels``; boxes are therefore accurate to about that step.
-Boxes are (x, y, w, h), pixel i spanning [i, i + 1), as everywhere in the package.
+:meth:`DepthSegmenter.segment` (the depth band, the discontinuities, the floor and support
+planes, the colour trim and the cut: the package doc) returns a :class:`Segment`;
+:meth:`DepthSegmenter.blend` mixes its extent into the filter's box.
 """
 from __future__ import annotations
 
@@ -48,66 +17,16 @@ from typing import Optional
 import cv2
 import numpy as np
 
-from .features.hha import _ray_dot, estimate_gravity, gravity_prior, GravityEstimate
-from .frame import InputError, Intrinsics
-from .occlusion.depth import depth_noise_std
-from .params import params_or_default
+from .colour import ColourModel, trim_by_colour
+from .floor import FloorPlane
+from .planes import support_planes, SupportPlanes
+from .rigidity import Rigidity
+from ..features.hha import _ray_dot
+from ..frame import InputError, Intrinsics
+from ..occlusion.depth import depth_noise_std
+from ..params import params_or_default
 
 Box = tuple[float, float, float, float]
-
-
-@dataclass(frozen=True)
-class FloorPlane:
-    """
-    The floor in the camera frame: points P with -P .
-
-    gravity == height (m) (HHA's axis; ``hha.GravityEstimate``); support: fraction of valid depth
-    pixels on it.
-    """
-
-    gravity: np.ndarray
-    height: float
-    support: float
-
-
-def estimate_floor(depth_m: np.ndarray, intrinsics: Intrinsics, params=None,
-                   gravity: Optional[GravityEstimate] = None) -> Optional[FloorPlane]:
-    """
-    Floor plane of a full frame, None when too little of the view lies on one.
-
-    Gravity comes from HHA's estimate (getYDir.m, with ``features.hha_*`` settings): ``gravity``
-    when the caller has this frame's (the HHA encoder's), else estimated here. The floor
-    height is then refined to the mode of the low heights (the percentile HHA uses sits a few
-    noise sigmas below a far, noisy floor), and its support counted within
-    ``segmentation.floor_margin``.
-    """
-    params = params_or_default(params)
-    f, s = params.features, params.segmentation
-    est = gravity if gravity is not None else estimate_gravity(
-        depth_m, intrinsics, work_width=int(f.hha_gravity_width),
-        floor_percentile=float(f.hha_floor_percentile),
-        initial=gravity_prior(float(f.hha_gravity_prior_pitch)))
-    step = max(1, math.ceil(depth_m.shape[1] / int(f.hha_gravity_width)))
-    z = depth_m[::step, ::step]
-    K = intrinsics.crop_resize(0.0, 0.0, 1.0 / step)
-    with np.errstate(invalid='ignore'):
-        valid = np.isfinite(z) & (z > 0)
-    heights = -(z * _ray_dot(z.shape, K, est.direction))[valid]
-    if heights.size == 0:
-        return None
-    bin_m = 0.02
-    low = heights[(heights >= est.floor - 0.1) & (heights < est.floor + 0.5)]
-    if low.size == 0:
-        return None
-    hist = np.bincount(((low - low.min()) / bin_m).astype(np.int64))
-    mode = low.min() + (np.argmax(hist) + 0.5) * bin_m
-    near = low[np.abs(low - mode) < 2 * bin_m]
-    floor = float(np.median(near))
-    support = float(np.count_nonzero(np.abs(heights - floor) < float(s.floor_margin))
-                    / heights.size)
-    if support < float(s.min_floor_support):
-        return None
-    return FloorPlane(np.asarray(est.direction, float), floor, support)
 
 
 @dataclass(frozen=True)
@@ -185,238 +104,9 @@ def cut_to_box(mask: np.ndarray, lo: float, hi: float, axis: int, growth: float,
     return cut
 
 
-@dataclass(frozen=True)
-class SupportPlanes:
-    """
-    The support planes of one frame, in the camera frame, for the next frames to follow.
-
-    planes: (centre, unit normal) of each plane found, in the order found (supports or not);
-    exhausted: the search stopped there because the next plane lacked the support (not at
-    ``count`` planes, nor for too few cells left).
-    """
-
-    planes: tuple[tuple[np.ndarray, np.ndarray], ...]
-    exhausted: bool
-
-
-def support_planes(points: np.ndarray, margin: np.ndarray, ring: np.ndarray, inner: np.ndarray,
-                   count: int, min_support: float, max_inside: float, min_facing: float,
-                   iterations: int = 64, follow: Optional[SupportPlanes] = None
-                   ) -> tuple[np.ndarray, SupportPlanes]:
-    """
-    Return the cells on support planes (planes fitted to ``ring``'s cells, not to ``inner``'s).
-
-    points: (rows, cols, 3) camera-frame points of the work grid (z = 0: no depth); margin:
-    per-cell inlier distance (m); ring / inner: bool masks of the cells outside / inside the
-    predicted box. Up to ``count`` planes are found in turn by RANSAC on the ring's remaining
-    cells (fixed-seed samples: deterministic), each refined by least squares on its inliers;
-    ``follow`` (a previous frame's planes): each is refined on its inliers here instead (RANSAC
-    only where one lost the support), and none is searched beyond an exhausted search. A plane
-    is a support only if at least ``min_support`` of the ring's valid cells lie on it and at
-    most ``max_inside`` of the box's valid cells lie on it or behind it (seen from the camera:
-    a support is seen behind or below the target; a plane through the target's front face and
-    its neighbours' has the target's top behind it), and only if it faces the camera: |cos| of
-    its normal to the ray to its centre >= ``min_facing`` (a plane seen edge-on is a band of
-    image rows at any depth, no surface). Also returns this frame's planes.
-    """
-    valid = points[..., 2] > 0
-    ring, inner = ring & valid, inner & valid
-    n_ring, n_inner = int(np.count_nonzero(ring)), int(np.count_nonzero(inner))
-    removed, found = np.zeros(valid.shape, bool), []
-    if count < 1 or n_ring < 30:
-        return removed, SupportPlanes((), False)
-    rng = np.random.default_rng(0)
-    flat, tol = points.reshape(-1, 3), margin.reshape(-1)
-    left = np.flatnonzero(ring.reshape(-1))
-    shifted = np.empty_like(flat)   # the points relative to a plane's centre, reused
-
-    def cells(fitted):   # the signed distances to a plane and the cells on it, if it holds
-        signed = (np.subtract(flat, fitted[0], out=shifted) @ fitted[1]).reshape(valid.shape)
-        plane = valid & (np.abs(signed) < margin)
-        return signed, plane, np.count_nonzero(plane & ring) >= min_support * n_ring
-    known, exhausted = (list(follow.planes) if follow is not None else []), False
-    for _ in range(count):
-        if left.size < max(30, min_support * n_ring):
-            break
-        fitted = _refit_plane(flat, tol, left, *known.pop(0)) if known else None
-        held = fitted is not None and cells(fitted)
-        if not (held and held[2]):
-            if follow is not None and follow.exhausted and not follow.planes[len(found):]:
-                exhausted = True   # nothing more was found last time: not searched again
-                break
-            sample = left[rng.integers(0, left.size, min(left.size, 1500))]
-            fitted = _ransac_plane(flat[sample].astype(np.float64), tol[sample], rng, iterations)
-            held = fitted is not None and cells(fitted)
-            if not (held and held[2]):
-                exhausted = fitted is not None
-                break
-        signed, plane, _ = held
-        found.append(fitted)
-        centre, normal = fitted
-        facing = -float(centre @ normal) / max(float(np.linalg.norm(centre)), 1e-9)
-        if facing >= min_facing \
-                and np.count_nonzero(inner & (signed < margin)) <= max_inside * max(n_inner, 1):
-            removed |= plane
-        left = left[~plane.reshape(-1)[left]]
-    return removed, SupportPlanes(tuple(found), exhausted)
-
-
-def _least_squares_plane(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return the centre and unit normal (facing the camera at the origin) fitted to ``P``."""
-    centre = P.mean(axis=0)
-    # the normal is the direction of least spread of the points
-    normal = np.linalg.svd(P - centre, full_matrices=False)[2][-1]
-    return centre, (-normal if centre @ normal > 0 else normal)
-
-
-def _refit_plane(points: np.ndarray, tol: np.ndarray, cells: np.ndarray, centre: np.ndarray,
-                 normal: np.ndarray) -> Optional[tuple[np.ndarray, np.ndarray]]:
-    """
-    Refit a known plane by least squares on its inliers among ``points[cells]`` (within ``tol``).
-
-    Every k-th cell, about 1500 as RANSAC samples: the plane moves little between frames.
-    """
-    cells = cells[::max(1, cells.size // 1500)]
-    P = points[cells]
-    on = np.abs((P - centre) @ normal) < tol[cells]
-    return _least_squares_plane(P[on].astype(np.float64)) if np.count_nonzero(on) >= 3 else None
-
-
-def _ransac_plane(P: np.ndarray, tol: np.ndarray, rng: np.random.Generator,
-                  iterations: int) -> Optional[tuple[np.ndarray, np.ndarray]]:
-    """
-    Fit a plane to the points ``P`` (n x 3): the best of ``iterations`` random triples.
-
-    Best: most points within their ``tol``; then refined by least squares on its inliers.
-    Returns its centre and unit normal, the normal facing the camera at the origin
-    (``centre @ normal <= 0``); None when every triple is degenerate.
-    """
-    tri = P[rng.integers(0, len(P), (iterations, 3))]
-    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    norm = np.linalg.norm(normal, axis=1)
-    good = norm > 1e-9
-    if not good.any():
-        return None
-    normal = normal[good] / norm[good, None]
-    offset = np.einsum('ij,ij->i', normal, tri[good, 0])
-    # in place: a fresh (points x iterations) array per step costs its page faults (5x)
-    distance = P @ normal.T
-    distance -= offset
-    votes = np.count_nonzero(np.abs(distance, out=distance) < tol[:, None], axis=0)
-    best = int(np.argmax(votes))
-    on = np.abs(P @ normal[best] - offset[best]) < tol
-    return _least_squares_plane(P[on])
-
-
-class ColourModel:
-    """
-    CSR-DCF's colour histograms of the target (its segments) and of its surroundings.
-
-    RGB quantised to ``bins`` levels per channel; each histogram is a running average with
-    weight ``rate`` for the newest frame. :meth:`likelihood` is the back-projection
-    P(target | colour) = h_fg / (h_fg + h_bg) (equal priors; 0.5 for a colour neither has seen).
-    """
-
-    def __init__(self, bins: int, rate: float):
-        self.bins, self.rate = int(bins), float(rate)
-        self.fg: Optional[np.ndarray] = None
-        self.bg: Optional[np.ndarray] = None
-        self._table: Optional[np.ndarray] = None   # P(target | bin), updated by learn
-
-    def index(self, rgb: np.ndarray) -> np.ndarray:
-        """Return the histogram bin of each pixel of an ... x 3 uint8 array."""
-        q = ((rgb.astype(np.uint16) * self.bins) >> 8).astype(np.int32)
-        return (q[..., 0] * self.bins + q[..., 1]) * self.bins + q[..., 2]
-
-    def likelihood(self, rgb: np.ndarray) -> Optional[np.ndarray]:
-        """Return P(target | colour) per pixel (float32), None before anything was learnt."""
-        return None if self._table is None else self._table[self.index(rgb)]
-
-    def learn(self, rgb: np.ndarray, mask: np.ndarray) -> None:
-        """Learn the colours of ``mask`` (target) and of the rest of ``rgb`` beyond its rim."""
-        idx = self.index(rgb)
-        rim = cv2.dilate(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
-        n = self.bins ** 3
-        fg = np.bincount(idx[mask], minlength=n).astype(np.float64)
-        bg = np.bincount(idx[~rim], minlength=n).astype(np.float64)
-        if fg.sum() == 0 or bg.sum() == 0:
-            return
-        fg, bg = fg / fg.sum(), bg / bg.sum()
-        if self.fg is None:
-            self.fg, self.bg = fg, bg
-        else:
-            self.fg = (1 - self.rate) * self.fg + self.rate * fg
-            self.bg = (1 - self.rate) * self.bg + self.rate * bg
-        total = self.fg + self.bg
-        self._table = np.where(total > 0, self.fg / np.maximum(total, 1e-12),
-                               0.5).astype(np.float32)
-
-
-def trim_by_colour(mask: np.ndarray, likelihood: np.ndarray, axis: int,
-                   threshold: float) -> bool:
-    """
-    Keep (in place) the run of columns (axis 1) / rows (0) of ``mask`` most of the target's colour.
-
-    Each line scores the sum over its mask cells of (likelihood - threshold); the kept run is the
-    one of largest total score, the lines beyond it (another region's colours) are cleared.
-    Nothing is cleared when no line scores above 0 (the colours tell nothing). Returns True if
-    it cleared mask cells.
-    """
-    score = np.where(mask, likelihood - np.float32(threshold), 0).sum(axis=1 - axis)
-    run = np.concatenate(([0.0], np.cumsum(score, dtype=np.float64)))
-    lowest = np.minimum.accumulate(run)
-    end = int(np.argmax(run[1:] - lowest[:-1]))          # the run ends at line ``end``
-    if run[end + 1] - lowest[end] <= 0:
-        return False
-    start = int(np.argmin(run[:end + 1]))               # ... and starts at line ``start``
-    sl = [slice(None), slice(None)]
-    trimmed = False
-    for part in (slice(0, start), slice(end + 1, None)):
-        sl[axis] = part
-        trimmed |= bool(mask[tuple(sl)].any())
-        mask[tuple(sl)] = False
-    return trimmed
-
-
-class Rigidity:
-    """
-    Whether the target is rigid: its segment's extent steady relative to the filter's box.
-
-    Each plausible segment gives log(segment width / filter width) and log(segment height /
-    filter height), kept over the last ``frames`` segments. The target is non-rigid as soon as
-    either spans more than 2 x ``tolerance`` (a person entering at the border, turning: decided
-    within a few frames); after ``frames`` segments it is rigid if both stayed within
-    ``tolerance`` (their 20th to 80th percentile range: a frame or two of a segment joining a
-    neighbour do not count), else non-rigid. Rigid is revoked when that range exceeds 2 x
-    ``tolerance`` (a person walking side-on keeps its shape until it meets another); non-rigid
-    is final. None while undecided; ``frames`` 0: every target is non-rigid.
-    """
-
-    def __init__(self, frames: int, tolerance: float):
-        self.frames, self.tolerance = int(frames), float(tolerance)
-        self.rigid: Optional[bool] = False if self.frames == 0 else None
-        self._ratios: list[tuple[float, float]] = []
-
-    def observe(self, segment_box, filter_box) -> Optional[bool]:
-        """Take one plausible segment's box and the filter's box; return the decision."""
-        if self.rigid is not False:
-            self._ratios.append((math.log(segment_box[2] / filter_box[2]),
-                                 math.log(segment_box[3] / filter_box[3])))
-            del self._ratios[:-self.frames]   # the last ``frames`` segments
-            ratios = np.asarray(self._ratios)
-            lo, hi = np.percentile(ratios, (20, 80), axis=0)
-            if self.rigid:   # revoked only by a lasting change (most of the window)
-                self.rigid = bool(np.all(hi - lo <= 2 * self.tolerance))
-            elif np.any(ratios.max(axis=0) - ratios.min(axis=0) > 2 * self.tolerance):
-                self.rigid = False
-            elif len(ratios) >= self.frames:
-                self.rigid = bool(np.all(hi - lo <= self.tolerance))
-        return self.rigid
-
-
 class DepthSegmenter:
     """
-    Segment the target from the depth image (see the module doc).
+    Segment the target from the depth image (see the package doc).
 
     Parameters in ``segmentation.*``. Stateless: the tracker passes the prediction, depth model
     and floor.
