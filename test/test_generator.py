@@ -367,7 +367,7 @@ def test_colour_weak_scenes(sequences, monkeypatch):
         grey = [cv2.cvtColor(f.color, cv2.COLOR_RGB2GRAY).astype(float) for f in seq.frames]
         return np.mean([np.abs(np.diff(g, axis=1))[m[:, 1:]].mean()
                         for g, m in zip(grey, seq.masks)])
-    monkeypatch.setattr(generator, 'OBJECT_BLUR_STEPS', 1)   # no averaging over the exposure
+    monkeypatch.setattr(generator.sequence, 'OBJECT_BLUR_STEPS', 1)   # no exposure averaging
     sharp = generate_sequence('motion_blur', n_frames=24, size=SIZE, return_masks=True)
     # measured 0.69-0.77 over seeds 0-2; without the averaging it is exactly 1
     assert edge_energy(sequences['motion_blur']) < 0.85 * edge_energy(sharp)
