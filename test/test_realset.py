@@ -11,6 +11,7 @@ import cv2
 from mmdff_ros.eval import datasets as D
 from mmdff_ros.eval import labelling as L
 from mmdff_ros.eval import realset as R
+from mmdff_ros.eval import realsources as S
 import numpy as np
 import pytest
 import visp
@@ -60,7 +61,7 @@ def write_mat(variables, compress=False):
 def test_read_mat_arrays_and_structs(compress):
     depth = np.arange(12, dtype=np.uint16).reshape(3, 4) * 1000
     k = np.array([[500.0, 0, 320.5], [0, 501.0, 240.5], [0, 0, 1]])
-    out = R.read_mat(write_mat({'depth_array': depth,
+    out = S.read_mat(write_mat({'depth_array': depth,
                                 'cam_params': {'Kdepth': k, 'T': np.array([[0.1], [0.0], [0.0]])}},
                                compress))
     assert out['depth_array'].dtype == np.uint16 and np.array_equal(out['depth_array'], depth)
@@ -70,7 +71,7 @@ def test_read_mat_arrays_and_structs(compress):
 
 def test_read_mat_refuses_other_files():
     with pytest.raises(R.RealSetError, match='not a MATLAB 5.0'):
-        R.read_mat(b'\x89PNG' + b'\0' * 200)
+        S.read_mat(b'\x89PNG' + b'\0' * 200)
 
 
 # ----------------------------------------------------------------------------- registration
@@ -82,7 +83,7 @@ def test_register_depth_moves_a_plane_by_the_baseline(seed):
     k = np.array([[f, 0, 80.0], [0, f, 60.0], [0, 0, 1]])
     depth = np.full((120, 160), z)
     depth[50:70, 70:90] = 0.0   # a hole travels with the pixels
-    out = R.register_depth(depth, k, k, np.eye(3), np.array([shift_m, 0, 0]), (120, 160))
+    out = S.register_depth(depth, k, k, np.eye(3), np.array([shift_m, 0, 0]), (120, 160))
     px = f * shift_m / z   # a point moved by +t in x lands px further right
     assert (out[20, int(np.ceil(px)) + 1:] == pytest.approx(z))
     hole = np.nonzero(out[60] == 0)[0]
@@ -98,7 +99,7 @@ def test_register_depth_keeps_the_nearest_surface():
     depth[:, 10] = 1.0
     # a baseline of 1 cm moves the near column by 1 px and the far wall by 0.5 px: both cover
     # column 11, where the near one must win
-    out = R.register_depth(depth, k, k, np.eye(3), np.array([0.01, 0, 0]), (20, 20))
+    out = S.register_depth(depth, k, k, np.eye(3), np.array([0.01, 0, 0]), (20, 20))
     assert out[5, 11] == 1.0
 
 
@@ -199,10 +200,10 @@ def test_a_bare_git_mirror_is_read_at_the_pinned_commit(tmp_path):
     (work / 'a.txt').write_text('second')
     git('-c', 'user.name=t', '-c', 'user.email=t@t', 'commit', '-qam', 'two')
     git('clone', '-q', '--bare', str(work), str(tmp_path / 'mirror.git'), cwd=tmp_path)
-    assert R.github_reader('x/y', first, tmp_path / 'mirror.git')('a.txt') == b'first'
-    assert R.github_reader('x/y', first, work)('a.txt') == b'first'   # a checkout's .git
+    assert S.github_reader('x/y', first, tmp_path / 'mirror.git')('a.txt') == b'first'
+    assert S.github_reader('x/y', first, work)('a.txt') == b'first'   # a checkout's .git
     with pytest.raises(R.RealSetError, match='cannot read'):
-        R.github_reader('x/y', first, work)('missing.txt')
+        S.github_reader('x/y', first, work)('missing.txt')
 
 
 def test_main_reports_errors_without_a_traceback(capsys):
@@ -226,13 +227,13 @@ def test_committed_ground_truth_is_the_interpolated_keyframes(folder):
     assert len(gt) == len(spec['frames']) and gt[0] is not None
     expected = L.interpolate(L.read_keyframes(folder / 'keyframes.txt'), len(gt))
     assert [None if b is None else tuple(round(v, 4) for v in b) for b in expected] == gt
-    digests = R.read_checksums(folder / 'frames.sha256')
+    digests = S.read_checksums(folder / 'frames.sha256')
     assert sorted(digests) == [f'{i:08d}' for i in range(1, len(gt) + 1)]
     assert 'Labelled' in (folder / 'SOURCE.md').read_text()
 
 
 def test_committed_sources_never_name_the_held_out_recordings():
-    names = R.read_checksums(R.DATA / 'sources.sha256')
+    names = S.read_checksums(R.DATA / 'sources.sha256')
     assert not [n for n in names if n.startswith(('piv/images1/', 'piv/images4/'))]
     for folder in COMMITTED:
         assert R.load_spec(folder).get('folder') not in ('images1', 'images4')
@@ -269,8 +270,8 @@ def test_without_a_local_source_files_come_from_github_at_the_commit(tmp_path, m
 
         def read(self):
             return b'frame bytes'
-    monkeypatch.setattr(R.urllib.request, 'urlopen', lambda url, timeout: Response(url))
-    read = R.github_reader('someone/piv', 'c' * 40, None)
+    monkeypatch.setattr(S.urllib.request, 'urlopen', lambda url, timeout: Response(url))
+    read = S.github_reader('someone/piv', 'c' * 40, None)
     assert read('images2/depth1_1.mat') == b'frame bytes'
     assert read('images2/depth1_1.mat') == b'frame bytes'   # from the download cache
     assert asked == [f'https://raw.githubusercontent.com/someone/piv/{"c" * 40}/'
@@ -278,7 +279,7 @@ def test_without_a_local_source_files_come_from_github_at_the_commit(tmp_path, m
 
     def offline(url, timeout):
         raise OSError('network unreachable')
-    monkeypatch.setattr(R.urllib.request, 'urlopen', offline)
+    monkeypatch.setattr(S.urllib.request, 'urlopen', offline)
     with pytest.raises(R.RealSetError, match='cannot download .*give a local clone'):
         read('images2/depth1_2.mat')
 

@@ -6,6 +6,7 @@
 import cv2
 from mmdff_ros.eval import datasets as D
 from mmdff_ros.eval import realset as R
+from mmdff_ros.eval import realsources as S
 from mmdff_ros.eval import tumset as T
 import numpy as np
 import pytest
@@ -141,7 +142,7 @@ def test_without_a_local_source_bonn_files_come_from_github_at_the_commit(tmp_pa
 
         def read(self):
             return self.data
-    monkeypatch.setattr(R.urllib.request, 'urlopen', lambda url, timeout: Response(url))
+    monkeypatch.setattr(S.urllib.request, 'urlopen', lambda url, timeout: Response(url))
     out = R.convert(folder, tmp_path / 'out', {}, check_frames=False)
     assert len(D.load_sequence(out)) == 3
     assert f'https://raw.githubusercontent.com/someone/bonn/{"b" * 40}/crowd/rgb.txt' in asked

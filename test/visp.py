@@ -28,7 +28,7 @@ HOW = (f'the tests need the Debian package {PACKAGE}: run `python test/visp.py` 
 
 def cache_root() -> Path:
     """Where ``fetch`` unpacks the package (its /usr/share/visp-images-data inside)."""
-    from mmdff_ros.eval.realset import cache_dir
+    from mmdff_ros.eval.realsources import cache_dir
     return cache_dir() / PACKAGE
 
 
@@ -50,7 +50,7 @@ def visp_path(relative: str) -> Path:
 
 def read_visp_depth(path):
     """Read a ViSP depth .bin as metres (NaN = missing)."""
-    from mmdff_ros.eval.realset import read_visp_bin
+    from mmdff_ros.eval.realsources import read_visp_bin
     d = read_visp_bin(Path(path).read_bytes()).astype(np.float32) * SR300_DEPTH_SCALE
     d[d == 0] = np.nan
     return d
@@ -88,7 +88,7 @@ if __name__ == '__main__':  # python test/visp.py: make the frames available (./
     if (data_root() / 'ViSP-images').is_dir():
         sys.exit(0)
     try:
-        from mmdff_ros.eval.realset import fetch_debian_package
+        from mmdff_ros.eval.realsources import fetch_debian_package
         print(f'{PACKAGE}: unpacked into {fetch_debian_package(cache_root(), PACKAGE)}')
     except (OSError, ValueError, subprocess.SubprocessError) as exc:
         sys.exit(f'could not fetch {PACKAGE} ({exc}); {HOW}')
