@@ -8,6 +8,7 @@ seq2bag --compressed, and the bag loader's topic choice on RealSense / Azure Kin
 recordings.
 """
 from mmdff_ros.compressed import depth_to_compressed_depth, rgb_to_compressed
+from mmdff_ros.eval import bags as B
 from mmdff_ros.eval import datasets as D
 from mmdff_ros.frame import Frame, Intrinsics
 from mmdff_ros.ros.seq2bag import main as seq2bag_main
@@ -44,7 +45,7 @@ def test_compressed_bag_loads_like_the_raw_bag(tmp_path, depth_encoding):
     assert summary.topics == input_topics('', compressed=True)
     assert summary.topics['color'] == '/color/image_raw/compressed'
     assert summary.topics['depth'] == '/depth/image_raw/compressedDepth'
-    a, b = list(D.load_bag(raw, gt).frames()), list(D.load_bag(comp, gt).frames())
+    a, b = list(B.load_bag(raw, gt).frames()), list(B.load_bag(comp, gt).frames())
     assert len(a) == len(b) == len(frames)
     for fa, fb in zip(a, b):
         assert fa.stamp == fb.stamp and fa.intrinsics == fb.intrinsics == K
@@ -96,9 +97,9 @@ def _write_recording(path, topics: dict, n=3, size=None):
     Header, Time = T['std_msgs/msg/Header'], T['builtin_interfaces/msg/Time']
     rgb = _frames(1)[0].color
     mm = np.full((H, W), 1500, np.uint16)
-    types = {'colour': D.COMPRESSED_TYPE, 'depth': D.COMPRESSED_TYPE,
-             'depth_small': D.COMPRESSED_TYPE, 'junk': D.COMPRESSED_TYPE,
-             'info': D.INFO_TYPE, 'info_depth': D.INFO_TYPE,
+    types = {'colour': B.COMPRESSED_TYPE, 'depth': B.COMPRESSED_TYPE,
+             'depth_small': B.COMPRESSED_TYPE, 'junk': B.COMPRESSED_TYPE,
+             'info': B.INFO_TYPE, 'info_depth': B.INFO_TYPE,
              'tf_static': 'tf2_msgs/msg/TFMessage'}
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         conns = {t: writer.add_connection(t, types[k], typestore=store)
@@ -114,7 +115,7 @@ def _write_recording(path, topics: dict, n=3, size=None):
                     continue
                 if kind in ('info', 'info_depth'):
                     fx, fy = (50.0, 51.0) if kind == 'info' else (30.0, 30.0)
-                    msg = T[D.INFO_TYPE](
+                    msg = T[B.INFO_TYPE](
                         header=header, height=H, width=W, distortion_model='plumb_bob',
                         d=np.zeros(5), k=np.array([fx, 0, 19.5, 0, fy, 14.5, 0, 0, 1.0]),
                         r=np.eye(3).reshape(-1), p=np.zeros(12), binning_x=0, binning_y=0,
@@ -129,7 +130,7 @@ def _write_recording(path, topics: dict, n=3, size=None):
                         fmt, data = depth_to_compressed_depth(mm[::2, ::2])
                     else:
                         fmt, data = 'rgb8; jpeg compressed bgr8', b'not an image'
-                    msg = T[D.COMPRESSED_TYPE](header=header, format=fmt,
+                    msg = T[B.COMPRESSED_TYPE](header=header, format=fmt,
                                                data=np.frombuffer(data, np.uint8))
                 writer.write(conns[topic], t_ns, store.serialize_cdr(msg, types[kind]))
     return path
@@ -166,23 +167,23 @@ def test_bare_mcap_file_and_named_topics(tmp_path):
     (mcap,) = bag.glob('*.mcap')
     lone = mcap.rename(tmp_path / 'lone.mcap')  # a bare file, as `ros2 bag play` accepts
     assert D.is_bag(lone)
-    seq = D.load_bag(lone, gt)
+    seq = B.load_bag(lone, gt)
     assert seq.name == 'lone' and len(list(seq.frames())) == 3
     mcap = lone.rename(mcap)
-    seq = D.load_bag(mcap, gt, depth_topic='/camera/camera/depth/image_rect_raw/compressedDepth',
+    seq = B.load_bag(mcap, gt, depth_topic='/camera/camera/depth/image_rect_raw/compressedDepth',
                      info_topic='/camera/camera/depth/camera_info')
     with pytest.raises(D.DatasetError, match='registered'):  # unaligned depth: another size
         list(seq.frames())
     with pytest.raises(D.DatasetError, match='for the depth stream'):
-        D.load_bag(bag, gt, depth_topic='/camera/camera/color/image_raw/compressed')
+        B.load_bag(bag, gt, depth_topic='/camera/camera/color/image_raw/compressed')
     with pytest.raises(D.DatasetError, match='camera_info'):
-        D.load_bag(bag, gt, info_topic='/nope')
+        B.load_bag(bag, gt, info_topic='/nope')
 
 
 def _pick(names, kind):
-    topics = {t: (D.COMPRESSED_TYPE if t.endswith(('/compressed', '/compressedDepth'))
-                  else D.IMAGE_TYPE) for t in names}
-    return D._pick_topic(topics, None, kind, D.Path('bag'))
+    topics = {t: (B.COMPRESSED_TYPE if t.endswith(('/compressed', '/compressedDepth'))
+                  else B.IMAGE_TYPE) for t in names}
+    return B._pick_topic(topics, None, kind, D.Path('bag'))
 
 
 def test_conventional_names_of_other_drivers():

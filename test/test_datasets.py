@@ -6,6 +6,7 @@ from types import SimpleNamespace
 
 import cv2
 from mmdff_ros import image_encodings as E
+from mmdff_ros.eval import bags as B
 from mmdff_ros.eval import datasets as D
 from mmdff_ros.eval.generator import generate_sequence, write_vot_rgbd
 import numpy as np
@@ -266,9 +267,9 @@ def _write_bag(path, storage, *, depth_encoding='16UC1', drop_depth=(), info=Tru
     Time = store.types['builtin_interfaces/msg/Time']
     RoI = store.types['sensor_msgs/msg/RegionOfInterest']
     with Writer(path, version=9, storage_plugin=storage) as writer:
-        c_col = writer.add_connection('/cam/color/image_raw', D.IMAGE_TYPE, typestore=store)
-        c_dep = writer.add_connection('/cam/depth/image_raw', D.IMAGE_TYPE, typestore=store)
-        c_inf = writer.add_connection('/cam/color/camera_info', D.INFO_TYPE, typestore=store)
+        c_col = writer.add_connection('/cam/color/image_raw', B.IMAGE_TYPE, typestore=store)
+        c_dep = writer.add_connection('/cam/depth/image_raw', B.IMAGE_TYPE, typestore=store)
+        c_inf = writer.add_connection('/cam/color/camera_info', B.INFO_TYPE, typestore=store)
         for i in range(4):
             t_ns = 1_000_000_000 + i * 33_333_333
 
@@ -281,12 +282,12 @@ def _write_bag(path, storage, *, depth_encoding='16UC1', drop_depth=(), info=Tru
                     header=header(), height=H, width=W, distortion_model='plumb_bob',
                     d=np.zeros(5), k=k, r=np.eye(3).reshape(-1), p=np.zeros(12), binning_x=0,
                     binning_y=0, roi=RoI(x_offset=0, y_offset=0, height=0, width=0,
-                                         do_rectify=False)), D.INFO_TYPE))
+                                         do_rectify=False)), B.INFO_TYPE))
             bgr = np.zeros((H, W * 3 + 4), np.uint8)  # padded rows: step = 3W + 4
             bgr[:, :W * 3] = _rgb(i)[..., ::-1].reshape(H, -1)
             writer.write(c_col, t_ns, store.serialize_cdr(Image(
                 header=header(), height=H, width=W, encoding='bgr8', is_bigendian=0,
-                step=W * 3 + 4, data=bgr.reshape(-1)), D.IMAGE_TYPE))
+                step=W * 3 + 4, data=bgr.reshape(-1)), B.IMAGE_TYPE))
             if i in drop_depth:
                 continue
             if depth_encoding == '16UC1':
@@ -295,7 +296,7 @@ def _write_bag(path, storage, *, depth_encoding='16UC1', drop_depth=(), info=Tru
                 data, step, big = (_mm(i) / 1000.0).astype('<f4').tobytes(), W * 4, 0
             writer.write(c_dep, t_ns + 5_000_000, store.serialize_cdr(Image(
                 header=header(5_000_000), height=H, width=W, encoding=depth_encoding,
-                is_bigendian=big, step=step, data=np.frombuffer(data, np.uint8)), D.IMAGE_TYPE))
+                is_bigendian=big, step=step, data=np.frombuffer(data, np.uint8)), B.IMAGE_TYPE))
     return path
 
 
@@ -322,22 +323,22 @@ def test_bag_pairing_and_errors(tmp_path):
     gt = tmp_path / 'gt.txt'
     gt.write_text('1,2,10,8\n' * 3)
     with pytest.warns(UserWarning) as record:
-        seq = D.load_bag(bag, gt)
+        seq = B.load_bag(bag, gt)
         frames = list(seq.frames())
     messages = ' '.join(str(w.message) for w in record)
     assert '1 colour images have no depth' in messages and 'Kinect-v1' in messages
     assert [f.stamp for f in frames] == pytest.approx([1.0, 1.066666667, 1.1])
     assert np.array_equal(frames[1].color, _rgb(2))
     with pytest.raises(D.DatasetError, match='no colour/depth pair'):
-        D.load_bag(bag, gt, slop=0.001)
+        B.load_bag(bag, gt, slop=0.001)
     with pytest.raises(D.DatasetError, match='ground-truth file'):
         D.load_sequence(bag)
     with pytest.raises(D.DatasetError, match='no sensor_msgs/msg/Image topic'):
-        D.load_bag(bag, gt, color_topic='/nope')
+        B.load_bag(bag, gt, color_topic='/nope')
     gt.write_text('1,2,10,8\n' * 4)
     with pytest.warns(UserWarning), \
             pytest.raises(D.DatasetError, match='4 ground-truth rows for 3'):
-        D.load_bag(bag, gt)
+        B.load_bag(bag, gt)
 
 
 def test_bag_pairs_colour_and_depth_exactly_as_the_node_does(tmp_path):
@@ -364,7 +365,7 @@ def test_bag_pairs_colour_and_depth_exactly_as_the_node_does(tmp_path):
     arrivals.sort()
     path = tmp_path / 'jitter'
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        conns = [writer.add_connection(f'/cam/{kind}/image_raw', D.IMAGE_TYPE, typestore=store)
+        conns = [writer.add_connection(f'/cam/{kind}/image_raw', B.IMAGE_TYPE, typestore=store)
                  for kind in ('color', 'depth')]
         for received, which, k, stamp in arrivals:
             sec, nanosec = divmod(stamp, 10**9)
@@ -375,7 +376,7 @@ def test_bag_pairs_colour_and_depth_exactly_as_the_node_does(tmp_path):
             else:
                 msg = Image(header=header, height=2, width=2, encoding='16UC1', is_bigendian=0,
                             step=4, data=np.full(4, 1000 + k, '<u2').view(np.uint8))
-            writer.write(conns[which], received, store.serialize_cdr(msg, D.IMAGE_TYPE))
+            writer.write(conns[which], received, store.serialize_cdr(msg, B.IMAGE_TYPE))
 
     node_pairs = []  # what the node's synchronizer fires for the same arrivals
     sync = ApproximateTimeSync(2, 10, 0.02, lambda c, d: node_pairs.append((c, d)))
@@ -388,7 +389,7 @@ def test_bag_pairs_colour_and_depth_exactly_as_the_node_does(tmp_path):
     gt = tmp_path / 'gt.txt'
     gt.write_text('1,1,1,1\n' * len(node_pairs))
     with pytest.warns(UserWarning, match='have no depth'):
-        seq = D.load_bag(path, gt, slop=0.02, queue_size=10)
+        seq = B.load_bag(path, gt, slop=0.02, queue_size=10)
         loaded = [(int(f.color[0, 0, 0]), int(round(f.depth[0, 0] * 1000)) - 1000)
                   for f in seq.frames()]
     assert loaded == sorted(node_pairs)

@@ -7,8 +7,8 @@ RGB-D sequence loaders (ROS-free): PTB folders, VOT-RGBD folders, rosbag2 record
 Every loader returns an :class:`RGBDSequence`; iterating it yields ``(Frame, gt_box or None)``
 with frames read lazily (one at a time), so long sequences do not fill the memory.
 
-Bags are read with ``rosbags`` (pure Python, typestore ``Stores.ROS2_JAZZY``), never rclpy; their
-Image messages are decoded by ``mmdff_ros.image_encodings``, the same code the node uses.
+Bags are read by ``bags.load_bag`` (``rosbags``, never rclpy); :func:`load_sequence` dispatches
+to it.
 """
 from __future__ import annotations
 
@@ -22,23 +22,12 @@ import warnings
 import cv2
 import numpy as np
 
-from ..compressed import compressed_depth_to_metres, compressed_to_rgb
 from ..frame import Frame, InputError, Intrinsics
-from ..image_encodings import color_to_rgb, depth_to_metres, ImageConversionError, \
-    millimetres_to_metres
-from ..sync import pair_stamps
+from ..image_encodings import millimetres_to_metres
 
 Box = tuple[float, float, float, float]
 
 VOT_FPS = 30.0  # VOT-RGBD folders carry no timestamps: stamps are i / VOT_FPS
-IMAGE_TYPE = 'sensor_msgs/msg/Image'
-COMPRESSED_TYPE = 'sensor_msgs/msg/CompressedImage'
-INFO_TYPE = 'sensor_msgs/msg/CameraInfo'
-# image_transport transports read for each stream, the preferred (lossless) first.
-COLOR_TRANSPORTS = ('raw', 'compressed')
-DEPTH_TRANSPORTS = ('raw', 'compressedDepth')
-# Depth streams registered to colour: RealSense (align_depth.enable), Azure Kinect, openni2.
-REGISTERED_DEPTH_STREAMS = ('aligned_depth_to_color', 'depth_to_rgb', 'depth_registered')
 
 
 class DatasetError(ValueError):
@@ -274,11 +263,7 @@ def load_ptb(path: str | Path, groundtruth: str | Path | None = None) -> RGBDSeq
     return RGBDSequence(path.name, path, 'ptb', gt, init, frames, left_out)
 
 
-# ----------------------------------------------------------------------------- rosbag2
-
-def _stamp(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-
+# ----------------------------------------------------------------------------- dispatch
 
 def _bag_root(path: Path) -> Path:
     """Return what rosbags opens: the recording's folder, or a bare .mcap / .db3 (no metadata)."""
@@ -291,201 +276,6 @@ def is_bag(path: str | Path) -> bool:
     return (root / 'metadata.yaml').is_file() or path.suffix in ('.mcap', '.db3')
 
 
-def _transport(topic: str, msgtype: str) -> tuple[str, str]:
-    """
-    Split an image topic into (base topic, transport), image_transport style.
-
-    Raw is on the base name, ``<base>/compressed`` and ``<base>/compressedDepth`` are
-    CompressedImage.
-    """
-    if msgtype == COMPRESSED_TYPE:
-        base, _, suffix = topic.rpartition('/')
-        return base, suffix
-    return topic, 'raw'
-
-
-def _stream_rank(base: str, kind: str) -> Optional[int]:
-    """
-    How conventionally ``base`` names a ``kind`` stream (lower is better, None: it is not).
-
-    Colour: ``.../color/<image>`` (RealSense, Astra) or ``.../rgb/<image>`` (Azure Kinect,
-    openni2), else any other image topic whose name has no depth/infrared word (rank 1).
-    Depth: registered to colour first (``aligned_depth_to_color`` RealSense, ``depth_to_rgb``
-    Azure Kinect, ``depth_registered`` openni2), then ``.../depth/<image>`` (unregistered on
-    those drivers unless registration is on; seq2bag writes registered depth there).
-    """
-    parts = base.lower().strip('/').split('/')
-    stream = parts[-2] if len(parts) >= 2 else ''
-    if kind == 'colour':
-        if stream in ('color', 'rgb'):
-            return 0
-        if any(p.startswith(('depth', 'ir', 'infra', 'disparity', 'confidence')) for p in parts):
-            return None
-        return 1 if any(w in base.lower() for w in ('color', 'rgb', 'image')) else None
-    if stream in REGISTERED_DEPTH_STREAMS:
-        return 0
-    if stream == 'depth':
-        return 1
-    return 2 if 'depth' in base.lower() else None
-
-
-def _pick_topic(topics: dict[str, str], wanted: Optional[str], kind: str, root: Path) -> str:
-    """
-    Pick the colour or depth image topic of a bag: ``wanted``, or the most conventional name.
-
-    Raw ``Image`` topics and their image_transport ``CompressedImage`` topics (``/compressed``
-    for colour, ``/compressedDepth`` for depth) are candidates; for one base topic the raw one
-    is taken (lossless). Several equally conventional streams are an error that lists them.
-    """
-    transports = COLOR_TRANSPORTS if kind == 'colour' else DEPTH_TRANSPORTS
-    if wanted:
-        if topics.get(wanted) not in (IMAGE_TYPE, COMPRESSED_TYPE) or \
-                _transport(wanted, topics[wanted])[1] not in transports:
-            raise DatasetError(f'{root}: no {IMAGE_TYPE} topic {wanted!r} (or its '
-                               f'{"/".join(transports[1:])} transport) for the {kind} stream '
-                               f'(topics: {sorted(topics)})')
-        return wanted
-    ranked: dict[str, tuple[int, int, str]] = {}  # base -> (rank, transport order, topic)
-    for topic, msgtype in topics.items():
-        if msgtype not in (IMAGE_TYPE, COMPRESSED_TYPE):
-            continue
-        base, transport = _transport(topic, msgtype)
-        rank = _stream_rank(base, kind)
-        if rank is None or transport not in transports:
-            continue
-        entry = (rank, transports.index(transport), topic)
-        ranked[base] = min(ranked.get(base, entry), entry)
-    best = min((rank for rank, _, _ in ranked.values()), default=None)
-    found = sorted(topic for rank, _, topic in ranked.values() if rank == best)
-    if len(found) != 1:
-        raise DatasetError(f'{root}: cannot tell which {IMAGE_TYPE} topic is the {kind} stream '
-                           f'(candidates: {found or sorted(topics)}); name it explicitly')
-    return found[0]
-
-
-def _pick_info(topics: dict[str, str], wanted: Optional[str], color_topic: str,
-               root: Path) -> Optional[str]:
-    """Pick the camera_info beside the colour (``<ns>/color/camera_info``), else the only one."""
-    infos = sorted(t for t, ty in topics.items() if ty == INFO_TYPE)
-    if wanted:
-        if wanted not in infos:
-            raise DatasetError(f'{root}: no {INFO_TYPE} topic {wanted!r} (topics: {infos})')
-        return wanted
-    beside = _transport(color_topic, topics[color_topic])[0].rpartition('/')[0] + '/camera_info'
-    if beside in infos:
-        return beside
-    not_depth = [t for t in infos if 'depth' not in t]
-    return (not_depth or infos or [None])[0]
-
-
-def _decoder(msgtype: str, kind: str) -> Callable:
-    if msgtype == COMPRESSED_TYPE:
-        return compressed_to_rgb if kind == 'colour' else compressed_depth_to_metres
-    return color_to_rgb if kind == 'colour' else depth_to_metres
-
-
-def load_bag(path: str | Path, groundtruth: str | Path, *, color_topic: Optional[str] = None,
-             depth_topic: Optional[str] = None, info_topic: Optional[str] = None,
-             slop: Optional[float] = None, queue_size: Optional[int] = None) -> RGBDSequence:
-    """
-    Load a rosbag2 recording (MCAP or sqlite3) + a GT file with one x,y,w,h row per paired frame.
-
-    Colour and depth may be raw Images or image_transport's compressed / compressedDepth
-    CompressedImages; without ``color_topic`` / ``depth_topic`` / ``info_topic`` they are picked
-    by the drivers' conventional names (RealSense, Azure Kinect, openni2, seq2bag: see
-    :func:`_stream_rank` and :func:`_pick_info`).
-
-    Colour and depth are paired by header stamp with the node's rule: the stamps, in recorded
-    order, go through the node's ApproximateTime synchronizer (``mmdff_ros.sync``; ``slop`` s
-    and ``queue_size`` default to the node's parameters). Unpaired colour images are dropped with
-    a warning. Intrinsics come from the first camera_info (else Kinect-v1 defaults).
-    """
-    from rosbags.rosbag2 import Reader
-    from rosbags.typesys import get_typestore, Stores
-    if slop is None or queue_size is None:
-        from ..params import load_params
-        defaults = load_params()
-        slop = float(defaults.slop) if slop is None else slop
-        queue_size = int(defaults.queue_size) if queue_size is None else queue_size
-    root = _bag_root(Path(path))
-    store = get_typestore(Stores.ROS2_JAZZY)
-
-    def open_reader():
-        try:
-            return Reader(root)
-        except Exception as exc:  # rosbags raises its own ReaderError and OSError variants
-            raise DatasetError(f'{root}: cannot open rosbag2: {exc}') from None
-
-    with open_reader() as reader:
-        topics = {c.topic: c.msgtype for c in reader.connections}
-        ct = _pick_topic(topics, color_topic, 'colour', root)
-        dt = _pick_topic(topics, depth_topic, 'depth', root)
-        it = _pick_info(topics, info_topic, ct, root)
-        # Pass 1: stamps only, in recorded order, to pair colour with depth.
-        arrivals: list[tuple[int, int]] = []  # (0 colour | 1 depth, header stamp ns)
-        K = None
-        for conn, _, raw in reader.messages([c for c in reader.connections
-                                             if c.topic in (ct, dt, it)]):
-            msg = store.deserialize_cdr(raw, conn.msgtype)
-            if conn.topic == it:
-                if K is None and any(msg.k):
-                    K = Intrinsics.from_k(msg.k)
-            else:
-                stamp = msg.header.stamp
-                arrivals.append((int(conn.topic == dt), stamp.sec * 10**9 + stamp.nanosec))
-    try:
-        pairs = sorted(pair_stamps(arrivals, 2, queue_size, slop))
-    except ValueError as exc:  # a bad slop or queue_size
-        raise DatasetError(f'{root}: cannot pair colour with depth: {exc}') from None
-    if not pairs:
-        raise DatasetError(f'{root}: no colour/depth pair within {slop} s on {ct} and {dt}')
-    n_colour = sum(1 for index, _ in arrivals if index == 0)
-    if len(pairs) < n_colour:
-        warnings.warn(f'{root}: {n_colour - len(pairs)} colour images have no depth '
-                      f'image within {slop} s and are skipped', stacklevel=2)
-    gt = read_groundtruth(Path(groundtruth))
-    if len(gt) != len(pairs):
-        raise DatasetError(f'{groundtruth}: {len(gt)} ground-truth rows for {len(pairs)} '
-                           f'colour/depth pairs in {root}')
-    depth_for = dict(pairs)
-    decode_color, decode_depth = _decoder(topics[ct], 'colour'), _decoder(topics[dt], 'depth')
-
-    def frames() -> Iterator[Frame]:
-        nonlocal K
-        colours: dict[int, tuple] = {}
-        depths: dict[int, np.ndarray] = {}
-        wanted_depth = set(depth_for.values())
-        order = iter(c for c, _ in pairs)
-        nxt = next(order, None)
-        counts = {ct: 0, dt: 0}
-        with open_reader() as reader:
-            conns = [c for c in reader.connections if c.topic in (ct, dt)]
-            for conn, _, raw in reader.messages(conns):
-                i = counts[conn.topic]
-                counts[conn.topic] += 1
-                try:
-                    if conn.topic == ct and i in depth_for:
-                        msg = store.deserialize_cdr(raw, conn.msgtype)
-                        colours[i] = (decode_color(msg), _stamp(msg))
-                    elif conn.topic == dt and i in wanted_depth:
-                        depths[i] = decode_depth(store.deserialize_cdr(raw, conn.msgtype))
-                except ImageConversionError as exc:
-                    raise DatasetError(f'{root}: {conn.topic} message {i}: {exc}') from None
-                while nxt is not None and nxt in colours and depth_for[nxt] in depths:
-                    color, stamp = colours.pop(nxt)
-                    depth = depths.pop(depth_for[nxt])
-                    if K is None:
-                        K = Intrinsics.default_for(color.shape[1], color.shape[0])
-                        warnings.warn(f'{root}: no camera_info; using Kinect-v1 defaults',
-                                      stacklevel=2)
-                    yield _make_frame(color, depth, K, stamp, f'{root} frame {nxt}')
-                    nxt = next(order, None)
-    name = root.stem if root.is_file() else root.name  # a bare file: 'rec', not 'rec.mcap'
-    return RGBDSequence(name, root, 'bag', gt, _first_box(name, gt), frames)
-
-
-# ----------------------------------------------------------------------------- dispatch
-
 def load_sequence(path: str | Path, groundtruth: str | Path | None = None,
                   **bag_options) -> RGBDSequence:
     """Detect the layout of ``path`` (PTB folder, VOT-RGBD folder, rosbag2) and load it."""
@@ -496,6 +286,7 @@ def load_sequence(path: str | Path, groundtruth: str | Path | None = None,
         if groundtruth is None:
             raise DatasetError(f'{path} is a rosbag2 recording: pass its ground-truth file '
                                '(--groundtruth)')
+        from .bags import load_bag   # the bag reader (and rosbags) only when a bag is read
         return load_bag(path, groundtruth, **bag_options)
     if (path / 'frames.json').is_file():
         return load_ptb(path, groundtruth)
