@@ -202,7 +202,7 @@ def test_benchmark_report_writes_markdown_even_when_a_tracker_cannot_run(tmp_pat
 
 
 def test_benchmark_report_real_only_rewrites_just_its_section(tmp_path):
-    from mmdff_ros.eval import report
+    from mmdff_ros.eval import report, report_markdown
     write_vot_rgbd(generate_sequence('translation', n_frames=4, size=(160, 120)),
                    tmp_path / 'real' / 'walker')
     md = tmp_path / 'benchmark.md'
@@ -213,7 +213,7 @@ def test_benchmark_report_real_only_rewrites_just_its_section(tmp_path):
     rc = report.main(args)
     text = md.read_text()
     assert text.startswith('# Benchmark report\n\n## Results\n\nkept\n')
-    assert text.index(report.REAL_HEADING) < text.index('## Plots\n\nplots')
+    assert text.index(report_markdown.REAL_HEADING) < text.index('## Plots\n\nplots')
     (row,) = [line for line in text.splitlines() if line.startswith('| walker |')]
     cells = [c.strip() for c in row.strip('|').split('|')]
     assert cells[:3] == ['walker', '4', '0'] and float(cells[3]) > 50   # MMDFF SR on 4 frames
@@ -221,7 +221,7 @@ def test_benchmark_report_real_only_rewrites_just_its_section(tmp_path):
     if not baselines.available('kcf'):
         assert rc == 1 and 'OpenCV KCF (RGB): not run' in text
     report.main(args + ['--resume'])
-    assert md.read_text().count(report.REAL_HEADING) == 1   # replaced, not added again
+    assert md.read_text().count(report_markdown.REAL_HEADING) == 1   # replaced, not added again
 
 
 def test_cli_on_a_bag_with_named_topics(tmp_path, monkeypatch):
