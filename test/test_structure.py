@@ -53,3 +53,21 @@ def test_the_line_count_spans_def_to_the_last_line_of_the_body():
 @pytest.mark.parametrize('path', tracking_path_files(), ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_no_function_on_the_tracking_path_is_over_60_lines(path):
     assert long_functions(path.read_text()) == [], f'split these into named steps: {path}'
+
+
+MAX_FILE_LINES = 500   # a file holds one idea (issue 32)
+# owned by the node/params work; removed at merge
+NOT_YET = ('ros', 'params.py')
+
+
+def package_files() -> list[Path]:
+    """Every module under mmdff_ros/ but those of NOT_YET."""
+    return [p for p in sorted(PACKAGE.rglob('*.py'))
+            if p.relative_to(PACKAGE).parts[0] not in NOT_YET]
+
+
+@pytest.mark.parametrize('path', package_files(), ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_every_module_is_under_500_lines_and_its_functions_under_60(path):
+    source = path.read_text()
+    assert len(source.splitlines()) <= MAX_FILE_LINES, f'split {path} by idea'
+    assert long_functions(source) == [], f'split these into named steps: {path}'
