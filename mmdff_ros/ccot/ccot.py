@@ -11,10 +11,11 @@ hann(N+2) cosine window; per-block power normalisation; implicit interpolation w
 kernel (eq. 3, ``interpolation.py``); the Gaussian label by Poisson summation (eq. 7,
 ``label.py``); the sparse spatial-regularisation kernel (``regularization.py``); the normal
 equations of eq. (5)/(6) solved by preconditioned CG in the Fourier domain (``training.py``) with
-warm start of the filter, the direction and rho (``cg.py``); half-spectrum storage with the matching inner product
-(``fourier.py``); a sample memory with decaying prior weights, 'lowest_prior' replacement
-(``sample_memory.py``); the grid maximum of the summed score refined by Newton iterations on the
-Fourier series (``localization.py``), over a batch of scales evaluated in one extract call.
+warm start of the filter, the direction and rho (``cg.py``); half-spectrum storage with the
+matching inner product (``fourier.py``); a sample memory with decaying prior weights,
+'lowest_prior' replacement (``sample_memory.py``); the grid maximum of the summed score refined
+by Newton iterations on the Fourier series (``localization.py``), over a batch of scales
+evaluated in one extract call.
 
 Deviations from the reference (for speed on a 2-core CPU, or by design of the API):
 - ECO's efficiency (Danelljan et al. CVPR 2017), each a ccot.* parameter; the paper's C-COT is
