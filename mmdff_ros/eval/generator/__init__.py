@@ -41,6 +41,7 @@ from .sequence import ATTRIBUTES, default_intrinsics, EXTRA_ATTRIBUTES, generate
     REAL_FAILURE_ATTRIBUTES, SUPPORT_ATTRIBUTES, WALKER_ATTRIBUTES, write_vot_rgbd
 from .truth import ground_truth, visible_extent
 
+# _clothes and _room_textures too: test_segmentation builds a people scene from the parts.
 __all__ = ['_clothes', '_room_textures', 'ATTRIBUTES', 'camera_rotation', 'Cuboid',
            'default_intrinsics', 'EXTRA_ATTRIBUTES', 'generate_sequence', 'GeneratedSequence',
            'GeneratorError', 'ground_truth', 'HIGH_CAMERA', 'main', 'make_texture',
