@@ -61,6 +61,9 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the camera's faults live beside it
+from camera_faults import Fault, FAULTS  # noqa: E402, I100
+
 NAMESPACE = '/mmdff_bench'
 DEFAULT_MODULE = 'mmdff_ros.ros.node'
 NODE_NAME = 'tracker'  # the node's default name: its private topics are NAMESPACE/tracker/...
@@ -183,6 +186,20 @@ def accuracy(records: Sequence[dict], groundtruth: Sequence, start: int) -> dict
             if held_gt else None}
 
 
+def fault_figures(name: str, window: Sequence[int], records: Sequence[dict],
+                  groundtruth: Sequence) -> dict[str, Any]:
+    """The fault, its window (sending order), and the answered frames after it, scored."""
+    after = records[window[1]:]
+    answered = [r for r in after if r['answered']]
+    states = [r['state'] for r in answered if r['state']]
+    return {'name': name, 'window': list(window),
+            'answered_in_window': sum(r['answered'] for r in records[window[0]:window[1]]),
+            'answered_after': len(answered), 'sent_after': len(after),
+            'state_end': states[-1] if states else None,
+            'success_answered_after': accuracy(records, groundtruth,
+                                               window[1] - 1)['success_answered']}
+
+
 def cpu_percent(before: dict[str, float], after: dict[str, float]) -> Optional[float]:
     """CPU use between two /proc samples in % of one core (None if the wall time is zero)."""
     wall = after['wall'] - before['wall']
@@ -230,40 +247,6 @@ def thread_cpu(before: dict, after: dict, top: int = 8) -> list[dict[str, Any]]:
 
 
 # ---------------------------------------------------------------------------- camera process
-def malformed_messages(color, depth, info) -> list[tuple[int, Any]]:
-    """
-    Return (INPUTS index, message) for the seven malformed kinds, built from good messages.
-
-    An unknown colour encoding, a truncated colour image, a 0 x 0 image, a depth image whose
-    step is 7 bytes too long for its data, a half-size 16UC1 depth, an all-NaN 32FC1 depth of
-    the right size and a camera_info whose K is all zero (issue 31's interleaved faults).
-    """
-    from copy import deepcopy
-    from sensor_msgs.msg import Image
-
-    def image(template, **fields):
-        msg = deepcopy(template)
-        for key, value in fields.items():
-            setattr(msg, key, value)
-        return msg
-    w, h = int(depth.width), int(depth.height)
-    half = np.zeros((h // 2, w // 2), np.uint16)
-    nan = np.full((h, w), np.nan, np.float32)
-    zero_k = deepcopy(info)
-    zero_k.k = [0.0] * 9
-    return [
-        (1, image(color, encoding='yuv9')),
-        (1, image(color, data=bytes(color.data)[: len(color.data) // 2])),
-        (1, image(color, width=0, height=0, step=0, data=b'')),
-        (2, image(depth, step=int(depth.step) + 7)),
-        (2, image(Image(header=depth.header), width=w // 2, height=h // 2, encoding='16UC1',
-                  step=w, data=half.tobytes())),
-        (2, image(Image(header=depth.header), width=w, height=h, encoding='32FC1',
-                  step=4 * w, data=nan.tobytes())),
-        (0, zero_k),
-    ]
-
-
 def run_camera(args) -> int:
     """Run the camera: encode, wait for subscribers and 'go', send, write what was sent."""
     from mmdff_ros.eval.datasets import load_sequence
@@ -283,7 +266,7 @@ def run_camera(args) -> int:
         if any(b[:2] != CDR_LE for b in blobs):
             raise BenchmarkError('unexpected CDR encapsulation (not little-endian)')
         messages.append(blobs)
-    bad = [(i, bytearray(serialize_message(m))) for i, m in malformed_messages(color, depth, info)]
+    fault = Fault(args.fault, args.count, args.rate, (info, color, depth), serialize_message)
     del frames
 
     rclpy.init(args=['--ros-args', '-r', f'__ns:={NAMESPACE}'])
@@ -311,22 +294,20 @@ def run_camera(args) -> int:
     x, y, w, h = (int(round(v)) for v in args.init_box)
     t0, cpu0 = time.monotonic(), time.process_time()
     try:
-        for k, index in enumerate(order):
-            delay = t0 + k / args.rate - time.monotonic()
+        for k in range(len(order)):
+            delay = t0 + fault.send_time(k) - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            else:
+            elif not (fault.name == 'stall' and fault.in_window(k)):
                 late.append(-delay * 1e3)
-            now = node.get_clock().now().nanoseconds
-            sec, nsec = divmod(now, 10**9)
-            for pub, blob in zip(pubs, messages[index]):
+            index = fault.index(k, order)
+            stamp = fault.stamp(k, node.get_clock().now().nanoseconds,
+                                sent[0][1] if sent else 0)
+            sec, nsec = divmod(stamp, 10**9)
+            for i, blob in fault.messages(k, messages[index]):
                 struct.pack_into('<iI', blob, 4, sec, nsec)
-                pub.publish(bytes(blob))
-            sent.append((index, now))
-            if args.malformed_every and k % args.malformed_every == args.malformed_every - 1:
-                for i, blob in bad:  # after the good frame, with its stamp
-                    struct.pack_into('<iI', blob, 4, sec, nsec)
-                    pubs[i].publish(bytes(blob))
+                pubs[i].publish(bytes(blob))
+            sent.append((index, stamp))
             if k == args.init_pos:
                 roi_pub.publish(RegionOfInterest(x_offset=x, y_offset=y, width=w, height=h))
                 roi_sent_ns = node.get_clock().now().nanoseconds
@@ -334,7 +315,7 @@ def run_camera(args) -> int:
         pass
     wall = time.monotonic() - t0
     Path(args.sent_out).write_text(json.dumps({
-        'sent': sent, 'roi_sent_ns': roi_sent_ns, 'late_frames': len(late),
+        'sent': sent, 'fault_window': fault.window, 'roi_sent_ns': roi_sent_ns, 'late_frames': len(late),
         'late_ms': percentiles(late), 'wall_s': wall,
         'cpu_pct': 100.0 * (time.process_time() - cpu0) / wall if wall > 0 else None}))
     time.sleep(0.5)  # let the middleware deliver the last frame before the process goes
@@ -567,7 +548,7 @@ def run(args) -> dict[str, Any]:
                   '--init-pos', str(init_pos if args.init == 'topic' else -1),
                   '--init-box', *map(str, init_box), '--sent-out', str(sent_file),
                   '--camera-qos', args.camera_qos,
-                  '--malformed-every', str(args.malformed_every)]
+                  '--fault', args.fault]
     log = lambda text: print(f'benchmark_node: {text}', flush=True)  # noqa: E731
     load_start = list(os.getloadavg())
     log(f'{seq.name}: {count} frames ({n} per pass) at {args.rate:g} Hz, init box {init_box} '
@@ -672,6 +653,7 @@ def run(args) -> dict[str, Any]:
         'node_counters': _node_counters(diagnostics),
         'node_timings_ms': timings,
         'accuracy': accuracy(records, gt, figures['first_result_pos'] or init_pos),
+        'fault': fault_figures(args.fault, camera_sent['fault_window'], records, gt),
         'camera': {'wall_s': camera_sent['wall_s'], 'late_frames': camera_sent['late_frames'],
                    'late_ms': camera_sent['late_ms'], 'cpu_pct': camera_cpu},
         'cpu_pct': {'tracker': cpu_percent(start['tracker'], end['tracker']),
@@ -730,6 +712,12 @@ def print_report(r: dict[str, Any]) -> None:
     print(f'success rate: answered frames {_fmt(acc["success_answered"], 3)} '
           f'({acc["answered_frames"]}), every frame holding the last box '
           f'{_fmt(acc["success_all_frames_held"], 3)}')
+    f = r['fault']
+    if f['name'] != 'none':
+        print(f'fault {f["name"]} in sends {f["window"][0]}-{f["window"][1] - 1}: '
+              f'{f["answered_in_window"]} answered in it; after it {f["answered_after"]} of '
+              f'{f["sent_after"]} answered, success {_fmt(f["success_answered_after"], 3)}, '
+              f'state at the end {f["state_end"]}')
     cam = r['camera']
     print(f'camera: {cam["late_frames"]} frames sent late (p95 {_fmt(cam["late_ms"]["p95"])} '
           f'ms); tracker stopped by {r["tracker_stop"]["signal"]} in '
@@ -756,11 +744,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help='passes over the sequence, alternately forwards and backwards')
     length.add_argument('--duration', type=float, metavar='S',
                         help='stream for S seconds instead (passes repeat as with --loops)')
-    p.add_argument('--malformed-every', type=int, default=0, metavar='N',
-                   help='after every N-th frame also send seven malformed messages with its '
-                   'stamp (issue 31: unknown colour encoding, truncated colour, 0x0 image, depth '
-                   'step too long, half-size depth, all-NaN depth, camera_info K all zero); '
-                   '0 = none (default)')
+    p.add_argument('--fault', default='none', choices=FAULTS,
+                   help="what the camera does wrong (scripts/camera_faults.py; default none)")
     p.add_argument('--num-threads', type=int, help="the node's num_threads (default: its own)")
     p.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE',
                    help='another node parameter (repeatable)')
