@@ -95,6 +95,7 @@ occlusion:
   resume_score_ratio_no_depth: 0.7  # the same when the box has no depth evidence: appearance alone, stricter
   update_score_ratio: 0.3    # C-COT trains only if score >= this * ref (not in ref)
   lost_score_ratio: 0.3      # TRACKING -> LOST after lost_low_score_frames consecutive scores below this * ref (not in ref)
+  hold_score_ratio: 0.15     # a frame without depth: a peak below lost_score_ratio holds the box down to this * ref, else absent
   lost_low_score_frames: 10  # frames
   min_inside_fraction: 0.95  # a candidate less inside the image, low score, no target depth: LOST
   depth_reseed_frames: 10    # confident frames at a disagreeing depth before the depth model re-seeds

@@ -114,3 +114,38 @@ def test_a_frame_without_depth_is_tracked_on_colour_and_trained_only_on_colour_f
     assert tracker.ccot.pos != pos   # the target moves: colour alone followed it
     assert tracker.ccot._frame == updates + trains   # update() only without a depth stream
     assert tracker.track(seq.frames[6]).depth and tracker.ccot._frame == updates + trains + 1
+
+
+@pytest.mark.parametrize('hold_ratio', [0.0, None])
+def test_a_weak_peak_on_a_frame_without_depth_holds_the_box_or_reports_it_absent(scenes,
+                                                                                 hold_ratio):
+    """
+    No depth and a colour peak too weak to stand alone: the target does not move.
+
+    A flat grey frame makes every peak weak (below lost_score_ratio x the reference). Down to
+    occlusion.hold_score_ratio x the reference the held box is reported (a frame without depth
+    is no evidence that the target left: ratio 0 here), below it the frame reports the target
+    absent (the default ratio: the grey frame's peak is far below it). Either way the track
+    stays TRACKING, unconfirmed (no TF, no target point), and C-COT is neither moved nor trained.
+    """
+    overrides = {} if hold_ratio is None else {'occlusion.hold_score_ratio': hold_ratio}
+    for seed in SEEDS:
+        seq = scenes[('translation', seed)]
+        tracker = MMDFFTracker(load_params(overrides), feature_model=FakeFeatures())
+        tracker.initialize(seq.frames[0], seq.boxes[0])
+        for frame in seq.frames[1:5]:
+            tracker.track(frame)
+        pos, updates, box = tracker.ccot.pos, tracker.ccot._frame, tracker.ccot.box
+        ref = tracker.occlusion.machine.reference_score(0.0)
+        grey = np.full_like(seq.frames[5].color, 128)
+        result = tracker.track(replace(blank(seq.frames[5]), color=grey))
+        rel = result.score / ref
+        assert rel < tracker.params.occlusion.lost_score_ratio, rel
+        assert result.state == TRACKING and not result.confirmed
+        assert result.target_depth is None
+        if hold_ratio is None:
+            assert rel < tracker.params.occlusion.hold_score_ratio and result.box is None, rel
+        else:
+            assert result.box is not None and np.allclose(result.box, box, atol=1.0), seed
+        assert tracker.ccot.pos == pos and tracker.ccot._frame == updates
+        assert iou(tracker.track(seq.frames[6]).box, seq.boxes[6]) > 0.5, seed

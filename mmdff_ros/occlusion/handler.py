@@ -65,6 +65,7 @@ class OcclusionHandler:
         self.peaks = int(params.occlusion.peaks)
         self.peak_score_ratio = float(params.occlusion.peak_score_ratio)
         self.visible_reach = float(params.occlusion.visible_reach)
+        self.hold_score_ratio = float(params.occlusion.hold_score_ratio)
 
     @property
     def state(self) -> str:
@@ -114,9 +115,11 @@ class OcclusionHandler:
 
         The state machine, the depth model, the depth scale and the still test's previous depth
         stay as they are. A tracked target follows C-COT's best candidate (plain C-COT: without
-        depth nothing says the peak is elsewhere), and is reported absent for the frame when the
-        score is too weak to stand alone (below occlusion.lost_score_ratio x the reference: the
-        target left, or is covered). C-COT is trained (a confident score, as on a frame with
+        depth nothing says the peak is elsewhere) when its score can stand alone (at least
+        occlusion.lost_score_ratio x the reference). A weaker peak does not move it; down to
+        occlusion.hold_score_ratio x the reference the held box is reported (a frame without
+        depth is no evidence that the target left), below it the target is reported absent
+        for the frame (no peak at all: it left, or is covered). C-COT is trained (a confident score, as on a frame with
         depth) only when ``train``: features that see depth saw none here, and a sample of them
         teaches the filter an empty depth (real piv2_cam1_seated, every third depth frame
         dropped: 100 -> 62.5 % SR trained, 100 % not). A hidden target stays hidden until depth
@@ -130,7 +133,8 @@ class OcclusionHandler:
         reason = ('no depth: ' + ('tracked on colour alone' if commit else 'score too weak alone')
                   if tracked else 'no depth: target still hidden')
         update = train and commit and rel >= machine.update_score_ratio
-        d = Decision(state=machine.state, report_box=commit, commit=commit, update_model=update,
+        held = tracked and rel >= self.hold_score_ratio
+        d = Decision(state=machine.state, report_box=held, commit=commit, update_model=update,
                      redetect=not tracked, search_factor=self.redetector.search_factor,
                      reference_score=ref, reason=reason, depth_scale=self.depth_scale.scale,
                      confirmed=commit)
