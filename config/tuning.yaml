@@ -8,6 +8,7 @@
 click:
   max_area_fraction: 0.5     # a segment over this fraction of the image area is refused (a wall, the floor)
   jump_noise_factor: 6.0     # the click's segment breaks where neighbour cells step > this x sigma(z)
+  person_part: [0.25, 0.85]  # a segment inside a detected person's box covering this share of it is a part: take the person
 
 # A detector's boxes in assist mode (mmdff_ros.detector)
 detector:

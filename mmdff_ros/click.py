@@ -16,6 +16,12 @@ behind it lies a few centimetres deeper (the tracker's 0.2 m floor on jumps let 
 the price: a person's arm in front of the torso is a jump too). A point on invalid depth, or
 whose segment is missing or covers more than ``click.max_area_fraction`` of the image (a wall,
 the floor), is refused with the reason (:class:`~mmdff_ros.frame.InputError`).
+
+A person is not one depth-continuous surface (an arm before the torso, a leg in stride): where
+the people detector (``mmdff_ros.people``) finds a person whose box holds the point and the
+segment as a part of them (``PART_INSIDE`` of the segment inside, ``click.person_part`` of the
+person's area), the click gets the person's box (generated person_walk_in seeds 0-3, a click at
+the centre: IoU 0.63-0.74 -> 0.83-0.97).
 """
 from __future__ import annotations
 
@@ -23,13 +29,15 @@ import math
 
 import numpy as np
 
-from .frame import Frame, InputError
+from .frame import box_inside, Frame, InputError
 from .params import Params
+from .people import PeopleDetector
 from .segmentation import DepthSegmenter, estimate_floor
 
 DEPTH_WINDOW = 2      # px: the depth at the point is the median over (2 r + 1)^2 pixels
 MAX_ROUNDS = 12       # re-segmentations at most (the searched region doubles per round)
 UNBOUNDED = 1e6       # segmentation.growth that never cuts
+PART_INSIDE = 0.95    # a segment this much inside a person's box is part of that person
 
 
 def depth_at(depth_m: np.ndarray, u: float, v: float) -> float:
@@ -85,8 +93,24 @@ def box_at_point(frame: Frame, u: float, v: float, params: Params
         if _same(grown, box, segment.step):
             break
         box = grown
-    return _at_least(grown, float(p.min_size), frame.width, frame.height), (
-        f'point ({u:g}, {v:g}): depth segment at {z:.2f} m, {rounds} round(s)')
+    how = f'point ({u:g}, {v:g}): depth segment at {z:.2f} m, {rounds} round(s)'
+    person = _person_of(frame, u, v, grown, params)
+    if person is not None:
+        return person, how + ', a part of the person detected there'
+    return _at_least(grown, float(p.min_size), frame.width, frame.height), how
+
+
+def _person_of(frame: Frame, u: float, v: float, segment, params: Params):
+    """The box of a detected person holding point (u, v) and ``segment`` as a part; or None."""
+    low, high = (float(f) for f in params.click.person_part)
+    area = segment[2] * segment[3]
+    for person in PeopleDetector(params).detect(frame):
+        x, y, w, h = person.box
+        if not (x <= u + 0.5 <= x + w and y <= v + 0.5 <= y + h):
+            continue
+        if box_inside(segment, person.box) >= PART_INSIDE and low <= area / (w * h) < high:
+            return tuple(float(c) for c in person.box)
+    return None
 
 
 def _same(a, b, step: int) -> bool:

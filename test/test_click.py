@@ -212,3 +212,22 @@ def test_a_click_on_an_object_among_others_on_a_support_gets_that_object(scene):
         assert iou(box, gt) >= 0.7, (scene, seed, box, gt)
         if scene == 'table_top':
             assert iou(box_at_point(frame, *_centre(gt), loose)[0], gt) < 0.5
+
+
+def test_a_click_on_a_person_gets_the_whole_person():
+    """
+    A person is no single depth-continuous surface: the segment is a part, the box the person's.
+
+    Generated person_walk_in (640 x 480, the detector's working size), seeds 0-3, a click at the
+    true box's centre. The control: without the people detector's box (click.person_part an
+    empty range) the segment alone falls short of 0.7 on some seed.
+    """
+    alone = PARAMS.with_overrides({'click.person_part': [0.0, 0.0]})
+    without = []
+    for seed in range(4):
+        seq = generate_sequence('person_walk_in', n_frames=1, seed=seed, size=(640, 480))
+        frame, gt = seq.frames[0], seq.boxes[0]
+        box, how = box_at_point(frame, *_centre(gt), PARAMS)
+        assert iou(box, gt) >= 0.7 and 'person' in how, (seed, box, gt)
+        without.append(iou(box_at_point(frame, *_centre(gt), alone)[0], gt))
+    assert min(without) < 0.7, without
