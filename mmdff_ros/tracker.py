@@ -225,9 +225,10 @@ class MMDFFTracker:
         How ``box`` (a detector's, while the target is hidden) agrees with the target; read-only.
 
         C-COT's score at the box's centre and size (the best peak within half its side of the
-        centre), relative to the reference score; the box's metric size (side x its nearest
-        depth) relative to the target's (C-COT's side x the depth model's depth) and the depth
-        change, NaN when either depth is unknown; the time since the target was last seen.
+        centre), relative to the reference score; the box's metric size (side x its depth: the
+        target's cluster where the depth model finds it in the box, else the nearest, so that an
+        occluder at the box's edge does not shrink it) relative to the target's (C-COT's side x
+        the depth model's depth) and the depth change, NaN when either depth is unknown; the time since the target was last seen.
         """
         self._check_frame(frame)
         (cx, cy), side = box_center(box), math.sqrt(box[2] * box[3])
@@ -241,8 +242,9 @@ class MMDFFTracker:
         a = model.assess(frame.depth, box)
         size = change = math.nan
         if a.evidence and model.has_depth:
-            size = side * a.nearest_depth / (target_side * model.depth)
-            change = a.nearest_depth - model.depth
+            z = a.target_depth if a.target_found else a.nearest_depth
+            size = side * z / (target_side * model.depth)
+            change = z - model.depth
         hidden_s = max(float(frame.stamp) - self.occlusion.redetector.seen_stamp, 0.0)
         return Evidence(score / self.occlusion.machine.reference_score(score), size, change,
                         hidden_s)

@@ -2,6 +2,7 @@
 # SPDX-License-Identifier: MIT
 
 """A detector's detections (mmdff_ros.detector) and the tracker's evidence for them, ROS-free."""
+from dataclasses import replace
 import math
 from types import SimpleNamespace
 
@@ -148,6 +149,34 @@ def test_tracker_evidence_scores_the_target_high_and_a_wrong_size_off(long_occlu
     assert on_target.depth_change == pytest.approx(0.0, abs=0.1)
     assert look_alike.hidden_s == pytest.approx(1 / 30)   # seen on the frame before
     assert tracker.state != LOST   # read-only: the track goes on
+
+
+def test_evidence_sizes_a_box_at_the_targets_depth_past_an_occluder_at_its_edge(long_occlusion):
+    """
+    A detector's box of a target coming out from behind an occluder still holds the occluder.
+
+    Its metric size and depth change come from the target's cluster where the depth model
+    finds it in the box, not from the nearest cluster (generated full_occlusion seed 0 with the
+    true box every 5th frame: the nearest, 0.73 m nearer, made it 0.67 x the target's size and
+    the re-acquisition was refused). A box covered all over keeps the nearest depth.
+    """
+    seq = long_occlusion
+    tracker = MMDFFTracker(load_params(), FakeFeatures())
+    tracker.initialize(seq.frames[0], seq.boxes[0])
+    for frame in seq.frames[1:6]:
+        tracker.track(frame)
+    frame, box = seq.frames[6], seq.boxes[6]
+    x, y, w, h = (int(round(v)) for v in box)
+    depth = frame.depth.copy()
+    z = tracker.occlusion.depth_model.depth
+    depth[y:y + h, x:x + w // 3] = z - 0.7   # an occluder over the box's left third
+    occluded = replace(frame, depth=depth)
+    e = tracker.evidence(occluded, box)
+    assert e.size_ratio == pytest.approx(1.0, abs=0.2) and abs(e.depth_change) < 0.1, e
+    covered = frame.depth.copy()
+    covered[max(y - h, 0):y + 2 * h, max(x - w, 0):x + 2 * w] = z - 0.7   # the whole box
+    on_occluder = tracker.evidence(replace(frame, depth=covered), box)
+    assert on_occluder.depth_change == pytest.approx(-0.7, abs=0.1), on_occluder
 
 
 def test_controller_reacquires_the_hidden_target_on_a_detection(long_occlusion):
