@@ -201,27 +201,34 @@ def test_benchmark_report_writes_markdown_even_when_a_tracker_cannot_run(tmp_pat
         assert rc == 1 and 'not run: opencv-contrib not available' in text
 
 
-def test_benchmark_report_real_only_rewrites_just_its_section(tmp_path):
+def test_benchmark_report_real_only_rewrites_just_its_section(tmp_path, monkeypatch):
+    """
+    Check --real-only and the exit status: 0 when every run scored, 1 when one was skipped.
+
+    The skipped run is KCF with the registry told it cannot be built (whether or not this
+    environment has opencv-contrib), so both statuses are checked here.
+    """
     from mmdff_ros.eval import report
     write_vot_rgbd(generate_sequence('translation', n_frames=4, size=(160, 120)),
                    tmp_path / 'real' / 'walker')
     md = tmp_path / 'benchmark.md'
     md.write_text('# Benchmark report\n\n## Results\n\nkept\n\n## Plots\n\nplots\n')
     args = ['--output', str(md), '--work', str(tmp_path / 'work'), '--real-only',
-            '--no-real-set', '--real', str(tmp_path / 'real'), '--runs', 'mmdff,kcf',
+            '--no-real-set', '--real', str(tmp_path / 'real'),
             '--peers-python', str(tmp_path / 'no-python')]
-    rc = report.main(args)
+    assert report.main(args + ['--runs', 'mmdff']) == 0   # every run scored
     text = md.read_text()
     assert text.startswith('# Benchmark report\n\n## Results\n\nkept\n')
     assert text.index(report.REAL_HEADING) < text.index('## Plots\n\nplots')
     (row,) = [line for line in text.splitlines() if line.startswith('| walker |')]
     cells = [c.strip() for c in row.strip('|').split('|')]
     assert cells[:3] == ['walker', '4', '0'] and float(cells[3]) > 50   # MMDFF SR on 4 frames
-    assert '| **all** | 4 | 0 |' in text
-    if not baselines.available('kcf'):
-        assert rc == 1 and 'OpenCV KCF (RGB): not run' in text
-    report.main(args + ['--resume'])
-    assert md.read_text().count(report.REAL_HEADING) == 1   # replaced, not added again
+    assert '| **all** | 4 | 0 |' in text and 'not run' not in text
+    monkeypatch.setattr(report, 'available', lambda name: name != 'kcf')
+    assert report.main(args + ['--runs', 'mmdff,kcf', '--resume']) == 1   # KCF skipped
+    text = md.read_text()
+    assert 'OpenCV KCF (RGB): not run' in text
+    assert text.count(report.REAL_HEADING) == 1   # replaced, not added again
 
 
 def test_cli_on_a_bag_with_named_topics(tmp_path, monkeypatch):
