@@ -4,6 +4,7 @@
 """label_sequence: depth and flow proposals, keyframe interpolation, contact sheets."""
 import cv2
 from mmdff_ros.eval import labelling as L
+from mmdff_ros.eval.datasets import read_groundtruth
 import numpy as np
 import pytest
 
@@ -174,9 +175,24 @@ def test_cli_propose_then_apply(tmp_path):
     got = L.read_keyframes(keys)
     assert [got[i] for i in range(1, 5)] == truth
     gt_file = tmp_path / 'groundtruth.txt'
-    assert L.main(['apply', str(folder), '--keyframes', str(keys), '--groundtruth',
-                   str(gt_file)]) == 0
-    assert len(gt_file.read_text().splitlines()) == 4 and (tmp_path / 'groundtruth.png').is_file()
-    keys.write_text('1 absent\n')
-    assert L.main(['apply', str(folder), '--keyframes', str(keys), '--groundtruth',
-                   str(gt_file)]) == 2
+
+    def apply(text):
+        """Write the person's keyframes, apply them, return the status and the rows written."""
+        keys.write_text(text)
+        rc = L.main(['apply', str(folder), '--keyframes', str(keys), '--groundtruth',
+                     str(gt_file)])
+        return rc, read_groundtruth(gt_file) if rc == 0 else None
+
+    def row(n, box):
+        return f'{n} ' + ' '.join(str(v) for v in box)
+    # The proposals as they are: every frame a keyframe, the truth.
+    assert apply(keys.read_text()) == (0, truth)
+    assert (tmp_path / 'groundtruth.png').is_file()
+    # Frames 2-3 deleted: interpolated (the block moves 30 px a frame, linearly), frame n on
+    # row n of the file.
+    assert apply(f'{row(1, truth[0])}\n{row(4, truth[3])}\n') == (0, truth)
+    # Frame 3 marked absent: absent up to the next keyframe, frame 4 the box of its own row.
+    moved = (truth[3][0] + 5, truth[3][1], truth[3][2], truth[3][3])
+    assert apply(f'{row(1, truth[0])}\n{row(2, truth[1])}\n3 absent\n{row(4, moved)}\n') \
+        == (0, [truth[0], truth[1], None, moved])
+    assert apply('1 absent\n')[0] == 2
