@@ -256,29 +256,56 @@ def plane_scene(target_in_front: float):
     return points, ~box | (target_in_front == 0), box
 
 
+def table_top_labels(seed: int, size: tuple[int, int]) -> np.ndarray:
+    """
+    Return the object id of each pixel of generated table_top's first frame.
+
+    The generator draws the table and the other objects into the background (no id): its
+    first scene is drawn again here, all of them as objects. -1: the room, 0: the target,
+    1: the table, 2-4: the neighbours (left, right, behind), 5: the notebook.
+    """
+    from dataclasses import replace
+    rng = np.random.default_rng([seed, g._stream('table_top')])   # generate_sequence's order
+    renderer = g.Renderer(*size, g.default_intrinsics(*size), g._room_textures(rng))
+    g.frame_times('table_top', rng, 1)
+    scene = g._support_scenario('table_top', rng, 1)(0)
+    return renderer.render(replace(scene, objects=scene.objects + scene.static, static=[]))[2]
+
+
 def test_a_box_on_a_table_is_cut_off_the_table_top():
     """
     Check that the region of a box standing on a table does not spread over the table top.
 
     Hand-held camera looking down at 35-45 deg from 0.6 m (generated table_top, first frame,
-    no growth limit): the table top around the box's base lies at its depth. Without the
-    support planes the region covers the table (measured: 3.9-4.1 x the box's area); with
-    them it is the box and the neighbour standing right behind it (1.7-2.1 x: no depth step
-    between them from this view, which the rigidity decision is for).
+    no growth limit): the table top around the box's base lies at its depth. With the support
+    planes the region holds most of the target and, of the table, at most a tenth of the
+    target's area (its contact line); a neighbour standing right behind may join it (no depth
+    step between them from this view, which the rigidity decision is for). Without them (the
+    control) the region spreads over the table. Measured (seeds 0-3): table pixels / target
+    area 0.038, 0.017, 0.015, 0.022 with the planes, 1.53, 1.39, 1.16, 1.36 without; target
+    covered 0.90, 0.82, 0.90, 0.91 (the region's area 2.06, 1.69, 2.04, 2.32 x the box's).
     """
-    for seed in (0, 1, 2):
-        seq = generate_sequence('table_top', 1, seed, size=(320, 240), return_masks=True)
+    size = (320, 240)
+    for seed in (0, 1, 2, 3):
+        seq = generate_sequence('table_top', 1, seed, size=size, return_masks=True)
         frame, truth, mask = seq.frames[0], seq.boxes[0], seq.masks[0]
+        ids = table_top_labels(seed, size)
+        assert np.array_equal(ids == 0, mask), seed   # the same scene as the sequence's
         z = float(np.nanmedian(frame.depth[mask]))
-        area = []
-        for planes in (0, 3):
+        table, covered = [], []
+        for planes in (3, 0):
             params = NO_CUT.with_overrides({'segmentation.support_planes': planes})
             s = DepthSegmenter(params).segment(frame.depth, frame.intrinsics, truth, z, 0.02,
                                                estimate_floor(frame.depth, frame.intrinsics,
                                                               params))
-            assert s.plausible
-            area.append(s.box[2] * s.box[3] / (truth[2] * truth[3]))
-        assert area[0] > 3.5 and area[1] < 2.3, (seed, area)
+            assert s.plausible, (seed, planes, s.reason)
+            rows, cols = np.nonzero(s.mask)
+            cells = ids[s.origin[1] + rows * s.step, s.origin[0] + cols * s.step]
+            grid = mask[s.origin[1] % s.step::s.step, s.origin[0] % s.step::s.step]
+            table.append(np.count_nonzero(cells == 1) / np.count_nonzero(grid))
+            covered.append(np.count_nonzero(cells == 0) / np.count_nonzero(grid))
+        assert table[0] < 0.1 and covered[0] > 0.5, (seed, table, covered)
+        assert table[1] > 0.1, (seed, table)   # without the planes the check fails
 
 
 def test_support_planes_are_the_planes_around_the_box_behind_the_target():
