@@ -2,6 +2,7 @@
 # SPDX-License-Identifier: MIT
 
 """The tracker process's own Fast DDS profile (ros/fastdds.py, config/fastdds_tracker.xml)."""
+import os
 from pathlib import Path
 import random
 import subprocess
@@ -83,7 +84,9 @@ node = rclpy.create_node('profile_listener')
 got = []
 node.create_subscription(Image, '/profile/rgb', lambda m: got.append(m.header.stamp.nanosec),
                          QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE))
-print('ready', flush=True)
+import re  # the shared-memory ports mapped (Linux); before any peer came, its own
+ports = re.findall(r'/dev/shm/(fastrtps_port\\d+)$', open('/proc/self/maps').read(), re.M)
+print('ready', *sorted(set(ports)), flush=True)
 deadline = time.monotonic() + 40
 while len(got) < int(sys.argv[1]) and time.monotonic() < deadline:
     rclpy.spin_once(node, timeout_sec=0.05)
@@ -91,13 +94,19 @@ print(' '.join(map(str, got)), flush=True)
 """
 
 
-def test_a_process_with_the_profile_gets_camera_frames_from_a_default_profile_one(
-        monkeypatch):
+@pytest.mark.parametrize('profile', ['tracker', 'fastdds_default'])
+def test_a_process_with_the_profile_gets_camera_frames_over_udp_only(monkeypatch, tmp_path,
+                                                                       profile):
     """
-    640x480 rgb8 frames, larger than a UDP datagram, reach the profile's process whole.
+    640x480 rgb8 frames, larger than a UDP datagram, reach the profile's process whole, by UDP.
 
     This test process is the camera, with Fast DDS's default profile; localhost discovery on a
-    random domain keeps the two processes to themselves.
+    random domain keeps the two processes to themselves. The listener with the tracker's
+    profile listens on no shared-memory port (a /dev/shm/fastrtps_port* segment it maps
+    before any peer exists: later it also maps the camera's, to answer it), so the camera's
+    frames came over the loopback. The control: the same listener given Fast DDS's defaults
+    (a profile of its own that changes nothing) gets the frames too, but listens on
+    shared-memory ports: the port check fails without the tracker's profile.
     """
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -106,14 +115,23 @@ def test_a_process_with_the_profile_gets_camera_frames_from_a_default_profile_on
         monkeypatch.delenv(name, raising=False)
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     monkeypatch.setenv('ROS_DOMAIN_ID', str(random.SystemRandom().randint(101, 200)))
+    env = dict(os.environ)
+    if profile == 'fastdds_default':
+        (tmp_path / 'default.xml').write_text(
+            f'<profiles xmlns="{NS["p"]}"><participant profile_name="defaults" '
+            'is_default_profile="true"><rtps/></participant></profiles>')
+        env[fastdds.PROFILE_ENV] = str(tmp_path / 'default.xml')
     n = 10
-    listener = subprocess.Popen([sys.executable, '-c', LISTEN, str(n)], text=True,
+    listener = subprocess.Popen([sys.executable, '-c', LISTEN, str(n)], text=True, env=env,
                                 stdout=subprocess.PIPE, cwd=Path(__file__).parent)
     context = rclpy.Context()
     rclpy.init(context=context)
     try:
-        assert str(fastdds.profile_path()) in listener.stdout.readline()
-        assert listener.stdout.readline().strip() == 'ready'
+        said = listener.stdout.readline()
+        assert (str(fastdds.profile_path()) in said) == (profile == 'tracker'), said
+        ready, *ports = listener.stdout.readline().split()
+        assert ready == 'ready'
+        assert (ports == []) == (profile == 'tracker'), ports
         node = rclpy.create_node('profile_camera', context=context)
         pub = node.create_publisher(Image, '/profile/rgb', QoSProfile(
             depth=5, reliability=ReliabilityPolicy.RELIABLE))
