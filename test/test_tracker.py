@@ -236,20 +236,27 @@ def test_a_rigid_object_on_a_table_keeps_the_filter_box(table_tops):
     Check that a box standing on a table among others is reported with the filter's box.
 
     Hand-held camera looking down at 35-45 deg: the table top surrounds the box's base at its
-    depth, neighbours stand 3-6 cm away, a notebook lies in front. With the support planes cut
-    off, the segment keeps its shape against C-COT's box: the target is rigid and its box is
-    exactly the one of the segmentation off, C-COT's aspect ratio within 10 % on every frame.
+    depth, neighbours stand 3-6 cm away, a notebook lies in front. The target is decided rigid
+    and its reported box is exactly the one of the segmentation off, on every frame. The
+    control: taken for non-rigid (rigid_tolerance 0) the same tracker reports the segment's
+    box, which differs on most frames, so the equality is the rigidity decision's doing. The
+    box follows the target (the camera's sway moves it some 30 px and scales it ~15 %): mean
+    IoU above 0.85, which a box standing still does not reach. Measured (seeds 0, 1, 2): mean
+    IoU 0.934, 0.936, 0.943; a still box 0.697, 0.778, 0.575; non-rigid boxes differ on 28,
+    28, 28 of 29 frames. Without the support planes the boxes are the same (still decided
+    rigid): the planes' cut is shown in test_segmentation's table-top test, not here.
     """
-    def aspect_error(results, seq):
-        ar0 = seq.boxes[0][2] / seq.boxes[0][3]
-        return max(abs(r.box[2] / r.box[3] / ar0 - 1) for r in results)
+    def mean_iou(boxes, seq):
+        return np.mean([iou(b, g) for b, g in zip(boxes, seq.boxes[1:])])
 
     for seed, seq in table_tops.items():
-        _, results = run(fake_tracker(), seq)
-        _, off = run(fake_tracker(**{'segmentation.enabled': False}), seq)
-        assert [r.box for r in results] == [r.box for r in off], seed
-        assert aspect_error(results, seq) < 0.1
-        assert np.mean([iou(r.box, g) for r, g in zip(results, seq.boxes[1:])]) > 0.85, seed
+        boxes = [r.box for r in run(fake_tracker(), seq)[1]]
+        off = [r.box for r in run(fake_tracker(**{'segmentation.enabled': False}), seq)[1]]
+        nonrigid = run(fake_tracker(**{'segmentation.rigid_tolerance': 0.0}), seq)[1]
+        assert boxes == off, seed
+        assert sum(a != r.box for a, r in zip(boxes, nonrigid)) > len(boxes) / 2, seed
+        still = [seq.boxes[0]] * len(boxes)
+        assert mean_iou(boxes, seq) > 0.85 > mean_iou(still, seq), seed
 
 
 def test_a_rigid_targets_segmentation_waits_until_its_result_is_out(table_tops):
