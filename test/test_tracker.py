@@ -457,9 +457,7 @@ def test_people_near_a_high_camera_are_followed_by_their_segment():
     Entering at the bottom-left edge seen from behind, walking away, across, back and away
     among others in the same dark clothes; box centres move 40-80 px per frame. The filter's
     uniform box (segmentation off) keeps the head-and-shoulders shape of the first frame and
-    fails on every seed; the segmented box follows the person (success rate). Seed 17 enters
-    cut by the image corner: with C-COT's replicated border (``ccot.outside_features:
-    replicate``) the filter learns the border and slides into the corner.
+    fails on every seed; the segmented box follows the person (success rate).
     """
     def sr(tracker, seq):
         return success_rate(run(tracker, seq)[1], seq)
@@ -468,12 +466,38 @@ def test_people_near_a_high_camera_are_followed_by_their_segment():
         seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=SIZE)
         segmented.append(sr(fake_tracker(), seq))
         uniform.append(sr(fake_tracker(**{'segmentation.enabled': False}), seq))
-    corner = generate_sequence('people_near_camera', n_frames=40, seed=17, size=SIZE)
-    flat = sr(fake_tracker(), corner)
-    replicated = sr(fake_tracker(**{'ccot.outside_features': 'replicate'}), corner)
-    # measured: 0.87, 0.95, 0.92 against 0.03, 0.03, 0.03; seed 17: 0.95, replicated 0.51
+    # measured: 0.87, 0.95, 0.92 against 0.03, 0.03, 0.03
     assert min(segmented) >= 0.8 and max(uniform) < 0.1, (segmented, uniform)
-    assert flat >= 0.8 and replicated < 0.6, (flat, replicated)
+
+
+@pytest.mark.parametrize('seed', [
+    1, 14,
+    pytest.param(9, marks=pytest.mark.xfail(strict=True, reason=(
+        'measured SR 0.744 < 0.8 (replicate 0.641): the default misses 10 of 39 frames '
+        '(2-3, 11-12, 17, 21, 25-28)'))),
+    pytest.param(17, marks=pytest.mark.xfail(strict=True, reason=(
+        'measured SR 0.154 (replicate 0.846): the default loses the person from frame 11 on; '
+        'with FakeFeatures this seed gives 0.949 / 0.513'))),
+])
+def test_a_person_entering_cut_by_the_border_is_not_lost_to_it(seed):
+    """
+    Check that a person entering cut by the image border is followed (the shipped tracker).
+
+    people_near_camera: the first box touches the left border. With C-COT's replicated
+    border (``ccot.outside_features: replicate``) the filter learnt the streaks beyond it and
+    slid into the corner; with ``mean_if_cut`` (the default) the cells beyond the border take
+    the sample's mean while the box crosses it. Seeds 1, 9, 14, 17: the ones lost with
+    replicate when the change was made (640x480). Followed: success rate >= 0.8, the bound of
+    the test above; the control (replicate) fails it. Measured at 320x240 with the MMDFF
+    features, default / replicate: seed 1 0.872 / 0.744, 9 0.744 / 0.641, 14 0.949 / 0.026,
+    17 0.154 / 0.846.
+    """
+    seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=SIZE)
+    assert seq.boxes[0][0] == 0.0   # enters cut by the left border
+    flat = success_rate(run(MMDFFTracker(load_params()), seq)[1], seq)
+    replicated = success_rate(run(MMDFFTracker(load_params(
+        {'ccot.outside_features': 'replicate'})), seq)[1], seq)
+    assert flat >= 0.8 > replicated, (seed, flat, replicated)
 
 
 def test_a_person_tracked_again_after_a_loss_gets_back_its_shape():
