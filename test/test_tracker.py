@@ -500,21 +500,44 @@ def test_a_person_entering_cut_by_the_border_is_not_lost_to_it(seed):
     assert flat >= 0.8 > replicated, (seed, flat, replicated)
 
 
-def test_a_person_tracked_again_after_a_loss_gets_back_its_shape():
+class _RelearntShape(MMDFFTracker):
+    """The tracker before the fix: a resumed track's shape relearnt from C-COT's box."""
+
+    _clean_shape = property(lambda self: None, lambda self, shape: None)
+
+
+def _resumed(results):
+    """Return the indices of the results tracked again after a frame not tracked."""
+    lost = np.cumsum([r.state != TRACKING for r in results]) > 0
+    return [i for i, r in enumerate(results) if lost[i] and r.state == TRACKING]
+
+
+@pytest.mark.parametrize('seed, size', [(18, (640, 480)), (19, (640, 480)), (9, SIZE)])
+def test_a_person_tracked_again_after_a_loss_gets_back_its_shape(seed, size):
     """
     Check that a person's box regains the person's shape once it is tracked again.
 
-    people_near_camera seed 19: the person is lost for a frame or two behind another. While
-    hidden the box is C-COT's, sized on the first frame's head and shoulders. Relearnt from
-    that box, the segment was cut at the neck, frame after frame. Now the person's last
-    unoccluded shape is taken back when the track resumes. Measured: success rate 0.74 (0.49
-    when relearnt from C-COT's box).
+    people_near_camera, the shipped tracker: the person is lost for a few frames behind
+    another. While hidden the box is C-COT's, sized on the first frame's head and shoulders;
+    relearnt from that box, the segment was cut at the neck, frame after frame. Now the
+    person's last unoccluded shape is taken back when the track resumes: the frames tracked
+    after the loss are followed (success rate >= 0.8, the people tests' bound), which the
+    control, the tracker relearning from C-COT's box, fails. The seeds on which it loses the
+    person within 40 frames (of 0-19: 18 and 19 at 640x480, 9 at 320x240). Measured, resumed
+    frames: seed 18 (lost 13-19) 0.95, relearnt 0.0; seed 19 (lost 13, 18) 0.92, relearnt
+    0.0; seed 9 (lost 27-28) 1.0, relearnt 0.0.
     """
-    seq = generate_sequence('people_near_camera', n_frames=40, seed=19, size=SIZE)
-    _, results = run(fake_tracker(), seq)
-    rate = success_rate(results, seq)
-    assert any(r.state != TRACKING for r in results)
-    assert rate >= 0.65, rate
+    seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=size)
+
+    def resumed_sr(tracker):
+        results = run(tracker, seq)[1]
+        after = _resumed(results)
+        assert after, (seed, 'the person must be lost and tracked again')
+        return np.mean([results[i].box is not None and seq.boxes[i + 1] is not None
+                        and iou(results[i].box, seq.boxes[i + 1]) > 0.5 for i in after])
+    shape, relearnt = resumed_sr(MMDFFTracker(load_params())), \
+        resumed_sr(_RelearntShape(load_params()))
+    assert shape >= 0.8 > relearnt, (seed, shape, relearnt)
 
 
 @pytest.fixture(scope='module')
