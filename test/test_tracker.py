@@ -471,28 +471,29 @@ def test_people_near_a_high_camera_are_followed_by_their_segment():
 
 
 @pytest.mark.parametrize('seed', [
-    1, 14,
+    1, 17,
     pytest.param(9, marks=pytest.mark.xfail(strict=True, reason=(
-        'measured SR 0.744 < 0.8 (replicate 0.641): the default misses 10 of 39 frames '
-        '(2-3, 11-12, 17, 21, 25-28)'))),
-    pytest.param(17, marks=pytest.mark.xfail(strict=True, reason=(
-        'measured SR 0.154 (replicate 0.846): the default loses the person from frame 11 on; '
-        'with FakeFeatures this seed gives 0.949 / 0.513'))),
+        'measured SR 0.769 < 0.8 (replicate 0.179): the default misses frames 2-3 and '
+        '14-20'))),
+    pytest.param(14, marks=pytest.mark.xfail(strict=True, reason=(
+        'measured SR 0.769 < 0.8 (replicate 0.026): the default misses frames 2-3 and '
+        '11-17'))),
 ])
 def test_a_person_entering_cut_by_the_border_is_not_lost_to_it(seed):
     """
     Check that a person entering cut by the image border is followed (the shipped tracker).
 
-    people_near_camera: the first box touches the left border. With C-COT's replicated
-    border (``ccot.outside_features: replicate``) the filter learnt the streaks beyond it and
-    slid into the corner; with ``mean_if_cut`` (the default) the cells beyond the border take
-    the sample's mean while the box crosses it. Seeds 1, 9, 14, 17: the ones lost with
-    replicate when the change was made (640x480). Followed: success rate >= 0.8, the bound of
-    the test above; the control (replicate) fails it. Measured at 320x240 with the MMDFF
-    features, default / replicate: seed 1 0.872 / 0.744, 9 0.744 / 0.641, 14 0.949 / 0.026,
-    17 0.154 / 0.846.
+    people_near_camera at 640x480 (the size of ``real-failures``, where the change was
+    measured): the first box touches the left border. With C-COT's replicated border
+    (``ccot.outside_features: replicate``) the filter learns the streaks beyond it and slides
+    into the corner; with ``mean_if_cut`` (the default) the cells beyond the border take the
+    sample's mean while the box crosses it. Seeds 1, 9, 14, 17: the ones replicate lost when
+    the change was made. Followed: success rate >= 0.8, the people test's bound; the control
+    (replicate) fails it. Measured, default / replicate: seed 1 0.872 / 0.026, 9 0.769 /
+    0.179, 14 0.769 / 0.026, 17 0.949 / 0.795 (one frame under the bound: replicate no longer
+    slides into the corner on 17). At 320x240 the control hardly slides (1: 0.872 / 0.744).
     """
-    seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=SIZE)
+    seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=(640, 480))
     assert seq.boxes[0][0] == 0.0   # enters cut by the left border
     flat = success_rate(run(MMDFFTracker(load_params()), seq)[1], seq)
     replicated = success_rate(run(MMDFFTracker(load_params(
