@@ -95,8 +95,8 @@ print(' '.join(map(str, got)), flush=True)
 
 
 @pytest.mark.parametrize('profile', ['tracker', 'fastdds_default'])
-def test_a_process_with_the_profile_gets_camera_frames_over_udp_only(monkeypatch, tmp_path,
-                                                                       profile):
+def test_a_process_with_the_profile_gets_camera_frames_over_udp_only(
+        monkeypatch, tmp_path, profile):
     """
     640x480 rgb8 frames, larger than a UDP datagram, reach the profile's process whole, by UDP.
 
