@@ -256,20 +256,26 @@ def plane_scene(target_in_front: float):
     return points, ~box | (target_in_front == 0), box
 
 
-def table_top_labels(seed: int, size: tuple[int, int]) -> np.ndarray:
+def labelled_first_frame(attribute: str, seed: int, size: tuple[int, int]):
     """
-    Return the object id of each pixel of generated table_top's first frame.
+    Return the sequence of ``attribute``'s first frame and the object id of each of its pixels.
 
-    The generator draws the table and the other objects into the background (no id): its
-    first scene is drawn again here, all of them as objects. -1: the room, 0: the target,
-    1: the table, 2-4: the neighbours (left, right, behind), 5: the notebook.
+    The generator draws the support and the other objects into the background (no id): the
+    scene it rendered is drawn again here, all of them as objects. table_top: -1 the room,
+    0 the target, 1 the table, 2-4 the neighbours (left, right, behind), 5 the notebook.
     """
     from dataclasses import replace
-    rng = np.random.default_rng([seed, g._stream('table_top')])   # generate_sequence's order
-    renderer = g.Renderer(*size, g.default_intrinsics(*size), g._room_textures(rng))
-    g.frame_times('table_top', rng, 1)
-    scene = g._support_scenario('table_top', rng, 1)(0)
-    return renderer.render(replace(scene, objects=scene.objects + scene.static, static=[]))[2]
+    render, drawn = g.Renderer.render, []
+
+    def recorded(renderer, scene):
+        drawn.append((renderer, scene))
+        return render(renderer, scene)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(g.Renderer, 'render', recorded)
+        seq = generate_sequence(attribute, 1, seed, size=size, return_masks=True)
+    renderer, scene = drawn[0]
+    return seq, render(renderer, replace(scene, objects=scene.objects + scene.static,
+                                         static=[]))[2]
 
 
 def test_a_box_on_a_table_is_cut_off_the_table_top():
@@ -287,9 +293,8 @@ def test_a_box_on_a_table_is_cut_off_the_table_top():
     """
     size = (320, 240)
     for seed in (0, 1, 2, 3):
-        seq = generate_sequence('table_top', 1, seed, size=size, return_masks=True)
+        seq, ids = labelled_first_frame('table_top', seed, size)
         frame, truth, mask = seq.frames[0], seq.boxes[0], seq.masks[0]
-        ids = table_top_labels(seed, size)
         assert np.array_equal(ids == 0, mask), seed   # the same scene as the sequence's
         z = float(np.nanmedian(frame.depth[mask]))
         table, covered = [], []
