@@ -236,20 +236,27 @@ def test_a_rigid_object_on_a_table_keeps_the_filter_box(table_tops):
     Check that a box standing on a table among others is reported with the filter's box.
 
     Hand-held camera looking down at 35-45 deg: the table top surrounds the box's base at its
-    depth, neighbours stand 3-6 cm away, a notebook lies in front. With the support planes cut
-    off, the segment keeps its shape against C-COT's box: the target is rigid and its box is
-    exactly the one of the segmentation off, C-COT's aspect ratio within 10 % on every frame.
+    depth, neighbours stand 3-6 cm away, a notebook lies in front. The target is decided rigid
+    and its reported box is exactly the one of the segmentation off, on every frame. The
+    control: taken for non-rigid (rigid_tolerance 0) the same tracker reports the segment's
+    box, which differs on most frames, so the equality is the rigidity decision's doing. The
+    box follows the target (the camera's sway moves it some 30 px and scales it ~15 %): mean
+    IoU above 0.85, which a box standing still does not reach. Measured (seeds 0, 1, 2): mean
+    IoU 0.934, 0.936, 0.943; a still box 0.697, 0.778, 0.575; non-rigid boxes differ on 28,
+    28, 28 of 29 frames. Without the support planes the boxes are the same (still decided
+    rigid): the planes' cut is shown in test_segmentation's table-top test, not here.
     """
-    def aspect_error(results, seq):
-        ar0 = seq.boxes[0][2] / seq.boxes[0][3]
-        return max(abs(r.box[2] / r.box[3] / ar0 - 1) for r in results)
+    def mean_iou(boxes, seq):
+        return np.mean([iou(b, g) for b, g in zip(boxes, seq.boxes[1:])])
 
     for seed, seq in table_tops.items():
-        _, results = run(fake_tracker(), seq)
-        _, off = run(fake_tracker(**{'segmentation.enabled': False}), seq)
-        assert [r.box for r in results] == [r.box for r in off], seed
-        assert aspect_error(results, seq) < 0.1
-        assert np.mean([iou(r.box, g) for r, g in zip(results, seq.boxes[1:])]) > 0.85, seed
+        boxes = [r.box for r in run(fake_tracker(), seq)[1]]
+        off = [r.box for r in run(fake_tracker(**{'segmentation.enabled': False}), seq)[1]]
+        nonrigid = run(fake_tracker(**{'segmentation.rigid_tolerance': 0.0}), seq)[1]
+        assert boxes == off, seed
+        assert sum(a != r.box for a, r in zip(boxes, nonrigid)) > len(boxes) / 2, seed
+        still = [seq.boxes[0]] * len(boxes)
+        assert mean_iou(boxes, seq) > 0.85 > mean_iou(still, seq), seed
 
 
 def test_a_rigid_targets_segmentation_waits_until_its_result_is_out(table_tops):
@@ -450,9 +457,7 @@ def test_people_near_a_high_camera_are_followed_by_their_segment():
     Entering at the bottom-left edge seen from behind, walking away, across, back and away
     among others in the same dark clothes; box centres move 40-80 px per frame. The filter's
     uniform box (segmentation off) keeps the head-and-shoulders shape of the first frame and
-    fails on every seed; the segmented box follows the person (success rate). Seed 17 enters
-    cut by the image corner: with C-COT's replicated border (``ccot.outside_features:
-    replicate``) the filter learns the border and slides into the corner.
+    fails on every seed; the segmented box follows the person (success rate).
     """
     def sr(tracker, seq):
         return success_rate(run(tracker, seq)[1], seq)
@@ -461,59 +466,111 @@ def test_people_near_a_high_camera_are_followed_by_their_segment():
         seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=SIZE)
         segmented.append(sr(fake_tracker(), seq))
         uniform.append(sr(fake_tracker(**{'segmentation.enabled': False}), seq))
-    corner = generate_sequence('people_near_camera', n_frames=40, seed=17, size=SIZE)
-    flat = sr(fake_tracker(), corner)
-    replicated = sr(fake_tracker(**{'ccot.outside_features': 'replicate'}), corner)
-    # measured: 0.87, 0.95, 0.92 against 0.03, 0.03, 0.03; seed 17: 0.95, replicated 0.51
+    # measured: 0.87, 0.95, 0.92 against 0.03, 0.03, 0.03
     assert min(segmented) >= 0.8 and max(uniform) < 0.1, (segmented, uniform)
-    assert flat >= 0.8 and replicated < 0.6, (flat, replicated)
 
 
-def test_a_person_tracked_again_after_a_loss_gets_back_its_shape():
+@pytest.mark.parametrize('seed', [
+    1, 17,
+    pytest.param(9, marks=pytest.mark.xfail(strict=True, reason=(
+        'measured SR 0.769 < 0.8 (replicate 0.179): the default misses frames 2-3 and '
+        '14-20'))),
+    pytest.param(14, marks=pytest.mark.xfail(strict=True, reason=(
+        'measured SR 0.769 < 0.8 (replicate 0.026): the default misses frames 2-3 and '
+        '11-17'))),
+])
+def test_a_person_entering_cut_by_the_border_is_not_lost_to_it(seed):
+    """
+    Check that a person entering cut by the image border is followed (the shipped tracker).
+
+    people_near_camera at 640x480 (the size of ``real-failures``, where the change was
+    measured): the first box touches the left border. With C-COT's replicated border
+    (``ccot.outside_features: replicate``) the filter learns the streaks beyond it and slides
+    into the corner; with ``mean_if_cut`` (the default) the cells beyond the border take the
+    sample's mean while the box crosses it. Seeds 1, 9, 14, 17: the ones replicate lost when
+    the change was made. Followed: success rate >= 0.8, the people test's bound; the control
+    (replicate) fails it. Measured, default / replicate: seed 1 0.872 / 0.026, 9 0.769 /
+    0.179, 14 0.769 / 0.026, 17 0.949 / 0.795 (one frame under the bound: replicate no longer
+    slides into the corner on 17). At 320x240 the control hardly slides (1: 0.872 / 0.744).
+    """
+    seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=(640, 480))
+    assert seq.boxes[0][0] == 0.0   # enters cut by the left border
+    flat = success_rate(run(MMDFFTracker(load_params()), seq)[1], seq)
+    replicated = success_rate(run(MMDFFTracker(load_params(
+        {'ccot.outside_features': 'replicate'})), seq)[1], seq)
+    assert flat >= 0.8 > replicated, (seed, flat, replicated)
+
+
+class _RelearntShape(MMDFFTracker):
+    """The tracker before the fix: a resumed track's shape relearnt from C-COT's box."""
+
+    _clean_shape = property(lambda self: None, lambda self, shape: None)
+
+
+def _resumed(results):
+    """Return the indices of the results tracked again after a frame not tracked."""
+    lost = np.cumsum([r.state != TRACKING for r in results]) > 0
+    return [i for i, r in enumerate(results) if lost[i] and r.state == TRACKING]
+
+
+@pytest.mark.parametrize('seed, size', [(18, (640, 480)), (19, (640, 480)), (9, SIZE)])
+def test_a_person_tracked_again_after_a_loss_gets_back_its_shape(seed, size):
     """
     Check that a person's box regains the person's shape once it is tracked again.
 
-    people_near_camera seed 19: the person is lost for a frame or two behind another. While
-    hidden the box is C-COT's, sized on the first frame's head and shoulders. Relearnt from
-    that box, the segment was cut at the neck, frame after frame. Now the person's last
-    unoccluded shape is taken back when the track resumes. Measured: success rate 0.74 (0.49
-    when relearnt from C-COT's box).
+    people_near_camera, the shipped tracker: the person is lost for a few frames behind
+    another. While hidden the box is C-COT's, sized on the first frame's head and shoulders;
+    relearnt from that box, the segment was cut at the neck, frame after frame. Now the
+    person's last unoccluded shape is taken back when the track resumes: the frames tracked
+    after the loss are followed (success rate >= 0.8, the people tests' bound), which the
+    control, the tracker relearning from C-COT's box, fails. The seeds on which it loses the
+    person within 40 frames (of 0-19: 18 and 19 at 640x480, 9 at 320x240). Measured, resumed
+    frames: seed 18 (lost 13-19) 0.95, relearnt 0.0; seed 19 (lost 13, 18) 0.92, relearnt
+    0.0; seed 9 (lost 27-28) 1.0, relearnt 0.0.
     """
-    seq = generate_sequence('people_near_camera', n_frames=40, seed=19, size=SIZE)
-    _, results = run(fake_tracker(), seq)
-    rate = success_rate(results, seq)
-    assert any(r.state != TRACKING for r in results)
-    assert rate >= 0.65, rate
+    seq = generate_sequence('people_near_camera', n_frames=40, seed=seed, size=size)
+
+    def resumed_sr(tracker):
+        results = run(tracker, seq)[1]
+        after = _resumed(results)
+        assert after, (seed, 'the person must be lost and tracked again')
+        return np.mean([results[i].box is not None and seq.boxes[i + 1] is not None
+                        and iou(results[i].box, seq.boxes[i + 1]) > 0.5 for i in after])
+    shape, relearnt = resumed_sr(MMDFFTracker(load_params())), \
+        resumed_sr(_RelearntShape(load_params()))
+    assert shape >= 0.8 > relearnt, (seed, shape, relearnt)
 
 
-@pytest.fixture(scope='module')
-def touching():
-    return [generate_sequence('people_touching', n_frames=60, seed=s, size=SIZE)
-            for s in PEOPLE_SEEDS]
-
-
-def test_depth_segmented_box_stays_on_a_person_touching_another(touching):
+@pytest.mark.parametrize('seed', [
+    0, 2,
+    pytest.param(1, marks=pytest.mark.xfail(strict=True, reason=(
+        'measured SR 0.444 < 0.8 over the touching frames (uniform 0.222, no colour trim '
+        '0.333)'))),
+    pytest.param(3, marks=pytest.mark.xfail(strict=True, reason=(
+        'measured SR 0.389 < 0.8 over the touching frames (uniform 0.222, no colour trim '
+        '0.389)'))),
+])
+def test_depth_segmented_box_stays_on_a_person_touching_another(seed):
     """
     Check that the reported box stays on the target while it stands touching another person.
 
     Two people walk up to each other at the same depth and stand touching (sequence fractions
     0.3 - 0.6). The uniform-scale box spans both; the depth segment alone merges them; with the
-    colour trim the box stays on the target: success rate over those frames, the mean over the
-    seeds. A box that drifts onto both people has IoU < 0.5 with the target's, so a drifting
-    tracker scores well under 0.5. Measured (seeds 0, 1, 2): segmented 1.0, 0.50, 1.0; uniform
-    0.33, 0.22, 0.28; without the colour trim 0.33, 0.39, 0.50.
+    colour trim the box stays on the target: success rate over those frames >= 0.8 on each
+    seed (the bound this test had on seed 0). A box that drifts onto both people has IoU < 0.5
+    with the target's; the controls, the segmentation off and without the colour trim, fail
+    the bound. Measured (seeds 0, 1, 2, 3): segmented 1.0, 0.444, 0.889, 0.389; uniform 0.333,
+    0.222, 0.278, 0.222; without the colour trim 0.333, 0.333, 0.500, 0.389.
     """
+    seq = generate_sequence('people_touching', n_frames=60, seed=seed, size=SIZE)
+    frames = range(int(0.3 * len(seq.boxes)), int(0.6 * len(seq.boxes)))
+
     def touching_sr(overrides):
-        rates = []
-        for seq in touching:
-            frames = range(int(0.3 * len(seq.boxes)), int(0.6 * len(seq.boxes)))
-            _, results = run(fake_tracker(**overrides), seq, until=frames[-1] + 1)
-            boxes = [results[i - 1].box for i in frames]
-            rates.append(np.mean([b is not None and iou(b, seq.boxes[i]) > 0.5
-                                  for b, i in zip(boxes, frames)]))
-        return np.mean(rates), rates
+        _, results = run(fake_tracker(**overrides), seq, until=frames[-1] + 1)
+        return np.mean([results[i - 1].box is not None and iou(results[i - 1].box,
+                                                               seq.boxes[i]) > 0.5
+                        for i in frames])
     segmented = touching_sr({'segmentation.enabled': True})
     uniform = touching_sr({'segmentation.enabled': False})
     no_colour = touching_sr({'segmentation.enabled': True, 'segmentation.colour_threshold': 0.0})
-    assert segmented[0] >= 0.7 and uniform[0] < 0.5 and no_colour[0] < 0.5, \
-        (segmented, uniform, no_colour)
+    assert segmented >= 0.8 > max(uniform, no_colour), (seed, segmented, uniform, no_colour)
