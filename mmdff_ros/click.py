@@ -101,7 +101,7 @@ def box_at_point(frame: Frame, u: float, v: float, params: Params
 
 
 def _person_of(frame: Frame, u: float, v: float, segment, params: Params):
-    """The box of a detected person holding point (u, v) and ``segment`` as a part; or None."""
+    """Return the box of a detected person holding point (u, v) and ``segment``; or None."""
     low, high = (float(f) for f in params.click.person_part)
     area = segment[2] * segment[3]
     for person in PeopleDetector(params).detect(frame):

@@ -228,7 +228,8 @@ class MMDFFTracker:
         centre), relative to the reference score; the box's metric size (side x its depth: the
         target's cluster where the depth model finds it in the box, else the nearest, so that an
         occluder at the box's edge does not shrink it) relative to the target's (C-COT's side x
-        the depth model's depth) and the depth change, NaN when either depth is unknown; the time since the target was last seen.
+        the depth model's depth) and the depth change, NaN when either depth is unknown; the
+        time since the target was last seen.
         """
         self._check_frame(frame)
         (cx, cy), side = box_center(box), math.sqrt(box[2] * box[3])

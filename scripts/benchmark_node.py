@@ -188,7 +188,7 @@ def accuracy(records: Sequence[dict], groundtruth: Sequence, start: int) -> dict
 
 def fault_figures(name: str, window: Sequence[int], records: Sequence[dict],
                   groundtruth: Sequence) -> dict[str, Any]:
-    """The fault, its window (sending order), and the answered frames after it, scored."""
+    """Return the fault, its window (sending order) and the answered frames after it, scored."""
     after = records[window[1]:]
     answered = [r for r in after if r['answered']]
     states = [r['state'] for r in answered if r['state']]
@@ -315,7 +315,8 @@ def run_camera(args) -> int:
         pass
     wall = time.monotonic() - t0
     Path(args.sent_out).write_text(json.dumps({
-        'sent': sent, 'fault_window': fault.window, 'roi_sent_ns': roi_sent_ns, 'late_frames': len(late),
+        'sent': sent, 'fault_window': fault.window, 'roi_sent_ns': roi_sent_ns,
+        'late_frames': len(late),
         'late_ms': percentiles(late), 'wall_s': wall,
         'cpu_pct': 100.0 * (time.process_time() - cpu0) / wall if wall > 0 else None}))
     time.sleep(0.5)  # let the middleware deliver the last frame before the process goes
@@ -745,7 +746,7 @@ def build_parser() -> argparse.ArgumentParser:
     length.add_argument('--duration', type=float, metavar='S',
                         help='stream for S seconds instead (passes repeat as with --loops)')
     p.add_argument('--fault', default='none', choices=FAULTS,
-                   help="what the camera does wrong (scripts/camera_faults.py; default none)")
+                   help='what the camera does wrong (scripts/camera_faults.py; default none)')
     p.add_argument('--num-threads', type=int, help="the node's num_threads (default: its own)")
     p.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE',
                    help='another node parameter (repeatable)')

@@ -2,7 +2,7 @@
 # Copyright 2026 mmdff_ros maintainers
 # SPDX-License-Identifier: MIT
 
-"""
+r"""
 benchmark_node_faults: the tracker node against a faulty camera process, beside the clean run.
 
 Runs scripts/benchmark_node.py once per fault and run (``--faults``, scripts/camera_faults.py;

@@ -107,12 +107,12 @@ class Fault:
         return stalled + (k - self.window[1] + 1) / self.rate
 
     def index(self, k: int, order: Sequence[int]) -> int:
-        """The sequence frame of send ``k`` (a loop starts the sequence again)."""
+        """Return the sequence frame of send ``k`` (a loop starts the sequence again)."""
         return order[k - self.window[0]] if self.name == 'loop' and k >= self.window[0] \
             else order[k]
 
     def stamp(self, k: int, now_ns: int, first_ns: int) -> int:
-        """The stamp of send ``k``: its capture time; a loop's go back to the first ones."""
+        """Return the stamp of send ``k``: its capture time; a loop's go back to the first."""
         if self.name == 'loop' and k >= self.window[0]:
             return first_ns + int((k - self.window[0]) * 1e9 / self.rate) + 1_000_000
         return now_ns

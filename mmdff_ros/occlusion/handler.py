@@ -119,11 +119,11 @@ class OcclusionHandler:
         occlusion.lost_score_ratio x the reference). A weaker peak does not move it; down to
         occlusion.hold_score_ratio x the reference the held box is reported (a frame without
         depth is no evidence that the target left), below it the target is reported absent
-        for the frame (no peak at all: it left, or is covered). C-COT is trained (a confident score, as on a frame with
-        depth) only when ``train``: features that see depth saw none here, and a sample of them
-        teaches the filter an empty depth (real piv2_cam1_seated, every third depth frame
-        dropped: 100 -> 62.5 % SR trained, 100 % not). A hidden target stays hidden until depth
-        comes back.
+        for the frame (no peak at all: it left, or is covered). C-COT is trained (a confident
+        score, as on a frame with depth) only when ``train``: features that see depth saw none
+        here, and a sample of them teaches the filter an empty depth (real piv2_cam1_seated,
+        every third depth frame dropped: 100 -> 62.5 % SR trained, 100 % not). A hidden target
+        stays hidden until depth comes back.
         """
         machine = self.machine
         ref = machine.reference_score(float(detection.score))
