@@ -14,7 +14,7 @@ import math
 from mmdff_ros.controller import TrackingController
 from mmdff_ros.eval.generator import generate_sequence
 from mmdff_ros.eval.metrics import iou
-from mmdff_ros.eval.people_score import Counts, feet_in_view, match_frame
+from mmdff_ros.eval.people_score import Counts, feet_in_view, match_frame, score_recording
 from mmdff_ros.frame import Frame, IDLE, Intrinsics, LOST, TRACKING, TrackResult
 from mmdff_ros.params import load_params, ParamError
 from mmdff_ros.people import PeopleDetector, PeopleSource
@@ -61,18 +61,22 @@ def _box_t(origin, d, box):
     return np.where((t_near <= t_far) & (t_near > 0), t_near, np.inf)
 
 
-def render(cam_height, pitch_deg, people=(), boxes=(), wall=7.0):
+def render(cam_height, pitch_deg, people=(), boxes=(), wall=7.0, roll_deg=0.0):
     """
     Ray-cast the scene; return (Frame, {object index: expected box}).
 
     World: y up, floor y = 0, a back wall at z = ``wall`` (a room; None: open space), camera at
-    (0, cam_height, 0) looking along +z, pitched down. Objects: people (lists of cylinders)
-    first, then boxes, indexed in that order.
+    (0, cam_height, 0) looking along +z, pitched down, rolled about its axis by ``roll_deg``
+    (a hand-held camera). Objects: people (lists of cylinders) first, then boxes, indexed in
+    that order.
     """
-    p = math.radians(pitch_deg)
+    p, r = math.radians(pitch_deg), math.radians(roll_deg)
     y_cam = np.array([0.0, -math.cos(p), -math.sin(p)])   # image down
     z_cam = np.array([0.0, -math.sin(p), math.cos(p)])    # optical axis
-    rot = np.stack([np.cross(y_cam, z_cam), y_cam, z_cam], axis=1)   # camera -> world
+    x_cam = np.cross(y_cam, z_cam)
+    x_cam, y_cam = (math.cos(r) * x_cam + math.sin(r) * y_cam,
+                    -math.sin(r) * x_cam + math.cos(r) * y_cam)
+    rot = np.stack([x_cam, y_cam, z_cam], axis=1)   # camera -> world
     u, v = np.meshgrid(np.arange(W), np.arange(H))
     rays = np.stack([(u - K.cx) / K.fx, (v - K.cy) / K.fy, np.ones_like(u, float)], -1)
     d = rays @ rot.T                      # per pixel: world direction of a ray with z_cam = 1
@@ -157,6 +161,53 @@ def test_the_height_and_width_limits_are_configurable():
     assert detect(frame, **{'people.width': [0.6, 1.0]}) == []
 
 
+@pytest.mark.parametrize('z, x', [(2.6, 0.0), (2.7, -0.5), (2.8, 0.4)])
+def test_a_person_whose_head_the_top_of_the_view_cuts_is_found(z, x):
+    """
+    A camera 1.5 m high pitched 20 deg down cuts a 1.75 m person 2.6-2.8 m away at 1.70 m.
+
+    The back wall, which the view cuts at 2.05 m (or 1.82 m, 4 m away), is no person: it goes
+    on at the same depth beside any piece a head takes.
+    """
+    for wall in (7.0, 4.0):
+        frame, expected = render(1.5, 20.0, people=[person(x, z)], wall=wall)
+        assert expected[0][1] == 0.0                     # the head touches the image top
+        found = _confident(detect(frame))
+        assert len(found) == 1, (wall, found)
+        assert iou(found[0].box, expected[0]) >= 0.7, (found[0].box, expected[0])
+
+
+@pytest.mark.parametrize('wall, pitch, roll', [(3.0, 20.0, 0.0), (5.0, 25.0, 0.0),
+                                               (4.0, 20.0, 8.0), (5.0, 25.0, -6.0)])
+def test_a_wall_the_view_cuts_is_no_person(wall, pitch, roll):
+    """
+    A bare wall 3-5 m away, cut by the top of the view at 1.46-1.74 m.
+
+    Its pieces are cut heads on the floor, and a piece can look narrower at its top than below
+    (5 m, 25 deg: score 0.5 without the side test); but the wall goes on beside each piece.
+    """
+    frame, _ = render(1.5, pitch, wall=wall, roll_deg=roll)
+    assert _confident(detect(frame)) == []
+
+
+@pytest.mark.parametrize('z, x', [(2.6, 0.0), (2.7, -0.5), (2.8, 0.4)])
+def test_a_pillar_or_a_hanging_coat_the_view_cuts_is_no_person(z, x):
+    """
+    Cut by the top of the view and standing out at its sides, but no person's shape.
+
+    A pillar is as wide at the top; a coat on a hook (a person's shape from 0.8 m up, nothing
+    under it: score 1.0 without the test) does not stand on the floor.
+    """
+    pillar = (x - 0.2, x + 0.2, 0.0, 2.5, z, z + 0.3)
+    frame, expected = render(1.5, 20.0, boxes=[pillar], wall=4.0)
+    assert expected[0][1] == 0.0
+    assert _confident(detect(frame)) == []
+    coat = [(x, z, 0.22, 0.8, 1.47), (x, z, 0.10, 1.47, 1.75)]
+    frame, expected = render(1.5, 20.0, people=[coat])
+    assert expected[0][1] == 0.0
+    assert _confident(detect(frame)) == []
+
+
 def test_no_floor_in_view_and_bad_depth_give_no_person():
     frame, _ = render(1.5, -20.0, people=[person(0.0, 3.5)])   # looking up: no floor
     assert detect(frame) == []
@@ -201,6 +252,23 @@ def test_match_frame_counts_hits_misses_false_and_cut_off_people():
                           (101, 101, 50, 200)], people, counted)
     assert (counts.tp, counts.fp, counts.fn) == (1, 2, 0)    # a stray box and a duplicate
     assert match_frame([], people, counted).fn == 1
+
+
+def test_score_recording_counts_each_sequence_on_its_rows_with_every_person_in_them():
+    """Two people labelled in two sequences of one recording; false boxes count where all are."""
+    a, b = (100, 100, 50, 200), (300, 100, 50, 200)
+    labels = {1: {'s1': (a, True)},                          # s2's person not labelled yet
+              2: {'s1': (a, True), 's2': (b, True)},
+              3: {'s1': (None, False), 's2': (b, False)}}    # s1 absent, s2 cut off
+    stray = (500, 0, 30, 30)
+    detected = {1: [a, stray], 2: [b, stray], 3: [b]}
+    counts = score_recording(labels, detected, complete={2, 3})
+    s1, s2 = counts['s1'], counts['s2']
+    # s1: row 1 a found (its stray box uncounted), row 2 b found but a missed, stray false
+    assert (s1.tp, s1.fn, s1.fp) == (2, 1, 1)
+    # s2: rows 2 and 3; row 3's box on a person cut off is neither a hit nor false
+    assert (s2.tp, s2.fn, s2.fp) == (1, 1, 1)
+    assert score_recording(labels, detected, complete={1, 2})['s1'].fp == 2
 
 
 def _source(**overrides):

@@ -70,3 +70,24 @@ def match_frame(detected: Sequence, people: Sequence, counted: Sequence[bool],
             counts.fp += 1   # nobody there, or a second box on someone already found
     counts.fn = sum(bool(counted[k]) for k in free)
     return counts
+
+
+def score_recording(labels: dict, detected: dict, complete) -> dict[str, Counts]:
+    """
+    Count a recording whose people are labelled in several sequences, per sequence.
+
+    ``labels``: row -> {sequence: (box or None, feet in view)} for every sequence holding that
+    row (None: that person is absent there); ``detected``: row -> boxes, best first;
+    ``complete``: the rows where every person in view is labelled, the only ones whose false
+    positives count. A sequence's counts are those of its rows, every labelled person in them.
+    """
+    out: dict[str, Counts] = {}
+    for row, people in sorted(labels.items()):
+        present = [(box, feet) for box, feet in people.values() if box is not None]
+        counts = match_frame(detected.get(row, []), [b for b, _ in present],
+                             [f for _, f in present])
+        if row not in complete:
+            counts.fp = 0   # someone unlabelled may be in view
+        for name in people:
+            out.setdefault(name, Counts()).add(counts)
+    return out

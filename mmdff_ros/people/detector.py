@@ -38,6 +38,7 @@ SHOULDER_BAND = 0.6  # m below the top: the shoulders, below the head band
 CROWN = 0.12         # m below the top: the crown, which must be seen against the background
 BACKGROUND_ROWS = 4  # work-grid rows searched above a head for the background behind it
 FRAGMENT_M = 0.1     # m: a head's sub-cluster may reach this above the head's cell
+SEEN, CUT, HIDDEN = 'seen', 'cut', 'hidden'   # how the head is seen (_head_view)
 
 
 @dataclass(frozen=True)
@@ -149,10 +150,15 @@ class PeopleDetector:
         top = float(np.percentile(h, 99))
         in_head = h >= top - HEAD_BAND
         u = pts.pixels[member][in_head, 0]
+        view = self._head_view(frame, pts.pixels[member][h >= top - CROWN])
         if (not self.heights[0] <= top <= self.heights[1] or u.min() < self.first_row
-                or u.max() >= frame.width - self.first_row
-                or not self._seen_against_background(frame, pts.pixels[member][h >= top - CROWN])):
-            return None   # too short or tall, or the head cut off: its shape is unknown
+                or u.max() >= frame.width - self.first_row or view == HIDDEN):
+            return None   # too short or tall, or the head hidden or cut off at a side
+        if view == CUT and (np.count_nonzero(~body) < 3
+                            or not self._sides_open(frame, pts.pixels[member][in_head])):
+            # cut by the top, and on no floor or not standing out at its sides: a wall or a
+            # shelf the view cuts, seen above a desk or between two people; a hanging coat
+            return None
         across, along = _lateral(ground[body], head)
         a0, a1 = np.percentile(across, (2, 98))
         width = float(a1 - a0)
@@ -182,27 +188,57 @@ class PeopleDetector:
         first = np.argmax(valid, axis=0)[valid.any(axis=0)]
         return int(np.percentile(first, 5)) if first.size else 0
 
-    def _seen_against_background(self, frame: Frame, head_pixels: np.ndarray) -> bool:
+    def _head_view(self, frame: Frame, head_pixels: np.ndarray) -> str:
         """
-        Tell whether the head is seen whole: behind its top lies background, not more of it.
+        Tell how the head is seen: SEEN whole, CUT by the top of the view, or HIDDEN.
 
         Above the topmost head pixel of a sampled column, the first valid depth within
-        BACKGROUND_ROWS samples must lie HEAD_BAND farther, or there is none (out of range)
-        while the depth's field of view reaches higher (``fov_top``); so in most columns. A
-        wall cut off by the image or the depth's field of view fails, as does a bump on a
-        surface (the same depth above it).
+        BACKGROUND_ROWS samples must lie HEAD_BAND farther (background behind the head), or
+        there is none: then the head is seen whole where the depth's field of view
+        (``fov_top``) reaches higher, else cut by it. SEEN or CUT in most columns; else the
+        depth above is as near as the head (a bump on a surface, a wall under a shelf): HIDDEN.
         """
         step = self.first_row
         cols = np.unique(head_pixels[:, 0]).astype(int)
-        ok = 0
+        seen = cut = 0
         for col in cols:
             v_top = int(head_pixels[head_pixels[:, 0] == col, 1].min())
             lo = v_top - BACKGROUND_ROWS * step
             above = frame.depth[max(lo, 0):v_top:step, col][::-1]
             above = above[np.isfinite(above) & (above > 0)]
-            ok += bool(above[0] > frame.depth[v_top, col] + HEAD_BAND if above.size
-                       else lo >= self.fov_top)
-        return ok * 2 > len(cols)
+            if above.size:
+                seen += bool(above[0] > frame.depth[v_top, col] + HEAD_BAND)
+            elif lo >= self.fov_top:
+                seen += 1
+            else:
+                cut += 1
+        if seen * 2 > len(cols):
+            return SEEN
+        return CUT if (seen + cut) * 2 > len(cols) else HIDDEN
+
+    def _sides_open(self, frame: Frame, head_pixels: np.ndarray) -> bool:
+        """
+        Tell whether a head stands out at both sides: no surface continues it left or right.
+
+        In each row of the head band, the first valid depth within BACKGROUND_ROWS samples
+        beyond its leftmost and its rightmost pixel must lie HEAD_BAND farther or nearer (the
+        background, or someone in front), or there is none; so in most rows. A wall or a shelf
+        cut by the top of the view goes on at the same depth beside the piece a head took.
+        """
+        step = self.first_row
+        rows = np.unique(head_pixels[:, 1]).astype(int)
+        ok = 0
+        for row in rows:
+            cols = head_pixels[head_pixels[:, 1] == row, 0].astype(int)
+            open_sides = 0
+            for edge, direction in ((cols.min(), -1), (cols.max(), 1)):
+                probe = edge + direction * step * np.arange(1, BACKGROUND_ROWS + 1)
+                side = frame.depth[row, probe[(probe >= 0) & (probe < frame.width)]]
+                side = side[np.isfinite(side) & (side > 0)]
+                open_sides += bool(side.size == 0
+                                   or abs(side[0] - frame.depth[row, edge]) > HEAD_BAND)
+            ok += open_sides == 2
+        return ok * 2 > len(rows)
 
     def _voxel_count(self, ground: np.ndarray, height: np.ndarray) -> int:
         """Return how many voxels of side people.voxel the points occupy."""
