@@ -30,8 +30,8 @@ import numpy as np
 
 from .association import TargetMotion
 from .detector import FrameDetections
-from .frame import Frame, IDLE, InputError, Intrinsics, LOST, OCCLUDED, TRACKING, TrackResult, \
-    validate_box
+from .frame import box_borders, Frame, IDLE, InputError, Intrinsics, LOST, OCCLUDED, TRACKING, \
+    TrackResult, validate_box
 from .params import Params
 
 # report(source, kind, detail, action): ProblemLog.report's signature
@@ -146,6 +146,7 @@ class TrackingController:
         self._image_size: Optional[tuple[int, int]] = None  # (width, height) of the last frame
         self._params: Optional[Params] = None  # new parameters, not given to the tracker yet
         self.motion = TargetMotion()  # the target's confirmed 3-D points (detector assist)
+        self._started = (1.0, 1.0, 1.0, 1.0)  # the box the target was last started on
         track = getattr(tracker, 'track', None)   # does it publish before its model update?
         self._early = track is not None and 'early' in inspect.signature(track).parameters
 
@@ -290,14 +291,17 @@ class TrackingController:
 
         While the target is hidden, a detection that agrees with its appearance, size and depth
         (its depth model is the target's); while it is tracked, a detection away from the
-        tracked box where the target's motion predicts it.
+        tracked box where the target's motion predicts it, one of another size overlapping it,
+        or a detected person a partial view lies in (``FrameDetections.associate``).
         """
+        evidence = getattr(self.tracker, 'evidence', None)
         if result.state in (OCCLUDED, LOST):
-            evidence = getattr(self.tracker, 'evidence', None)
             found = detections.reacquire(evidence, frame) if evidence is not None else None
         else:
-            found = detections.associate(frame, result.box, self.motion,
-                                         lambda box: box_point(frame, box))
+            found = detections.associate(
+                frame, result.box, self.motion, lambda box: box_point(frame, box),
+                None if evidence is None else lambda box: evidence(frame, box),
+                started_cut=any(box_borders(self._started, frame.width, frame.height)))
         if found is None:
             return None
         chosen, why = found
@@ -307,6 +311,7 @@ class TrackingController:
             self.report(detections.source, 'rejected_by_tracker', str(exc), 'target still hidden')
             return None
         self.motion.confirm(frame.stamp, box_point(frame, chosen.box), detected=True)
+        self._started = chosen.box
         self.info(f'{detections.source}: re-acquired the target on {why}')
         return result, chosen.class_id
 
@@ -330,5 +335,6 @@ class TrackingController:
             return None
         self.motion.reset()
         self.motion.confirm(frame.stamp, box_point(frame, request.checked))
+        self._started = request.checked
         self.info(f'{request.source}: tracking from box {list(request.box)}')
         return result

@@ -18,7 +18,8 @@ own stamp (within ``detector.stamp_tolerance``); older sets are dropped and coun
   the time hidden + ``detector.depth_margin`` of the depth model's (a look-alike of another
   size, or at another depth soon after the target was last seen, fails). While the target is
   tracked, a detection overlapping its box (``detector.match_iou``) confirms its 3-D position
-  (and below ``detector.refine_iou`` the track goes on from the detection's box); when none
+  (and below ``detector.refine_iou`` the track goes on from the detection's box if its metric
+  size differs from the target's: a size the tracker missed); when none
   does, the detection nearest the position predicted from those confirmations, within the
   distance it can have walked (:mod:`mmdff_ros.association`), is the target: a large motion
   the search window missed, or a box left on the background. Same target: the track id stays.
@@ -35,10 +36,14 @@ from typing import Any, Callable, Optional, Sequence
 from .association import Point, TargetMotion
 from .frame import box_borders, box_inside, box_iou, clip_box, Frame, InputError
 
-# the tracked box lying this much inside a detection is a part of what it detected (a head, an
-# arm at the border): the target is one the detector finds; its box is left as it is, unless
-# it is cut by the image border (a person entering the view, whose box grows)
-INSIDE = 0.8
+# the tracked box lying this much inside a detection is a part of what it detected (a seated
+# person's head and shoulders, a leg or an arm at the border): the target is one the detector
+# finds; its box is left as it is, unless the target is a partial view, cut by the image
+# border now or when it was started (a person entering the view, whose box grows).
+# piv2_cam1_seated: the student's box 0.79 inside a partial-body detection (0.8 took it for a
+# detection away from the box and moved the track there); bonn_crowd_p3: a leg started at the
+# border, 0.68 inside its person
+INSIDE = 0.5
 
 MODES = ('off', 'init', 'assist')
 Box = tuple[float, float, float, float]
@@ -184,16 +189,22 @@ class FrameDetections:
                    f'after {e.hidden_s:.1f} s hidden')
 
     def associate(self, frame: Frame, box, motion: TargetMotion,
-                  point: Callable[[Box], Optional[Point]]) -> Optional[tuple[Detected, str]]:
+                  point: Callable[[Box], Optional[Point]],
+                  evidence: Optional[Callable[[Box], Evidence]] = None,
+                  started_cut: bool = False) -> Optional[tuple[Detected, str]]:
         """
         Confirm the tracker's ``box`` on a detection, or return the detection it should move to.
 
         Mode assist. The detection overlapping ``box`` most, by ``detector.match_iou`` at
-        least, confirms the target at its 3-D ``point`` (``motion`` learns it; None returned,
-        or that detection below ``detector.refine_iou``). A ``box`` lying ``INSIDE`` a detection
-        confirms it too (and grows to it while cut by the image border). Else the detection
-        nearest ``motion``'s prediction within its reach is the target, and why (a large motion
-        the tracker's search window missed, or a box left on the background).
+        least, confirms the target at its 3-D ``point`` (``motion`` learns it; None returned);
+        below ``detector.refine_iou`` the track moves to it when its metric size differs from
+        the target's by more than ``detector.size_tolerance`` (``evidence(box)``: the
+        tracker's; unknown without it or without depth): a size the tracker missed, not a
+        box that is only placed otherwise. A ``box`` lying ``INSIDE`` a detection confirms it
+        too, and grows to it while cut by the image border or ``started_cut`` (the target was
+        started on a box at the border: a partial view). Else the detection nearest
+        ``motion``'s prediction within its reach is the target, and why (a large motion the
+        tracker's search window missed, or a box left on the background).
         """
         if self.p.mode != 'assist':
             return None
@@ -203,18 +214,18 @@ class FrameDetections:
             overlap, best = max(overlaps, key=lambda pair: pair[0])
             if overlap >= self.p.match_iou:
                 motion.confirm(frame.stamp, point(best.box), detected=True)
-                if overlap >= self.p.refine_iou:
+                if overlap >= self.p.refine_iou or self._same_size(evidence, best.box):
                     return None
                 return best, (f'{best.describe()}: the tracked box overlaps it by IoU '
-                              f'{overlap:.2f} only (a size or shape the tracker missed)')
+                              f'{overlap:.2f} only (a size the tracker missed)')
             around = [pair for pair in overlaps if box_inside(box, pair[1].box) >= INSIDE]
             if around:   # a part of a detected person: found
                 motion.confirm(frame.stamp, point(box), detected=True)
-                if not any(box_borders(box, frame.width, frame.height)):
+                if not (started_cut or any(box_borders(box, frame.width, frame.height))):
                     return None
                 d = max(around, key=lambda pair: pair[0])[1]   # entering the view
-                return d, (f'{d.describe()}: the tracked box, cut by the image border, lies '
-                           'inside it (a person entering the view)')
+                return d, (f'{d.describe()}: the tracked box, a view cut by the image border, '
+                           'lies inside it (a person entering the view)')
         points = [point(d.box) for d in candidates]
         found = motion.nearest(frame.stamp, points, self.p.depth_speed, self.p.position_margin)
         if found is None:
@@ -222,6 +233,15 @@ class FrameDetections:
         d = candidates[found[0]]
         return d, (f'{d.describe()}: {found[1]:.2f} m from where the target was predicted, '
                    f'away from the tracked box')
+
+    def _same_size(self, evidence: Optional[Callable[[Box], Evidence]], box: Box) -> bool:
+        """Whether ``box``'s metric size is known to be the target's (``_size_agrees``)."""
+        return evidence is not None and self._size_agrees(evidence(box).size_ratio)
+
+    def _size_agrees(self, size_ratio: float) -> bool:
+        """Whether a metric size ratio is within ``detector.size_tolerance`` (NaN: no)."""
+        return size_ratio > 0 and abs(math.log(size_ratio)) <= math.log1p(
+            float(self.p.size_tolerance))
 
     def _agrees(self, e: Evidence) -> bool:
         """
@@ -232,6 +252,5 @@ class FrameDetections:
         target was last seen).
         """
         p = self.p
-        return (e.score_ratio >= p.min_appearance and e.size_ratio > 0
-                and abs(math.log(e.size_ratio)) <= math.log1p(float(p.size_tolerance))
+        return (e.score_ratio >= p.min_appearance and self._size_agrees(e.size_ratio)
                 and abs(e.depth_change) <= p.depth_speed * e.hidden_s + p.depth_margin)

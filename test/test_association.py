@@ -157,3 +157,84 @@ def test_a_box_inside_a_detection_is_found_and_grows_to_it_only_when_cut_by_the_
     fresh = TargetMotion()
     assert _detections([person]).associate(f, apart, fresh, lambda b: box_point(f, b)) is None
     assert fresh.nearest(0.0, [box_point(f, person)], 1.5, 5.0) is None   # never found
+
+
+def test_a_box_partly_inside_a_detection_is_confirmed_not_moved_unless_started_cut():
+    """piv2_cam1_seated: the student's head box 0.79 inside a body detection was moved to it."""
+    person = (150, 60, 60, 150)
+    f, g = _frame(0.0, [(person, 2.0)]), _frame(0.3, [(person, 2.0)])
+
+    def associate(box, started_cut=False):
+        m = TargetMotion()
+        m.confirm(0.0, box_point(f, person), detected=True)   # the detector found it before
+        assert m.nearest(0.3, [box_point(g, person)], 1.5, 0.3) is not None   # within reach
+        return _detections([person]).associate(g, box, m, lambda b: box_point(g, b),
+                                               started_cut=started_cut)
+    head = (190, 50, 30, 40)            # 0.67 of it inside the detection, IoU 0.09
+    assert associate(head) is None
+    # a partial view (started at the border) grows to the person it lies in
+    found = associate((160, 50, 30, 40), started_cut=True)   # 0.75 inside
+    assert found is not None and found[0].box == person and 'entering' in found[1]
+    # a box only a third inside is no part of it: the detection where the target was
+    # predicted is taken, as for one away from the box
+    found = associate((200, 120, 30, 40), started_cut=True)
+    assert found is not None and found[0].box == person and 'predicted' in found[1]
+
+
+@pytest.mark.parametrize('size, moved', [(1.05, False), (0.85, False), (1.5, True),
+                                         (0.6, True), (math.nan, True)])
+def test_a_detection_overlapping_the_box_moves_it_only_at_another_metric_size(size, moved):
+    """bonn_crowd_p1: a detection widened by a table beside the man (IoU 0.59, size 1.07)."""
+    from mmdff_ros.detector import Evidence
+    target = (100, 60, 40, 120)
+    f = _frame(0.0, [(target, 2.0)])
+    evidence = []
+    found = _detections([target]).associate(
+        f, (112, 60, 40, 120), TargetMotion(), lambda b: box_point(f, b),
+        lambda b: evidence.append(b) or Evidence(0.9, size, 0.0, 0.0))
+    assert evidence == [target]
+    assert (found is not None) == moved
+    if moved:
+        assert found[0].box == target and 'IoU 0.54' in found[1]
+
+
+class DriftingTracker(StuckTracker):
+    """A tracker whose box drifts 20 px right per frame; its evidence says ``size``."""
+
+    size = 1.0
+
+    def track(self, frame):
+        x, y, w, h = self.box
+        self.box = (x + 20, y, w, h)
+        return TrackResult(self.box, 0.8, TRACKING)
+
+    def evidence(self, frame, box):
+        from mmdff_ros.detector import Evidence
+        return Evidence(0.9, self.size, 0.0, 0.0)
+
+
+@pytest.mark.parametrize('start_x, grows', [(0, True), (10, False)])
+def test_controller_grows_a_target_started_at_the_border_to_the_person_in_it(start_x, grows):
+    """bonn_crowd_p3: started on a leg at the left border, tracked away from it (0.68 inside)."""
+    tracker = DriftingTracker()
+    lines = []
+    c = TrackingController(tracker, info=lines.append)
+    c.request_init((start_x, 60, 30, 60), 'test')
+    person = ((start_x + 30, 20, 60, 160), 2.0)
+    c.step(_frame(0.0, [person]))
+    step = c.step(_frame(0.5, [person]), detections=_detections([person[0]]))
+    assert step.reacquired == grows
+    assert (step.result.box == person[0]) == grows
+    assert any('entering' in line for line in lines) == grows
+
+
+@pytest.mark.parametrize('size, refined', [(1.0, False), (1.6, True)])
+def test_controller_refines_the_box_only_where_the_trackers_metric_size_differs(size, refined):
+    tracker = DriftingTracker()
+    tracker.size = size
+    c = TrackingController(tracker)
+    c.request_init((80, 60, 40, 120), 'test')
+    c.step(_frame(0.0, [((80, 60, 40, 120), 2.0)]))
+    person = (112, 60, 40, 120)         # the tracked box drifted to 100: IoU 0.54
+    step = c.step(_frame(0.5, [(person, 2.0)]), detections=_detections([person]))
+    assert step.reacquired == refined
