@@ -42,7 +42,7 @@
       depth_speed: 1.5           # assist: m/s the target's depth may have changed while hidden (walking pace) ...
       depth_margin: 0.15         # assist: ... plus this (m): a look-alike at another depth just after the target was last seen is refused
       match_iou: 0.3             # assist: a detection overlapping the tracked box by this IoU confirms the target there
-      refine_iou: 0.6            # assist: ... and below this IoU the track goes on from the detection's box if its metric size differs from the target's by more than size_tolerance (a size the tracker missed)
+      refine_iou: 0.3            # assist: ... and below this IoU the track goes on from the detection's box if it has the target's appearance and another metric size (a size the tracker missed); 0.3 (= match_iou): never, as at 0.6 the people detector's boxes of people touching or standing by a table moved good tracks (generated people_touching 93.3 -> 46.0 % SR)
       position_margin: 0.3       # assist: m: a detection away from the tracked box is the target within this + depth_speed x the time since its last confirmation of where it was predicted
       source: topic              # where detections come from: topic (~/detections_in) | people (the depth people detector, people.*: no external detector needed) | both
       people_period: 0.3         # s: source people / both, mode assist: the people detector runs on a frame this long after its last run (at once on a loss; 0 = every frame)

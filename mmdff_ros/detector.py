@@ -197,14 +197,16 @@ class FrameDetections:
 
         Mode assist. The detection overlapping ``box`` most, by ``detector.match_iou`` at
         least, confirms the target at its 3-D ``point`` (``motion`` learns it; None returned);
-        below ``detector.refine_iou`` the track moves to it when its metric size differs from
-        the target's by more than ``detector.size_tolerance`` (``evidence(box)``: the
-        tracker's; unknown without it or without depth): a size the tracker missed, not a
-        box that is only placed otherwise. A ``box`` lying ``INSIDE`` a detection confirms it
-        too, and grows to it while cut by the image border or ``started_cut`` (the target was
+        below ``detector.refine_iou`` the track moves to it when it has the target's
+        appearance and its metric size differs from the target's (``evidence(box)``, the
+        tracker's: ``detector.min_appearance``, ``detector.size_tolerance``; without it, as if
+        both held): a size the tracker missed, not a box only placed otherwise nor another
+        object the target stands by. A ``box`` lying ``INSIDE`` a detection confirms it too,
+        and grows to it while cut by the image border or ``started_cut`` (the target was
         started on a box at the border: a partial view). Else the detection nearest
-        ``motion``'s prediction within its reach is the target, and why (a large motion the
-        tracker's search window missed, or a box left on the background).
+        ``motion``'s prediction within its reach is the target if it has the target's
+        appearance and metric size, and why (a large motion the tracker's search window
+        missed, or a box left on the background).
         """
         if self.p.mode != 'assist':
             return None
@@ -214,7 +216,10 @@ class FrameDetections:
             overlap, best = max(overlaps, key=lambda pair: pair[0])
             if overlap >= self.p.match_iou:
                 motion.confirm(frame.stamp, point(best.box), detected=True)
-                if overlap >= self.p.refine_iou or self._same_size(evidence, best.box):
+                e = None if overlap >= self.p.refine_iou or evidence is None else \
+                    evidence(best.box)
+                if overlap >= self.p.refine_iou or (e is not None and (
+                        e.score_ratio < self.p.min_appearance or self._size_agrees(e.size_ratio))):
                     return None
                 return best, (f'{best.describe()}: the tracked box overlaps it by IoU '
                               f'{overlap:.2f} only (a size the tracker missed)')
@@ -231,12 +236,12 @@ class FrameDetections:
         if found is None:
             return None
         d = candidates[found[0]]
+        e = None if evidence is None else evidence(d.box)
+        if e is not None and (e.score_ratio < self.p.min_appearance
+                              or not self._size_agrees(e.size_ratio)):
+            return None   # another object where the target could have walked to
         return d, (f'{d.describe()}: {found[1]:.2f} m from where the target was predicted, '
                    f'away from the tracked box')
-
-    def _same_size(self, evidence: Optional[Callable[[Box], Evidence]], box: Box) -> bool:
-        """Whether ``box``'s metric size is known to be the target's (``_size_agrees``)."""
-        return evidence is not None and self._size_agrees(evidence(box).size_ratio)
 
     def _size_agrees(self, size_ratio: float) -> bool:
         """Whether a metric size ratio is within ``detector.size_tolerance`` (NaN: no)."""

@@ -78,8 +78,8 @@ def test_a_detection_on_the_tracked_box_confirms_it_and_one_elsewhere_is_the_tar
     assert _detections([far]).associate(g, (102, 62, 40, 120), m,
                                         lambda b: box_point(g, b)) is None
     # a tracked box inside the detection, half its size (IoU 0.5): the track goes on from it
-    refined = _detections([target]).associate(f, (100, 60, 24, 100), m,
-                                              lambda b: box_point(f, b))
+    refined = _detections([target], refine_iou=0.6).associate(f, (100, 60, 24, 100), m,
+                                                              lambda b: box_point(f, b))
     assert refined is not None and refined[0].box == target and 'IoU 0.50' in refined[1]
     # other modes never associate
     init = _detections([moved], mode='init')
@@ -181,21 +181,47 @@ def test_a_box_partly_inside_a_detection_is_confirmed_not_moved_unless_started_c
     assert found is not None and found[0].box == person and 'predicted' in found[1]
 
 
-@pytest.mark.parametrize('size, moved', [(1.05, False), (0.85, False), (1.5, True),
-                                         (0.6, True), (math.nan, True)])
-def test_a_detection_overlapping_the_box_moves_it_only_at_another_metric_size(size, moved):
-    """bonn_crowd_p1: a detection widened by a table beside the man (IoU 0.59, size 1.07)."""
+@pytest.mark.parametrize('appearance, size, moved', [
+    (0.9, 1.05, False), (0.9, 0.85, False), (0.9, 1.5, True), (0.9, 0.6, True),
+    (0.9, math.nan, True), (0.3, 1.5, False), (0.3, math.nan, False)])
+def test_a_detection_overlapping_the_box_moves_it_only_at_its_look_and_another_size(
+        appearance, size, moved):
+    """
+    detector.refine_iou 0.6 (default: off).
+
+    bonn_crowd_p1: a detection widened by a table beside the man (IoU 0.59, size 1.07);
+    generated fast_motion: a cube on a shelf detected as a person (IoU 0.31, appearance 0.26).
+    """
     from mmdff_ros.detector import Evidence
     target = (100, 60, 40, 120)
     f = _frame(0.0, [(target, 2.0)])
     evidence = []
-    found = _detections([target]).associate(
+    found = _detections([target], refine_iou=0.6).associate(
         f, (112, 60, 40, 120), TargetMotion(), lambda b: box_point(f, b),
-        lambda b: evidence.append(b) or Evidence(0.9, size, 0.0, 0.0))
+        lambda b: evidence.append(b) or Evidence(appearance, size, 0.0, 0.0))
     assert evidence == [target]
     assert (found is not None) == moved
     if moved:
         assert found[0].box == target and 'IoU 0.54' in found[1]
+    assert _detections([target]).associate(         # the default: confirmed only
+        f, (112, 60, 40, 120), TargetMotion(), lambda b: box_point(f, b),
+        lambda b: Evidence(0.9, 1.5, 0.0, 0.0)) is None
+
+
+@pytest.mark.parametrize('appearance, size, moved', [(0.9, 1.1, True), (0.3, 1.0, False),
+                                                     (0.9, 1.4, False), (0.9, math.nan, False)])
+def test_a_detection_away_from_the_box_is_the_target_only_with_its_look_and_size(
+        appearance, size, moved):
+    """Generated fast_motion, people_near_camera: other objects where the target could be."""
+    from mmdff_ros.detector import Evidence
+    target, moved_to = (100, 60, 40, 120), (150, 60, 40, 120)
+    f, g = _frame(0.0, [(target, 2.0)]), _frame(0.5, [(moved_to, 2.0)])
+    m = TargetMotion()
+    m.confirm(0.0, box_point(f, target), detected=True)
+    found = _detections([moved_to]).associate(
+        g, (102, 62, 40, 120), m, lambda b: box_point(g, b),
+        lambda b: Evidence(appearance, size, 0.0, 0.0))
+    assert (found is not None) == moved
 
 
 class DriftingTracker(StuckTracker):
@@ -236,5 +262,6 @@ def test_controller_refines_the_box_only_where_the_trackers_metric_size_differs(
     c.request_init((80, 60, 40, 120), 'test')
     c.step(_frame(0.0, [((80, 60, 40, 120), 2.0)]))
     person = (112, 60, 40, 120)         # the tracked box drifted to 100: IoU 0.54
-    step = c.step(_frame(0.5, [(person, 2.0)]), detections=_detections([person]))
+    step = c.step(_frame(0.5, [(person, 2.0)]),
+                  detections=_detections([person], refine_iou=0.6))
     assert step.reacquired == refined
