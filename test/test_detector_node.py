@@ -165,7 +165,8 @@ def test_init_near_a_point_takes_the_nearest_detection(detector_harness, long_oc
 def test_bad_detections_are_reported_and_the_node_runs_on(detector_harness, long_occlusion,
                                                           mode):
     seq = long_occlusion
-    h = detector_harness(seq, tracker_factory=IdentityTracker, **{'detector.mode': mode})
+    h = detector_harness(seq, tracker_factory=IdentityTracker,   # the external set alone
+                         **{'detector.mode': mode, 'detector.source': 'topic'})
     stamp = 10**12
     msg = Detection2DArray(header=make_header(stamp))
     msg.detections += [detection((float('nan'), 10, 20, 20), 'cube', 0.9),

@@ -62,3 +62,4 @@ def test_csrt_and_kcf_track_in_the_benchmark_report(peers_python, tmp_path):
     for key in ('csrt', 'kcf'):
         summary = json.loads((tmp_path / 'work' / key / 'summary.json').read_text())
         assert summary['sequences']['translation']['success_rate'] > 0.8, (key, summary)
+        assert summary['config']['detector.mode'] == 'off'   # no detector moves the peers

@@ -295,11 +295,11 @@ def test_the_sources_topic_people_and_both():
     frame, _ = render(2.0, 25.0, people=[person(0.0, 3.5)])
     from mmdff_ros.detector import Detected
     topic = [Detected((10, 10, 40, 80), 'person', 0.9)]
-    mode = {'detector.mode': 'init', 'detector.people_period': 0.0}
+    mode = {'detector.mode': 'init', 'detector.people_period': 0.0, 'detector.source': 'topic'}
     only_topic = PeopleSource(load_params(mode)).frame_detections(frame, IDLE, topic)
     assert only_topic.detections == topic
     assert PeopleSource(load_params(mode)).frame_detections(frame, IDLE, None) is None
-    people = _source(**mode).frame_detections(frame, IDLE, topic)
+    people = _source(**{**mode, 'detector.source': 'people'}).frame_detections(frame, IDLE, topic)
     assert len(people.detections) == 1 and people.detections[0] != topic[0]
     both = _source(**{**mode, 'detector.source': 'both'}).frame_detections(frame, IDLE, topic)
     assert both.detections[0] == topic[0] and len(both.detections) == 2

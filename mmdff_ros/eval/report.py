@@ -33,6 +33,7 @@ import time
 from typing import Optional, Sequence
 
 import numpy as np
+import yaml
 
 from . import metrics
 from .datasets import find_sequences, load_sequence, RGBDSequence
@@ -71,8 +72,9 @@ def default_runs(vgg_frames: int) -> list[Run]:
             overrides={'features.modalities': ['rgb', 'depth', 'correlated']}),
         Run('segmentation-off', 'MMDFF, segmentation off',
             overrides={'segmentation.enabled': False}),
-        Run('csrt', 'OpenCV CSRT (RGB)', tracker='csrt'),
-        Run('kcf', 'OpenCV KCF (RGB)', tracker='kcf'),
+        # the peers as OpenCV has them: no detector moving their boxes
+        Run('csrt', 'OpenCV CSRT (RGB)', tracker='csrt', overrides={'detector.mode': 'off'}),
+        Run('kcf', 'OpenCV KCF (RGB)', tracker='kcf', overrides={'detector.mode': 'off'}),
         Run('mmdff-vgg16', 'MMDFF, VGG-16 backbone (paper)',
             overrides={'features.backbone': 'vgg16'}, frames=vgg_frames),
     ]
@@ -156,6 +158,10 @@ def run_peers(run: Run, seq_paths: Sequence[Path], out: Path, frames: int,
     cmd = [str(peers_python), '-m', 'mmdff_ros.eval.evaluate', *map(str, seq_paths),
            '--output', str(out), '--tracker', run.tracker, '--max-frames', str(frames),
            '--no-progress']
+    if run.overrides:   # the row's parameters, as a --config file (flat dotted names)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / 'overrides.yaml').write_text(yaml.safe_dump(run.overrides))
+        cmd += ['--config', str(out / 'overrides.yaml')]
     proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f'{" ".join(cmd)} failed ({proc.returncode}): '
