@@ -32,7 +32,7 @@
       jump_noise_factor: 6.0     # the click's segment follows depth continuity: broken where neighbour cells step more than this x sigma(z) (occlusion.noise_model) instead of segmentation.jump_min / jump_relative (0.2 m let a table-top object run over the table behind it: table_top seeds 0-3 IoU 0.07-0.31 -> 0.86-0.91; but a person's arm in front of the torso is a jump now: person_turning seed 0 0.94 -> 0.55)
 
     detector:                    # a detector's vision_msgs/Detection2DArray on ~/detections_in (mmdff_ros.detector; a YOLO node, Isaac ROS, ...)
-      mode: assist               # off (ignored: nothing changes) | init (no target: start on the best detection) | assist (init, and re-acquire the OCCLUDED / LOST target on a detection that agrees with its appearance and metric size, confirm or move a tracked one; same track id). assist with source both (people detector, no topic offline) against off: real people sequences pooled 43.3 -> 60.6 % SR, no sequence of the real or generated sets lower (docs/benchmark.md)
+      mode: assist               # off (ignored: nothing changes) | init (no target: start on the best detection) | assist (init, and re-acquire the OCCLUDED / LOST target on a detection that agrees with its appearance and metric size, confirm or move a tracked one; same track id). assist with source people against off: real people sequences pooled 43.3 -> 60.6 % SR, no sequence of the real or generated sets lower (docs/benchmark.md)
       class_id: ''               # only detections of this class ('' = any)
       min_score: 0.5             # only detections whose best hypothesis scores at least this
       near: []                   # [u, v] px: init starts on the detection nearest this point; [] = the best-scoring one
@@ -44,7 +44,7 @@
       match_iou: 0.3             # assist: a detection overlapping the tracked box by this IoU confirms the target there
       refine_iou: 0.3            # assist: ... and below this IoU the track goes on from the detection's box if it has the target's appearance and another metric size (a size the tracker missed); 0.3 (= match_iou): never, as at 0.6 the people detector's boxes of people touching or standing by a table moved good tracks (generated people_touching 93.3 -> 46.0 % SR)
       position_margin: 0.3       # assist: m: a detection away from the tracked box is the target within this + depth_speed x the time since its last confirmation of where it was predicted
-      source: both               # where detections come from: topic (~/detections_in) | people (the depth people detector, people.*: no external detector needed) | both (the two sets: the people detector, and an external detector's when one publishes)
+      source: people             # where detections come from: topic (~/detections_in) | people (the depth people detector, people.*: no external detector needed) | both (the two sets: an external detector on ~/detections_in and the people detector)
       people_period: 0.3         # s: source people / both, mode assist: the people detector runs on a frame this long after its last run (at once on a loss; 0 = every frame)
 
     people:                      # the people detector (mmdff_ros.people: floor, points above it on a ground grid, heads; Munaro & Menegatti 2014, no learned weights)

@@ -101,7 +101,9 @@ def long_occlusion():
 
 @pytest.fixture
 def detector_harness(ros_context, ros_executor, spin_until):
-    return lambda seq, **kw: DetectorHarness(ros_context, ros_executor, spin_until, seq, **kw)
+    # an external detector on ~/detections_in (the default source is the people detector)
+    return lambda seq, **kw: DetectorHarness(ros_context, ros_executor, spin_until, seq,
+                                             **{'detector.source': 'topic', **kw})
 
 
 @pytest.mark.parametrize('mode', ['assist', 'off'])
@@ -165,8 +167,7 @@ def test_init_near_a_point_takes_the_nearest_detection(detector_harness, long_oc
 def test_bad_detections_are_reported_and_the_node_runs_on(detector_harness, long_occlusion,
                                                           mode):
     seq = long_occlusion
-    h = detector_harness(seq, tracker_factory=IdentityTracker,   # the external set alone
-                         **{'detector.mode': mode, 'detector.source': 'topic'})
+    h = detector_harness(seq, tracker_factory=IdentityTracker, **{'detector.mode': mode})
     stamp = 10**12
     msg = Detection2DArray(header=make_header(stamp))
     msg.detections += [detection((float('nan'), 10, 20, 20), 'cube', 0.9),
