@@ -32,12 +32,12 @@
       min_size: 16               # px: the seed square around the point; a smaller segment grows to it
 
     detector:                    # vision_msgs/Detection2DArray on ~/detections_in (mmdff_ros.detector)
-      mode: 'off'                # off | init (start on the best detection) | assist (init + re-acquire)
+      mode: assist               # off | init (start on the best detection) | assist (init + re-acquire)
       class_id: ''               # only detections of this class ('' = any)
       min_score: 0.5             # only detections whose best hypothesis scores at least this
       near: []                   # [u, v] px: init on the detection nearest this point; [] = best score
       stamp_tolerance: 0.005     # s: a detection set applies to the frame stamped within this of it
-      source: topic              # topic (~/detections_in) | people (depth people detector) | both
+      source: people             # topic (~/detections_in) | people (depth people detector) | both
       people_period: 0.3         # s between people detector runs (assist; at once on a loss; 0 = every)
 
     people:                      # the depth people detector (mmdff_ros.people)

@@ -17,7 +17,7 @@ detector:
   depth_speed: 1.5           # assist: m/s the target's depth may have changed while hidden ...
   depth_margin: 0.15         # assist: ... plus this (m); a look-alike at another depth is refused
   match_iou: 0.3             # assist: a detection overlapping the tracked box by this IoU confirms the target there
-  refine_iou: 0.6            # assist: ... and below this IoU the track goes on from the detection's box
+  refine_iou: 0.3            # assist: below this IoU (and with another size) the track moves to the box; 0.3 = never
   position_margin: 0.3       # assist: m: a detection away from the box is the target within this + depth_speed x t
 
 # The depth people detector (mmdff_ros.people; Munaro & Menegatti 2014, no learned weights)

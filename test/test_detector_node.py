@@ -101,7 +101,9 @@ def long_occlusion():
 
 @pytest.fixture
 def detector_harness(ros_context, ros_executor, spin_until):
-    return lambda seq, **kw: DetectorHarness(ros_context, ros_executor, spin_until, seq, **kw)
+    # an external detector on ~/detections_in (the default source is the people detector)
+    return lambda seq, **kw: DetectorHarness(ros_context, ros_executor, spin_until, seq,
+                                             **{'detector.source': 'topic', **kw})
 
 
 @pytest.mark.parametrize('mode', ['assist', 'off'])
