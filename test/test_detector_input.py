@@ -33,10 +33,16 @@ def message(stamp_ns, box=(10, 8, 20, 16), score=0.9):
 
 
 class Rig:
-    """A DetectorInput reading ``self.params`` (replaceable, as the node's are)."""
+    """
+    A DetectorInput reading ``self.params`` (replaceable, as the node's are).
+
+    Its detections come from ~/detections_in (``detector.source: topic``; the default is the
+    people detector), detector.mode off unless given.
+    """
 
     def __init__(self, **overrides):
-        self.params = load_params().with_overrides(overrides)
+        self.params = load_params().with_overrides(
+            {'detector.source': 'topic', 'detector.mode': 'off', **overrides})
         self.reports = []
         self.input = DetectorInput(lambda: self.params, lambda *a: self.reports.append(a))
 
