@@ -94,17 +94,17 @@ def box_at_point(frame: Frame, u: float, v: float, params: Params
             break
         box = grown
     how = f'point ({u:g}, {v:g}): depth segment at {z:.2f} m, {rounds} round(s)'
-    person = _person_of(frame, u, v, grown, params)
+    person = None if floor is None else _person_of(frame, u, v, grown, params, floor)
     if person is not None:
         return person, how + ', a part of the person detected there'
     return _at_least(grown, float(p.min_size), frame.width, frame.height), how
 
 
-def _person_of(frame: Frame, u: float, v: float, segment, params: Params):
+def _person_of(frame: Frame, u: float, v: float, segment, params: Params, floor):
     """Return the box of a detected person holding point (u, v) and ``segment``; or None."""
     low, high = (float(f) for f in params.click.person_part)
     area = segment[2] * segment[3]
-    for person in PeopleDetector(params).detect(frame):
+    for person in PeopleDetector(params).detect(frame, floor):
         x, y, w, h = person.box
         if not (x <= u + 0.5 <= x + w and y <= v + 0.5 <= y + h):
             continue

@@ -94,7 +94,11 @@ def image_to_numpy(msg) -> np.ndarray:
 
     ``msg``: an rclpy or rosbags message, or any object with the Image fields.
     """
-    row_bytes = check_layout(msg)
+    return _pixels(msg, check_layout(msg))
+
+
+def _pixels(msg, row_bytes: int) -> np.ndarray:
+    """Read an Image whose layout ``check_layout`` passed (``row_bytes``: its return)."""
     height, width, step = int(msg.height), int(msg.width), int(msg.step)
     dtype, channels = ENCODINGS[msg.encoding]
     itemsize = np.dtype(dtype).itemsize
@@ -109,26 +113,25 @@ def image_to_numpy(msg) -> np.ndarray:
     return np.ascontiguousarray(pixels).reshape(shape)
 
 
-def check_color(msg) -> None:
-    """Check a colour Image's encoding and layout (no pixel work; ``check_layout``)."""
+def check_color(msg) -> int:
+    """Check a colour Image's encoding and layout (no pixel work); returns its row bytes."""
     if msg.encoding not in COLOR_ENCODINGS:
         raise ImageConversionError(f'colour image has encoding {msg.encoding!r}; expected one of '
                                    f'{", ".join(COLOR_ENCODINGS)}', 'encoding')
-    check_layout(msg)
+    return check_layout(msg)
 
 
-def check_depth(msg) -> None:
-    """Check a depth Image's encoding and layout (no pixel work; ``check_layout``)."""
+def check_depth(msg) -> int:
+    """Check a depth Image's encoding and layout (no pixel work); returns its row bytes."""
     if msg.encoding not in DEPTH_ENCODINGS:
         raise ImageConversionError(f'depth image has encoding {msg.encoding!r}; expected 16UC1 '
                                    '(mm, 0 = invalid) or 32FC1 (m, NaN = invalid)', 'encoding')
-    check_layout(msg)
+    return check_layout(msg)
 
 
 def color_to_rgb(msg) -> np.ndarray:
     """Convert a colour Image (rgb8, bgr8, rgba8, bgra8, mono8) to H x W x 3 uint8 RGB."""
-    check_color(msg)
-    pixels = image_to_numpy(msg)
+    pixels = _pixels(msg, check_color(msg))
     code = _TO_RGB[msg.encoding]
     return pixels if code is None else cv2.cvtColor(pixels, code)
 
@@ -140,8 +143,7 @@ def depth_to_metres(msg) -> np.ndarray:
     16UC1: millimetres, 0 = invalid. 32FC1: metres, non-finite = invalid; values <= 0 are also
     treated as invalid (no sensor measures a zero or negative distance, and some drivers use 0).
     """
-    check_depth(msg)
-    raw = image_to_numpy(msg)
+    raw = _pixels(msg, check_depth(msg))
     if raw.dtype == np.uint16:
         depth = millimetres_to_metres(raw)
     else:

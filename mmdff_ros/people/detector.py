@@ -92,10 +92,15 @@ class PeopleDetector:
         self.widths = tuple(float(v) for v in p.width)
         self.voxel, self.min_voxels = float(p.voxel), int(p.min_voxels)
 
-    def detect(self, frame: Frame) -> list[Person]:
-        """Return the people in ``frame``, best first ([] when no floor is in view)."""
+    def detect(self, frame: Frame, floor: Optional[FloorPlane] = None) -> list[Person]:
+        """
+        Return the people in ``frame``, best first ([] when no floor is in view).
+
+        ``floor``: the frame's floor when the caller has estimated it already (same params).
+        """
         t0 = time.perf_counter()
-        self.floor = estimate_floor(frame.depth, frame.intrinsics, self.params)
+        self.floor = floor if floor is not None else estimate_floor(
+            frame.depth, frame.intrinsics, self.params)
         found = [] if self.floor is None else self._people(frame, self.floor)
         self.last_ms = elapsed_ms(t0)
         return sorted(found, key=lambda person: -person.score)
