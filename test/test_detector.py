@@ -130,13 +130,18 @@ def test_long_occlusion_outlasts_lost_after_frames_and_brings_the_target_out_nea
     assert 'long_occlusion' in EXTRA_ATTRIBUTES and 'long_occlusion' not in ATTRIBUTES
 
 
-def test_tracker_evidence_scores_the_target_high_and_a_wrong_size_off(long_occlusion):
-    seq = long_occlusion
+def _tracked_to_frame_6(seq):
+    """Track ``seq``'s frames 0-5 (colour-only test features); return it, frame 6, its box."""
     tracker = MMDFFTracker(load_params(), FakeFeatures())
     tracker.initialize(seq.frames[0], seq.boxes[0])
     for frame in seq.frames[1:6]:
         tracker.track(frame)
-    frame, box = seq.frames[6], seq.boxes[6]
+    return tracker, seq.frames[6], seq.boxes[6]
+
+
+def test_tracker_evidence_scores_the_target_high_and_a_wrong_size_off(long_occlusion):
+    seq = long_occlusion
+    tracker, frame, box = _tracked_to_frame_6(seq)
     on_target = tracker.evidence(frame, box)
     assert on_target.score_ratio >= 0.5 and on_target.size_ratio == pytest.approx(1.0, abs=0.2)
     x, y, w, h = box
@@ -161,11 +166,7 @@ def test_evidence_sizes_a_box_at_the_targets_depth_past_an_occluder_at_its_edge(
     the re-acquisition was refused). A box covered all over keeps the nearest depth.
     """
     seq = long_occlusion
-    tracker = MMDFFTracker(load_params(), FakeFeatures())
-    tracker.initialize(seq.frames[0], seq.boxes[0])
-    for frame in seq.frames[1:6]:
-        tracker.track(frame)
-    frame, box = seq.frames[6], seq.boxes[6]
+    tracker, frame, box = _tracked_to_frame_6(seq)
     x, y, w, h = (int(round(v)) for v in box)
     depth = frame.depth.copy()
     z = tracker.occlusion.depth_model.depth

@@ -75,16 +75,13 @@ def _truncated(msg):
     msg.data = bytes(msg.data)[: len(msg.data) // 2]
 
 
-@pytest.mark.parametrize('which,mutate,kind', [
-    ('color', _bad_encoding, 'encoding'),
-    ('depth', _bad_encoding, 'encoding'),
-    ('color', _bad_step, 'step'),
-    ('depth', _bad_step, 'step'),
-    ('color', _zero_size, 'zero_size'),
-    ('depth', _zero_size, 'zero_size'),
-    ('color', _truncated, 'data_size'),
-    ('depth', _truncated, 'data_size'),
-])
+# (topic, mutation, problem kind) of every malformed image the checks name
+KINDS = ((_bad_encoding, 'encoding'), (_bad_step, 'step'), (_zero_size, 'zero_size'),
+         (_truncated, 'data_size'))
+MALFORMED = [(which, mutate, kind) for mutate, kind in KINDS for which in ('color', 'depth')]
+
+
+@pytest.mark.parametrize('which,mutate,kind', MALFORMED)
 def test_malformed_images_are_dropped(harness, which, mutate, kind):
     h = harness(initial_bbox=BOX)
     h.send()
@@ -343,15 +340,7 @@ def _all_nan(msg):
     msg.encoding, msg.step, msg.data = '32FC1', 4 * W, nan.tobytes()
 
 
-@pytest.mark.parametrize('which,mutate,kind', [
-    ('color', _bad_encoding, 'encoding'),
-    ('color', _bad_step, 'step'),
-    ('color', _zero_size, 'zero_size'),
-    ('color', _truncated, 'data_size'),
-    ('depth', _bad_encoding, 'encoding'),
-    ('depth', _bad_step, 'step'),
-    ('depth', _zero_size, 'zero_size'),
-    ('depth', _truncated, 'data_size'),
+@pytest.mark.parametrize('which,mutate,kind', MALFORMED + [
     ('depth', _half_size, 'duplicate_stamp'),
     ('depth', _all_nan, 'duplicate_stamp'),
 ])
